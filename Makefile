@@ -1,0 +1,50 @@
+# exostack: two entry points, `make demo` and `make test` (see README.md).
+# Every rclpy process started from here keeps DDS discovery on this machine.
+SHELL := /bin/bash
+export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
+ROOT := $(abspath .)
+VENV := $(ROOT)/.venv
+PY := $(VENV)/bin/python
+WS := $(ROOT)/ros_ws
+SRC_FILES := $(shell find $(WS)/src -type f -not -name '*.pyc' -not -path '*/__pycache__/*' 2>/dev/null)
+PKGS := exo_plant exo_controllers exo_tuner
+
+.PHONY: all env build demo test lint unit bench clean
+
+all: demo
+
+env: $(VENV)/.stamp
+
+$(VENV)/.stamp: requirements.lock scripts/find_python.sh
+	@PY312=$$(scripts/find_python.sh) || exit 1; \
+	if [ ! -x $(PY) ]; then echo "creating $(VENV) with $$PY312"; "$$PY312" -m venv $(VENV) || exit 1; fi
+	$(PY) -m pip install --quiet --disable-pip-version-check -r requirements.lock
+	@touch $@
+
+build: $(WS)/install/.stamp
+
+$(WS)/install/.stamp: $(VENV)/.stamp $(SRC_FILES)
+	cd $(WS) && PATH=$(VENV)/bin:$$PATH $(VENV)/bin/colcon --log-base log build \
+	  --base-paths src --build-base build --install-base install \
+	  --event-handlers console_cohesion- status- summary+ >/dev/null
+	@touch $@
+
+demo: build
+	ROS_DOMAIN_ID=$${ROS_DOMAIN_ID:-41} ./exo run --bag bags/demo.mcap
+	./exo score bags/demo.mcap
+
+lint: env
+	$(VENV)/bin/ruff check ros_ws/src tests
+	$(VENV)/bin/ruff format --check ros_ws/src tests
+	$(VENV)/bin/mypy
+
+unit: build
+	ROS_DOMAIN_ID=$${ROS_DOMAIN_ID:-42} ./exo pytest -q tests
+
+test: build lint unit
+
+bench: build
+	ROS_DOMAIN_ID=$${ROS_DOMAIN_ID:-43} ./exo bench
+
+clean:
+	rm -rf $(WS)/build $(WS)/install $(WS)/log

@@ -1,0 +1,145 @@
+"""Gain-scheduled LQR about a reference trajectory (Gupta et al., eqs 15-18).
+
+At ``n_nodes`` times per phase the model (the controller's copy) is linearized about the
+reference with Pinocchio's analytical ABA derivatives, ``xdot = A x + B u`` (eq. 16); the
+continuous algebraic Riccati equation ``A^T S + S A - S B R^-1 B^T S + Q = 0`` is solved at each
+node and ``K = R^-1 B^T S`` (eq. 18). Between nodes ``K(t)`` is interpolated linearly, and the law
+is ``u = u0(t) - K(t) (x - x0(t))`` with ``u0`` the inverse-dynamics feedforward.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Sequence
+
+import numpy as np
+import scipy.linalg
+
+from exo_controllers.laws.base import TrackingLaw
+from exo_plant.errors import ParameterError
+from exo_plant.models.base import FloatArray, Model
+from exo_plant.references.base import Reference
+from exo_plant.scenario import NS_PER_S
+
+_TOL = 1e-12
+
+
+def weight_matrix(name: str, values: Sequence[float], n: int) -> FloatArray:
+    """Square weight matrix from a flat parameter list.
+
+    ``n`` values: the diagonal; ``n * n``: the full matrix, row-major; ``n (n + 1) / 2``: the upper
+    triangle row by row, as the paper's eq. 20 numbers ``x1 ... x10`` for a 4 x 4 R.
+    """
+    v = np.asarray(values, dtype=float)
+    if not np.all(np.isfinite(v)):
+        raise ParameterError(name, list(values), "entries must be finite")
+    if v.size == n:
+        return np.diag(v)
+    if v.size == n * n:
+        m = v.reshape(n, n)
+        if not np.allclose(m, m.T, rtol=0.0, atol=1e-12 * max(1.0, float(np.abs(m).max()))):
+            raise ParameterError(name, list(values), "must be symmetric")
+        return np.asarray(0.5 * (m + m.T))
+    if v.size == n * (n + 1) // 2:
+        m = np.zeros((n, n))
+        m[np.triu_indices(n)] = v
+        return m + np.triu(m, 1).T
+    raise ParameterError(
+        name,
+        list(values),
+        f"needs {n} (diagonal), {n * (n + 1) // 2} (upper triangle) or {n * n} entries",
+    )
+
+
+def validate_weights(q: FloatArray, r: FloatArray) -> None:
+    """Reject a Q that is not positive semidefinite or an R that is not positive definite.
+
+    R: Sylvester's criterion, every LEADING principal minor > 0; the first that fails is named.
+    Q: semidefiniteness needs EVERY principal minor >= 0 (leading ones are not enough); the
+    smallest failing index set is named.
+    """
+    scale_r = max(1.0, float(np.abs(r).max()))
+    for k in range(1, r.shape[0] + 1):
+        minor = float(np.linalg.det(r[:k, :k]))
+        if not minor > _TOL * scale_r**k:
+            raise ParameterError(
+                "R",
+                r.tolist(),
+                f"not positive definite: leading minor {k} = {minor:.6g} (must be > 0)",
+            )
+    n = q.shape[0]
+    scale_q = max(1.0, float(np.abs(q).max()))
+    if float(np.linalg.eigvalsh(q).min()) >= -_TOL * scale_q:
+        return
+    for k in range(1, n + 1):
+        for idx in itertools.combinations(range(n), k):
+            minor = float(np.linalg.det(q[np.ix_(idx, idx)]))
+            if minor < -_TOL * scale_q**k:
+                raise ParameterError(
+                    "Q",
+                    q.tolist(),
+                    f"not positive semidefinite: principal minor {list(idx)} = {minor:.6g} "
+                    "(must be >= 0)",
+                )
+    raise ParameterError("Q", q.tolist(), "not positive semidefinite")
+
+
+def lqr_gain(a: FloatArray, b: FloatArray, q: FloatArray, r: FloatArray) -> FloatArray:
+    """Continuous-time LQR gain ``K = R^-1 B^T S`` with S from the CARE."""
+    s = scipy.linalg.solve_continuous_are(a, b, q, r)
+    return np.asarray(np.linalg.solve(r, b.T @ s))
+
+
+class GainScheduledLqr(TrackingLaw):
+    """The paper's controller; ``q_weight`` is 2n x 2n, ``r_weight`` n x n."""
+
+    def __init__(
+        self,
+        model: Model,
+        reference: Reference,
+        q_weight: FloatArray,
+        r_weight: FloatArray,
+        n_nodes: int = 50,
+    ) -> None:
+        super().__init__(model, reference)
+        n = model.nq
+        if q_weight.shape != (2 * n, 2 * n):
+            raise ParameterError("Q", q_weight.shape, f"must be {2 * n} x {2 * n}")
+        if r_weight.shape != (n, n):
+            raise ParameterError("R", r_weight.shape, f"must be {n} x {n}")
+        if n_nodes < 2:
+            raise ParameterError("nodes", n_nodes, "must be >= 2")
+        validate_weights(q_weight, r_weight)
+        self.q_weight, self.r_weight = q_weight, r_weight
+        self._phase_s = reference.phase_duration_s
+        self.node_times_s = np.linspace(0.0, self._phase_s, n_nodes)
+        gains = []
+        for t in self.node_times_s:
+            s = reference.sample(float(t))
+            u0 = model.inverse_dynamics(s.q, s.qd, s.qdd)
+            a, b = model.linearize(s.q, s.qd, u0)
+            gains.append(lqr_gain(a, b, q_weight, r_weight))
+        self.gains = np.array(gains)  # (n_nodes, n, 2n)
+        self._gain_cache: dict[int, FloatArray] = {}
+
+    def gain_at(self, t_ns: int) -> FloatArray:
+        """``K(t)`` linearly interpolated between nodes; phases share one schedule."""
+        hit = self._gain_cache.get(t_ns)
+        if hit is not None:
+            return hit
+        t = t_ns / NS_PER_S
+        phases = max(1, round(self.reference.duration_s / self._phase_s))
+        phase = min(max(int(t // self._phase_s), 0), phases - 1)
+        tau = min(max(t - phase * self._phase_s, 0.0), self._phase_s)
+        pos = tau / self._phase_s * (len(self.node_times_s) - 1)
+        i = min(int(pos), len(self.node_times_s) - 2)
+        w = pos - i
+        k: FloatArray = (1.0 - w) * self.gains[i] + w * self.gains[i + 1]
+        if len(self._gain_cache) < 1_000_000:
+            self._gain_cache[t_ns] = k
+        return k
+
+    def command(self, t_ns: int, q: FloatArray, qd: FloatArray) -> FloatArray:
+        """``u0(t) - K(t) (x - x0(t))``."""
+        _, _, u0 = self.reference_at(t_ns)
+        return u0 - self.gain_at(t_ns) @ self.state_error(t_ns, q, qd)

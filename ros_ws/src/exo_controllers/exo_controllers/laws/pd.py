@@ -1,0 +1,34 @@
+"""Joint-space PD with inverse-dynamics feedforward: ``u = u0 + Kp (q0 - q) + Kd (qd0 - qd)``."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from exo_controllers.laws.base import TrackingLaw
+from exo_plant.errors import ParameterError
+from exo_plant.models.base import FloatArray, Model
+from exo_plant.references.base import Reference
+
+
+class PdLaw(TrackingLaw):
+    """Per-joint PD gains ``kp`` (N m/rad) and ``kd`` (N m s/rad), both >= 0."""
+
+    def __init__(
+        self, model: Model, reference: Reference, kp: Sequence[float], kd: Sequence[float]
+    ) -> None:
+        super().__init__(model, reference)
+        n = model.nq
+        for name, gains in (("kp", kp), ("kd", kd)):
+            if len(gains) != n:
+                raise ParameterError(name, list(gains), f"must have {n} entries, one per joint")
+            if any(not np.isfinite(g) or g < 0.0 for g in gains):
+                raise ParameterError(name, list(gains), "every gain must be finite and >= 0")
+        self.kp = np.array(kp, dtype=float)
+        self.kd = np.array(kd, dtype=float)
+
+    def command(self, t_ns: int, q: FloatArray, qd: FloatArray) -> FloatArray:
+        """PD on the tracking error plus feedforward."""
+        q0, qd0, u0 = self.reference_at(t_ns)
+        return u0 + self.kp * (q0 - q) + self.kd * (qd0 - qd)

@@ -1,0 +1,88 @@
+"""A controller node: answers each ``/joint_states`` with ``/joint_commands`` and ``/reference``.
+
+Every controller executable (``lqr``, ``pd``) is this node with a different law, on the same
+topics, so controllers swap without touching the plant. Parameters are the fields of
+``exo_controllers.config.ControllerConfig``; ``controller`` is fixed by the executable.
+
+  /joint_states   (sub)  sensor_msgs/JointState  measured q, qd at sim time t_k
+  /joint_commands (pub)  sensor_msgs/JointState  name + effort (N m), stamp = t_k of the state
+  /reference      (pub)  sensor_msgs/JointState  desired q, qd and feedforward effort at t_k
+"""
+
+from __future__ import annotations
+
+import sys
+from dataclasses import replace
+
+import numpy as np
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+
+from exo_controllers.config import ControllerConfig, build_law
+from exo_plant.errors import ExoPlantError
+from exo_plant.nodes.messages import LOCKSTEP_QOS, ns_from_stamp
+from exo_plant.nodes.params import declare_config
+
+
+class ControllerNode(Node):
+    """Thin adapter around a ``ControlLaw``."""
+
+    def __init__(self, controller: str, node_name: str | None = None, **kwargs: object) -> None:
+        super().__init__(node_name or controller, **kwargs)  # type: ignore[arg-type]
+        config: ControllerConfig = declare_config(self, ControllerConfig, skip=("controller",))
+        self.config = replace(config, controller=controller)
+        self.law = build_law(self.config)
+        self._names = list(self.law.joint_names)
+        self._index = {n: i for i, n in enumerate(self._names)}
+        self.answered = 0
+        self._ref_msg = JointState(name=self._names)
+        self._cmd_msg = JointState(name=self._names)
+        self._cmd_pub = self.create_publisher(JointState, "/joint_commands", LOCKSTEP_QOS)
+        self._ref_pub = self.create_publisher(JointState, "/reference", LOCKSTEP_QOS)
+        self.create_subscription(JointState, "/joint_states", self._on_state, LOCKSTEP_QOS)
+
+    def _on_state(self, msg: JointState) -> None:
+        names = list(msg.name)
+        if names == self._names:
+            q, qd = np.array(msg.position), np.array(msg.velocity)
+        else:
+            try:
+                order = [names.index(n) for n in self._names]
+            except ValueError:
+                self.get_logger().error(
+                    f"joint names {names} do not match the model's {self._names}; not answering",
+                    throttle_duration_sec=1.0,
+                )
+                return
+            q = np.array(msg.position)[order]
+            qd = np.array(msg.velocity)[order]
+        t_ns = ns_from_stamp(msg.header.stamp)
+        u = self.law.command(t_ns, q, qd)
+        q0, qd0, u0 = self.law.reference_at(t_ns)
+        ref, cmd = self._ref_msg, self._cmd_msg  # reused: rclpy serializes at publish
+        ref.header.stamp = cmd.header.stamp = msg.header.stamp
+        ref.position, ref.velocity, ref.effort = q0.tolist(), qd0.tolist(), u0.tolist()
+        self._ref_pub.publish(ref)
+        cmd.effort = u.tolist()
+        self._cmd_pub.publish(cmd)
+        self.answered += 1
+
+
+def run(controller: str, args: list[str] | None = None) -> None:
+    """Entry point shared by the controller executables (Jazzy shutdown idiom)."""
+    rclpy.init(args=args)
+    try:
+        node = ControllerNode(controller)
+    except ExoPlantError as err:
+        print(f"{controller}: {err}", file=sys.stderr)
+        rclpy.try_shutdown()
+        raise SystemExit(2) from None
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()

@@ -1,0 +1,28 @@
+"""Packaging for exo_controllers (ament_python)."""
+
+from setuptools import find_packages, setup
+
+PACKAGE = "exo_controllers"
+
+setup(
+    name=PACKAGE,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
+        ("share/" + PACKAGE, ["package.xml"]),
+    ],
+    package_data={PACKAGE: ["py.typed", "data/*"]},
+    install_requires=["setuptools"],
+    zip_safe=False,
+    maintainer="exostack developers",
+    maintainer_email="exostack@example.com",
+    description="Swappable joint-effort controllers (gain-scheduled LQR, PD) for exostack.",
+    license="Apache-2.0",
+    entry_points={
+        "console_scripts": [
+            "lqr = exo_controllers.nodes.lqr_node:main",
+            "pd = exo_controllers.nodes.pd_node:main",
+        ],
+    },
+)

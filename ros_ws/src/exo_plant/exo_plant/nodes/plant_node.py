@@ -1,0 +1,241 @@
+"""The plant node: publishes sim time and joint states, steps in lockstep with the controller.
+
+Topics (all reliable, keep-last 1000):
+  /clock                      rosgraph_msgs/Clock       sim time t_k, published before each state
+  /joint_states               sensor_msgs/JointState    measured q (with sensor noise), qd, and
+                                                        the effort applied over the last period
+  /ground_truth/joint_states  sensor_msgs/JointState    the true q, qd (for scoring)
+  /diagnostics                diagnostic_msgs/DiagnosticArray  rejected or missing commands
+  /joint_commands  (sub)      sensor_msgs/JointState    name + effort, stamp = the state answered
+  /hip_force       (sub)      geometry_msgs/WrenchStamped  force.x fore-aft, N, held from its stamp
+
+Parameters: every field of ``exo_plant.scenario.PlantConfig``, plus
+  command_timeout_s (wall s, default 2.0): a step with no valid command by then gets zero effort;
+  real_time_factor (default 0.0): 0 runs as fast as the controller answers, r > 0 paces the
+      simulation at r times wall-clock speed;
+  wait_for_subscribers (default 1): /joint_states subscribers to wait for before step 0;
+  exit_when_done (default true): shut down after the last step;
+  autostart (default true): start by itself once ``wait_for_subscribers`` are there; the
+      in-process graph sets it false and calls ``start()`` when every topic is matched.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from collections.abc import Callable
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from geometry_msgs.msg import WrenchStamped
+from rclpy.clock import Clock, ClockType
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock as ClockMsg
+from sensor_msgs.msg import JointState
+
+from exo_plant.errors import CommandError, ExoPlantError
+from exo_plant.nodes.messages import LOCKSTEP_QOS, diagnostic, ns_from_stamp
+from exo_plant.nodes.params import declare_config
+from exo_plant.plant_core import PlantCore
+from exo_plant.scenario import NS_PER_S, PlantConfig
+
+COMMAND_STATUS = "plant/command"
+
+
+class PlantNode(Node):
+    """Thin adapter around ``PlantCore``."""
+
+    def __init__(self, **kwargs: object) -> None:
+        super().__init__("plant", **kwargs)  # type: ignore[arg-type]
+        self.config: PlantConfig = declare_config(self, PlantConfig)
+        self.timeout_s = float(self.declare_parameter("command_timeout_s", 2.0).value)
+        self.rtf = float(self.declare_parameter("real_time_factor", 0.0).value)
+        self.wait_for = int(self.declare_parameter("wait_for_subscribers", 1).value)
+        self.exit_when_done = bool(self.declare_parameter("exit_when_done", True).value)
+        self.autostart = bool(self.declare_parameter("autostart", True).value)
+        if not self.timeout_s > 0.0:
+            raise ExoPlantError(
+                f"invalid parameter 'command_timeout_s' = {self.timeout_s}: must be > 0"
+            )
+        if self.rtf < 0.0:
+            raise ExoPlantError(f"invalid parameter 'real_time_factor' = {self.rtf}: must be >= 0")
+        self.core = PlantCore(self.config)
+        self.finished = False
+        self.on_finished: Callable[[], None] | None = None
+        self.published = 0
+        self.faults: dict[str, int] = {}
+        self.diagnostics_published = 0
+        self._names = list(self.core.joint_names)
+        self._clock_msg = ClockMsg()
+        self._state_msg = JointState(name=self._names)
+        self._truth_msg = JointState(name=self._names)
+        self._clock_pub = self.create_publisher(ClockMsg, "/clock", LOCKSTEP_QOS)
+        self._state_pub = self.create_publisher(JointState, "/joint_states", LOCKSTEP_QOS)
+        self._truth_pub = self.create_publisher(
+            JointState, "/ground_truth/joint_states", LOCKSTEP_QOS
+        )
+        self._diag_pub = self.create_publisher(
+            DiagnosticArray,
+            "/diagnostics",
+            LOCKSTEP_QOS,
+        )
+        self.create_subscription(JointState, "/joint_commands", self._on_command, LOCKSTEP_QOS)
+        self.create_subscription(WrenchStamped, "/hip_force", self._on_hip_force, LOCKSTEP_QOS)
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._started = False
+        self._waiting_since = 0.0
+        self._pending: object | None = None  # effort accepted for the current step (paced mode)
+        self._wall0 = 0.0
+        self._watchdog = self.create_timer(
+            min(0.05, self.timeout_s / 4), self._on_watchdog, clock=steady
+        )
+        self._pacer = (
+            self.create_timer(self.config.control_period_s / self.rtf, self._on_pace, clock=steady)
+            if self.rtf > 0.0
+            else None
+        )
+
+    # -- lockstep -----------------------------------------------------------------------------
+    def start(self) -> None:
+        """Publish step 0 (the watchdog calls it once the subscribers are there)."""
+        if self._started:
+            return
+        self._started = True
+        self._wall0 = time.monotonic()
+        self._publish_state()
+
+    def _publish_state(self) -> None:
+        m = self.core.measure()
+        sec, nanosec = divmod(m.t_ns, NS_PER_S)
+        # Messages are reused: rclpy serializes at publish, and building new ones costs more
+        # than the dynamics step.
+        clock, state, truth = self._clock_msg, self._state_msg, self._truth_msg
+        clock.clock.sec = state.header.stamp.sec = truth.header.stamp.sec = sec
+        clock.clock.nanosec = state.header.stamp.nanosec = truth.header.stamp.nanosec = nanosec
+        self._clock_pub.publish(clock)
+        state.position = m.q_measured.tolist()
+        state.velocity = truth.velocity = m.qd.tolist()
+        state.effort = truth.effort = m.effort_applied.tolist()
+        self._state_pub.publish(state)
+        truth.position = m.q_true.tolist()
+        self._truth_pub.publish(truth)
+        self.published += 1
+        self._waiting_since = time.monotonic()
+        if self.core.done:
+            self._finish()
+
+    def _step(self, effort: object | None) -> None:
+        self.core.advance(effort)  # type: ignore[arg-type]
+        self._publish_state()
+
+    def _on_command(self, msg: JointState) -> None:
+        if not self._started or self.finished:
+            return
+        t_ns = ns_from_stamp(msg.header.stamp)
+        now = self.core.t_ns
+        if t_ns < now:
+            self._fault("late", f"command for t={t_ns} ns arrived at t={now} ns", now)
+            return
+        if self._pending is not None:
+            return  # already answered (paced mode waits for the tick)
+        try:
+            if t_ns > now:
+                raise CommandError("stale", f"command stamped t={t_ns} ns for step t={now} ns")
+            effort = self.core.check_command(msg.name, msg.effort)
+        except CommandError as err:
+            self._fault(err.reason, str(err), now)
+            self._answer(None)
+            return
+        self._answer(effort)
+
+    def _answer(self, effort: object | None) -> None:
+        if self._pacer is None:
+            self._step(effort)
+        else:
+            self._pending = effort if effort is not None else False
+
+    def _on_pace(self) -> None:
+        if self._pending is None or self.finished:
+            return
+        due = self._wall0 + self.core.t_ns * 1e-9 / self.rtf
+        if time.monotonic() < due:
+            return
+        effort, self._pending = self._pending, None
+        self._step(None if effort is False else effort)
+
+    def _on_watchdog(self) -> None:
+        if self.finished:
+            return
+        if not self._started:
+            if self.autostart and self._state_pub.get_subscription_count() >= self.wait_for:
+                self.start()
+            return
+        if self._pending is None and time.monotonic() - self._waiting_since > self.timeout_s:
+            self._fault(
+                "timeout",
+                f"controller timeout: no command within {self.timeout_s} s",
+                self.core.t_ns,
+            )
+            self._answer(None)
+
+    def _on_hip_force(self, msg: WrenchStamped) -> None:
+        try:
+            self.core.set_hip_force(ns_from_stamp(msg.header.stamp), float(msg.wrench.force.x))
+        except CommandError as err:
+            self._fault(err.reason, f"hip force rejected: {err}", self.core.t_ns)
+
+    def _fault(self, reason: str, detail: str, t_ns: int) -> None:
+        self.faults[reason] = self.faults.get(reason, 0) + 1
+        self.diagnostics_published += 1
+        self.get_logger().warning(f"step t={t_ns} ns: {detail}", throttle_duration_sec=1.0)
+        self._diag_pub.publish(
+            diagnostic(
+                COMMAND_STATUS,
+                DiagnosticStatus.WARN,
+                detail,
+                t_ns,
+                [("reason", reason), ("stamp_ns", str(t_ns)), ("count", str(self.faults[reason]))],
+            )
+        )
+
+    def _finish(self) -> None:
+        self.finished = True
+        self.diagnostics_published += 1
+        stats = self.core.stats
+        self._diag_pub.publish(
+            diagnostic(
+                "plant/summary",
+                DiagnosticStatus.OK,
+                "run complete",
+                self.core.t_ns,
+                [(k, str(v)) for k, v in stats.items()]
+                + [(f"fault_{k}", str(v)) for k, v in self.faults.items()],
+            )
+        )
+        if self.on_finished is not None:
+            self.on_finished()
+
+
+def main(args: list[str] | None = None) -> None:
+    """``ros2 run exo_plant plant``."""
+    rclpy.init(args=args)
+    try:
+        node = PlantNode()
+    except ExoPlantError as err:
+        print(f"plant: {err}", file=sys.stderr)
+        rclpy.try_shutdown()
+        raise SystemExit(2) from None
+    if node.exit_when_done:
+        node.on_finished = lambda: rclpy.try_shutdown(context=node.context)
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,176 @@
+"""The plant core: state, lockstep stepping, command checks, hip-force hold. No ROS here.
+
+Protocol (the same in the ROS graph and in the headless loop):
+
+1. ``measure()`` gives the state at sim time ``t_k = k * dt`` (positions with seeded sensor
+   noise, true velocities, and the effort applied over the previous period; zero at ``k = 0``).
+2. The controller answers with an effort for ``t_k``; ``check_command`` accepts it whole or
+   raises ``CommandError`` (NaN/inf, wrong count, unknown names).
+3. ``advance(effort)`` holds the effort (or zero, if the step went unanswered) over one control
+   period, integrating ``substeps`` RK4 steps, then ``k += 1``.
+
+Hip force: ``set_hip_force(stamp_ns, fx)`` stores forces by stamp; over the period starting at
+``t_k`` the plant applies the latest force whose stamp is not later than ``t_k`` (zero-order
+hold), so a force published ahead of time takes effect exactly at its stamp.
+
+Phases: when the reference has several single support phases, the double support between them
+is skipped; at the first step at or after a phase boundary the state is re-seated by the
+reference's jump (``x += x_ref(start) - x_ref(end)``), carrying the tracking error over.
+"""
+
+from __future__ import annotations
+
+import bisect
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from exo_plant.errors import CommandError
+from exo_plant.integrators import rk4_step
+from exo_plant.models import make_model
+from exo_plant.models.base import FloatArray, Model
+from exo_plant.references.base import Reference
+from exo_plant.references.factory import make_reference
+from exo_plant.scenario import NS_PER_S, PlantConfig
+
+
+@dataclass(frozen=True)
+class Measurement:
+    """What the plant publishes at one step."""
+
+    step: int
+    t_ns: int
+    q_measured: FloatArray  # rad, with sensor noise
+    q_true: FloatArray  # rad
+    qd: FloatArray  # rad/s
+    effort_applied: FloatArray  # N m, held over the period that ended at t_ns
+
+
+class PlantCore:
+    """One simulated plant; deterministic given its ``PlantConfig``."""
+
+    def __init__(self, config: PlantConfig, model: Model | None = None) -> None:
+        self.config = config
+        self.model = model if model is not None else make_model(config.model)
+        self.reference: Reference = make_reference(self.model, config.phases)
+        self.joint_names = self.model.joint_names
+        self._index = {name: i for i, name in enumerate(self.joint_names)}
+        self.dt_ns = config.control_period_ns
+        duration = config.duration_s if config.duration_s > 0.0 else self.reference.duration_s
+        self.n_steps = max(1, round(duration * NS_PER_S / self.dt_ns))
+        offset_seq, noise_seq = np.random.SeedSequence(config.seed).spawn(2)
+        self._noise_rng = np.random.default_rng(noise_seq)
+        start = self.reference.sample(0.0)
+        offset = np.random.default_rng(offset_seq).normal(
+            0.0, config.initial_offset_std_rad, self.model.nq
+        )
+        self._x = self.model.internal_state(start.q + offset, start.qd)
+        self.q, self.qd = self.model.generalized_state(self._x)
+        self.step_index = 0
+        self._effort = np.zeros(self.model.nq)
+        self._limit = config.effort_limit_n_m
+        self._noise: FloatArray | None = None
+        self._hip_stamps: list[int] = []
+        self._hip_values: list[float] = []
+        self._phase_ns = round(self.reference.phase_duration_s * NS_PER_S)
+        self._jump = self.reference.phase_jump()
+        self._phase = 0
+        self._h_s = config.control_period_s / config.substeps
+        self.stats = {"answered": 0, "unanswered": 0, "saturated": 0}
+
+    @property
+    def t_ns(self) -> int:
+        """Current sim time, ns."""
+        return self.step_index * self.dt_ns
+
+    @property
+    def done(self) -> bool:
+        """True once the last control period has been integrated."""
+        return self.step_index >= self.n_steps
+
+    def measure(self) -> Measurement:
+        """The state at the current step (the noise draw is made once per step)."""
+        if self._noise is None:
+            std = self.config.sensor_noise_std_rad
+            self._noise = (
+                self._noise_rng.normal(0.0, std, self.model.nq)
+                if std > 0.0
+                else np.zeros(self.model.nq)
+            )
+        return Measurement(
+            self.step_index,
+            self.t_ns,
+            self.q + self._noise,
+            self.q.copy(),
+            self.qd.copy(),
+            self._effort.copy(),
+        )
+
+    def check_command(self, names: Sequence[str], efforts: Sequence[float]) -> FloatArray:
+        """The command as an effort vector in model order, or ``CommandError`` (rejected whole)."""
+        n = self.model.nq
+        if tuple(names) == self.joint_names and len(efforts) == n:
+            u = np.array(efforts, dtype=float)
+            if all(math.isfinite(v) for v in efforts):
+                return u
+            raise CommandError("nan", f"non-finite effort {u.tolist()}")
+        if len(efforts) != len(names):
+            raise CommandError("joint_count", f"{len(names)} names but {len(efforts)} efforts")
+        if len(names) != n:
+            raise CommandError("joint_count", f"expected {n} joints, got {len(names)}")
+        unknown = [name for name in names if name not in self._index]
+        if unknown or len(set(names)) != n:
+            raise CommandError(
+                "unknown_joint",
+                f"names {list(names)} are not a permutation of {list(self.joint_names)}",
+            )
+        u = np.empty(n)
+        for name, value in zip(names, efforts, strict=True):
+            u[self._index[name]] = value
+        if not np.all(np.isfinite(u)):
+            raise CommandError("nan", f"non-finite effort {u.tolist()}")
+        return u
+
+    def set_hip_force(self, stamp_ns: int, force_x_n: float) -> None:
+        """Schedule a fore-aft hip force (N) from ``stamp_ns`` on; a repeated stamp replaces."""
+        if not math.isfinite(force_x_n):
+            raise CommandError("nan", f"non-finite hip force {force_x_n}")
+        i = bisect.bisect_left(self._hip_stamps, stamp_ns)
+        if i < len(self._hip_stamps) and self._hip_stamps[i] == stamp_ns:
+            self._hip_values[i] = force_x_n
+        else:
+            self._hip_stamps.insert(i, stamp_ns)
+            self._hip_values.insert(i, force_x_n)
+
+    def hip_force_at(self, t_ns: int) -> float:
+        """The latest scheduled hip force with stamp <= ``t_ns`` (0 before any)."""
+        i = bisect.bisect_right(self._hip_stamps, t_ns)
+        return self._hip_values[i - 1] if i else 0.0
+
+    def advance(self, effort: FloatArray | None) -> None:
+        """Integrate one control period holding ``effort`` (``None``: unanswered, zero effort)."""
+        if effort is None:
+            self.stats["unanswered"] += 1
+            u = np.zeros(self.model.nq)
+        else:
+            self.stats["answered"] += 1
+            u = effort
+            if float(np.abs(effort).max()) > self._limit:
+                self.stats["saturated"] += 1
+                u = np.clip(effort, -self._limit, self._limit)
+        f = self.model.rhs(u, self.hip_force_at(self.t_ns))
+        x = self._x
+        for _ in range(self.config.substeps):
+            x = rk4_step(f, x, self._h_s)
+        q, qd = self.model.generalized_state(x)
+        self._effort = u
+        self.step_index += 1
+        self._noise = None
+        phase = min(self.t_ns // self._phase_ns, self.config.phases - 1)
+        if phase > self._phase:
+            self._phase = phase
+            q, qd = q + self._jump[0], qd + self._jump[1]
+            x = self.model.internal_state(q, qd)
+        self._x, self.q, self.qd = x, q, qd

@@ -1,0 +1,98 @@
+"""The plant side of a scenario: a frozen, validated configuration built once and passed down."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, fields
+
+from exo_plant.errors import ParameterError
+from exo_plant.models import MODEL_NAMES
+
+NS_PER_S = 1_000_000_000
+
+
+@dataclass(frozen=True)
+class PlantConfig:
+    """Everything the plant needs; defaults are the demo scenario.
+
+    Attributes:
+        model: model name (``exo_plant.models.MODEL_NAMES``).
+        control_period_s: control period, s; must be a whole number of nanoseconds.
+        substeps: integrator steps per control period (RK4).
+        duration_s: simulated time, s; 0 means the reference's whole duration.
+        phases: consecutive single support phases in the reference.
+        seed: seed of every random draw of the plant (initial offset, sensor noise).
+        initial_offset_std_rad: std of the seeded initial position offset from the reference, rad.
+        sensor_noise_std_rad: std of the seeded joint-angle measurement noise, rad.
+        effort_limit_n_m: symmetric saturation of the applied effort, N m (inf: none).
+    """
+
+    model: str = "ssp4"
+    control_period_s: float = 0.001
+    substeps: int = 1
+    duration_s: float = 0.0
+    phases: int = 1
+    seed: int = 0
+    initial_offset_std_rad: float = 0.01
+    sensor_noise_std_rad: float = 0.0005
+    effort_limit_n_m: float = 500.0
+
+    def __post_init__(self) -> None:
+        if self.model not in MODEL_NAMES:
+            raise ParameterError("model", self.model, f"must be one of {', '.join(MODEL_NAMES)}")
+        if not (math.isfinite(self.control_period_s) and self.control_period_s > 0.0):
+            raise ParameterError("control_period_s", self.control_period_s, "must be > 0")
+        if abs(self.control_period_s * NS_PER_S - round(self.control_period_s * NS_PER_S)) > 1e-6:
+            raise ParameterError(
+                "control_period_s", self.control_period_s, "must be a whole number of ns"
+            )
+        if self.substeps < 1:
+            raise ParameterError("substeps", self.substeps, "must be >= 1")
+        if not (math.isfinite(self.duration_s) and self.duration_s >= 0.0):
+            raise ParameterError("duration_s", self.duration_s, "must be >= 0 (0: whole reference)")
+        if self.phases < 1:
+            raise ParameterError("phases", self.phases, "must be >= 1")
+        if self.seed < 0:
+            raise ParameterError("seed", self.seed, "must be >= 0")
+        for name in ("initial_offset_std_rad", "sensor_noise_std_rad"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0.0):
+                raise ParameterError(name, value, "must be finite and >= 0")
+        if not self.effort_limit_n_m > 0.0:
+            raise ParameterError("effort_limit_n_m", self.effort_limit_n_m, "must be > 0")
+
+    @property
+    def control_period_ns(self) -> int:
+        """Control period in integer nanoseconds: sim time is ``k * control_period_ns``."""
+        return round(self.control_period_s * NS_PER_S)
+
+    @classmethod
+    def from_mapping(cls, values: Mapping[str, object]) -> PlantConfig:
+        """Build from a mapping (YAML, ROS parameters), rejecting unknown keys by name."""
+        known = {f.name: f for f in fields(cls)}
+        kwargs: dict[str, object] = {}
+        for key, value in values.items():
+            if key not in known:
+                raise ParameterError(
+                    key, value, f"unknown plant parameter; known: {', '.join(known)}"
+                )
+            default = getattr(cls(), key)
+            kwargs[key] = _coerce(key, value, type(default))
+        return cls(**kwargs)  # type: ignore[arg-type]
+
+
+def _coerce(key: str, value: object, kind: type) -> object:
+    """Convert a parameter to the field's type, or fail naming it."""
+    try:
+        if kind is bool or (isinstance(value, bool) and kind is not str):
+            raise TypeError
+        if kind is int:
+            if isinstance(value, float) and not value.is_integer():
+                raise TypeError
+            return int(value)  # type: ignore[call-overload]
+        if kind is float:
+            return float(value)  # type: ignore[arg-type]
+        return kind(value)
+    except (TypeError, ValueError):
+        raise ParameterError(key, value, f"must be a {kind.__name__}") from None

@@ -1,0 +1,27 @@
+"""Packaging for exo_plant (ament_python)."""
+
+from setuptools import find_packages, setup
+
+PACKAGE = "exo_plant"
+
+setup(
+    name=PACKAGE,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
+        ("share/" + PACKAGE, ["package.xml"]),
+    ],
+    package_data={PACKAGE: ["py.typed", "data/*"]},
+    install_requires=["setuptools"],
+    zip_safe=False,
+    maintainer="exostack developers",
+    maintainer_email="exostack@example.com",
+    description="Plant nodes integrating exoskeleton gait models in lockstep simulated time.",
+    license="Apache-2.0",
+    entry_points={
+        "console_scripts": [
+            "plant = exo_plant.nodes.plant_node:main",
+        ],
+    },
+)

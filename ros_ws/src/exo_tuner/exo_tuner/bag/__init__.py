@@ -1,0 +1,1 @@
+"""Rosbag2-compatible MCAP bags: message definitions, writing and crash-tolerant reading."""

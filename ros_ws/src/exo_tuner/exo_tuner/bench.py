@@ -1,0 +1,83 @@
+"""``exo bench``: real-time factors of the headless loop and of the graph, and the per-step split.
+
+A benchmark prints numbers; nothing here asserts. Each figure is the best of ``repeats`` runs
+(the least disturbed by the rest of the machine).
+"""
+
+from __future__ import annotations
+
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from exo_controllers.config import ControllerConfig, build_law
+from exo_plant.plant_core import PlantCore
+from exo_plant.scenario import PlantConfig
+from exo_tuner.sim.graph import run_graph
+from exo_tuner.sim.headless import simulate
+
+
+def _split(
+    plant_config: PlantConfig, controller_config: ControllerConfig
+) -> tuple[float, float, float]:
+    """Seconds per step in dynamics and in the control law, and steps, of one headless loop."""
+    plant = PlantCore(plant_config)
+    law = build_law(controller_config)
+    names = list(plant.joint_names)
+    t_dyn = t_law = 0.0
+    clock = time.perf_counter
+    while not plant.done:
+        m = plant.measure()
+        t0 = clock()
+        u = law.command(m.t_ns, m.q_measured, m.qd)
+        t1 = clock()
+        plant.advance(plant.check_command(names, u.tolist()))
+        t2 = clock()
+        t_law += t1 - t0
+        t_dyn += t2 - t1
+    return t_dyn / plant.n_steps, t_law / plant.n_steps, float(plant.n_steps)
+
+
+def run_bench(
+    plant_config: PlantConfig, controller_config: ControllerConfig, repeats: int = 3
+) -> dict[str, object]:
+    """Measure and return the report (keys are human-readable, values numbers or strings)."""
+    sim_s = PlantCore(plant_config).n_steps * plant_config.control_period_s
+    headless = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        simulate(plant_config, controller_config)
+        headless.append(time.perf_counter() - t0)
+    splits = [_split(plant_config, controller_config) for _ in range(repeats)]
+    dyn = min(s[0] for s in splits)
+    law = min(s[1] for s in splits)
+    graph, graph_rec = [], []
+    with tempfile.TemporaryDirectory() as tmp:
+        for i in range(repeats):
+            graph.append(run_graph(plant_config, controller_config, None).wall_s)
+            graph_rec.append(
+                run_graph(plant_config, controller_config, Path(tmp) / f"b{i}.mcap").wall_s
+            )
+    g, gr = min(graph), min(graph_rec)
+    steps = splits[0][2]
+    per_step_graph = g / steps
+    return {
+        "scenario": f"{plant_config.model}/{controller_config.controller}, "
+        f"{1.0 / plant_config.control_period_s:.0f} Hz control, {sim_s:.3f} s simulated, "
+        f"{int(steps)} steps",
+        "headless real-time factor (incl. setup)": round(sim_s / min(headless), 1),
+        "headless real-time factor (loop only)": round(
+            plant_config.control_period_s / (dyn + law), 1
+        ),
+        "graph real-time factor, no recorder": round(sim_s / g, 1),
+        "graph real-time factor, with recorder": round(sim_s / gr, 1),
+        "recorder overhead (% of graph wall time)": round(100.0 * (gr - g) / g, 1),
+        "per step: dynamics (us)": round(dyn * 1e6, 1),
+        "per step: control law (us)": round(law * 1e6, 1),
+        "per step: messaging and executor (us)": round((per_step_graph - dyn - law) * 1e6, 1),
+        "per step: graph total (us)": round(per_step_graph * 1e6, 1),
+        "repeats": repeats,
+        "numpy": np.__version__,
+    }

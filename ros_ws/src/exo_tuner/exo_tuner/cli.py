@@ -1,0 +1,241 @@
+"""``exo``: run, simulate, score, replay and benchmark exostack scenarios.
+
+Configuration precedence: dataclass defaults < ``--params FILE.yaml`` (a ROS 2 parameter file:
+``plant:`` / ``lqr:`` / ``pd:`` / ``/**:`` sections with ``ros__parameters``) < explicit flags.
+Errors a user can act on print one line and exit non-zero, without a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from collections.abc import Mapping, Sequence
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from exo_controllers.config import CONTROLLER_NAMES, ControllerConfig
+from exo_plant.errors import ExoPlantError
+from exo_plant.models import MODEL_NAMES
+from exo_plant.scenario import PlantConfig
+from exo_tuner.errors import ExoTunerError
+
+DEMO_BAG = "bags/demo.mcap"
+_PLANT_FLAGS = {
+    "model": "model",
+    "duration": "duration_s",
+    "seed": "seed",
+    "phases": "phases",
+    "control_period": "control_period_s",
+    "substeps": "substeps",
+    "offset_std": "initial_offset_std_rad",
+    "noise_std": "sensor_noise_std_rad",
+    "effort_limit": "effort_limit_n_m",
+}
+
+
+def _ensure_local_dds() -> None:
+    """Discovery stays on this machine unless the caller chose otherwise; own domain per process."""
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    os.environ.setdefault("ROS_DOMAIN_ID", str(1 + os.getpid() % 100))
+
+
+def _add_scenario_flags(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("scenario")
+    g.add_argument("--model", choices=MODEL_NAMES, help="plant model (default ssp4)")
+    g.add_argument("--controller", choices=CONTROLLER_NAMES, help="controller (default lqr)")
+    g.add_argument(
+        "--duration", type=float, help="simulated seconds (default: the whole reference)"
+    )
+    g.add_argument("--seed", type=int, help="seed of every random draw (default 0)")
+    g.add_argument("--phases", type=int, help="consecutive single support phases (default 1)")
+    g.add_argument("--control-period", type=float, help="control period, s (default 0.001)")
+    g.add_argument("--substeps", type=int, help="RK4 steps per control period (default 1)")
+    g.add_argument("--offset-std", type=float, help="initial offset std, rad (default 0.01)")
+    g.add_argument(
+        "--noise-std", type=float, help="joint-angle sensor noise std, rad (default 0.0005)"
+    )
+    g.add_argument("--effort-limit", type=float, help="effort saturation, N m (default 500)")
+    g.add_argument(
+        "--mass-scale", type=float, help="controller model masses / plant masses (default 1)"
+    )
+    g.add_argument(
+        "--params", type=Path, help="ROS 2 parameter YAML for the plant and controller nodes"
+    )
+    p.add_argument("--json", action="store_true", help="machine-readable output")
+
+
+def _node_params(path: Path | None, node_names: Sequence[str]) -> dict[str, Any]:
+    if path is None:
+        return {}
+    try:
+        doc = yaml.safe_load(path.read_text())
+    except (OSError, yaml.YAMLError) as err:
+        raise ExoTunerError(f"cannot read parameter file {path}: {err}") from None
+    if not isinstance(doc, dict):
+        raise ExoTunerError(f"parameter file {path}: expected a mapping of node names")
+    out: dict[str, Any] = {}
+    for name in ("/**", *node_names, *(f"/{n}" for n in node_names)):
+        section = doc.get(name)
+        if isinstance(section, dict):
+            out.update(section.get("ros__parameters", {}) or {})
+    return out
+
+
+def scenario_from_args(args: argparse.Namespace) -> tuple[PlantConfig, ControllerConfig]:
+    """Both configs from defaults, the parameter file and the flags."""
+    plant_file = _node_params(args.params, ["plant"])
+    plant_keys = set(PlantConfig.__dataclass_fields__)
+    plant_values = {k: v for k, v in plant_file.items() if k in plant_keys}
+    for flag, key in _PLANT_FLAGS.items():
+        value = getattr(args, flag)
+        if value is not None:
+            plant_values[key] = value
+    plant = PlantConfig.from_mapping(plant_values)
+    controller_name = args.controller or "lqr"
+    ctrl_file = _node_params(args.params, [controller_name])
+    ctrl_keys = set(ControllerConfig.__dataclass_fields__) - {"controller", "model", "phases"}
+    ctrl_values: dict[str, object] = {k: v for k, v in ctrl_file.items() if k in ctrl_keys}
+    if args.mass_scale is not None:
+        ctrl_values["mass_scale"] = args.mass_scale
+    controller = ControllerConfig.from_mapping(ctrl_values)
+    controller = replace(
+        controller, controller=controller_name, model=plant.model, phases=plant.phases
+    )
+    return plant, controller
+
+
+def _print_scores(table: Any, as_json: bool, extra: Mapping[str, object] | None = None) -> None:
+    if as_json:
+        print(json.dumps({**(extra or {}), "scores": table.to_dict()}, indent=2))
+    else:
+        for key, value in (extra or {}).items():
+            print(f"{key}: {value}")
+        print(table.format_table())
+
+
+def cmd_sim(args: argparse.Namespace) -> int:
+    """Headless run (no ROS): the same cores in a plain loop."""
+    from exo_tuner.scoring.metrics import score
+    from exo_tuner.sim.headless import simulate
+    from exo_tuner.sim.rundata import run_data_from_trajectory
+
+    plant, controller = scenario_from_args(args)
+    traj = simulate(plant, controller)
+    _print_scores(
+        score(run_data_from_trajectory(traj)),
+        args.json,
+        {"model": plant.model, "controller": controller.controller, "seed": plant.seed},
+    )
+    return 0
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    """The in-process ROS graph, recorded to a bag, then scored from the bag alone."""
+    _ensure_local_dds()
+    from exo_tuner.scoring.from_bag import run_data_from_bag
+    from exo_tuner.scoring.metrics import score
+    from exo_tuner.sim.graph import run_graph
+
+    plant, controller = scenario_from_args(args)
+    bag = Path(args.bag)
+    result = run_graph(plant, controller, bag, real_time_factor=args.rate)
+    _print_scores(
+        score(run_data_from_bag(bag)),
+        args.json,
+        {
+            "bag": str(bag),
+            "model": plant.model,
+            "controller": controller.controller,
+            "seed": plant.seed,
+            "steps": result.steps,
+        },
+    )
+    return 0
+
+
+def cmd_score(args: argparse.Namespace) -> int:
+    """Score a bag from its contents alone."""
+    from exo_tuner.scoring.from_bag import run_data_from_bag
+    from exo_tuner.scoring.metrics import score
+
+    _print_scores(score(run_data_from_bag(Path(args.bag))), args.json, {"bag": args.bag})
+    return 0
+
+
+def cmd_replay(args: argparse.Namespace) -> int:
+    """Publish a bag's messages on their topics in recorded order."""
+    _ensure_local_dds()
+    from exo_tuner.nodes.replay_node import replay_bag
+
+    counts = replay_bag(Path(args.bag), rate=args.rate, topics=args.topics)
+    if args.json:
+        print(json.dumps({"bag": args.bag, "published": counts}, indent=2))
+    else:
+        for topic, n in sorted(counts.items()):
+            print(f"{topic}: {n} messages")
+    return 0
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    """Real-time factors and the per-step cost split."""
+    _ensure_local_dds()
+    from exo_tuner.bench import run_bench
+
+    plant, controller = scenario_from_args(args)
+    report = run_bench(plant, controller, repeats=args.repeats)
+    if args.json:
+        print(json.dumps(report, indent=2))
+    else:
+        for key, value in report.items():
+            print(f"{key:<40} {value}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The ``exo`` argument parser."""
+    parser = argparse.ArgumentParser(prog="exo", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+    p = sub.add_parser("run", help="run the in-process ROS graph and record a bag")
+    _add_scenario_flags(p)
+    p.add_argument("--bag", default=DEMO_BAG, help=f"output MCAP bag (default {DEMO_BAG})")
+    p.add_argument(
+        "--rate", type=float, default=0.0, help="real-time factor; 0 = as fast as possible"
+    )
+    p.set_defaults(func=cmd_run)
+    p = sub.add_parser("sim", help="headless run, no ROS (same cores, same trajectory)")
+    _add_scenario_flags(p)
+    p.set_defaults(func=cmd_sim)
+    p = sub.add_parser("score", help="score a recorded bag")
+    p.add_argument("bag")
+    p.add_argument("--json", action="store_true", help="machine-readable output")
+    p.set_defaults(func=cmd_score)
+    p = sub.add_parser("replay", help="publish a bag's messages on their topics")
+    p.add_argument("bag")
+    p.add_argument("--rate", type=float, default=0.0, help="playback rate; 0 = as fast as possible")
+    p.add_argument("--topics", nargs="+", help="only these topics")
+    p.add_argument("--json", action="store_true", help="machine-readable output")
+    p.set_defaults(func=cmd_replay)
+    p = sub.add_parser("bench", help="real-time factors and per-step costs")
+    _add_scenario_flags(p)
+    p.add_argument("--repeats", type=int, default=3, help="runs per measurement (best is kept)")
+    p.set_defaults(func=cmd_bench)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point; returns the exit code."""
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args.func(args))
+    except (ExoPlantError, ExoTunerError) as err:
+        print(f"exo {args.command}: {err}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,1 @@
+"""Scoring of exostack runs: pure metrics, and the extraction of run data from a bag."""

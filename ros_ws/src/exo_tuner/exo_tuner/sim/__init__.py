@@ -1,0 +1,1 @@
+"""Running scenarios: headless (no ROS) and as an in-process ROS graph."""

@@ -1,0 +1,176 @@
+"""The in-process graph: plant, controller and recorder nodes on one EventsExecutor.
+
+Each run gets its own rclpy ``Context`` (so runs never share state) in the process's
+``ROS_DOMAIN_ID`` with discovery kept on this machine by the caller's environment. The plant is
+started only once every topic is matched (the recorder must not miss step 0), and the run ends
+once the recorder has received every message the nodes published.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass, fields
+from pathlib import Path
+
+import rclpy
+from rclpy.experimental import EventsExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.task import Future
+
+from exo_controllers.config import ControllerConfig
+from exo_controllers.nodes.controller_node import ControllerNode
+from exo_plant.nodes.plant_node import PlantNode
+from exo_plant.scenario import PlantConfig
+from exo_tuner.errors import ExoTunerError
+from exo_tuner.provenance import run_metadata
+
+MATCH_TIMEOUT_S = 30.0
+DRAIN_TIMEOUT_S = 30.0
+
+
+@dataclass(frozen=True)
+class GraphResult:
+    """What a graph run did."""
+
+    bag_path: Path | None
+    steps: int
+    faults: Mapping[str, int]
+    wall_s: float
+
+
+def config_parameters(config: object, skip: tuple[str, ...] = ()) -> list[Parameter]:
+    """ROS parameters of a config dataclass (empty tuples are left unset)."""
+    out = []
+    for f in fields(config):  # type: ignore[arg-type]
+        value = getattr(config, f.name)
+        if f.name in skip or (isinstance(value, tuple) and not value):
+            continue
+        out.append(Parameter(f.name, value=list(value) if isinstance(value, tuple) else value))
+    return out
+
+
+def _wait(executor: object, condition: object, timeout_s: float, what: str) -> None:
+    deadline = time.monotonic() + timeout_s
+    while not condition():  # type: ignore[operator]
+        if time.monotonic() > deadline:
+            raise ExoTunerError(f"graph: {what} within {timeout_s} s")
+        executor.spin_once(timeout_sec=0.01)  # type: ignore[attr-defined]
+
+
+def run_graph(
+    plant_config: PlantConfig,
+    controller_config: ControllerConfig,
+    bag_path: Path | None = None,
+    real_time_factor: float = 0.0,
+    command_timeout_s: float = 2.0,
+) -> GraphResult:
+    """Run one scenario as a ROS graph in this process; record it if ``bag_path`` is given."""
+    from exo_tuner.nodes.recorder_node import RecorderNode
+
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    nodes: list[Node] = []
+    recorder: RecorderNode | None = None
+    executor = None
+    try:
+        sim_time = Parameter("use_sim_time", value=True)
+        plant = PlantNode(
+            context=context,
+            parameter_overrides=[
+                *config_parameters(plant_config),
+                sim_time,
+                Parameter("autostart", value=False),
+                Parameter("exit_when_done", value=False),
+                Parameter("real_time_factor", value=real_time_factor),
+                Parameter("command_timeout_s", value=command_timeout_s),
+            ],
+        )
+        nodes.append(plant)
+        controller = ControllerNode(
+            controller_config.controller,
+            context=context,
+            parameter_overrides=[
+                *config_parameters(controller_config, skip=("controller",)),
+                sim_time,
+            ],
+        )
+        nodes.append(controller)
+        if bag_path is not None:
+            bag_path.parent.mkdir(parents=True, exist_ok=True)
+            meta = run_metadata(plant_config, controller_config)
+            recorder = RecorderNode(
+                context=context,
+                parameter_overrides=[
+                    Parameter("bag_path", value=str(bag_path)),
+                    Parameter("metadata_json", value=json.dumps(meta)),
+                    sim_time,
+                ],
+            )
+            nodes.append(recorder)
+        executor = EventsExecutor(context=context)
+        for node in nodes:
+            executor.add_node(node)
+        rec = 1 if recorder is not None else 0
+        expected = [
+            (plant._state_pub, 1 + rec),
+            (plant._clock_pub, rec),
+            (plant._truth_pub, rec),
+            (plant._diag_pub, rec),
+            (controller._cmd_pub, 1 + rec),
+            (controller._ref_pub, rec),
+        ]
+        _wait(
+            executor,
+            lambda: all(p.get_subscription_count() >= n for p, n in expected),
+            MATCH_TIMEOUT_S,
+            "topics not matched",
+        )
+        wall0 = time.monotonic()
+        finished = Future()
+        plant.on_finished = lambda: finished.set_result(True)
+        plant.start()
+        while not finished.done():
+            executor.spin_once(timeout_sec=0.1)
+        wall = time.monotonic() - wall0
+        # The controller answers the final state too (the plant ignores it); wait for it so that
+        # every bag of the scenario holds the same messages.
+        _wait(
+            executor,
+            lambda: controller.answered >= plant.published,
+            DRAIN_TIMEOUT_S,
+            "controller did not answer the final state",
+        )
+        if recorder is not None:
+            want = {
+                "/clock": plant.published,
+                "/joint_states": plant.published,
+                "/ground_truth/joint_states": plant.published,
+                "/joint_commands": controller.answered,
+                "/reference": controller.answered,
+                "/diagnostics": plant.diagnostics_published,
+            }
+            _wait(
+                executor,
+                lambda: all(recorder.received(t) >= n for t, n in want.items()),
+                DRAIN_TIMEOUT_S,
+                f"recorder did not receive every message ({want})",
+            )
+        return GraphResult(bag_path, plant.core.step_index, dict(plant.faults), wall)
+    finally:
+        if recorder is not None:
+            recorder.close()
+        if executor is not None:
+            executor.shutdown()
+        for node in nodes:
+            node.destroy_node()
+        context.try_shutdown()
+
+
+def scenario_dict(
+    plant_config: PlantConfig, controller_config: ControllerConfig
+) -> dict[str, object]:
+    """Both configs as one JSON-ready mapping."""
+    return {"plant": asdict(plant_config), "controller": asdict(controller_config)}

@@ -1,0 +1,64 @@
+"""The headless loop: the same plant core and control law as the graph, without ROS.
+
+It reproduces the graph's lockstep exactly: at each step the law sees the plant's measurement
+(float64 values pass through CDR unchanged) and the step's integer sim time, so a headless run and
+a graph run of the same scenario give the same trajectory.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from exo_controllers.config import ControllerConfig, build_law
+from exo_plant.errors import CommandError
+from exo_plant.models.base import FloatArray
+from exo_plant.plant_core import PlantCore
+from exo_plant.scenario import PlantConfig
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """One run, one row per control step ``k = 0 .. n`` (the last row has no command)."""
+
+    joint_names: tuple[str, ...]
+    t_ns: np.ndarray
+    q: FloatArray  # true positions, rad
+    q_measured: FloatArray
+    qd: FloatArray
+    effort_applied: FloatArray  # held over the period ending at t_k
+    command: FloatArray  # the law's answer at t_k (NaN on the last row)
+    q_ref: FloatArray
+    qd_ref: FloatArray
+    u_ff: FloatArray
+    unanswered: int
+
+
+def simulate(plant_config: PlantConfig, controller_config: ControllerConfig) -> Trajectory:
+    """Run one scenario to the end and return every step."""
+    plant = PlantCore(plant_config)
+    law = build_law(controller_config)
+    n, nq = plant.n_steps, plant.model.nq
+    rows = n + 1
+    t_ns = np.zeros(rows, dtype=np.int64)
+    q, qm, qd, eff, cmd = (np.zeros((rows, nq)) for _ in range(5))
+    qr, qdr, uff = (np.zeros((rows, nq)) for _ in range(3))
+    names = list(plant.joint_names)
+    for k in range(rows):
+        m = plant.measure()
+        t_ns[k], q[k], qm[k], qd[k], eff[k] = m.t_ns, m.q_true, m.q_measured, m.qd, m.effort_applied
+        qr[k], qdr[k], uff[k] = law.reference_at(m.t_ns)
+        if plant.done:
+            cmd[k] = np.nan
+            break
+        u = law.command(m.t_ns, m.q_measured, m.qd)
+        cmd[k] = u
+        try:
+            effort: FloatArray | None = plant.check_command(names, u.tolist())
+        except CommandError:
+            effort = None
+        plant.advance(effort)
+    return Trajectory(
+        plant.joint_names, t_ns, q, qm, qd, eff, cmd, qr, qdr, uff, plant.stats["unanswered"]
+    )

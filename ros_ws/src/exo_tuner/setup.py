@@ -1,0 +1,29 @@
+"""Packaging for exo_tuner (ament_python)."""
+
+from setuptools import find_packages, setup
+
+PACKAGE = "exo_tuner"
+
+setup(
+    name=PACKAGE,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
+        ("share/" + PACKAGE, ["package.xml"]),
+    ],
+    package_data={PACKAGE: ["py.typed", "data/*"]},
+    install_requires=["setuptools"],
+    zip_safe=False,
+    maintainer="exostack developers",
+    maintainer_email="exostack@example.com",
+    description="Recorder (rosbag2 MCAP), bag scoring and replay, and the exo command line.",
+    license="Apache-2.0",
+    entry_points={
+        "console_scripts": [
+            "recorder = exo_tuner.nodes.recorder_node:main",
+            "replay = exo_tuner.nodes.replay_node:main",
+            "exo = exo_tuner.cli:main",
+        ],
+    },
+)

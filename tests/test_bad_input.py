@@ -1,0 +1,229 @@
+"""Bad input gets a clear error and loses nothing: commands, parameters, bags."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+from pathlib import Path
+
+import pytest
+import rclpy
+from graph_helpers import spin_until
+from rclpy.experimental import EventsExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from sensor_msgs.msg import JointState
+
+from exo_controllers.nodes.controller_node import ControllerNode
+from exo_plant.errors import ParameterError
+from exo_plant.nodes.messages import LOCKSTEP_QOS, ns_from_stamp, stamp_from_ns
+from exo_plant.nodes.plant_node import PlantNode
+from exo_tuner.bag.reader import read_messages
+from exo_tuner.nodes.recorder_node import RecorderNode
+from exo_tuner.scoring.from_bag import run_data_from_bag
+
+ROOT = Path(__file__).resolve().parents[1]
+NAMES = ["phi_stance_leg", "theta1_swing_thigh", "theta2_swing_shank", "thetaA_swing_foot"]
+STEP_NS = 1_000_000
+
+
+class BadController(Node):
+    """Answers with zero effort, except: NaN at step 3, 3 joints at 6, a wrong name at 9, silence
+    at 12 (then a late answer for 12 along with 13), and a future stamp at 15."""
+
+    def __init__(self, context: rclpy.Context) -> None:
+        super().__init__("bad_controller", context=context)
+        self.pub = self.create_publisher(JointState, "/joint_commands", LOCKSTEP_QOS)
+        self.create_subscription(JointState, "/joint_states", self._on_state, LOCKSTEP_QOS)
+
+    def _send(self, t_ns: int, names: list[str], effort: list[float]) -> None:
+        msg = JointState(name=names, effort=effort)
+        msg.header.stamp = stamp_from_ns(t_ns)
+        self.pub.publish(msg)
+
+    def _on_state(self, msg: JointState) -> None:
+        t_ns = ns_from_stamp(msg.header.stamp)
+        k = t_ns // STEP_NS
+        if k == 3:
+            self._send(t_ns, NAMES, [0.0, math.nan, 0.0, 0.0])
+        elif k == 6:
+            self._send(t_ns, NAMES[:3], [0.0, 0.0, 0.0])
+        elif k == 9:
+            self._send(t_ns, [*NAMES[:3], "ankle"], [0.0] * 4)
+        elif k == 12:
+            pass
+        elif k == 15:
+            self._send(t_ns + 5 * STEP_NS, NAMES, [0.0] * 4)
+        else:
+            if k == 13:
+                self._send(12 * STEP_NS, NAMES, [0.0] * 4)
+            self._send(t_ns, NAMES, [0.0] * 4)
+
+
+def test_bad_commands_and_timeout_are_survived_counted_and_recorded(tmp_path: Path) -> None:
+    bag = tmp_path / "bad.mcap"
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    try:
+        plant = PlantNode(
+            context=context,
+            parameter_overrides=[
+                Parameter("duration_s", value=0.02),
+                Parameter("command_timeout_s", value=0.3),
+                Parameter("autostart", value=False),
+                Parameter("exit_when_done", value=False),
+            ],
+        )
+        bad = BadController(context)
+        recorder = RecorderNode(
+            context=context,
+            parameter_overrides=[
+                Parameter("bag_path", value=str(bag)),
+                Parameter("metadata_json", value=json.dumps({"test": "bad input"})),
+            ],
+        )
+        executor = EventsExecutor(context=context)
+        for node in (plant, bad, recorder):
+            executor.add_node(node)
+        spin_until(
+            executor,
+            lambda: (
+                plant._state_pub.get_subscription_count() >= 2
+                and bad.pub.get_subscription_count() >= 2
+                and plant._diag_pub.get_subscription_count() >= 1
+                and plant._truth_pub.get_subscription_count() >= 1
+            ),
+        )
+        plant.start()
+        spin_until(executor, lambda: plant.finished)
+        assert plant.core.step_index == 20  # the run went on to the end
+        assert plant.faults == {
+            "nan": 1,
+            "joint_count": 1,
+            "unknown_joint": 1,
+            "timeout": 1,
+            "late": 1,
+            "stale": 1,
+        }
+        assert plant.core.stats["unanswered"] == 5
+        spin_until(executor, lambda: recorder.received("/diagnostics") >= 7)
+        spin_until(executor, lambda: recorder.received("/joint_states") >= 21)
+        recorder.close()
+        executor.shutdown()
+        for node in (plant, bad, recorder):
+            node.destroy_node()
+    finally:
+        context.try_shutdown()
+    reasons = [
+        kv.value
+        for m in read_messages(bag)
+        if m.topic == "/diagnostics"
+        for s in m.msg.status
+        for kv in s.values
+        if kv.key == "reason"
+    ]
+    assert sorted(reasons) == sorted(
+        ["nan", "joint_count", "unknown_joint", "timeout", "late", "stale"]
+    )
+    run = run_data_from_bag(bag)
+    assert run.steps_unanswered == 5 and run.steps_late == 1
+    # The unanswered steps applied zero effort (the bad controller sends zeros otherwise too).
+    assert all(
+        e == 0.0 for m in read_messages(bag) if m.topic == "/joint_states" for e in m.msg.effort
+    )
+
+
+@pytest.mark.parametrize(
+    "overrides, name",
+    [
+        ([Parameter("control_period_s", value=0.0)], "control_period_s"),
+        ([Parameter("substeps", value=0)], "substeps"),
+        ([Parameter("model", value="quadruped")], "model"),
+        ([Parameter("effort_limit_n_m", value=-1.0)], "effort_limit_n_m"),
+    ],
+)
+def test_invalid_plant_parameters_fail_at_start_up(overrides: list[Parameter], name: str) -> None:
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    try:
+        with pytest.raises(ParameterError, match=f"'{name}'"):
+            PlantNode(context=context, parameter_overrides=overrides)
+    finally:
+        context.try_shutdown()
+
+
+@pytest.mark.parametrize(
+    "controller, overrides, pattern",
+    [
+        ("lqr", [Parameter("R", value=[1.0, 1.0, -1.0, 1.0])], "'R'.*leading minor 3"),
+        ("lqr", [Parameter("Q", value=[1.0] * 7 + [-1.0])], "'Q'.*principal minor"),
+        ("lqr", [Parameter("mass_scale", value=-2.0)], "'mass_scale'"),
+        ("pd", [Parameter("kd", value=[1.0, -1.0, 1.0, 1.0])], "'kd'"),
+        ("pd", [Parameter("kp", value=[1, 2, 3, 4])], "'kp'"),
+    ],
+)
+def test_invalid_controller_parameters_fail_at_start_up(
+    controller: str, overrides: list[Parameter], pattern: str
+) -> None:
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    try:
+        with pytest.raises(ParameterError, match=pattern):
+            ControllerNode(controller, context=context, parameter_overrides=overrides)
+    finally:
+        context.try_shutdown()
+
+
+def _exo(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [str(ROOT / "exo"), *args], capture_output=True, text=True, timeout=300, check=False
+    )
+
+
+def _assert_one_line_error(proc: subprocess.CompletedProcess[str]) -> None:
+    assert proc.returncode != 0
+    assert "Traceback" not in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1, proc.stderr
+
+
+def test_score_bad_files_one_line_error(tmp_path: Path) -> None:
+    _assert_one_line_error(_exo("score", str(tmp_path / "missing.mcap")))
+    junk = tmp_path / "junk.mcap"
+    junk.write_bytes(b"this is not an mcap file at all" * 10)
+    _assert_one_line_error(_exo("score", str(junk)))
+    empty = tmp_path / "empty.mcap"
+    empty.write_bytes(b"")
+    _assert_one_line_error(_exo("score", str(empty)))
+
+
+def test_score_truncated_bag(tmp_path: Path) -> None:
+    """A bag cut short still scores if its complete chunks hold data, else fails in one line."""
+    from exo_controllers.config import ControllerConfig
+    from exo_plant.scenario import PlantConfig
+    from exo_tuner.sim.graph import run_graph
+
+    bag = tmp_path / "full.mcap"
+    run_graph(PlantConfig(duration_s=0.3), ControllerConfig(), bag)
+    data = bag.read_bytes()
+    head = tmp_path / "head.mcap"
+    head.write_bytes(data[:40])
+    _assert_one_line_error(_exo("score", str(head)))
+    half = tmp_path / "half.mcap"
+    half.write_bytes(data[: len(data) // 2])
+    proc = _exo("score", "--json", str(half))
+    if proc.returncode == 0:
+        assert json.loads(proc.stdout)["scores"]
+    else:
+        _assert_one_line_error(proc)
+
+
+def test_cli_invalid_parameter_one_line(tmp_path: Path) -> None:
+    proc = _exo("sim", "--control-period", "0")
+    _assert_one_line_error(proc)
+    assert "control_period_s" in proc.stderr
+    params = tmp_path / "p.yaml"
+    params.write_text("lqr:\n  ros__parameters:\n    R: [1.0, 1.0, -1.0, 1.0]\n")
+    proc = _exo("sim", "--params", str(params))
+    _assert_one_line_error(proc)
+    assert "leading minor 3" in proc.stderr

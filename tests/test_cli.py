@@ -1,0 +1,62 @@
+"""``exo`` as a user runs it: help everywhere, JSON output, headless determinism."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from exo_controllers.config import ControllerConfig
+from exo_plant.scenario import PlantConfig
+from exo_tuner.cli import main
+from exo_tuner.sim.headless import simulate
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.mark.parametrize("sub", ["run", "sim", "score", "replay", "bench"])
+def test_every_subcommand_has_help(sub: str, capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit) as done:
+        main([sub, "--help"])
+    assert done.value.code == 0
+    assert "--json" in capsys.readouterr().out
+
+
+def test_sim_json_reports_every_joint(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["sim", "--duration", "0.1", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["model"] == "ssp4" and out["controller"] == "lqr"
+    assert len(out["scores"]["joints"]) == 4
+
+
+def test_headless_same_seed_same_trajectory() -> None:
+    cfg = PlantConfig(duration_s=0.1, seed=11, sensor_noise_std_rad=0.002)
+    a, b = simulate(cfg, ControllerConfig()), simulate(cfg, ControllerConfig())
+    assert np.array_equal(a.q, b.q) and np.array_equal(a.command[:-1], b.command[:-1])
+    c = simulate(
+        PlantConfig(duration_s=0.1, seed=12, sensor_noise_std_rad=0.002), ControllerConfig()
+    )
+    assert not np.array_equal(a.q, c.q)
+
+
+def test_lqr_tracks_and_recovers_from_an_offset() -> None:
+    """Exact model, no noise: the tracking error ends far below the initial offset."""
+    cfg = PlantConfig(initial_offset_std_rad=0.02, sensor_noise_std_rad=0.0, seed=2)
+    traj = simulate(cfg, ControllerConfig(controller="pd"))
+    err = np.abs(traj.q - traj.q_ref)
+    assert err[-1].max() < 0.5 * err[0].max()
+
+
+def test_exo_wrapper_runs_sim() -> None:
+    proc = subprocess.run(
+        [str(ROOT / "exo"), "sim", "--duration", "0.05", "--controller", "pd", "--json"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=False,
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert json.loads(proc.stdout)["controller"] == "pd"

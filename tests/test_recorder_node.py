@@ -1,0 +1,161 @@
+"""The recorder node in-process: parameter validation and sim-time stamping."""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+os.environ.setdefault("ROS_DOMAIN_ID", "61")
+
+import struct
+import time
+import uuid
+from collections.abc import Callable, Iterator
+from pathlib import Path
+
+import pytest
+import rclpy
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter
+from rclpy.publisher import Publisher
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_msgs.msg import String
+
+from exo_tuner.bag.reader import read_messages, read_metadata
+from exo_tuner.errors import BagError, ParameterError
+from exo_tuner.nodes.recorder_node import RecorderNode, stamp_from_cdr
+
+QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=1000,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
+TIMEOUT_S = 60.0  # bounds a hang only
+
+
+@pytest.fixture
+def ctx() -> Iterator[Context]:
+    context = Context()
+    rclpy.init(context=context)
+    try:
+        yield context
+    finally:
+        context.try_shutdown()
+
+
+def _spin_until(executor: SingleThreadedExecutor, condition: Callable[[], bool]) -> None:
+    deadline = time.monotonic() + TIMEOUT_S
+    while not condition():
+        if time.monotonic() > deadline:
+            raise AssertionError("condition not reached while spinning")
+        executor.spin_once(timeout_sec=0.05)
+
+
+def _subscribed(publisher: Publisher) -> Callable[[], bool]:
+    return lambda: publisher.get_subscription_count() >= 1
+
+
+def test_stamp_from_cdr_both_endians() -> None:
+    little = b"\x00\x01\x00\x00" + struct.pack("<iI", 3, 250) + b"rest"
+    big = b"\x00\x00\x00\x00" + struct.pack(">iI", 3, 250)
+    assert stamp_from_cdr(little) == 3_000_000_250
+    assert stamp_from_cdr(big) == 3_000_000_250
+    assert stamp_from_cdr(b"\x00\x01\x00\x00\x01") is None
+
+
+@pytest.mark.parametrize(
+    ("overrides", "parameter"),
+    [
+        ({}, "bag_path"),
+        ({"metadata_json": "{not json"}, "metadata_json"),
+        ({"metadata_json": '["a"]'}, "metadata_json"),
+        ({"metadata_json": '{"seed": 7}'}, "metadata_json"),
+        ({"topics": ["/a", "/b"], "types": ["sensor_msgs/msg/JointState"]}, "types"),
+        ({"topics": ["/a"], "types": ["sensor_msgs/msg/Nope"]}, "types"),
+        ({"topics": ["/a"], "types": ["not a type"]}, "types"),
+        ({"chunk_size": 0}, "chunk_size"),
+    ],
+)
+def test_bad_parameters_fail_naming_the_parameter(
+    ctx: Context, tmp_path: Path, overrides: dict[str, object], parameter: str
+) -> None:
+    values = {"bag_path": str(tmp_path / "x.mcap"), **overrides}
+    if parameter == "bag_path":
+        values.pop("bag_path")
+    params = [Parameter(name, value=value) for name, value in values.items()]
+    with pytest.raises(ParameterError, match=parameter) as info:
+        RecorderNode(context=ctx, parameter_overrides=params)
+    assert "\n" not in str(info.value)
+
+
+def test_log_time_is_header_stamp_else_latest_clock(ctx: Context, tmp_path: Path) -> None:
+    prefix = f"/exo_rec_{uuid.uuid4().hex[:8]}"
+    clock_topic, state_topic, text_topic = f"{prefix}/clock", f"{prefix}/js", f"{prefix}/text"
+    bag = tmp_path / "stamps.mcap"
+    recorder = RecorderNode(
+        context=ctx,
+        parameter_overrides=[
+            Parameter("bag_path", value=str(bag)),
+            Parameter("topics", value=[clock_topic, state_topic, text_topic]),
+            Parameter(
+                "types",
+                value=[
+                    "rosgraph_msgs/msg/Clock",
+                    "sensor_msgs/msg/JointState",
+                    "std_msgs/msg/String",
+                ],
+            ),
+            Parameter("metadata_json", value='{"controller": "pd", "seed": "3"}'),
+        ],
+    )
+    publisher_node = rclpy.create_node(f"stamp_pub_{os.getpid()}", context=ctx)
+    executor = SingleThreadedExecutor(context=ctx)
+    executor.add_node(recorder)
+    executor.add_node(publisher_node)
+    try:
+        clock_pub = publisher_node.create_publisher(Clock, clock_topic, QOS)
+        state_pub = publisher_node.create_publisher(JointState, state_topic, QOS)
+        text_pub = publisher_node.create_publisher(String, text_topic, QOS)
+        for pub in (clock_pub, state_pub, text_pub):
+            _spin_until(executor, _subscribed(pub))
+
+        before_clock = String(data="before any clock")
+        text_pub.publish(before_clock)
+        _spin_until(executor, lambda: recorder.received(text_topic) == 1)
+
+        clock = Clock()
+        clock.clock.sec, clock.clock.nanosec = 5, 500
+        clock_pub.publish(clock)
+        _spin_until(executor, lambda: recorder.received(clock_topic) == 1)
+
+        text_pub.publish(String(data="after clock"))
+        stamped = JointState(name=["hip"], position=[0.1])
+        stamped.header.stamp.sec, stamped.header.stamp.nanosec = 7, 25
+        state_pub.publish(stamped)
+        state_pub.publish(JointState(name=["hip"], position=[0.2]))  # unset stamp
+        _spin_until(
+            executor,
+            lambda: recorder.received(text_topic) == 2 and recorder.received(state_topic) == 2,
+        )
+        with pytest.raises(BagError, match="not recorded"):
+            recorder.received("/elsewhere")
+    finally:
+        recorder.close()
+        recorder.close()  # idempotent
+        executor.shutdown()
+        publisher_node.destroy_node()
+        recorder.destroy_node()  # closes the bag too; harmless after close()
+
+    times = {(m.topic, m.log_time_ns) for m in read_messages(bag)}
+    assert times == {
+        (text_topic, 0),  # no clock yet
+        (clock_topic, 5_000_000_500),
+        (text_topic, 5_000_000_500),  # unstamped type: latest clock
+        (state_topic, 7_000_000_025),  # header stamp
+        (state_topic, 5_000_000_500),  # zero header stamp: latest clock
+    }
+    assert read_metadata(bag) == {"controller": "pd", "seed": "3"}

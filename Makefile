@@ -2,6 +2,11 @@
 # Every rclpy process started from here keeps DDS discovery on this machine.
 SHELL := /bin/bash
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
+# A domain of this invocation's own (1..100), so that two runs on one machine never meet.
+ifeq ($(origin ROS_DOMAIN_ID),undefined)
+ROS_DOMAIN_ID := $(shell echo $$(( $$$$ % 100 + 1 )))
+endif
+export ROS_DOMAIN_ID
 ROOT := $(abspath .)
 VENV := $(ROOT)/.venv
 PY := $(VENV)/bin/python
@@ -30,7 +35,7 @@ $(WS)/install/.stamp: $(VENV)/.stamp $(SRC_FILES)
 	@touch $@
 
 demo: build
-	ROS_DOMAIN_ID=$${ROS_DOMAIN_ID:-41} ./exo run --bag bags/demo.mcap
+	./exo run --bag bags/demo.mcap
 	./exo score bags/demo.mcap
 
 lint: env
@@ -39,12 +44,12 @@ lint: env
 	$(VENV)/bin/mypy
 
 unit: build
-	ROS_DOMAIN_ID=$${ROS_DOMAIN_ID:-42} ./exo pytest -q tests
+	./exo pytest -q tests
 
 test: build lint unit
 
 bench: build
-	ROS_DOMAIN_ID=$${ROS_DOMAIN_ID:-43} ./exo bench
+	./exo bench
 
 clean:
 	rm -rf $(WS)/build $(WS)/install $(WS)/log

@@ -95,3 +95,23 @@ def test_invalid_controller_parameters() -> None:
         build_law(ControllerConfig(R=(1.0, 1.0, -1.0, 1.0)))
     with pytest.raises(ParameterError, match="unknown controller parameter"):
         ControllerConfig.from_mapping({"gain": 3})
+
+
+def test_tabulated_law_equals_direct_evaluation() -> None:
+    """The start-up tables (one vectorized evaluation) give what per-step evaluation gives."""
+    from exo_plant.models import make_model
+    from exo_plant.references.factory import make_reference
+
+    model = make_model("ssp4")
+    ref = make_reference(model)
+    q_w, r_w = np.eye(8), np.eye(4)
+    direct = GainScheduledLqr(model, ref, q_w, r_w, 20)
+    table = GainScheduledLqr(model, ref, q_w, r_w, 20, control_period_s=0.001)
+    rng = np.random.default_rng(0)
+    for k in (0, 1, 17, 200, 393):
+        t_ns = k * 1_000_000
+        assert table.grid_index(t_ns) == k
+        q0, qd0, _ = direct.reference_at(t_ns)
+        q, qd = q0 + rng.normal(0, 0.01, 4), qd0 + rng.normal(0, 0.1, 4)
+        assert np.allclose(table.command(t_ns, q, qd), direct.command(t_ns, q, qd), atol=1e-9)
+    assert table.grid_index(1_500_000) == -1  # off the grid: evaluated directly

@@ -30,6 +30,8 @@ class ControllerConfig:
         R: LQR input weight, n, n(n+1)/2 (paper eq. 20 order) or n^2 entries; empty = identity.
         nodes: LQR linearization nodes per phase.
         kp, kd: PD gains per joint, N m/rad and N m s/rad; empty = the model's defaults.
+        control_period_s: the expected control period, s: the reference, feedforward and gains
+            are tabulated on this grid at start-up (a stamp off the grid is evaluated directly).
     """
 
     controller: str = "lqr"
@@ -41,6 +43,7 @@ class ControllerConfig:
     nodes: int = 50
     kp: tuple[float, ...] = ()
     kd: tuple[float, ...] = ()
+    control_period_s: float = 0.001
 
     def __post_init__(self) -> None:
         if self.controller not in CONTROLLER_NAMES:
@@ -63,7 +66,7 @@ class ControllerConfig:
                     kwargs[key] = tuple(float(v) for v in value)  # type: ignore[attr-defined]
                 except (TypeError, ValueError):
                     raise ParameterError(key, value, "must be a list of numbers") from None
-            elif key in ("mass_scale",):
+            elif key in ("mass_scale", "control_period_s"):
                 kwargs[key] = float(value)  # type: ignore[arg-type]
             elif key in ("phases", "nodes"):
                 kwargs[key] = int(value)  # type: ignore[call-overload]
@@ -87,6 +90,8 @@ def build_law(config: ControllerConfig) -> ControlLaw:
     if config.controller == "lqr":
         q_w = weight_matrix("Q", config.Q, 2 * n) if config.Q else np.eye(2 * n)
         r_w = weight_matrix("R", config.R, n) if config.R else np.eye(n)
-        return GainScheduledLqr(model, reference, q_w, r_w, config.nodes)
+        return GainScheduledLqr(model, reference, q_w, r_w, config.nodes, config.control_period_s)
     kp_default, kd_default = PD_DEFAULTS[config.model]
-    return PdLaw(model, reference, config.kp or kp_default, config.kd or kd_default)
+    return PdLaw(
+        model, reference, config.kp or kp_default, config.kd or kd_default, config.control_period_s
+    )

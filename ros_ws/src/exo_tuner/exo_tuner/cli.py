@@ -98,13 +98,22 @@ def scenario_from_args(args: argparse.Namespace) -> tuple[PlantConfig, Controlle
     plant = PlantConfig.from_mapping(plant_values)
     controller_name = args.controller or "lqr"
     ctrl_file = _node_params(args.params, [controller_name])
-    ctrl_keys = set(ControllerConfig.__dataclass_fields__) - {"controller", "model", "phases"}
+    ctrl_keys = set(ControllerConfig.__dataclass_fields__) - {
+        "controller",
+        "model",
+        "phases",
+        "control_period_s",
+    }
     ctrl_values: dict[str, object] = {k: v for k, v in ctrl_file.items() if k in ctrl_keys}
     if args.mass_scale is not None:
         ctrl_values["mass_scale"] = args.mass_scale
     controller = ControllerConfig.from_mapping(ctrl_values)
     controller = replace(
-        controller, controller=controller_name, model=plant.model, phases=plant.phases
+        controller,
+        controller=controller_name,
+        model=plant.model,
+        phases=plant.phases,
+        control_period_s=plant.control_period_s,
     )
     return plant, controller
 

@@ -6,6 +6,7 @@ from typing import Protocol
 
 import numpy as np
 
+from exo_plant.errors import ParameterError
 from exo_plant.models.base import FloatArray, Model
 from exo_plant.references.base import Reference
 from exo_plant.scenario import NS_PER_S
@@ -29,22 +30,55 @@ class TrackingLaw:
     """Reference plus inverse-dynamics feedforward ``u0 = M(q0) qdd0 + h(q0, qd0)``.
 
     ``u0`` comes from the CONTROLLER's model copy, which may differ from the plant's (mass scale).
-    Samples are cached by integer sim time, so a lockstep run evaluates each reference point once.
+    With ``control_period_s`` the reference and ``u0`` are tabulated at start-up on the grid
+    ``t_k = k * period`` over the whole reference (one vectorized evaluation), so a step costs a
+    table look-up; a stamp off the grid is evaluated directly (and cached), with the same result
+    to rounding.
     """
 
-    def __init__(self, model: Model, reference: Reference) -> None:
+    def __init__(
+        self, model: Model, reference: Reference, control_period_s: float | None = None
+    ) -> None:
         self.model = model
         self.reference = reference
         self.joint_names = model.joint_names
         self._cache: dict[int, tuple[FloatArray, FloatArray, FloatArray]] = {}
+        self.grid_ns = 0
+        self.grid_steps = 0
+        if control_period_s is not None:
+            if not control_period_s > 0.0:
+                raise ParameterError("control_period_s", control_period_s, "must be > 0")
+            self.grid_ns = round(control_period_s * NS_PER_S)
+            self.grid_steps = int(reference.duration_s * NS_PER_S // self.grid_ns) + 1
+            t = np.arange(self.grid_steps, dtype=np.float64) * (self.grid_ns / NS_PER_S)
+            s = reference.sample_many(t)
+            u0 = np.array(
+                [
+                    model.inverse_dynamics(q, qd, qdd)
+                    for q, qd, qdd in zip(s.q, s.qd, s.qdd, strict=True)
+                ]
+            )
+            self._table = (s.q, s.qd, u0)
+
+    def grid_index(self, t_ns: int) -> int:
+        """Row of ``t_ns`` in the tables, or -1 when it is off the grid."""
+        if self.grid_ns:
+            k, r = divmod(t_ns, self.grid_ns)
+            if r == 0 and 0 <= k < self.grid_steps:
+                return k
+        return -1
 
     def reference_at(self, t_ns: int) -> tuple[FloatArray, FloatArray, FloatArray]:
         """Desired ``q0``, ``qd0`` and feedforward ``u0`` at ``t_ns``."""
+        k = self.grid_index(t_ns)
+        if k >= 0:
+            q, qd, u0 = self._table
+            return q[k], qd[k], u0[k]
         hit = self._cache.get(t_ns)
         if hit is None:
             s = self.reference.sample(t_ns / NS_PER_S)
             hit = (s.q, s.qd, self.model.inverse_dynamics(s.q, s.qd, s.qdd))
-            if len(self._cache) < 1_000_000:
+            if len(self._cache) < 100_000:
                 self._cache[t_ns] = hit
         return hit
 

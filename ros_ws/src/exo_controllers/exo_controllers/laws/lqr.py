@@ -100,8 +100,9 @@ class GainScheduledLqr(TrackingLaw):
         q_weight: FloatArray,
         r_weight: FloatArray,
         n_nodes: int = 50,
+        control_period_s: float | None = None,
     ) -> None:
-        super().__init__(model, reference)
+        super().__init__(model, reference, control_period_s)
         n = model.nq
         if q_weight.shape != (2 * n, 2 * n):
             raise ParameterError("Q", q_weight.shape, f"must be {2 * n} x {2 * n}")
@@ -120,26 +121,38 @@ class GainScheduledLqr(TrackingLaw):
             a, b = model.linearize(s.q, s.qd, u0)
             gains.append(lqr_gain(a, b, q_weight, r_weight))
         self.gains = np.array(gains)  # (n_nodes, n, 2n)
-        self._gain_cache: dict[int, FloatArray] = {}
+        self._phases = max(1, round(reference.duration_s / self._phase_s))
+        self._gain_table = (
+            np.array([self._interpolate(k * self.grid_ns) for k in range(self.grid_steps)])
+            if self.grid_steps
+            else np.zeros((0, n, 2 * n))
+        )
 
-    def gain_at(self, t_ns: int) -> FloatArray:
+    def _interpolate(self, t_ns: int) -> FloatArray:
         """``K(t)`` linearly interpolated between nodes; phases share one schedule."""
-        hit = self._gain_cache.get(t_ns)
-        if hit is not None:
-            return hit
         t = t_ns / NS_PER_S
-        phases = max(1, round(self.reference.duration_s / self._phase_s))
-        phase = min(max(int(t // self._phase_s), 0), phases - 1)
+        phase = min(max(int(t // self._phase_s), 0), self._phases - 1)
         tau = min(max(t - phase * self._phase_s, 0.0), self._phase_s)
         pos = tau / self._phase_s * (len(self.node_times_s) - 1)
         i = min(int(pos), len(self.node_times_s) - 2)
         w = pos - i
         k: FloatArray = (1.0 - w) * self.gains[i] + w * self.gains[i + 1]
-        if len(self._gain_cache) < 1_000_000:
-            self._gain_cache[t_ns] = k
         return k
+
+    def gain_at(self, t_ns: int) -> FloatArray:
+        """``K(t)``: a table row on the control grid, interpolated off it."""
+        k = self.grid_index(t_ns)
+        return self._gain_table[k] if k >= 0 else self._interpolate(t_ns)
 
     def command(self, t_ns: int, q: FloatArray, qd: FloatArray) -> FloatArray:
         """``u0(t) - K(t) (x - x0(t))``."""
+        k = self.grid_index(t_ns)
+        if k >= 0:
+            q_t, qd_t, u_t = self._table
+            gain = self._gain_table[k]
+            u: FloatArray = (
+                u_t[k] - gain[:, : q.size] @ (q - q_t[k]) - gain[:, q.size :] @ (qd - qd_t[k])
+            )
+            return u
         _, _, u0 = self.reference_at(t_ns)
         return u0 - self.gain_at(t_ns) @ self.state_error(t_ns, q, qd)

@@ -16,9 +16,14 @@ class PdLaw(TrackingLaw):
     """Per-joint PD gains ``kp`` (N m/rad) and ``kd`` (N m s/rad), both >= 0."""
 
     def __init__(
-        self, model: Model, reference: Reference, kp: Sequence[float], kd: Sequence[float]
+        self,
+        model: Model,
+        reference: Reference,
+        kp: Sequence[float],
+        kd: Sequence[float],
+        control_period_s: float | None = None,
     ) -> None:
-        super().__init__(model, reference)
+        super().__init__(model, reference, control_period_s)
         n = model.nq
         for name, gains in (("kp", kp), ("kd", kd)):
             if len(gains) != n:

@@ -34,6 +34,10 @@ class Reference(Protocol):
         """The reference at ``t_s`` (clamped into the reference's span)."""
         ...
 
+    def sample_many(self, t_s: FloatArray) -> ReferenceSample:
+        """The reference at many times at once: arrays of shape ``(len(t_s), n)``."""
+        ...
+
     def phase_jump(self) -> tuple[FloatArray, FloatArray]:
         """Start of a phase minus the end of the one before: ``(dq, dqd)``."""
         ...

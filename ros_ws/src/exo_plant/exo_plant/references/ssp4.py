@@ -63,7 +63,7 @@ class Ssp4Reference:
         self._phase_s = (self.heel_strike_pct - self.toe_off_pct) / 100.0 * STRIDE_S
         self._n_phases = n_phases
         self._series = gait.series(_SIGNALS, harmonics)
-        self._l = (p.l_shank_m, p.l_thigh_m)
+        self._l = np.array([[p.l_shank_m], [p.l_thigh_m]])
 
     @property
     def duration_s(self) -> float:
@@ -77,50 +77,53 @@ class Ssp4Reference:
 
     def phase_jump(self) -> tuple[FloatArray, FloatArray]:
         """Start of a phase minus its end (all phases are alike): the skipped double support."""
-        start, end = self._local(0.0), self._local(self._phase_s)
-        return start.q - end.q, start.qd - end.qd
+        ends = self._local(np.array([0.0, self._phase_s]))
+        return ends.q[0] - ends.q[1], ends.qd[0] - ends.qd[1]
 
     def sample(self, t_s: float) -> ReferenceSample:
         """The reference at ``t_s``; beyond the last phase it holds the last phase's end."""
-        phase = min(max(math.floor(t_s / self._phase_s), 0), self._n_phases - 1)
-        return self._local(min(max(t_s - phase * self._phase_s, 0.0), self._phase_s))
+        many = self.sample_many(np.array([t_s]))
+        return ReferenceSample(many.q[0], many.qd[0], many.qdd[0])
 
-    def _local(self, tau: float) -> ReferenceSample:
-        """The reference at time ``tau`` into a phase."""
-        y, yd, ydd = (v.tolist() for v in self._series.evaluate_scalar(self._t0_s + tau))
-        hip_r, knee_r, hip_l, knee_l, ankle_l = y
+    def sample_many(self, t_s: FloatArray) -> ReferenceSample:
+        """The reference at every time of ``t_s``; arrays of shape ``(len(t_s), 4)``."""
+        t = np.asarray(t_s, dtype=float)
+        phase = np.clip(np.floor(t / self._phase_s), 0, self._n_phases - 1)
+        return self._local(np.clip(t - phase * self._phase_s, 0.0, self._phase_s))
+
+    def _local(self, tau: FloatArray) -> ReferenceSample:
+        """The reference at times ``tau`` into a phase."""
+        y, yd, ydd = self._series.evaluate(self._t0_s + tau)
+        hip_r, knee_r, hip_l, knee_l, ankle_l = y.T
         # Stance-leg segment angles (shank, thigh) and their rates.
         phi, phid, phidd = _line_angle(
             self._l,
-            (hip_r + knee_r, hip_r),
-            (yd[0] + yd[1], yd[0]),
-            (ydd[0] + ydd[1], ydd[0]),
+            np.stack((hip_r + knee_r, hip_r)),
+            np.stack((yd[:, 0] + yd[:, 1], yd[:, 0])),
+            np.stack((ydd[:, 0] + ydd[:, 1], ydd[:, 0])),
         )
         th2 = hip_l + knee_l
-        q = np.array([phi, hip_l, th2, th2 + math.pi / 2 + ankle_l])
-        qd = np.array([phid, yd[2], yd[2] + yd[3], yd[2] + yd[3] + yd[4]])
-        qdd = np.array([phidd, ydd[2], ydd[2] + ydd[3], ydd[2] + ydd[3] + ydd[4]])
+        q = np.column_stack((phi, hip_l, th2, th2 + math.pi / 2 + ankle_l))
+        qd = np.column_stack((phid, yd[:, 2], yd[:, 2] + yd[:, 3], yd[:, 2:5].sum(axis=1)))
+        qdd = np.column_stack((phidd, ydd[:, 2], ydd[:, 2] + ydd[:, 3], ydd[:, 2:5].sum(axis=1)))
         return ReferenceSample(q, qd, qdd)
 
 
 def _line_angle(
-    lengths: tuple[float, float],
-    ang: tuple[float, float],
-    angd: tuple[float, float],
-    angdd: tuple[float, float],
-) -> tuple[float, float, float]:
-    """``atan2(S, C)`` of a two-segment leg and its first two time derivatives (scalar math)."""
-    big_s = big_c = sd = cd = sdd = cdd = 0.0
-    for length, a, ad, add in zip(lengths, ang, angd, angdd, strict=True):
-        s, c = math.sin(a), math.cos(a)
-        big_s += length * s
-        big_c += length * c
-        sd += length * c * ad
-        cd -= length * s * ad
-        sdd += length * (-s * ad * ad + c * add)
-        cdd += length * (-c * ad * ad - s * add)
+    lengths: FloatArray, ang: FloatArray, angd: FloatArray, angdd: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """``atan2(S, C)`` of a two-segment leg and its first two time derivatives.
+
+    ``lengths`` is ``(2, 1)``; the angle arrays are ``(2, N)`` (one row per segment).
+    """
+    s, c = np.sin(ang), np.cos(ang)
+    big_s, big_c = (lengths * s).sum(axis=0), (lengths * c).sum(axis=0)
+    sd = (lengths * c * angd).sum(axis=0)
+    cd = -(lengths * s * angd).sum(axis=0)
+    sdd = (lengths * (-s * angd**2 + c * angdd)).sum(axis=0)
+    cdd = (lengths * (-c * angd**2 - s * angdd)).sum(axis=0)
     den = big_s**2 + big_c**2
     num = big_c * sd - big_s * cd
     dnum = big_c * sdd - big_s * cdd
     dden = 2.0 * (big_s * sd + big_c * cd)
-    return math.atan2(big_s, big_c), num / den, (dnum * den - num * dden) / den**2
+    return np.arctan2(big_s, big_c), num / den, (dnum * den - num * dden) / den**2

@@ -13,7 +13,7 @@ from __future__ import annotations
 import csv
 import math
 from dataclasses import dataclass
-from functools import cache, cached_property
+from functools import cache
 from importlib import resources
 
 import numpy as np
@@ -48,32 +48,16 @@ class FourierSeries:
         return FourierSeries(period_s, coeffs)
 
     def evaluate(self, t_s: float | FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """Values, first and second time derivatives; shape ``(n,)`` for a scalar time."""
-        if np.ndim(t_s) == 0:
-            return self.evaluate_scalar(float(t_s))
-        b0, b1, b2 = _basis(np.asarray(t_s, dtype=float), self.period_s, self.harmonics)
-        return b0 @ self.coeffs, b1 @ self.coeffs, b2 @ self.coeffs
+        """Values, first and second time derivatives.
 
-    def evaluate_scalar(self, t_s: float) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """The hot path of ``evaluate`` for one time: two trig calls and one small product."""
-        kw, kw_2, kw2_2, rows = self._hot
-        arg = kw * t_s
-        c, s = np.cos(arg), np.sin(arg)
-        cs = np.concatenate((c, s))
-        rows[0, 1:] = cs
-        rows[1, 1:] = np.concatenate((-s, c)) * kw_2
-        rows[2, 1:] = cs * kw2_2
-        y, yd, ydd = rows @ self.coeffs
+        Shape ``(n,)`` for a scalar time, ``(N, n)`` for ``N`` times.
+        """
+        t = np.asarray(t_s, dtype=float)
+        b0, b1, b2 = _basis(np.atleast_1d(t), self.period_s, self.harmonics)
+        y, yd, ydd = b0 @ self.coeffs, b1 @ self.coeffs, b2 @ self.coeffs
+        if t.ndim == 0:
+            return y[0], yd[0], ydd[0]
         return y, yd, ydd
-
-    @cached_property
-    def _hot(self) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-        """Frequencies and a scratch basis, computed once per series."""
-        kw: FloatArray = 2.0 * math.pi / self.period_s * np.arange(1, self.harmonics + 1.0)
-        kw_2: FloatArray = np.concatenate((kw, kw))
-        rows: FloatArray = np.zeros((3, 1 + 2 * self.harmonics))
-        rows[0, 0] = 1.0
-        return kw, kw_2, -(kw_2**2), rows
 
 
 def _basis(

@@ -14,6 +14,10 @@ Parameters:
     metadata_json (string): A JSON object of strings, stored as the bag's metadata record.
     chunk_size (int): Bytes of messages per chunk, 64 KiB by default.
     flush_period_s (double): Period of the crash-safety flush, s; 0 disables it.
+    status_period_s (double): Period of the ``/recorder/status`` report, s (0.1 by default; 0
+        disables it): a ``diagnostic_msgs/DiagnosticArray`` whose values are the message count
+        of every recorded topic, so a supervisor in another process knows when the recorder
+        has everything before it asks it to finish.
 """
 
 from __future__ import annotations
@@ -31,6 +35,7 @@ from types import FrameType
 from typing import Final
 
 import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.clock import Clock
 from rclpy.clock_type import ClockType
 from rclpy.context import Context
@@ -39,6 +44,7 @@ from rclpy.exceptions import (
     ParameterUninitializedException,
 )
 from rclpy.executors import ExternalShutdownException
+from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -69,6 +75,7 @@ DEFAULT_TYPES: Final = (
     "diagnostic_msgs/msg/DiagnosticArray",
 )
 CLOCK_TYPE: Final = "rosgraph_msgs/msg/Clock"
+STATUS_TOPIC: Final = "/recorder/status"
 QOS_DEPTH: Final = 1000
 DEFAULT_CHUNK_SIZE: Final = 64 * 1024  # bytes
 DEFAULT_FLUSH_PERIOD_S: Final = 0.5  # s
@@ -227,6 +234,7 @@ class RecorderNode(Node):
         self._received: dict[str, int] = {}
         self._clock_ns = 0
         self._failed = False
+        self._status_pub = self.create_publisher(DiagnosticArray, STATUS_TOPIC, 10)
         try:
             config = self._start()
         except BaseException:
@@ -259,10 +267,24 @@ class RecorderNode(Node):
             self._bag.add_topic(topic, type_name, qos_profile_yaml(depth=QOS_DEPTH))
             self._received[topic] = 0
             self.create_subscription(cls, topic, partial(self._on_message, route), qos, raw=True)
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
         if config.flush_period_s > 0.0:
-            steady = Clock(clock_type=ClockType.STEADY_TIME)
             self._timer = self.create_timer(config.flush_period_s, self._on_flush, clock=steady)
+        status_period = float(self.declare_parameter("status_period_s", 0.1).value)
+        if status_period > 0.0:
+            self.create_timer(status_period, self._on_status, clock=steady)
         return config
+
+    def _on_status(self) -> None:
+        """Report the message count of every recorded topic."""
+        status = DiagnosticStatus(
+            level=DiagnosticStatus.ERROR if self._failed else DiagnosticStatus.OK,
+            name="recorder/status",
+            message="failed" if self._failed else "recording",
+            hardware_id="exostack",
+            values=[KeyValue(key=t, value=str(n)) for t, n in self._received.items()],
+        )
+        self._status_pub.publish(DiagnosticArray(status=[status]))
 
     def _read_parameters(self) -> RecorderConfig:
         """Declare the parameters and validate their values."""
@@ -386,8 +408,13 @@ def main(args: list[str] | None = None) -> None:
         print(f"recorder: {exc}", file=sys.stderr)
         try_shutdown()
         raise SystemExit(2) from None
+    # EventsExecutor (several times faster than the default executor); its spin() is not woken
+    # by a shutdown here, so spin in slices and look at the context between them.
+    executor = EventsExecutor()
+    executor.add_node(node)
     try:
-        rclpy.spin(node)
+        while rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

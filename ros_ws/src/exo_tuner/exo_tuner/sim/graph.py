@@ -116,7 +116,7 @@ def run_graph(
         rec = 1 if recorder is not None else 0
         expected = [
             (plant._state_pub, 1 + rec),
-            (plant._clock_pub, rec),
+            (plant._clock_pub, 2 + rec),  # + the sim-time clocks of plant and controller
             (plant._truth_pub, rec),
             (plant._diag_pub, rec),
             (controller._cmd_pub, 1 + rec),

@@ -134,3 +134,76 @@ def test_replay_into_a_fresh_controller_reproduces_its_commands(bag: Path) -> No
             node.destroy_node()
     finally:
         context.try_shutdown()
+
+
+def test_hip_force_published_ahead_acts_from_its_stamp(tmp_path: Path) -> None:
+    """A force published before its time is applied exactly from its stamp, as headless."""
+    from geometry_msgs.msg import WrenchStamped
+
+    from exo_plant.nodes.plant_node import PlantNode
+    from exo_tuner.sim.graph import config_parameters
+
+    plant_cfg = PlantConfig(duration_s=0.05, seed=1)
+    schedule = [(10_000_000, 40.0), (30_000_000, -15.0)]
+    expected = simulate(plant_cfg, CONTROLLER, hip_forces=schedule)
+    assert not np.array_equal(expected.q, simulate(plant_cfg, CONTROLLER).q)
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    try:
+        sim_time = Parameter("use_sim_time", value=True)
+        plant = PlantNode(
+            context=context,
+            parameter_overrides=[
+                *config_parameters(plant_cfg),
+                sim_time,
+                Parameter("autostart", value=False),
+                Parameter("exit_when_done", value=False),
+            ],
+        )
+        controller = ControllerNode("lqr", context=context, parameter_overrides=[sim_time])
+        truth: list[list[float]] = []
+        pusher = rclpy.create_node("pusher", context=context)
+        pusher.create_subscription(
+            JointState,
+            "/ground_truth/joint_states",
+            lambda m: truth.append(list(m.position)),
+            LOCKSTEP_QOS,
+        )
+        pub = pusher.create_publisher(WrenchStamped, "/hip_force", LOCKSTEP_QOS)
+        executor = EventsExecutor(context=context)
+        for node in (plant, controller, pusher):
+            executor.add_node(node)
+        spin_until(
+            executor,
+            lambda: (
+                pub.get_subscription_count() >= 1
+                and plant._truth_pub.get_subscription_count() >= 1
+                and controller._cmd_pub.get_subscription_count() >= 1
+            ),
+        )
+        for stamp_ns, fx in schedule:
+            msg = WrenchStamped()
+            msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
+            msg.wrench.force.x = fx
+            pub.publish(msg)
+        spin_until(executor, lambda: len(plant.core._hip_stamps) == len(schedule))
+        plant.start()
+        spin_until(executor, lambda: plant.finished and len(truth) == len(expected.t_ns))
+        assert np.abs(np.array(truth) - expected.q).max() <= 1e-9
+        executor.shutdown()
+        for node in (plant, controller, pusher):
+            node.destroy_node()
+    finally:
+        context.try_shutdown()
+
+
+def test_paced_run_gives_the_same_trajectory(tmp_path: Path) -> None:
+    """Real-time pacing changes when steps happen, never what they compute."""
+    cfg = PlantConfig(duration_s=0.05, seed=5, sensor_noise_std_rad=0.001)
+    fast, paced = tmp_path / "fast.mcap", tmp_path / "paced.mcap"
+    run_graph(cfg, CONTROLLER, fast)
+    result = run_graph(cfg, CONTROLLER, paced, real_time_factor=1.0)
+    # Pacing holds each step until its wall time: 50 steps of 1 ms cannot end sooner than 49 ms
+    # (a lower bound only, which no slow machine can break).
+    assert result.wall_s >= 0.049
+    assert _raw(paced)["/ground_truth/joint_states"] == _raw(fast)["/ground_truth/joint_states"]

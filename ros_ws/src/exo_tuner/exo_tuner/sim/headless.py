@@ -7,6 +7,7 @@ a graph run of the same scenario give the same trajectory.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -35,9 +36,19 @@ class Trajectory:
     unanswered: int
 
 
-def simulate(plant_config: PlantConfig, controller_config: ControllerConfig) -> Trajectory:
-    """Run one scenario to the end and return every step."""
+def simulate(
+    plant_config: PlantConfig,
+    controller_config: ControllerConfig,
+    hip_forces: Sequence[tuple[int, float]] = (),
+) -> Trajectory:
+    """Run one scenario to the end and return every step.
+
+    ``hip_forces`` are ``(stamp_ns, force_x_n)`` pairs, applied as the plant applies
+    ``/hip_force`` messages: each from its stamp on (zero-order hold).
+    """
     plant = PlantCore(plant_config)
+    for stamp_ns, force_x_n in hip_forces:
+        plant.set_hip_force(stamp_ns, force_x_n)
     law = build_law(controller_config)
     n, nq = plant.n_steps, plant.model.nq
     rows = n + 1

@@ -140,8 +140,7 @@ def test_hip_force_published_ahead_acts_from_its_stamp(tmp_path: Path) -> None:
     """A force published before its time is applied exactly from its stamp, as headless."""
     from geometry_msgs.msg import WrenchStamped
 
-    from exo_plant.nodes.plant_node import PlantNode
-    from exo_tuner.sim.graph import config_parameters
+    from exo_tuner.sim.graph import make_controller_node, make_plant_node
 
     plant_cfg = PlantConfig(duration_s=0.05, seed=1)
     schedule = [(10_000_000, 40.0), (30_000_000, -15.0)]
@@ -150,17 +149,8 @@ def test_hip_force_published_ahead_acts_from_its_stamp(tmp_path: Path) -> None:
     context = rclpy.Context()
     rclpy.init(context=context)
     try:
-        sim_time = Parameter("use_sim_time", value=True)
-        plant = PlantNode(
-            context=context,
-            parameter_overrides=[
-                *config_parameters(plant_cfg),
-                sim_time,
-                Parameter("autostart", value=False),
-                Parameter("exit_when_done", value=False),
-            ],
-        )
-        controller = ControllerNode("lqr", context=context, parameter_overrides=[sim_time])
+        plant = make_plant_node(context, plant_cfg)
+        controller = make_controller_node(context, CONTROLLER)
         truth: list[list[float]] = []
         pusher = rclpy.create_node("pusher", context=context)
         pusher.create_subscription(

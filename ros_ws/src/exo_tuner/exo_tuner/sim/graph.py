@@ -11,7 +11,7 @@ from __future__ import annotations
 import json
 import time
 from collections.abc import Mapping
-from dataclasses import asdict, dataclass, fields
+from dataclasses import dataclass, fields
 from pathlib import Path
 
 import rclpy
@@ -52,6 +52,32 @@ def config_parameters(config: object, skip: tuple[str, ...] = ()) -> list[Parame
     return out
 
 
+def make_plant_node(context: rclpy.Context, config: PlantConfig, **extra: object) -> PlantNode:
+    """A plant node of ``config`` on sim time that waits for ``start()`` (the graph's way)."""
+    return PlantNode(
+        context=context,
+        parameter_overrides=[
+            *config_parameters(config),
+            Parameter("use_sim_time", value=True),
+            Parameter("autostart", value=False),
+            Parameter("exit_when_done", value=False),
+            *(Parameter(k, value=v) for k, v in extra.items()),
+        ],
+    )
+
+
+def make_controller_node(context: rclpy.Context, config: ControllerConfig) -> ControllerNode:
+    """The controller node of ``config`` on sim time."""
+    return ControllerNode(
+        config.controller,
+        context=context,
+        parameter_overrides=[
+            *config_parameters(config, skip=("controller",)),
+            Parameter("use_sim_time", value=True),
+        ],
+    )
+
+
 def _wait(executor: object, condition: object, timeout_s: float, what: str) -> None:
     deadline = time.monotonic() + timeout_s
     while not condition():  # type: ignore[operator]
@@ -77,26 +103,14 @@ def run_graph(
     executor = None
     try:
         sim_time = Parameter("use_sim_time", value=True)
-        plant = PlantNode(
-            context=context,
-            parameter_overrides=[
-                *config_parameters(plant_config),
-                sim_time,
-                Parameter("autostart", value=False),
-                Parameter("exit_when_done", value=False),
-                Parameter("real_time_factor", value=real_time_factor),
-                Parameter("command_timeout_s", value=command_timeout_s),
-            ],
+        plant = make_plant_node(
+            context,
+            plant_config,
+            real_time_factor=real_time_factor,
+            command_timeout_s=command_timeout_s,
         )
         nodes.append(plant)
-        controller = ControllerNode(
-            controller_config.controller,
-            context=context,
-            parameter_overrides=[
-                *config_parameters(controller_config, skip=("controller",)),
-                sim_time,
-            ],
-        )
+        controller = make_controller_node(context, controller_config)
         nodes.append(controller)
         if bag_path is not None:
             bag_path.parent.mkdir(parents=True, exist_ok=True)
@@ -168,9 +182,3 @@ def run_graph(
             node.destroy_node()
         context.try_shutdown()
 
-
-def scenario_dict(
-    plant_config: PlantConfig, controller_config: ControllerConfig
-) -> dict[str, object]:
-    """Both configs as one JSON-ready mapping."""
-    return {"plant": asdict(plant_config), "controller": asdict(controller_config)}

@@ -181,4 +181,3 @@ def run_graph(
         for node in nodes:
             node.destroy_node()
         context.try_shutdown()
-

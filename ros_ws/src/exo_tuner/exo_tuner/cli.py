@@ -244,6 +244,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (ExoPlantError, ExoTunerError) as err:
         print(f"exo {args.command}: {err}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # output piped into `head` and the like
+        sys.stderr.close()
+        return 0
 
 
 if __name__ == "__main__":

@@ -115,3 +115,20 @@ def test_tabulated_law_equals_direct_evaluation() -> None:
         q, qd = q0 + rng.normal(0, 0.01, 4), qd0 + rng.normal(0, 0.1, 4)
         assert np.allclose(table.command(t_ns, q, qd), direct.command(t_ns, q, qd), atol=1e-9)
     assert table.grid_index(1_500_000) == -1  # off the grid: evaluated directly
+
+
+def test_schur_care_matches_scipy_on_the_schedule() -> None:
+    import scipy.linalg
+
+    from exo_controllers.laws.lqr import care
+
+    law = build_law(ControllerConfig(nodes=6))
+    assert isinstance(law, GainScheduledLqr)
+    r = weight_matrix("R", [0.506, 0.002, 1.441, 1.692, 0.22, 0.004, 0.099, 9.999, 2.769, 9.272], 4)
+    for t in law.node_times_s:
+        s = law.reference.sample(float(t))
+        a, b = law.model.linearize(s.q, s.qd, law.model.inverse_dynamics(s.q, s.qd, s.qdd))
+        for r_w in (np.eye(4), r):
+            ours = care(a, b, np.eye(8), r_w)
+            ref = scipy.linalg.solve_continuous_are(a, b, np.eye(8), r_w)
+            assert np.abs(ours - ref).max() <= 1e-6 * np.abs(ref).max()

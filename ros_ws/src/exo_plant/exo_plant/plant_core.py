@@ -90,15 +90,17 @@ class PlantCore:
         """True once the last control period has been integrated."""
         return self.step_index >= self.n_steps
 
+    def draw_noise(self) -> FloatArray:
+        """The next joint-angle noise vector of this plant's seeded stream, rad."""
+        std = self.config.sensor_noise_std_rad
+        if std > 0.0:
+            return self._noise_rng.normal(0.0, std, self.model.nq)
+        return np.zeros(self.model.nq)
+
     def measure(self) -> Measurement:
         """The state at the current step (the noise draw is made once per step)."""
         if self._noise is None:
-            std = self.config.sensor_noise_std_rad
-            self._noise = (
-                self._noise_rng.normal(0.0, std, self.model.nq)
-                if std > 0.0
-                else np.zeros(self.model.nq)
-            )
+            self._noise = self.draw_noise()
         return Measurement(
             self.step_index,
             self.t_ns,

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import tempfile
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -15,6 +16,7 @@ import numpy as np
 from exo_controllers.config import ControllerConfig, build_law
 from exo_plant.plant_core import PlantCore
 from exo_plant.scenario import PlantConfig
+from exo_tuner.sim.batch import run_batch
 from exo_tuner.sim.graph import run_graph
 from exo_tuner.sim.headless import simulate
 
@@ -53,6 +55,17 @@ def run_bench(
     splits = [_split(plant_config, controller_config) for _ in range(repeats)]
     dyn = min(s[0] for s in splits)
     law = min(s[1] for s in splits)
+    batch_size = 256
+    laws = [build_law(controller_config)] * batch_size  # one design, many seeds
+    plants = [replace(plant_config, seed=plant_config.seed + i) for i in range(batch_size)]
+    batch_loop = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        run_batch(plants, laws)
+        batch_loop.append(time.perf_counter() - t0)
+    t0 = time.perf_counter()
+    build_law(controller_config)
+    design_s = time.perf_counter() - t0
     graph, graph_rec = [], []
     with tempfile.TemporaryDirectory() as tmp:
         for i in range(repeats):
@@ -71,6 +84,10 @@ def run_bench(
         "headless real-time factor (loop only)": round(
             plant_config.control_period_s / (dyn + law), 1
         ),
+        f"headless batched, {batch_size} scenarios: aggregate real-time factor (loop)": round(
+            batch_size * sim_s / min(batch_loop), 1
+        ),
+        "controller design (LQR schedule + tables) per scenario (ms)": round(design_s * 1e3, 1),
         "graph real-time factor, no recorder": round(sim_s / g, 1),
         "graph real-time factor, with recorder": round(sim_s / gr, 1),
         "recorder overhead (% of graph wall time)": round(100.0 * (gr - g) / g, 1),

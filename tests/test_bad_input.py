@@ -19,7 +19,7 @@ from exo_controllers.nodes.controller_node import ControllerNode
 from exo_plant.errors import ParameterError
 from exo_plant.nodes.messages import LOCKSTEP_QOS, ns_from_stamp, stamp_from_ns
 from exo_plant.nodes.plant_node import PlantNode
-from exo_tuner.bag.reader import read_messages
+from exo_tuner.bag.reader import read_messages, read_metadata
 from exo_tuner.nodes.recorder_node import RecorderNode
 from exo_tuner.scoring.from_bag import run_data_from_bag
 
@@ -227,3 +227,31 @@ def test_cli_invalid_parameter_one_line(tmp_path: Path) -> None:
     proc = _exo("sim", "--params", str(params))
     _assert_one_line_error(proc)
     assert "leading minor 3" in proc.stderr
+
+
+def test_a_crash_mid_run_keeps_the_recording(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A controller that raises mid-run ends the run with the error, and the bag is complete."""
+    from exo_controllers.config import ControllerConfig
+    from exo_controllers.laws.lqr import GainScheduledLqr
+    from exo_plant.scenario import PlantConfig
+    from exo_tuner.sim.graph import run_graph
+
+    original = GainScheduledLqr.command
+
+    def crashing(self: GainScheduledLqr, t_ns: int, q: object, qd: object) -> object:
+        if t_ns >= 30 * STEP_NS:
+            raise RuntimeError("controller bug")
+        return original(self, t_ns, q, qd)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(GainScheduledLqr, "command", crashing)
+    bag = tmp_path / "crash.mcap"
+    with pytest.raises(RuntimeError, match="controller bug"):
+        run_graph(PlantConfig(duration_s=0.1), ControllerConfig(), bag)
+    counts: dict[str, int] = {}
+    for m in read_messages(bag):
+        counts[m.topic] = counts.get(m.topic, 0) + 1
+    assert counts["/joint_commands"] == 30  # every step answered before the crash
+    assert counts["/joint_states"] == 31  # ... and the state the controller crashed on
+    assert read_metadata(bag)["controller"] == "lqr"  # the file was finished, summary and all

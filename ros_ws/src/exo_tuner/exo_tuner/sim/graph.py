@@ -29,6 +29,7 @@ from exo_tuner.provenance import run_metadata
 
 MATCH_TIMEOUT_S = 30.0
 DRAIN_TIMEOUT_S = 30.0
+CRASH_DRAIN_S = 0.2
 
 
 @dataclass(frozen=True)
@@ -76,6 +77,16 @@ def make_controller_node(context: rclpy.Context, config: ControllerConfig) -> Co
             Parameter("use_sim_time", value=True),
         ],
     )
+
+
+def _drain(executor: object, duration_s: float) -> None:
+    """Spin for ``duration_s``, ignoring further errors (best effort after a crash)."""
+    end = time.monotonic() + duration_s
+    while time.monotonic() < end:
+        try:
+            executor.spin_once(timeout_sec=0.01)  # type: ignore[attr-defined]
+        except Exception:
+            continue
 
 
 def _wait(executor: object, condition: object, timeout_s: float, what: str) -> None:
@@ -173,6 +184,11 @@ def run_graph(
                 f"recorder did not receive every message ({want})",
             )
         return GraphResult(bag_path, plant.core.step_index, dict(plant.faults), wall)
+    except BaseException:
+        # A node raised: give the recorder what is already in flight, then finish the bag.
+        if executor is not None and recorder is not None:
+            _drain(executor, CRASH_DRAIN_S)
+        raise
     finally:
         if recorder is not None:
             recorder.close()

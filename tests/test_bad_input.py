@@ -30,7 +30,8 @@ STEP_NS = 1_000_000
 
 class BadController(Node):
     """Answers with zero effort, except: NaN at step 3, 3 joints at 6, a wrong name at 9, silence
-    at 12 (then a late answer for 12 along with 13), and a future stamp at 15."""
+    at 12 (then a late answer for 12 along with 13), a future stamp at 15 and bytes that are no
+    JointState at 17."""
 
     def __init__(self, context: rclpy.Context) -> None:
         super().__init__("bad_controller", context=context)
@@ -55,6 +56,8 @@ class BadController(Node):
             pass
         elif k == 15:
             self._send(t_ns + 5 * STEP_NS, NAMES, [0.0] * 4)
+        elif k == 17:
+            self.pub.publish(b"\x00\x01\x00\x00 not a joint state")
         else:
             if k == 13:
                 self._send(12 * STEP_NS, NAMES, [0.0] * 4)
@@ -105,9 +108,10 @@ def test_bad_commands_and_timeout_are_survived_counted_and_recorded(tmp_path: Pa
             "timeout": 1,
             "late": 1,
             "stale": 1,
+            "malformed": 1,
         }
-        assert plant.core.stats["unanswered"] == 5
-        spin_until(executor, lambda: recorder.received("/diagnostics") >= 7)
+        assert plant.core.stats["unanswered"] == 6
+        spin_until(executor, lambda: recorder.received("/diagnostics") >= 8)
         spin_until(executor, lambda: recorder.received("/joint_states") >= 21)
         recorder.close()
         executor.shutdown()
@@ -124,10 +128,10 @@ def test_bad_commands_and_timeout_are_survived_counted_and_recorded(tmp_path: Pa
         if kv.key == "reason"
     ]
     assert sorted(reasons) == sorted(
-        ["nan", "joint_count", "unknown_joint", "timeout", "late", "stale"]
+        ["nan", "joint_count", "unknown_joint", "timeout", "late", "stale", "malformed"]
     )
     run = run_data_from_bag(bag)
-    assert run.steps_unanswered == 5 and run.steps_late == 1
+    assert run.steps_unanswered == 6 and run.steps_late == 1
     # The unanswered steps applied zero effort (the bad controller sends zeros otherwise too).
     assert all(
         e == 0.0 for m in read_messages(bag) if m.topic == "/joint_states" for e in m.msg.effort

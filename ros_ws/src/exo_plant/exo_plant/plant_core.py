@@ -35,6 +35,12 @@ from exo_plant.references.base import Reference
 from exo_plant.references.factory import make_reference
 from exo_plant.scenario import NS_PER_S, PlantConfig
 
+# Why a step did not use its command as sent, as reported on /diagnostics (status
+# ``plant/command``, key ``reason``) and counted by the scoring.
+LATE_REASON = "late"  # an answer for a step that had already gone by: dropped
+REJECTION_REASONS = ("nan", "joint_count", "unknown_joint", "stale", "malformed")
+UNANSWERED_REASONS = ("timeout", *REJECTION_REASONS)  # the step ran with zero effort
+
 
 @dataclass(frozen=True)
 class Measurement:

@@ -14,7 +14,6 @@ from __future__ import annotations
 import sys
 from dataclasses import replace
 
-import numpy as np
 import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
@@ -22,7 +21,8 @@ from sensor_msgs.msg import JointState
 
 from exo_controllers.config import ControllerConfig, build_law
 from exo_plant.errors import ExoPlantError
-from exo_plant.nodes.messages import LOCKSTEP_QOS, ns_from_stamp
+from exo_plant.nodes.joint_state_cdr import CdrError, JointStateEncoder, decode_joint_state
+from exo_plant.nodes.messages import LOCKSTEP_QOS
 from exo_plant.nodes.params import declare_config
 
 
@@ -37,36 +37,39 @@ class ControllerNode(Node):
         self._names = list(self.law.joint_names)
         self._index = {n: i for i, n in enumerate(self._names)}
         self.answered = 0
-        self._ref_msg = JointState(name=self._names)
-        self._cmd_msg = JointState(name=self._names)
+        # JointStates are taken and sent as CDR handled here (joint_state_cdr: 2-3x faster).
+        self._encoder = JointStateEncoder(self._names)
         self._cmd_pub = self.create_publisher(JointState, "/joint_commands", LOCKSTEP_QOS)
         self._ref_pub = self.create_publisher(JointState, "/reference", LOCKSTEP_QOS)
-        self.create_subscription(JointState, "/joint_states", self._on_state, LOCKSTEP_QOS)
+        self.create_subscription(
+            JointState, "/joint_states", self._on_state, LOCKSTEP_QOS, raw=True
+        )
 
-    def _on_state(self, msg: JointState) -> None:
-        names = list(msg.name)
-        if names == self._names:
-            q, qd = np.array(msg.position), np.array(msg.velocity)
+    def _on_state(self, data: bytes) -> None:
+        try:
+            msg = decode_joint_state(data)
+        except CdrError as err:
+            self.get_logger().error(f"undecodable joint state: {err}", throttle_duration_sec=1.0)
+            return
+        if list(msg.names) == self._names:
+            q, qd = msg.position, msg.velocity
         else:
             try:
-                order = [names.index(n) for n in self._names]
+                order = [msg.names.index(n) for n in self._names]
             except ValueError:
                 self.get_logger().error(
-                    f"joint names {names} do not match the model's {self._names}; not answering",
+                    f"joint names {list(msg.names)} do not match the model's {self._names}; "
+                    "not answering",
                     throttle_duration_sec=1.0,
                 )
                 return
-            q = np.array(msg.position)[order]
-            qd = np.array(msg.velocity)[order]
-        t_ns = ns_from_stamp(msg.header.stamp)
+            q, qd = msg.position[order], msg.velocity[order]
+        t_ns = msg.t_ns
         u = self.law.command(t_ns, q, qd)
         q0, qd0, u0 = self.law.reference_at(t_ns)
-        ref, cmd = self._ref_msg, self._cmd_msg  # reused: rclpy serializes at publish
-        ref.header.stamp = cmd.header.stamp = msg.header.stamp
-        ref.position, ref.velocity, ref.effort = q0.tolist(), qd0.tolist(), u0.tolist()
-        self._ref_pub.publish(ref)
-        cmd.effort = u.tolist()
-        self._cmd_pub.publish(cmd)
+        encode = self._encoder.encode
+        self._ref_pub.publish(encode(t_ns, q0.tolist(), qd0.tolist(), u0.tolist()))
+        self._cmd_pub.publish(encode(t_ns, (), (), u.tolist()))
         self.answered += 1
 
 

@@ -35,12 +35,14 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 
 from exo_plant.errors import CommandError, ExoPlantError
+from exo_plant.nodes.joint_state_cdr import CdrError, JointStateEncoder, decode_joint_state
 from exo_plant.nodes.messages import LOCKSTEP_QOS, diagnostic, ns_from_stamp
 from exo_plant.nodes.params import declare_config
 from exo_plant.plant_core import PlantCore
 from exo_plant.scenario import NS_PER_S, PlantConfig
 
 COMMAND_STATUS = "plant/command"
+HIP_FORCE_STATUS = "plant/hip_force"
 
 
 class PlantNode(Node):
@@ -68,8 +70,8 @@ class PlantNode(Node):
         self.diagnostics_published = 0
         self._names = list(self.core.joint_names)
         self._clock_msg = ClockMsg()
-        self._state_msg = JointState(name=self._names)
-        self._truth_msg = JointState(name=self._names)
+        # JointStates go out as CDR built here (see joint_state_cdr: 2x faster than rclpy).
+        self._encoder = JointStateEncoder(self._names)
         self._clock_pub = self.create_publisher(ClockMsg, "/clock", LOCKSTEP_QOS)
         self._state_pub = self.create_publisher(JointState, "/joint_states", LOCKSTEP_QOS)
         self._truth_pub = self.create_publisher(
@@ -80,7 +82,9 @@ class PlantNode(Node):
             "/diagnostics",
             LOCKSTEP_QOS,
         )
-        self.create_subscription(JointState, "/joint_commands", self._on_command, LOCKSTEP_QOS)
+        self.create_subscription(
+            JointState, "/joint_commands", self._on_command, LOCKSTEP_QOS, raw=True
+        )
         self.create_subscription(WrenchStamped, "/hip_force", self._on_hip_force, LOCKSTEP_QOS)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._started = False
@@ -110,16 +114,13 @@ class PlantNode(Node):
         sec, nanosec = divmod(m.t_ns, NS_PER_S)
         # Messages are reused: rclpy serializes at publish, and building new ones costs more
         # than the dynamics step.
-        clock, state, truth = self._clock_msg, self._state_msg, self._truth_msg
-        clock.clock.sec = state.header.stamp.sec = truth.header.stamp.sec = sec
-        clock.clock.nanosec = state.header.stamp.nanosec = truth.header.stamp.nanosec = nanosec
+        clock = self._clock_msg
+        clock.clock.sec, clock.clock.nanosec = sec, nanosec
         self._clock_pub.publish(clock)
-        state.position = m.q_measured.tolist()
-        state.velocity = truth.velocity = m.qd.tolist()
-        state.effort = truth.effort = m.effort_applied.tolist()
-        self._state_pub.publish(state)
-        truth.position = m.q_true.tolist()
-        self._truth_pub.publish(truth)
+        qd, effort = m.qd.tolist(), m.effort_applied.tolist()
+        encode = self._encoder.encode
+        self._state_pub.publish(encode(m.t_ns, m.q_measured.tolist(), qd, effort))
+        self._truth_pub.publish(encode(m.t_ns, m.q_true.tolist(), qd, effort))
         self.published += 1
         self._waiting_since = time.monotonic()
         if self.core.done:
@@ -129,11 +130,17 @@ class PlantNode(Node):
         self.core.advance(effort)  # type: ignore[arg-type]
         self._publish_state()
 
-    def _on_command(self, msg: JointState) -> None:
+    def _on_command(self, data: bytes) -> None:
         if not self._started or self.finished:
             return
-        t_ns = ns_from_stamp(msg.header.stamp)
         now = self.core.t_ns
+        try:
+            msg = decode_joint_state(data)
+        except CdrError as err:
+            self._fault("malformed", f"undecodable command: {err}", now)
+            self._answer(None)
+            return
+        t_ns = msg.t_ns
         if t_ns < now:
             self._fault("late", f"command for t={t_ns} ns arrived at t={now} ns", now)
             return
@@ -142,7 +149,7 @@ class PlantNode(Node):
         try:
             if t_ns > now:
                 raise CommandError("stale", f"command stamped t={t_ns} ns for step t={now} ns")
-            effort = self.core.check_command(msg.name, msg.effort)
+            effort = self.core.check_command(msg.names, msg.effort.tolist())
         except CommandError as err:
             self._fault(err.reason, str(err), now)
             self._answer(None)
@@ -183,15 +190,15 @@ class PlantNode(Node):
         try:
             self.core.set_hip_force(ns_from_stamp(msg.header.stamp), float(msg.wrench.force.x))
         except CommandError as err:
-            self._fault(err.reason, f"hip force rejected: {err}", self.core.t_ns)
+            self._fault(err.reason, f"hip force rejected: {err}", self.core.t_ns, HIP_FORCE_STATUS)
 
-    def _fault(self, reason: str, detail: str, t_ns: int) -> None:
+    def _fault(self, reason: str, detail: str, t_ns: int, status: str = COMMAND_STATUS) -> None:
         self.faults[reason] = self.faults.get(reason, 0) + 1
         self.diagnostics_published += 1
         self.get_logger().warning(f"step t={t_ns} ns: {detail}", throttle_duration_sec=1.0)
         self._diag_pub.publish(
             diagnostic(
-                COMMAND_STATUS,
+                status,
                 DiagnosticStatus.WARN,
                 detail,
                 t_ns,

@@ -29,6 +29,7 @@ from typing import Final
 
 import numpy as np
 
+from exo_plant.plant_core import LATE_REASON, UNANSWERED_REASONS
 from exo_tuner.bag.reader import BagMessage, read_messages
 from exo_tuner.errors import BagError, ScoringError
 from exo_tuner.scoring.metrics import FloatArray, RunData
@@ -40,8 +41,8 @@ DIAGNOSTICS_TOPIC: Final = "/diagnostics"
 JOINT_STATE_TYPE: Final = "sensor_msgs/msg/JointState"
 DIAGNOSTIC_ARRAY_TYPE: Final = "diagnostic_msgs/msg/DiagnosticArray"
 COMMAND_STATUS: Final = "plant/command"
-LATE_REASONS: Final = frozenset({"late"})
-UNANSWERED_REASONS: Final = frozenset({"timeout", "nan", "joint_count", "unknown_joint", "stale"})
+LATE_REASONS: Final = frozenset({LATE_REASON})
+UNANSWERED: Final = frozenset(UNANSWERED_REASONS)
 
 
 @dataclass(frozen=True)
@@ -178,7 +179,7 @@ def run_data_from_bag(path: pathlib.Path | str) -> RunData:
                 reason = _reason(status)
                 if reason in LATE_REASONS:
                     steps_late += 1
-                elif reason in UNANSWERED_REASONS:
+                elif reason in UNANSWERED:
                     steps_unanswered += 1
     if not states:
         raise BagError(f"bag {path} has no {STATE_TOPIC} messages")

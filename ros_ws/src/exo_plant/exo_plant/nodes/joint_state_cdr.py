@@ -1,0 +1,127 @@
+"""``sensor_msgs/msg/JointState`` to and from CDR bytes, for the lockstep hot path.
+
+Why this exists (a library should do it, and does, slowly): rclpy turns a JointState into bytes
+in about 10-13 us and back in about 30 us (measured on this machine; rosbags' pure-Python codec
+takes 15 and 22 us), while the lockstep loop moves four JointStates a step. The nodes therefore
+publish and take the serialized form themselves. The layout is plain XCDR1 (ROS 2's encoding):
+a 4-byte encapsulation header, then each field aligned to its size, counted from the end of the
+header; sequences and strings are a uint32 length first (strings include their NUL).
+``tests/test_joint_state_cdr.py`` checks both directions against rclpy's own serializer.
+
+Padding bytes are written as zeros, so equal messages give equal bytes (rclpy leaves them
+uninitialised).
+"""
+
+from __future__ import annotations
+
+import struct
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from exo_plant.models.base import FloatArray
+
+_HEADER_LE = b"\x00\x01\x00\x00"  # CDR little endian, no options
+_U32 = struct.Struct("<I")
+_STAMP = struct.Struct("<iI")
+NS_PER_S = 1_000_000_000
+
+
+class CdrError(ValueError):
+    """Bytes that are not a JointState in CDR."""
+
+
+@dataclass(frozen=True)
+class JointStateData:
+    """The fields of one JointState the nodes use."""
+
+    t_ns: int
+    names: tuple[str, ...]
+    position: FloatArray
+    velocity: FloatArray
+    effort: FloatArray
+
+
+def _pad(offset: int, size: int) -> int:
+    return (-offset) % size
+
+
+class JointStateEncoder:
+    """Serializes JointStates with a fixed ``names`` list and empty ``frame_id``.
+
+    The bytes from ``frame_id`` to the end of ``name`` never change, so they are built once.
+    """
+
+    def __init__(self, names: Sequence[str]) -> None:
+        body = bytearray()
+
+        def put(raw: bytes, align: int) -> None:
+            body.extend(b"\x00" * _pad(8 + len(body), align))  # the stamp's 8 bytes come first
+            body.extend(raw)
+
+        put(_U32.pack(1) + b"\x00", 4)  # frame_id = ""
+        put(_U32.pack(len(names)), 4)
+        for name in names:
+            raw = name.encode() + b"\x00"
+            put(_U32.pack(len(raw)) + raw, 4)
+        self._middle = bytes(body)
+        self._after_names = 8 + len(body)
+
+    def encode(
+        self,
+        t_ns: int,
+        position: Sequence[float],
+        velocity: Sequence[float],
+        effort: Sequence[float],
+    ) -> bytes:
+        """The CDR bytes of the message (payload offsets count from after the 4-byte header)."""
+        sec, nanosec = divmod(t_ns, NS_PER_S)
+        parts = [_HEADER_LE, _STAMP.pack(sec, nanosec), self._middle]
+        offset = self._after_names
+        for values in (position, velocity, effort):
+            n = len(values)
+            pad = _pad(offset, 4)
+            parts.append(b"\x00" * pad + _U32.pack(n))
+            offset += pad + 4
+            if n:
+                pad = _pad(offset, 8)
+                parts.append(b"\x00" * pad + struct.pack(f"<{n}d", *values))
+                offset += pad + 8 * n
+        return b"".join(parts)
+
+
+def decode_joint_state(data: bytes) -> JointStateData:
+    """Parse a JointState (either endianness); ``CdrError`` if the bytes do not fit."""
+    if len(data) < 12 or data[0] != 0 or data[1] not in (0, 1):
+        raise CdrError("not a CDR-encapsulated message")
+    end = "<" if data[1] == 1 else ">"
+    u32 = struct.Struct(end + "I")
+    try:
+        sec, nanosec = struct.unpack_from(end + "iI", data, 4)
+        pos = 8
+        (n,) = u32.unpack_from(data, 4 + pos)
+        pos += 4 + n  # frame_id, unused
+        pos += _pad(pos, 4)
+        (count,) = u32.unpack_from(data, 4 + pos)
+        pos += 4
+        names = []
+        for _ in range(count):
+            pos += _pad(pos, 4)
+            (n,) = u32.unpack_from(data, 4 + pos)
+            names.append(data[4 + pos + 4 : 4 + pos + 3 + n].decode())
+            pos += 4 + n
+        arrays = []
+        for _ in range(3):
+            pos += _pad(pos, 4)
+            (n,) = u32.unpack_from(data, 4 + pos)
+            pos += 4
+            if n:
+                pos += _pad(pos, 8)
+                arrays.append(np.array(struct.unpack_from(f"{end}{n}d", data, 4 + pos)))
+                pos += 8 * n
+            else:
+                arrays.append(np.zeros(0))
+    except (struct.error, UnicodeDecodeError) as err:
+        raise CdrError(f"not a JointState: {err}") from None
+    return JointStateData(sec * NS_PER_S + nanosec, tuple(names), arrays[0], arrays[1], arrays[2])

@@ -17,7 +17,7 @@ from exo_tuner.sim.headless import simulate
 ROOT = Path(__file__).resolve().parents[1]
 
 
-@pytest.mark.parametrize("sub", ["run", "sim", "score", "replay", "bench"])
+@pytest.mark.parametrize("sub", ["run", "sim", "score", "replay", "bench", "compare"])
 def test_every_subcommand_has_help(sub: str, capsys: pytest.CaptureFixture[str]) -> None:
     with pytest.raises(SystemExit) as done:
         main([sub, "--help"])

@@ -31,6 +31,7 @@ from exo_plant.errors import CommandError
 from exo_plant.integrators import rk4_step
 from exo_plant.models import make_model
 from exo_plant.models.base import FloatArray, Model
+from exo_plant.models.leg7 import Leg7Model, with_paper_friction
 from exo_plant.references.base import Reference
 from exo_plant.references.factory import make_reference
 from exo_plant.scenario import NS_PER_S, PlantConfig
@@ -59,8 +60,14 @@ class PlantCore:
 
     def __init__(self, config: PlantConfig, model: Model | None = None) -> None:
         self.config = config
-        self.model = model if model is not None else make_model(config.model)
-        self.reference: Reference = make_reference(self.model, config.phases)
+        model = model if model is not None else make_model(config.model)
+        self.reference: Reference = make_reference(model, config.phases)
+        if config.friction and isinstance(model, Leg7Model) and model.friction is None:
+            grid = self.reference.sample_many(
+                np.arange(0.0, self.reference.phase_duration_s, config.control_period_s)
+            )
+            model = with_paper_friction(model, grid.q, grid.qd, grid.qdd)
+        self.model: Model = model
         self.joint_names = self.model.joint_names
         self._index = {name: i for i, name in enumerate(self.joint_names)}
         self.dt_ns = config.control_period_ns

@@ -26,6 +26,8 @@ class PlantConfig:
         initial_offset_std_rad: std of the seeded initial position offset from the reference, rad.
         sensor_noise_std_rad: std of the seeded joint-angle measurement noise, rad.
         effort_limit_n_m: symmetric saturation of the applied effort, N m (inf: none).
+        friction: joint friction where the model defines it (``leg7``: eqs 44-46 with the
+            paper's parameters); the controllers' model copies never include it.
     """
 
     model: str = "ssp4"
@@ -37,6 +39,7 @@ class PlantConfig:
     initial_offset_std_rad: float = 0.01
     sensor_noise_std_rad: float = 0.0005
     effort_limit_n_m: float = 500.0
+    friction: bool = True
 
     def __post_init__(self) -> None:
         if self.model not in MODEL_NAMES:
@@ -85,7 +88,11 @@ class PlantConfig:
 def _coerce(key: str, value: object, kind: type) -> object:
     """Convert a parameter to the field's type, or fail naming it."""
     try:
-        if kind is bool or (isinstance(value, bool) and kind is not str):
+        if kind is bool:
+            if isinstance(value, bool):
+                return value
+            raise TypeError
+        if isinstance(value, bool) and kind is not str:
             raise TypeError
         if kind is int:
             if isinstance(value, float) and not value.is_integer():

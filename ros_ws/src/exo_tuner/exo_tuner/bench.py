@@ -16,7 +16,7 @@ import numpy as np
 from exo_controllers.config import ControllerConfig, build_law
 from exo_plant.plant_core import PlantCore
 from exo_plant.scenario import PlantConfig
-from exo_tuner.sim.batch import run_batch
+from exo_tuner.sim.batch import BATCHED_MODELS, run_batch
 from exo_tuner.sim.graph import run_graph
 from exo_tuner.sim.headless import simulate
 
@@ -56,13 +56,14 @@ def run_bench(
     dyn = min(s[0] for s in splits)
     law = min(s[1] for s in splits)
     batch_size = 256
-    laws = [build_law(controller_config)] * batch_size  # one design, many seeds
-    plants = [replace(plant_config, seed=plant_config.seed + i) for i in range(batch_size)]
     batch_loop = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        run_batch(plants, laws)
-        batch_loop.append(time.perf_counter() - t0)
+    if plant_config.model in BATCHED_MODELS:
+        laws = [build_law(controller_config)] * batch_size  # one design, many seeds
+        plants = [replace(plant_config, seed=plant_config.seed + i) for i in range(batch_size)]
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            run_batch(plants, laws)
+            batch_loop.append(time.perf_counter() - t0)
     t0 = time.perf_counter()
     build_law(controller_config)
     design_s = time.perf_counter() - t0
@@ -84,8 +85,8 @@ def run_bench(
         "headless real-time factor (loop only)": round(
             plant_config.control_period_s / (dyn + law), 1
         ),
-        f"headless batched, {batch_size} scenarios: aggregate real-time factor (loop)": round(
-            batch_size * sim_s / min(batch_loop), 1
+        f"headless batched, {batch_size} scenarios: aggregate real-time factor (loop)": (
+            round(batch_size * sim_s / min(batch_loop), 1) if batch_loop else "no batched model"
         ),
         "controller design (LQR schedule + tables) per scenario (ms)": round(design_s * 1e3, 1),
         "graph real-time factor, no recorder": round(sim_s / g, 1),

@@ -190,6 +190,35 @@ def cmd_replay(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_compare(args: argparse.Namespace) -> int:
+    """Every listed controller on the same scenario, one bag each, Table 5 layout."""
+    _ensure_local_dds()
+    from exo_tuner.compare import compare, format_table5, plot
+
+    names = [n.strip() for n in args.controllers.split(",") if n.strip()]
+    unknown = [n for n in names if n not in CONTROLLER_NAMES]
+    if not names or unknown:
+        raise ExoTunerError(
+            f"--controllers {args.controllers!r}: choose from {', '.join(CONTROLLER_NAMES)}"
+        )
+    configs = []
+    plant = None
+    for name in names:
+        args.controller = name
+        plant, controller = scenario_from_args(args)
+        configs.append(controller)
+    assert plant is not None
+    results = compare(plant, configs, Path(args.bag_dir))
+    if args.plot:
+        plot(results, Path(args.plot))
+    if args.json:
+        print(json.dumps({"model": plant.model, "seed": plant.seed, "results": results}, indent=2))
+    else:
+        print(f"model: {plant.model}   seed: {plant.seed}   bags: {args.bag_dir}")
+        print(format_table5(results))
+    return 0
+
+
 def cmd_bench(args: argparse.Namespace) -> int:
     """Real-time factors and the per-step cost split."""
     _ensure_local_dds()
@@ -229,6 +258,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--topics", nargs="+", help="only these topics")
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.set_defaults(func=cmd_replay)
+    p = sub.add_parser("compare", help="several controllers on one scenario (Table 5 layout)")
+    _add_scenario_flags(p)
+    p.add_argument(
+        "--controllers",
+        default="fl_lqr,pid,ctc,smc",
+        help="comma-separated controllers (default fl_lqr,pid,ctc,smc)",
+    )
+    p.add_argument("--bag-dir", default="bags/compare", help="where the bags go")
+    p.add_argument("--plot", help="PNG of tracking error and torque per joint and controller")
+    p.set_defaults(func=cmd_compare)
     p = sub.add_parser("bench", help="real-time factors and per-step costs")
     _add_scenario_flags(p)
     p.add_argument("--repeats", type=int, default=3, help="runs per measurement (best is kept)")

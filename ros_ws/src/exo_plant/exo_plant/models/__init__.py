@@ -5,7 +5,9 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping
 
 from exo_plant.errors import ParameterError
+from exo_plant.models.anthropometry import table4
 from exo_plant.models.base import Model
+from exo_plant.models.leg7 import Leg7Model
 from exo_plant.models.ssp4 import Ssp4Model, Ssp4Params
 
 
@@ -13,7 +15,11 @@ def _make_ssp4(mass_scale: float) -> Model:
     return Ssp4Model(Ssp4Params().scaled(mass_scale))
 
 
-_FACTORIES: Mapping[str, Callable[[float], Model]] = {"ssp4": _make_ssp4}
+def _make_leg7(mass_scale: float) -> Model:
+    return Leg7Model(table4().scaled(mass_scale))
+
+
+_FACTORIES: Mapping[str, Callable[[float], Model]] = {"ssp4": _make_ssp4, "leg7": _make_leg7}
 
 MODEL_NAMES: tuple[str, ...] = tuple(_FACTORIES)
 
@@ -31,4 +37,4 @@ def make_model(name: str, mass_scale: float = 1.0) -> Model:
     return _FACTORIES[name](mass_scale)
 
 
-__all__ = ["MODEL_NAMES", "Model", "Ssp4Model", "Ssp4Params", "make_model"]
+__all__ = ["MODEL_NAMES", "Leg7Model", "Model", "Ssp4Model", "Ssp4Params", "make_model"]

@@ -26,6 +26,7 @@ from exo_plant.scenario import PlantConfig
 from exo_tuner.errors import ExoTunerError
 from exo_tuner.sim.headless import Trajectory
 
+BATCHED_MODELS = ("ssp4",)
 _SHARED = ("model", "control_period_s", "substeps", "duration_s", "phases")
 
 

@@ -10,6 +10,8 @@ from pathlib import Path
 
 import rclpy
 from ament_index_python.packages import get_package_prefix
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.experimental import EventsExecutor
 
 from exo_tuner.bag.reader import read_messages
 
@@ -33,61 +35,77 @@ def test_every_console_script_is_where_ros2_run_looks() -> None:
         executable(package, name)
 
 
-def test_three_processes_in_lockstep(tmp_path: Path) -> None:
-    bag = tmp_path / "multi.mcap"
-    env = dict(os.environ)
-    sim = ["-p", "use_sim_time:=true"]
-    recorder = subprocess.Popen(
-        [executable("exo_tuner", "recorder"), "--ros-args", "-p", f"bag_path:={bag}", *sim],
-        env=env,
-    )
-    controller = subprocess.Popen(
-        [executable("exo_controllers", "pd"), "--ros-args", *sim, "-p", "phases:=1"], env=env
-    )
-    # Start the plant once the controller and the recorder have met on /joint_commands (as a
-    # user would start `ros2 run exo_plant plant` after the others are up).
+def _wait_for_recorder_to_meet_the_controller() -> None:
+    """Until the recorder reports the controller's /joint_commands publisher (as a user starts
+    `ros2 run exo_plant plant` once the others are up)."""
     context = rclpy.Context()
     rclpy.init(context=context)
+    seen: dict[str, str] = {}
     try:
         probe = rclpy.create_node("probe", context=context)
-        deadline = time.monotonic() + 60.0
+        probe.create_subscription(
+            DiagnosticArray,
+            "/recorder/status",
+            lambda m: seen.update({kv.key: kv.value for s in m.status for kv in s.values}),
+            10,
+        )
+        executor = EventsExecutor(context=context)
+        executor.add_node(probe)
+        deadline = time.monotonic() + 120.0
         while not (
-            probe.count_publishers("/joint_commands") >= 1
-            and probe.count_subscribers("/joint_commands") >= 1
+            int(seen.get("publishers /joint_commands", "0")) >= 1
             and probe.count_subscribers("/joint_states") >= 2
         ):
-            assert time.monotonic() < deadline, "controller and recorder never appeared"
-            time.sleep(0.05)
+            assert time.monotonic() < deadline, "controller and recorder never met"
+            executor.spin_once(timeout_sec=0.05)
+        executor.shutdown()
         probe.destroy_node()
     finally:
         context.try_shutdown()
-    time.sleep(1.0)  # let the two finish matching each other
-    plant = subprocess.Popen(
-        [
-            executable("exo_plant", "plant"),
-            "--ros-args",
-            *sim,
-            "-p",
-            "duration_s:=0.05",
-            "-p",
-            "wait_for_subscribers:=2",
-        ],
-        env=env,
-    )
+
+
+def test_three_processes_in_lockstep(tmp_path: Path) -> None:
+    bag = tmp_path / "multi.mcap"
+    sim = ["-p", "use_sim_time:=true"]
+    procs: list[subprocess.Popen[bytes]] = []
     try:
+        recorder = subprocess.Popen(
+            [executable("exo_tuner", "recorder"), "--ros-args", "-p", f"bag_path:={bag}", *sim]
+        )
+        procs.append(recorder)
+        procs.append(subprocess.Popen([executable("exo_controllers", "pd"), "--ros-args", *sim]))
+        _wait_for_recorder_to_meet_the_controller()
+        plant = subprocess.Popen(
+            [
+                executable("exo_plant", "plant"),
+                "--ros-args",
+                *sim,
+                "-p",
+                "duration_s:=0.05",
+                "-p",
+                "wait_for_subscribers:=2",
+            ]
+        )
+        procs.append(plant)
+        # The plant exits once every subscriber acknowledged its last message.
         assert plant.wait(timeout=120) == 0
-        # Give the recorder the last messages, then stop it the way a user would.
-        time.sleep(2.0)
-        recorder.send_signal(signal.SIGINT)
+        deadline = time.monotonic() + 60.0
+        while time.monotonic() < deadline:  # the recorder may still be writing the last ones
+            time.sleep(0.2)
+            if recorder.poll() is not None:
+                break
+            recorder.send_signal(signal.SIGINT)
+            break
         assert recorder.wait(timeout=60) == 0
     finally:
-        for proc in (plant, controller, recorder):
+        for proc in procs:
             if proc.poll() is None:
                 proc.send_signal(signal.SIGINT)
                 try:
                     proc.wait(timeout=20)
                 except subprocess.TimeoutExpired:
                     proc.kill()
+                    proc.wait()
     counts: dict[str, int] = {}
     for m in read_messages(bag):
         counts[m.topic] = counts.get(m.topic, 0) + 1

@@ -17,12 +17,19 @@ setup(
     zip_safe=False,
     maintainer="exostack developers",
     maintainer_email="exostack@example.com",
-    description="Swappable joint-effort controllers (gain-scheduled LQR, PD) for exostack.",
+    description=(
+        "Swappable joint-effort controllers (gain-scheduled LQR, PD, feedback-linearized LQR, "
+        "PID, computed torque, sliding mode) for exostack."
+    ),
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
             "lqr = exo_controllers.nodes.lqr_node:main",
             "pd = exo_controllers.nodes.pd_node:main",
+            "fl_lqr = exo_controllers.nodes.fl_lqr_node:main",
+            "pid = exo_controllers.nodes.pid_node:main",
+            "ctc = exo_controllers.nodes.ctc_node:main",
+            "smc = exo_controllers.nodes.smc_node:main",
         ],
     },
 )

@@ -2,36 +2,63 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass, fields
+from types import MappingProxyType
+from typing import NamedTuple
 
 import numpy as np
 
-from exo_controllers.laws.base import ControlLaw
+from exo_controllers.laws.base import ControlLaw, joint_gains
+from exo_controllers.laws.ctc import ComputedTorqueLaw
+from exo_controllers.laws.fl_lqr import PAPER_Q_DIAG, FeedbackLinearizedLqr
 from exo_controllers.laws.lqr import GainScheduledLqr, weight_matrix
 from exo_controllers.laws.pd import PdLaw
+from exo_controllers.laws.pid import PidLaw
+from exo_controllers.laws.smc import SlidingModeLaw
 from exo_plant.errors import ParameterError
 from exo_plant.models import make_model
 from exo_plant.references.factory import make_reference
 
-CONTROLLER_NAMES = ("lqr", "pd")
+CONTROLLER_NAMES = ("lqr", "pd", "fl_lqr", "pid", "ctc", "smc")
+
+_ARRAY_KEYS = ("Q", "R", "kp", "kd", "ki", "lam", "k_smc", "boundary_layer")
+_FLOAT_KEYS = ("mass_scale", "control_period_s", "integral_limit")
+_INT_KEYS = ("phases", "nodes")
+_BOOL_KEYS = ("feedforward",)
 
 
 @dataclass(frozen=True)
 class ControllerConfig:
     """What a controller node or the headless loop needs to build its law.
 
+    Per-joint lists left empty take the model's defaults for the controller (the ``*_DEFAULTS``
+    mappings below).
+
     Attributes:
-        controller: ``lqr`` or ``pd``.
+        controller: one of ``CONTROLLER_NAMES``.
         model: model name; the controller builds its own copy of it.
         mass_scale: the copy's masses relative to the plant's (model mismatch), > 0.
         phases: single support phases of the reference (must match the plant's).
-        Q: LQR state weight, 2n (diagonal) or (2n)^2 (full) entries; empty = identity.
-        R: LQR input weight, n, n(n+1)/2 (paper eq. 20 order) or n^2 entries; empty = identity.
+        Q: state weight, 2n (diagonal) or (2n)^2 (full) entries. ``lqr``: on ``x - x0``, empty =
+            identity; ``fl_lqr``: on ``[e, e_dot]``, empty = ``FL_LQR_DEFAULTS``.
+        R: input weight, n, n(n+1)/2 (Gupta eq. 20 order) or n^2 entries. ``lqr``: on the
+            torque, empty = identity; ``fl_lqr``: on the outer-loop acceleration, empty =
+            ``FL_LQR_DEFAULTS``.
         nodes: LQR linearization nodes per phase.
-        kp, kd: PD gains per joint, N m/rad and N m s/rad; empty = the model's defaults.
+        kp, kd: position and velocity gains per joint, >= 0. ``pd``, ``pid``: N m/rad and
+            N m s/rad; ``ctc``: acceleration gains, 1/s^2 and 1/s (``M(q)`` scales them).
         control_period_s: the expected control period, s: the reference, feedforward and gains
             are tabulated on this grid at start-up (a stamp off the grid is evaluated directly).
+        ki: ``pid`` integral gains per joint, N m/(rad s), >= 0.
+        integral_limit: ``pid`` anti-windup clamp on each joint's integral of the error, rad s;
+            > 0, inf = no clamp.
+        feedforward: ``pid`` adds the reference's inverse-dynamics torque (default off, as the
+            paper's linear PID).
+        lam: ``smc`` sliding-surface slopes Lambda per joint, 1/s, > 0.
+        k_smc: ``smc`` switching gains K per joint, N m, >= 0.
+        boundary_layer: ``smc`` boundary-layer widths phi per joint, rad/s, > 0.
     """
 
     controller: str = "lqr"
@@ -44,12 +71,29 @@ class ControllerConfig:
     kp: tuple[float, ...] = ()
     kd: tuple[float, ...] = ()
     control_period_s: float = 0.001
+    ki: tuple[float, ...] = ()
+    integral_limit: float = math.inf
+    feedforward: bool = False
+    lam: tuple[float, ...] = ()
+    k_smc: tuple[float, ...] = ()
+    boundary_layer: tuple[float, ...] = ()
 
     def __post_init__(self) -> None:
         if self.controller not in CONTROLLER_NAMES:
             raise ParameterError(
                 "controller", self.controller, f"must be one of {', '.join(CONTROLLER_NAMES)}"
             )
+        if not self.integral_limit > 0.0:  # NaN fails too
+            raise ParameterError(
+                "integral_limit", self.integral_limit, "must be > 0 (inf: no clamp)"
+            )
+        if not isinstance(self.feedforward, bool):
+            raise ParameterError("feedforward", self.feedforward, "must be true or false")
+        # Signs here; lengths once the model is known (the laws use the same check).
+        for name in ("ki", "k_smc"):
+            joint_gains(name, getattr(self, name), None)
+        for name in ("lam", "boundary_layer"):
+            joint_gains(name, getattr(self, name), None, positive=True)
 
     @classmethod
     def from_mapping(cls, values: Mapping[str, object]) -> ControllerConfig:
@@ -61,25 +105,159 @@ class ControllerConfig:
                 raise ParameterError(
                     key, value, f"unknown controller parameter; known: {', '.join(sorted(known))}"
                 )
-            if key in ("Q", "R", "kp", "kd"):
+            if key in _ARRAY_KEYS:
                 try:
                     kwargs[key] = tuple(float(v) for v in value)  # type: ignore[attr-defined]
                 except (TypeError, ValueError):
                     raise ParameterError(key, value, "must be a list of numbers") from None
-            elif key in ("mass_scale", "control_period_s"):
+            elif key in _FLOAT_KEYS:
                 kwargs[key] = float(value)  # type: ignore[arg-type]
-            elif key in ("phases", "nodes"):
+            elif key in _INT_KEYS:
                 kwargs[key] = int(value)  # type: ignore[call-overload]
+            elif key in _BOOL_KEYS:
+                kwargs[key] = _as_bool(key, value)
             else:
                 kwargs[key] = str(value)
         return cls(**kwargs)  # type: ignore[arg-type]
 
 
-# Default PD gains per model: N m/rad and N m s/rad, of the order of the LQR's (Q = I, R = I)
-# diagonal position and velocity gains, so that the two controllers are comparable.
-PD_DEFAULTS: Mapping[str, tuple[tuple[float, ...], tuple[float, ...]]] = {
-    "ssp4": ((1500.0, 300.0, 100.0, 20.0), (300.0, 40.0, 10.0, 2.0)),
-}
+def _as_bool(key: str, value: object) -> bool:
+    """A bool, or the strings ``true`` / ``false`` (any case) from a command line."""
+    if isinstance(value, bool):
+        return value
+    if isinstance(value, str) and value.lower() in ("true", "false"):
+        return value.lower() == "true"
+    raise ParameterError(key, value, "must be true or false")
+
+
+class PdGains(NamedTuple):
+    """``pd`` gains per joint."""
+
+    kp: tuple[float, ...]  # N m/rad
+    kd: tuple[float, ...]  # N m s/rad
+
+
+class CtcGains(NamedTuple):
+    """``ctc`` acceleration gains per joint."""
+
+    kp: tuple[float, ...]  # 1/s^2
+    kd: tuple[float, ...]  # 1/s
+
+
+class LqrWeights(NamedTuple):
+    """``fl_lqr`` weights as flat diagonals (``weight_matrix`` layout)."""
+
+    Q: tuple[float, ...]  # on [e, e_dot]
+    R: tuple[float, ...]  # on the outer-loop acceleration
+
+
+class PidGains(NamedTuple):
+    """``pid`` gains per joint."""
+
+    kp: tuple[float, ...]  # N m/rad
+    ki: tuple[float, ...]  # N m/(rad s)
+    kd: tuple[float, ...]  # N m s/rad
+
+
+class SmcGains(NamedTuple):
+    """``smc`` parameters per joint."""
+
+    lam: tuple[float, ...]  # 1/s
+    k_smc: tuple[float, ...]  # N m
+    boundary_layer: tuple[float, ...]  # rad/s
+
+
+# Default gains per model; the field names are the ControllerConfig fields they fill in. The
+# torque-unit gains (pd, pid, smc) were sized from each model's reference (frictionless inverse
+# dynamics along it): peak |u0| = (360, 17.8, 23.3, 4.7) N m for ssp4 and (7.0, 16.3, 3.0, 3.5,
+# 0.34, 1.24, 0.06) N m for leg7, and the smallest diagonal inertia M_ii along it,
+# (51.6, 1.48, 0.39, 0.0075) and (1.11, 1.92, 0.035, 0.43, 0.027, 0.018, 0.0022) kg m^2. The
+# leg7 values are first estimates, to be tuned.
+
+# PID (no feedforward): kp reaches the peak |u0| at 0.02 rad of error, kd = 2 sqrt(kp M_ii)
+# (damping ratio 1 on the joint alone), ki = kp wn / 5 with wn = sqrt(kp / M_ii) (the integral
+# five times slower than the PD corner). The 1 kHz hold allows it: kd dt / M_ii <= 0.4.
+_PID_LEG7 = PidGains(
+    (350.0, 820.0, 150.0, 180.0, 17.0, 62.0, 3.1),
+    (1300.0, 3400.0, 1900.0, 710.0, 85.0, 730.0, 23.0),
+    (40.0, 79.0, 4.5, 17.0, 1.3, 2.1, 0.17),
+)
+PID_DEFAULTS: Mapping[str, PidGains] = MappingProxyType(
+    {
+        "ssp4": PidGains(
+            (18000.0, 890.0, 1200.0, 230.0),
+            (67000.0, 4400.0, 13000.0, 8300.0),
+            (1900.0, 72.0, 43.0, 2.7),
+        ),
+        "leg7": _PID_LEG7,
+    }
+)
+
+# PD (with feedforward). ssp4: of the order of the LQR's (Q = I, R = I) diagonal position and
+# velocity gains, so that the two controllers are comparable. leg7: the PID's kp and kd.
+PD_DEFAULTS: Mapping[str, PdGains] = MappingProxyType(
+    {
+        "ssp4": PdGains((1500.0, 300.0, 100.0, 20.0), (300.0, 40.0, 10.0, 2.0)),
+        "leg7": PdGains(_PID_LEG7.kp, _PID_LEG7.kd),
+    }
+)
+
+# CTC: each joint's exact-model error is critically damped, kp = wn^2, kd = 2 wn (acceleration
+# gains need no inertia). ssp4: wn = 20 rad/s, fast against the 0.39 s phase, and the noise
+# reaching the 51.6 kg m^2 stance leg stays ~10 N m. leg7: wn = 30 rad/s, because the plant's
+# friction (eqs 44-46), absent from the model copy, leaves an error ~ friction / (M_ii kp).
+# Both are slow against the 1 kHz hold (kd dt <= 0.06).
+CTC_DEFAULTS: Mapping[str, CtcGains] = MappingProxyType(
+    {
+        "ssp4": CtcGains((400.0,) * 4, (40.0,) * 4),
+        "leg7": CtcGains((900.0,) * 7, (60.0,) * 7),
+    }
+)
+
+# FL-LQR: eq. 77's Q (1000 on each e, 10 on each e_dot; leg7 exactly as printed, PAPER_Q_DIAG)
+# with a larger R than eq. 77's 0.25e-5, whose fast pole at -2000 rad/s the 1 ms hold cannot
+# follow (kd dt = 2.01: the sampled loop diverges, laws.fl_lqr). leg7: R = 1e-3, kp = 1000,
+# kd = 109.5, poles -10 and -99.5 rad/s. ssp4: R = 1e-2, kp = 316, kd = 40.4, poles -10.6 and
+# -29.8 rad/s, near the CTC's, since 1e-3 saturates the 500 N m limit on the heavy stance leg
+# from a 0.01 rad offset. The slow pole, about -sqrt(q_pos / q_vel) = -10 rad/s, is the paper's.
+FL_LQR_DEFAULTS: Mapping[str, LqrWeights] = MappingProxyType(
+    {
+        "ssp4": LqrWeights((1000.0,) * 4 + (10.0,) * 4, (1e-2,) * 4),
+        "leg7": LqrWeights(PAPER_Q_DIAG, (1e-3,) * 7),
+    }
+)
+
+# SMC: Lambda = 20 1/s; K = 0.25 peak |u0| (a 25 % torque error: mass mismatch), plus, for leg7,
+# 0.1 N m s/rad times the peak reference speed (the plant's viscous friction); the boundary
+# layer phi = K / (50 M_ii), so that inside it s decays at 50 1/s and e at 20 1/s (poles -50 and
+# -20 on the exact model) and K s / phi dt / M_ii stays <= 0.05.
+SMC_DEFAULTS: Mapping[str, SmcGains] = MappingProxyType(
+    {
+        "ssp4": SmcGains((20.0,) * 4, (90.0, 4.5, 5.8, 1.2), (0.035, 0.06, 0.3, 3.1)),
+        "leg7": SmcGains(
+            (20.0,) * 7,
+            (1.8, 4.2, 0.8, 1.0, 0.098, 0.35, 0.057),
+            (0.033, 0.044, 0.46, 0.048, 0.073, 0.4, 0.51),
+        ),
+    }
+)
+
+
+def _given_or_default(
+    config: ControllerConfig, name: str, table: Mapping[str, tuple[tuple[float, ...], ...]]
+) -> tuple[float, ...]:
+    """``config``'s value of ``name``, or when empty the model's default from ``table``."""
+    value: tuple[float, ...] = getattr(config, name)
+    if value:
+        return value
+    if config.model not in table:
+        raise ParameterError(
+            name,
+            value,
+            f"is empty and model {config.model!r} has no default for {config.controller}; "
+            "set it explicitly",
+        )
+    return tuple(getattr(table[config.model], name))
 
 
 def build_law(config: ControllerConfig) -> ControlLaw:
@@ -87,11 +265,29 @@ def build_law(config: ControllerConfig) -> ControlLaw:
     model = make_model(config.model, config.mass_scale)
     reference = make_reference(model, config.phases)
     n = model.nq
-    if config.controller == "lqr":
+    period = config.control_period_s
+    name = config.controller
+    if name == "lqr":
         q_w = weight_matrix("Q", config.Q, 2 * n) if config.Q else np.eye(2 * n)
         r_w = weight_matrix("R", config.R, n) if config.R else np.eye(n)
-        return GainScheduledLqr(model, reference, q_w, r_w, config.nodes, config.control_period_s)
-    kp_default, kd_default = PD_DEFAULTS[config.model]
-    return PdLaw(
-        model, reference, config.kp or kp_default, config.kd or kd_default, config.control_period_s
-    )
+        return GainScheduledLqr(model, reference, q_w, r_w, config.nodes, period)
+    if name == "fl_lqr":
+        weights = FL_LQR_DEFAULTS
+        q_w = weight_matrix("Q", _given_or_default(config, "Q", weights), 2 * n)
+        r_w = weight_matrix("R", _given_or_default(config, "R", weights), n)
+        return FeedbackLinearizedLqr(model, reference, q_w, r_w, period)
+    if name == "ctc":
+        kp, kd = (_given_or_default(config, k, CTC_DEFAULTS) for k in ("kp", "kd"))
+        return ComputedTorqueLaw(model, reference, kp, kd, period)
+    if name == "pid":
+        kp, ki, kd = (_given_or_default(config, k, PID_DEFAULTS) for k in ("kp", "ki", "kd"))
+        return PidLaw(
+            model, reference, kp, ki, kd, config.integral_limit, config.feedforward, period
+        )
+    if name == "smc":
+        lam, k_smc, phi = (
+            _given_or_default(config, k, SMC_DEFAULTS) for k in ("lam", "k_smc", "boundary_layer")
+        )
+        return SlidingModeLaw(model, reference, lam, k_smc, phi, period)
+    kp, kd = (_given_or_default(config, k, PD_DEFAULTS) for k in ("kp", "kd"))
+    return PdLaw(model, reference, kp, kd, period)

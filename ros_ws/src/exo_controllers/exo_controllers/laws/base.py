@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+from collections.abc import Sequence
 from typing import Protocol
 
 import numpy as np
@@ -30,10 +32,11 @@ class TrackingLaw:
     """Reference plus inverse-dynamics feedforward ``u0 = M(q0) qdd0 + h(q0, qd0)``.
 
     ``u0`` comes from the CONTROLLER's model copy, which may differ from the plant's (mass scale).
-    With ``control_period_s`` the reference and ``u0`` are tabulated at start-up on the grid
-    ``t_k = k * period`` over the whole reference (one vectorized evaluation), so a step costs a
-    table look-up; a stamp off the grid is evaluated directly (and cached), with the same result
-    to rounding.
+    With ``control_period_s`` the reference (``q0``, ``qd0`` and the acceleration ``qdd0``, which
+    the computed-torque family feeds forward through the measured-state dynamics) and ``u0`` are
+    tabulated at start-up on the grid ``t_k = k * period`` over the whole reference (one vectorized
+    evaluation), so a step costs a table look-up; a stamp off the grid is evaluated directly (and
+    cached), with the same result to rounding.
     """
 
     def __init__(
@@ -42,7 +45,8 @@ class TrackingLaw:
         self.model = model
         self.reference = reference
         self.joint_names = model.joint_names
-        self._cache: dict[int, tuple[FloatArray, FloatArray, FloatArray]] = {}
+        # Off-grid stamps: (q0, qd0, qdd0, u0).
+        self._cache: dict[int, tuple[FloatArray, FloatArray, FloatArray, FloatArray]] = {}
         self.grid_ns = 0
         self.grid_steps = 0
         if control_period_s is not None:
@@ -59,6 +63,7 @@ class TrackingLaw:
                 ]
             )
             self._table = (s.q, s.qd, u0)
+            self._acc_table = s.qdd
 
     def grid_index(self, t_ns: int) -> int:
         """Row of ``t_ns`` in the tables, or -1 when it is off the grid."""
@@ -68,21 +73,53 @@ class TrackingLaw:
                 return k
         return -1
 
+    def _off_grid(self, t_ns: int) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """``(q0, qd0, qdd0, u0)`` evaluated directly at ``t_ns``, cached."""
+        hit = self._cache.get(t_ns)
+        if hit is None:
+            s = self.reference.sample(t_ns / NS_PER_S)
+            hit = (s.q, s.qd, s.qdd, self.model.inverse_dynamics(s.q, s.qd, s.qdd))
+            if len(self._cache) < 100_000:
+                self._cache[t_ns] = hit
+        return hit
+
     def reference_at(self, t_ns: int) -> tuple[FloatArray, FloatArray, FloatArray]:
         """Desired ``q0``, ``qd0`` and feedforward ``u0`` at ``t_ns``."""
         k = self.grid_index(t_ns)
         if k >= 0:
             q, qd, u0 = self._table
             return q[k], qd[k], u0[k]
-        hit = self._cache.get(t_ns)
-        if hit is None:
-            s = self.reference.sample(t_ns / NS_PER_S)
-            hit = (s.q, s.qd, self.model.inverse_dynamics(s.q, s.qd, s.qdd))
-            if len(self._cache) < 100_000:
-                self._cache[t_ns] = hit
-        return hit
+        q0, qd0, _, u0 = self._off_grid(t_ns)
+        return q0, qd0, u0
+
+    def reference_acc_at(self, t_ns: int) -> FloatArray:
+        """Desired acceleration ``qdd0`` at ``t_ns`` (rad/s^2), from the same table or cache."""
+        k = self.grid_index(t_ns)
+        if k >= 0:
+            acc: FloatArray = self._acc_table[k]
+            return acc
+        return self._off_grid(t_ns)[2]
 
     def state_error(self, t_ns: int, q: FloatArray, qd: FloatArray) -> FloatArray:
         """``x - x0(t)`` with ``x = [q, qd]``."""
         q0, qd0, _ = self.reference_at(t_ns)
         return np.concatenate((q - q0, qd - qd0))
+
+
+def joint_gains(
+    name: str, values: Sequence[float], n: int | None, *, positive: bool = False
+) -> FloatArray:
+    """Per-joint gains as an array, rejecting the wrong length (``n``; None: any) or sign.
+
+    Every entry must be finite and ``>= 0`` (``> 0`` with ``positive``): a negative position or
+    velocity gain destabilizes the error dynamics by construction, and a divisor such as a
+    boundary layer must not be zero. The configuration (before the model's size is known) and
+    the laws share this check, so both name the same parameter with the same rule.
+    """
+    if n is not None and len(values) != n:
+        raise ParameterError(name, list(values), f"must have {n} entries, one per joint")
+    for v in values:
+        if not (math.isfinite(v) and (v > 0.0 if positive else v >= 0.0)):
+            rule = "> 0" if positive else ">= 0"
+            raise ParameterError(name, list(values), f"every entry must be finite and {rule}")
+    return np.array(values, dtype=float)

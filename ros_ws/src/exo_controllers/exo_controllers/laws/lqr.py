@@ -58,7 +58,7 @@ def validate_weights(q: FloatArray, r: FloatArray) -> None:
     Q: semidefiniteness needs EVERY principal minor >= 0 (leading ones are not enough); the
     smallest failing index set is named.
     """
-    scale_r = max(1.0, float(np.abs(r).max()))
+    scale_r = float(np.abs(r).max()) or 1.0  # relative: a valid R may be tiny (1e-6 I)
     for k in range(1, r.shape[0] + 1):
         minor = float(np.linalg.det(r[:k, :k]))
         if not minor > _TOL * scale_r**k:
@@ -68,7 +68,7 @@ def validate_weights(q: FloatArray, r: FloatArray) -> None:
                 f"not positive definite: leading minor {k} = {minor:.6g} (must be > 0)",
             )
     n = q.shape[0]
-    scale_q = max(1.0, float(np.abs(q).max()))
+    scale_q = float(np.abs(q).max()) or 1.0
     if float(np.linalg.eigvalsh(q).min()) >= -_TOL * scale_q:
         return
     for k in range(1, n + 1):

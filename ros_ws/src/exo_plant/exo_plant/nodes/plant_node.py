@@ -29,6 +29,7 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import WrenchStamped
 from rclpy.clock import Clock, ClockType
+from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
@@ -41,6 +42,7 @@ from exo_plant.nodes.params import declare_config
 from exo_plant.plant_core import PlantCore
 from exo_plant.scenario import NS_PER_S, PlantConfig
 
+ACK_TIMEOUT_S = 10.0  # s, at exit: how long subscribers get to acknowledge the last messages
 COMMAND_STATUS = "plant/command"
 HIP_FORCE_STATUS = "plant/hip_force"
 
@@ -206,6 +208,12 @@ class PlantNode(Node):
             )
         )
 
+    def wait_for_delivery(self, timeout_s: float) -> bool:
+        """Block until every reliable subscriber acknowledged everything published (or timeout)."""
+        timeout = Duration(seconds=timeout_s)
+        pubs = (self._clock_pub, self._state_pub, self._truth_pub, self._diag_pub)
+        return all(pub.wait_for_all_acked(timeout) for pub in pubs)
+
     def _finish(self) -> None:
         self.finished = True
         self.diagnostics_published += 1
@@ -234,7 +242,15 @@ def main(args: list[str] | None = None) -> None:
         rclpy.try_shutdown()
         raise SystemExit(2) from None
     if node.exit_when_done:
-        node.on_finished = lambda: rclpy.try_shutdown(context=node.context)
+
+        def finish() -> None:
+            # Discovery is asymmetric: a subscriber this node counts may not have matched us
+            # yet. Reliable writers resend until acknowledged, so wait for that before exiting.
+            if not node.wait_for_delivery(ACK_TIMEOUT_S):
+                node.get_logger().warning("some subscribers did not acknowledge every message")
+            rclpy.try_shutdown(context=node.context)
+
+        node.on_finished = finish
     try:
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):

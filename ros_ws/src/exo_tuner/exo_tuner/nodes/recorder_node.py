@@ -16,8 +16,9 @@ Parameters:
     flush_period_s (double): Period of the crash-safety flush, s; 0 disables it.
     status_period_s (double): Period of the ``/recorder/status`` report, s (0.1 by default; 0
         disables it): a ``diagnostic_msgs/DiagnosticArray`` whose values are the message count
-        of every recorded topic, so a supervisor in another process knows when the recorder
-        has everything before it asks it to finish.
+        of every recorded topic (key: the topic) and the publishers it has discovered on it
+        (key: ``publishers TOPIC``), so a supervisor in another process knows when the recorder
+        is connected, and when it has everything before it asks it to finish.
 """
 
 from __future__ import annotations
@@ -282,7 +283,11 @@ class RecorderNode(Node):
             name="recorder/status",
             message="failed" if self._failed else "recording",
             hardware_id="exostack",
-            values=[KeyValue(key=t, value=str(n)) for t, n in self._received.items()],
+            values=[KeyValue(key=t, value=str(n)) for t, n in self._received.items()]
+            + [
+                KeyValue(key=f"publishers {t}", value=str(self.count_publishers(t)))
+                for t in self._received
+            ],
         )
         self._status_pub.publish(DiagnosticArray(status=[status]))
 

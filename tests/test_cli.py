@@ -60,3 +60,24 @@ def test_exo_wrapper_runs_sim() -> None:
     )
     assert proc.returncode == 0, proc.stderr
     assert json.loads(proc.stdout)["controller"] == "pd"
+
+
+def test_compare_runs_every_controller_on_one_scenario(
+    tmp_path: Path, capfd: pytest.CaptureFixture[str]
+) -> None:
+    args = ["compare", "--model", "leg7", "--duration", "0.1", "--controllers", "fl_lqr,pid"]
+    png = tmp_path / "cmp.png"
+    assert main([*args, "--bag-dir", str(tmp_path), "--json", "--plot", str(png)]) == 0
+    out = json.loads(capfd.readouterr().out)
+    assert set(out["results"]) == {"fl_lqr", "pid"}
+    for res in out["results"].values():
+        assert Path(res["bag"]).exists()
+        assert len(res["joints"]) == 7
+        assert res["overall"]["steps_unanswered"] == 0
+    assert png.stat().st_size > 10_000
+    assert main([*args, "--bag-dir", str(tmp_path)]) == 0
+    assert "(paper, Hasan & Dhingra 2022 Table 5, in brackets)" in capfd.readouterr().out
+
+
+def test_compare_refuses_unknown_controllers() -> None:
+    assert main(["compare", "--controllers", "fl_lqr,mpc"]) == 2

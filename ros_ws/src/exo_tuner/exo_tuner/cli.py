@@ -201,6 +201,12 @@ def cmd_compare(args: argparse.Namespace) -> int:
         raise ExoTunerError(
             f"--controllers {args.controllers!r}: choose from {', '.join(CONTROLLER_NAMES)}"
         )
+    # The paper's comparison starts on the trajectory with perfect sensors: so do we, unless
+    # the flags say otherwise.
+    if args.offset_std is None:
+        args.offset_std = 0.0
+    if args.noise_std is None:
+        args.noise_std = 0.0
     configs = []
     plant = None
     for name in names:

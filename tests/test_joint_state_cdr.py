@@ -41,6 +41,7 @@ def test_decoder_reads_rclpy_bytes(
     msg.header.frame_id = "odd_frame"
     out = decode_joint_state(serialize_message(msg))
     assert out.t_ns == 12_000_000_345 and list(out.names) == names
+    assert out.frame_id == "odd_frame"
     assert out.position.tolist() == pos and out.velocity.tolist() == vel
     assert out.effort.tolist() == eff
 
@@ -59,3 +60,12 @@ def test_garbage_is_a_clear_error(junk: bytes) -> None:
 def test_nan_survives_the_round_trip() -> None:
     data = JointStateEncoder(["a"]).encode(0, [], [], [float("nan")])
     assert np.isnan(decode_joint_state(data).effort[0])
+
+
+@pytest.mark.parametrize("frame_id", ["", "pd", "fl_lqr", "a_longer_controller_name"])
+def test_frame_id_round_trip(frame_id: str) -> None:
+    enc = JointStateEncoder(["a", "bb"])
+    data = enc.encode(3, [1.0, 2.0], [], [0.5, 0.25], frame_id=frame_id)
+    msg = deserialize_message(data, JointState)
+    assert msg.header.frame_id == frame_id and list(msg.effort) == [0.5, 0.25]
+    assert decode_joint_state(data).frame_id == frame_id

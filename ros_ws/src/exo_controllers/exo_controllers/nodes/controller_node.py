@@ -7,6 +7,10 @@ topics, so controllers swap without touching the plant. Parameters are the field
   /joint_states   (sub)  sensor_msgs/JointState  measured q, qd at sim time t_k
   /joint_commands (pub)  sensor_msgs/JointState  name + effort (N m), stamp = t_k of the state
   /reference      (pub)  sensor_msgs/JointState  desired q, qd and feedforward effort at t_k
+
+A state whose ``header.frame_id`` names another controller is not answered (the plant addresses
+the active controller; see ``exo_plant.nodes.plant_node``); answers carry this node's name in
+``header.frame_id``.
 """
 
 from __future__ import annotations
@@ -37,6 +41,7 @@ class ControllerNode(Node):
         self._names = list(self.law.joint_names)
         self._index = {n: i for i, n in enumerate(self._names)}
         self.answered = 0
+        self._active = False
         # JointStates are taken and sent as CDR handled here (joint_state_cdr: 2-3x faster).
         self._encoder = JointStateEncoder(self._names)
         self._cmd_pub = self.create_publisher(JointState, "/joint_commands", LOCKSTEP_QOS)
@@ -51,6 +56,16 @@ class ControllerNode(Node):
         except CdrError as err:
             self.get_logger().error(f"undecodable joint state: {err}", throttle_duration_sec=1.0)
             return
+        name = self.get_name()
+        if msg.frame_id and msg.frame_id != name:
+            self._active = False  # addressed to another controller
+            return
+        if not self._active:
+            # Taking over (or starting): laws with memory (PID integral) start afresh.
+            self._active = True
+            reset = getattr(self.law, "reset", None)
+            if callable(reset):
+                reset()
         if list(msg.names) == self._names:
             q, qd = msg.position, msg.velocity
         else:
@@ -68,8 +83,8 @@ class ControllerNode(Node):
         u = self.law.command(t_ns, q, qd)
         q0, qd0, u0 = self.law.reference_at(t_ns)
         encode = self._encoder.encode
-        self._ref_pub.publish(encode(t_ns, q0.tolist(), qd0.tolist(), u0.tolist()))
-        self._cmd_pub.publish(encode(t_ns, (), (), u.tolist()))
+        self._ref_pub.publish(encode(t_ns, q0.tolist(), qd0.tolist(), u0.tolist(), name))
+        self._cmd_pub.publish(encode(t_ns, (), (), u.tolist(), name))
         self.answered += 1
 
 

@@ -37,6 +37,7 @@ class JointStateData:
     """The fields of one JointState the nodes use."""
 
     t_ns: int
+    frame_id: str
     names: tuple[str, ...]
     position: FloatArray
     velocity: FloatArray
@@ -48,25 +49,36 @@ def _pad(offset: int, size: int) -> int:
 
 
 class JointStateEncoder:
-    """Serializes JointStates with a fixed ``names`` list and empty ``frame_id``.
+    """Serializes JointStates with a fixed ``names`` list.
 
-    The bytes from ``frame_id`` to the end of ``name`` never change, so they are built once.
+    The bytes from ``frame_id`` to the end of ``name`` depend only on the frame and the names, so
+    they are built once per ``frame_id`` (the graph uses a handful: who is addressed or answers).
     """
 
     def __init__(self, names: Sequence[str]) -> None:
+        self._names = tuple(names)
+        self._middles: dict[str, tuple[bytes, int]] = {}
+
+    def _middle(self, frame_id: str) -> tuple[bytes, int]:
+        hit = self._middles.get(frame_id)
+        if hit is not None:
+            return hit
         body = bytearray()
 
         def put(raw: bytes, align: int) -> None:
             body.extend(b"\x00" * _pad(8 + len(body), align))  # the stamp's 8 bytes come first
             body.extend(raw)
 
-        put(_U32.pack(1) + b"\x00", 4)  # frame_id = ""
-        put(_U32.pack(len(names)), 4)
-        for name in names:
+        frame = frame_id.encode() + b"\x00"
+        put(_U32.pack(len(frame)) + frame, 4)
+        put(_U32.pack(len(self._names)), 4)
+        for name in self._names:
             raw = name.encode() + b"\x00"
             put(_U32.pack(len(raw)) + raw, 4)
-        self._middle = bytes(body)
-        self._after_names = 8 + len(body)
+        hit = (bytes(body), 8 + len(body))
+        if len(self._middles) < 64:
+            self._middles[frame_id] = hit
+        return hit
 
     def encode(
         self,
@@ -74,11 +86,12 @@ class JointStateEncoder:
         position: Sequence[float],
         velocity: Sequence[float],
         effort: Sequence[float],
+        frame_id: str = "",
     ) -> bytes:
         """The CDR bytes of the message (payload offsets count from after the 4-byte header)."""
         sec, nanosec = divmod(t_ns, NS_PER_S)
-        parts = [_HEADER_LE, _STAMP.pack(sec, nanosec), self._middle]
-        offset = self._after_names
+        middle, offset = self._middle(frame_id)
+        parts = [_HEADER_LE, _STAMP.pack(sec, nanosec), middle]
         for values in (position, velocity, effort):
             n = len(values)
             pad = _pad(offset, 4)
@@ -101,7 +114,8 @@ def decode_joint_state(data: bytes) -> JointStateData:
         sec, nanosec = struct.unpack_from(end + "iI", data, 4)
         pos = 8
         (n,) = u32.unpack_from(data, 4 + pos)
-        pos += 4 + n  # frame_id, unused
+        frame_id = data[4 + pos + 4 : 4 + pos + 3 + n].decode()
+        pos += 4 + n
         pos += _pad(pos, 4)
         (count,) = u32.unpack_from(data, 4 + pos)
         pos += 4
@@ -124,4 +138,6 @@ def decode_joint_state(data: bytes) -> JointStateData:
                 arrays.append(np.zeros(0))
     except (struct.error, UnicodeDecodeError) as err:
         raise CdrError(f"not a JointState: {err}") from None
-    return JointStateData(sec * NS_PER_S + nanosec, tuple(names), arrays[0], arrays[1], arrays[2])
+    return JointStateData(
+        sec * NS_PER_S + nanosec, frame_id, tuple(names), arrays[0], arrays[1], arrays[2]
+    )

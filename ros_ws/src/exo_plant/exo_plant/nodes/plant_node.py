@@ -8,6 +8,16 @@ Topics (all reliable, keep-last 1000):
   /diagnostics                diagnostic_msgs/DiagnosticArray  rejected or missing commands
   /joint_commands  (sub)      sensor_msgs/JointState    name + effort, stamp = the state answered
   /hip_force       (sub)      geometry_msgs/WrenchStamped  force.x fore-aft, N, held from its stamp
+  /controller_switch (sub)    std_msgs/String           the controller to hand control to
+
+Controller switching (like ros2_control's switch_controller, with standard messages only):
+several controller nodes may run at once; the plant addresses each state to the active one by
+its node name in ``header.frame_id`` and only that controller answers (each answer carries the
+answering controller's name in its own ``frame_id``, so the bag records who answered every
+step). A name on ``/controller_switch`` takes effect at the next state the plant publishes, so
+no step goes unanswered or is answered twice; a name with no running controller is refused on
+``/diagnostics`` (``plant/controller``) and the active controller keeps control. The
+``controller`` parameter names the first active controller ("" addresses any controller).
 
 Parameters: every field of ``exo_plant.scenario.PlantConfig``, plus
   command_timeout_s (wall s, default 2.0): a step with no valid command by then gets zero effort;
@@ -34,6 +44,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
+from std_msgs.msg import String
 
 from exo_plant.errors import CommandError, ExoPlantError
 from exo_plant.nodes.joint_state_cdr import CdrError, JointStateEncoder, decode_joint_state
@@ -45,6 +56,7 @@ from exo_plant.scenario import NS_PER_S, PlantConfig
 ACK_TIMEOUT_S = 10.0  # s, at exit: how long subscribers get to acknowledge the last messages
 COMMAND_STATUS = "plant/command"
 HIP_FORCE_STATUS = "plant/hip_force"
+CONTROLLER_STATUS = "plant/controller"
 
 
 class PlantNode(Node):
@@ -58,6 +70,8 @@ class PlantNode(Node):
         self.wait_for = int(self.declare_parameter("wait_for_subscribers", 1).value)
         self.exit_when_done = bool(self.declare_parameter("exit_when_done", True).value)
         self.autostart = bool(self.declare_parameter("autostart", True).value)
+        self.active_controller = str(self.declare_parameter("controller", "").value)
+        self._pending_switch: str | None = None
         if not self.timeout_s > 0.0:
             raise ExoPlantError(
                 f"invalid parameter 'command_timeout_s' = {self.timeout_s}: must be > 0"
@@ -88,6 +102,7 @@ class PlantNode(Node):
             JointState, "/joint_commands", self._on_command, LOCKSTEP_QOS, raw=True
         )
         self.create_subscription(WrenchStamped, "/hip_force", self._on_hip_force, LOCKSTEP_QOS)
+        self.create_subscription(String, "/controller_switch", self._on_switch, LOCKSTEP_QOS)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._started = False
         self._waiting_since = 0.0
@@ -119,9 +134,17 @@ class PlantNode(Node):
         clock = self._clock_msg
         clock.clock.sec, clock.clock.nanosec = sec, nanosec
         self._clock_pub.publish(clock)
+        if self._pending_switch is not None:  # a switch takes effect at the next control step
+            self.active_controller, self._pending_switch = self._pending_switch, None
+            self._controller_status(
+                DiagnosticStatus.OK, f"active controller: {self.active_controller}", m.t_ns
+            )
         qd, effort = m.qd.tolist(), m.effort_applied.tolist()
         encode = self._encoder.encode
-        self._state_pub.publish(encode(m.t_ns, m.q_measured.tolist(), qd, effort))
+        # header.frame_id addresses the state to the active controller ("": any controller).
+        self._state_pub.publish(
+            encode(m.t_ns, m.q_measured.tolist(), qd, effort, self.active_controller)
+        )
         self._truth_pub.publish(encode(m.t_ns, m.q_true.tolist(), qd, effort))
         self.published += 1
         self._waiting_since = time.monotonic()
@@ -187,6 +210,35 @@ class PlantNode(Node):
                 self.core.t_ns,
             )
             self._answer(None)
+
+    def _on_switch(self, msg: String) -> None:
+        """Make ``msg.data`` the active controller from the next control step on."""
+        target = msg.data.strip()
+        running = {info.node_name for info in self.get_subscriptions_info_by_topic("/joint_states")}
+        if not target or target not in running:
+            self._controller_status(
+                DiagnosticStatus.ERROR,
+                f"switch to {target!r} refused: no such controller is running "
+                f"(running: {', '.join(sorted(running)) or 'none'}); "
+                f"{self.active_controller or 'any controller'} keeps control",
+                self.core.t_ns,
+            )
+            return
+        self._pending_switch = target
+
+    def _controller_status(self, level: bytes, message: str, t_ns: int) -> None:
+        if level != DiagnosticStatus.OK:
+            self.get_logger().error(message)
+        self.diagnostics_published += 1
+        self._diag_pub.publish(
+            diagnostic(
+                CONTROLLER_STATUS,
+                level,
+                message,
+                t_ns,
+                [("active", self._pending_switch or self.active_controller)],
+            )
+        )
 
     def _on_hip_force(self, msg: WrenchStamped) -> None:
         try:

@@ -65,6 +65,7 @@ DEFAULT_TOPICS: Final = (
     "/reference",
     "/hip_force",
     "/diagnostics",
+    "/controller_switch",
 )
 DEFAULT_TYPES: Final = (
     "rosgraph_msgs/msg/Clock",
@@ -74,6 +75,7 @@ DEFAULT_TYPES: Final = (
     "sensor_msgs/msg/JointState",
     "geometry_msgs/msg/WrenchStamped",
     "diagnostic_msgs/msg/DiagnosticArray",
+    "std_msgs/msg/String",
 )
 CLOCK_TYPE: Final = "rosgraph_msgs/msg/Clock"
 STATUS_TOPIC: Final = "/recorder/status"

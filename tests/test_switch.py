@@ -1,0 +1,153 @@
+"""Swapping controllers while the plant runs: addressed states, one answer per step."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import rclpy
+from graph_helpers import spin_until
+from rclpy.experimental import EventsExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from std_msgs.msg import String
+
+from exo_controllers.config import ControllerConfig
+from exo_plant.nodes.messages import LOCKSTEP_QOS
+from exo_plant.scenario import PlantConfig
+from exo_tuner.bag.reader import read_messages
+from exo_tuner.nodes.recorder_node import RecorderNode
+from exo_tuner.sim.graph import make_controller_node, make_plant_node
+
+SWITCH_AT_NS = 300_000_000
+PLANT = PlantConfig(model="leg7", duration_s=0.6, sensor_noise_std_rad=0.0, seed=4)
+
+
+class Switcher(Node):
+    """Asks for ``target`` once the plant's clock passes ``at_ns`` (as a user would)."""
+
+    def __init__(self, context: rclpy.Context, target: str, at_ns: int) -> None:
+        super().__init__("switcher", context=context)
+        self.pub = self.create_publisher(String, "/controller_switch", LOCKSTEP_QOS)
+        self.target, self.at_ns, self.sent = target, at_ns, False
+        from rosgraph_msgs.msg import Clock
+
+        self.create_subscription(Clock, "/clock", self._on_clock, LOCKSTEP_QOS)
+
+    def _on_clock(self, msg: object) -> None:
+        t = msg.clock.sec * 1_000_000_000 + msg.clock.nanosec  # type: ignore[attr-defined]
+        if not self.sent and t >= self.at_ns:
+            self.pub.publish(String(data=self.target))
+            self.sent = True
+
+
+def _run(tmp_path: Path, target: str) -> Path:
+    bag = tmp_path / f"switch_{target}.mcap"
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    try:
+        plant = make_plant_node(context, PLANT, controller="pd")
+        # A deliberately soft pd (it lets the unmodelled friction pull the leg off the
+        # reference), so that the hand-over has something to recover.
+        soft = ControllerConfig(controller="pd", model="leg7", kp=(5.0,) * 7, kd=(0.5,) * 7)
+        pd = make_controller_node(context, soft)
+        lqr = make_controller_node(context, ControllerConfig(controller="fl_lqr", model="leg7"))
+        switcher = Switcher(context, target, SWITCH_AT_NS)
+        recorder = RecorderNode(
+            context=context,
+            parameter_overrides=[
+                Parameter("bag_path", value=str(bag)),
+                Parameter("metadata_json", value=json.dumps({"test": "switch"})),
+            ],
+        )
+        nodes = (plant, pd, lqr, switcher, recorder)
+        executor = EventsExecutor(context=context)
+        for node in nodes:
+            executor.add_node(node)
+        spin_until(
+            executor,
+            lambda: (
+                plant._state_pub.get_subscription_count() >= 3
+                and pd._cmd_pub.get_subscription_count() >= 2
+                and lqr._cmd_pub.get_subscription_count() >= 2
+                and switcher.pub.get_subscription_count() >= 2
+                and plant._diag_pub.get_subscription_count() >= 1
+            ),
+        )
+        plant.start()
+        spin_until(executor, lambda: plant.finished)
+        n = plant.published
+        spin_until(executor, lambda: recorder.received("/joint_commands") >= n)
+        spin_until(executor, lambda: recorder.received("/joint_states") >= n)
+        assert plant.core.stats["unanswered"] == 0
+        recorder.close()
+        executor.shutdown()
+        for node in nodes:
+            node.destroy_node()
+    finally:
+        context.try_shutdown()
+    return bag
+
+
+def _commands(bag: Path) -> dict[int, tuple[str, np.ndarray]]:
+    out: dict[int, tuple[str, np.ndarray]] = {}
+    for m in read_messages(bag):
+        if m.topic == "/joint_commands":
+            t = m.msg.header.stamp.sec * 1_000_000_000 + m.msg.header.stamp.nanosec
+            assert t not in out, f"step {t} answered twice"
+            out[t] = (m.msg.header.frame_id, np.array(m.msg.effort))
+    return out
+
+
+def test_switch_from_pd_to_fl_lqr_mid_run(tmp_path: Path) -> None:
+    bag = _run(tmp_path, "fl_lqr")
+    cmds = _commands(bag)
+    states = [m.msg for m in read_messages(bag) if m.topic == "/ground_truth/joint_states"]
+    assert sorted(cmds) == [
+        s.header.stamp.sec * 1_000_000_000 + s.header.stamp.nanosec for s in states
+    ]  # every step answered exactly once
+    who = [cmds[t][0] for t in sorted(cmds)]
+    first_lqr = who.index("fl_lqr")
+    assert set(who[:first_lqr]) == {"pd"} and set(who[first_lqr:]) == {"fl_lqr"}
+    assert sorted(cmds)[first_lqr] > SWITCH_AT_NS  # the next control step after the request
+    efforts = np.array([cmds[t][1] for t in sorted(cmds)])
+    # Continuity of the applied effort: the plant applied every answer, pd's up to the switch
+    # and fl_lqr's from the next step on, with no gap (no zero-effort step) and no repeat.
+    applied = np.array([s.effort for s in states])
+    assert np.array_equal(applied[1:], efforts[:-1])
+    assert np.all(np.abs(applied[1:]).max(axis=1) > 0.0)
+    refs = {
+        m.msg.header.stamp.sec * 1_000_000_000 + m.msg.header.stamp.nanosec: np.array(
+            m.msg.position
+        )
+        for m in read_messages(bag)
+        if m.topic == "/reference"
+    }
+    err = np.array(
+        [
+            np.abs(np.array(s.position) - refs[s.header.stamp.sec * 10**9 + s.header.stamp.nanosec])
+            for s in states
+            if s.header.stamp.sec * 10**9 + s.header.stamp.nanosec in refs
+        ]
+    )
+    # Tracking recovers: the error the soft pd left is pulled in after the hand-over.
+    at_switch = np.degrees(err[first_lqr - 20 : first_lqr]).max()
+    at_end = np.degrees(err[-50:]).max()
+    print(f"max error at the switch {at_switch:.2f} deg, at the end {at_end:.2f} deg")
+    assert at_switch > 2.0  # the soft pd really was off
+    assert at_end < 0.5 * at_switch
+    reasons = [
+        s.message for m in read_messages(bag) if m.topic == "/diagnostics" for s in m.msg.status
+    ]
+    assert "active controller: fl_lqr" in reasons
+
+
+def test_switch_to_a_controller_not_running_is_refused(tmp_path: Path) -> None:
+    bag = _run(tmp_path, "mpc")
+    cmds = _commands(bag)
+    assert {who for who, _ in cmds.values()} == {"pd"}  # pd kept control, every step
+    messages = [
+        s.message for m in read_messages(bag) if m.topic == "/diagnostics" for s in m.msg.status
+    ]
+    assert any("switch to 'mpc' refused" in msg and "pd keeps control" in msg for msg in messages)

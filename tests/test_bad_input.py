@@ -145,6 +145,14 @@ def test_bad_commands_and_timeout_are_survived_counted_and_recorded(tmp_path: Pa
         ([Parameter("substeps", value=0)], "substeps"),
         ([Parameter("model", value="quadruped")], "model"),
         ([Parameter("effort_limit_n_m", value=-1.0)], "effort_limit_n_m"),
+        (
+            [
+                Parameter("model", value="leg7"),
+                Parameter("reference_amplitudes_deg", value=[0.0, 0.0, 0.0, -150.0, 0.0, 0.0, 0.0]),
+            ],
+            "reference_amplitudes_deg",
+        ),
+        ([Parameter("reference_period_s", value=2.0)], "reference_period_s"),
     ],
 )
 def test_invalid_plant_parameters_fail_at_start_up(overrides: list[Parameter], name: str) -> None:
@@ -165,6 +173,22 @@ def test_invalid_plant_parameters_fail_at_start_up(overrides: list[Parameter], n
         ("lqr", [Parameter("mass_scale", value=-2.0)], "'mass_scale'"),
         ("pd", [Parameter("kd", value=[1.0, -1.0, 1.0, 1.0])], "'kd'"),
         ("pd", [Parameter("kp", value=[1, 2, 3, 4])], "'kp'"),
+        (
+            "smc",
+            [
+                Parameter("model", value="leg7"),
+                Parameter("boundary_layer", value=[0.0] * 7),
+            ],
+            "'boundary_layer'",
+        ),
+        (
+            "fl_lqr",
+            [
+                Parameter("model", value="leg7"),
+                Parameter("reference_amplitudes_deg", value=[0.0, 0.0, 0.0, 0.0, 20.0, 0.0, 0.0]),
+            ],
+            r"'reference_amplitudes_deg'.*joint 5",
+        ),
     ],
 )
 def test_invalid_controller_parameters_fail_at_start_up(
@@ -259,3 +283,14 @@ def test_a_crash_mid_run_keeps_the_recording(
     assert counts["/joint_commands"] == 30  # every step answered before the crash
     assert counts["/joint_states"] == 31  # ... and the state the controller crashed on
     assert read_metadata(bag)["controller"] == "lqr"  # the file was finished, summary and all
+
+
+def test_cli_reference_outside_the_joint_limits(tmp_path: Path) -> None:
+    params = tmp_path / "leg.yaml"
+    params.write_text(
+        "plant:\n  ros__parameters:\n"
+        "    reference_amplitudes_deg: [0.0, 140.0, 0.0, 0.0, 0.0, 0.0, 0.0]\n"
+    )
+    proc = _exo("sim", "--model", "leg7", "--params", str(params))
+    _assert_one_line_error(proc)
+    assert "reference_amplitudes_deg" in proc.stderr and "joint 2" in proc.stderr

@@ -23,8 +23,18 @@ from exo_plant.references.factory import make_reference
 
 CONTROLLER_NAMES = ("lqr", "pd", "fl_lqr", "pid", "ctc", "smc")
 
-_ARRAY_KEYS = ("Q", "R", "kp", "kd", "ki", "lam", "k_smc", "boundary_layer")
-_FLOAT_KEYS = ("mass_scale", "control_period_s", "integral_limit")
+_ARRAY_KEYS = (
+    "Q",
+    "R",
+    "kp",
+    "kd",
+    "ki",
+    "lam",
+    "k_smc",
+    "boundary_layer",
+    "reference_amplitudes_deg",
+)
+_FLOAT_KEYS = ("mass_scale", "control_period_s", "integral_limit", "reference_period_s")
 _INT_KEYS = ("phases", "nodes")
 _BOOL_KEYS = ("feedforward",)
 
@@ -41,6 +51,9 @@ class ControllerConfig:
         model: model name; the controller builds its own copy of it.
         mass_scale: the copy's masses relative to the plant's (model mismatch), > 0.
         phases: single support phases of the reference (must match the plant's).
+        reference_amplitudes_deg, reference_period_s: the reference's shape where the model's
+            reference takes one (``leg7``); empty / 0 = the model's default. Must match the
+            plant's.
         Q: state weight, 2n (diagonal) or (2n)^2 (full) entries. ``lqr``: on ``x - x0``, empty =
             identity; ``fl_lqr``: on ``[e, e_dot]``, empty = ``FL_LQR_DEFAULTS``.
         R: input weight, n, n(n+1)/2 (Gupta eq. 20 order) or n^2 entries. ``lqr``: on the
@@ -65,6 +78,8 @@ class ControllerConfig:
     model: str = "ssp4"
     mass_scale: float = 1.0
     phases: int = 1
+    reference_amplitudes_deg: tuple[float, ...] = ()
+    reference_period_s: float = 0.0
     Q: tuple[float, ...] = ()
     R: tuple[float, ...] = ()
     nodes: int = 50
@@ -263,7 +278,9 @@ def _given_or_default(
 def build_law(config: ControllerConfig) -> ControlLaw:
     """The control law of ``config`` on the controller's own model copy."""
     model = make_model(config.model, config.mass_scale)
-    reference = make_reference(model, config.phases)
+    reference = make_reference(
+        model, config.phases, config.reference_amplitudes_deg, config.reference_period_s
+    )
     n = model.nq
     period = config.control_period_s
     name = config.controller

@@ -61,7 +61,9 @@ class PlantCore:
     def __init__(self, config: PlantConfig, model: Model | None = None) -> None:
         self.config = config
         model = model if model is not None else make_model(config.model)
-        self.reference: Reference = make_reference(model, config.phases)
+        self.reference: Reference = make_reference(
+            model, config.phases, config.reference_amplitudes_deg, config.reference_period_s
+        )
         if config.friction and isinstance(model, Leg7Model) and model.friction is None:
             grid = self.reference.sample_many(
                 np.arange(0.0, self.reference.phase_duration_s, config.control_period_s)

@@ -28,6 +28,9 @@ class PlantConfig:
         effort_limit_n_m: symmetric saturation of the applied effort, N m (inf: none).
         friction: joint friction where the model defines it (``leg7``: eqs 44-46 with the
             paper's parameters); the controllers' model copies never include it.
+        reference_amplitudes_deg, reference_period_s: the reference's shape where the model's
+            reference takes one (``leg7``: per-joint amplitudes, deg, inside the joint limits);
+            empty / 0 = the default.
     """
 
     model: str = "ssp4"
@@ -40,6 +43,8 @@ class PlantConfig:
     sensor_noise_std_rad: float = 0.0005
     effort_limit_n_m: float = 500.0
     friction: bool = True
+    reference_amplitudes_deg: tuple[float, ...] = ()
+    reference_period_s: float = 0.0
 
     def __post_init__(self) -> None:
         if self.model not in MODEL_NAMES:
@@ -88,6 +93,8 @@ class PlantConfig:
 def _coerce(key: str, value: object, kind: type) -> object:
     """Convert a parameter to the field's type, or fail naming it."""
     try:
+        if kind is tuple:
+            return tuple(float(v) for v in value)  # type: ignore[attr-defined]
         if kind is bool:
             if isinstance(value, bool):
                 return value
@@ -102,4 +109,5 @@ def _coerce(key: str, value: object, kind: type) -> object:
             return float(value)  # type: ignore[arg-type]
         return kind(value)
     except (TypeError, ValueError):
-        raise ParameterError(key, value, f"must be a {kind.__name__}") from None
+        rule = "must be a list of numbers" if kind is tuple else f"must be a {kind.__name__}"
+        raise ParameterError(key, value, rule) from None

@@ -103,6 +103,8 @@ def scenario_from_args(args: argparse.Namespace) -> tuple[PlantConfig, Controlle
         "model",
         "phases",
         "control_period_s",
+        "reference_amplitudes_deg",
+        "reference_period_s",
     }
     ctrl_values: dict[str, object] = {k: v for k, v in ctrl_file.items() if k in ctrl_keys}
     if args.mass_scale is not None:
@@ -114,6 +116,8 @@ def scenario_from_args(args: argparse.Namespace) -> tuple[PlantConfig, Controlle
         model=plant.model,
         phases=plant.phases,
         control_period_s=plant.control_period_s,
+        reference_amplitudes_deg=plant.reference_amplitudes_deg,
+        reference_period_s=plant.reference_period_s,
     )
     return plant, controller
 

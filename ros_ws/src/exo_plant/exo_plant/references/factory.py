@@ -2,19 +2,42 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 from exo_plant.errors import ParameterError
 from exo_plant.models.base import Model
 from exo_plant.models.leg7 import Leg7Model
 from exo_plant.models.ssp4 import Ssp4Model
 from exo_plant.references.base import Reference
-from exo_plant.references.leg7 import Leg7Reference
+from exo_plant.references.leg7 import DEFAULT_AMPLITUDES_DEG, DEFAULT_PERIOD_S, Leg7Reference
 from exo_plant.references.ssp4 import Ssp4Reference
 
 
-def make_reference(model: Model, phases: int = 1) -> Reference:
-    """The default reference trajectory of ``model`` (geometry from the model's parameters)."""
+def make_reference(
+    model: Model,
+    phases: int = 1,
+    amplitudes_deg: Sequence[float] = (),
+    period_s: float = 0.0,
+) -> Reference:
+    """The reference trajectory of ``model`` (geometry from the model's parameters).
+
+    ``amplitudes_deg`` / ``period_s`` shape the references that take them (``leg7``); empty / 0
+    keep the default. A reference outside the model's joint limits is refused, naming it.
+    """
     if isinstance(model, Ssp4Model):
+        if amplitudes_deg or period_s:
+            raise ParameterError(
+                "reference_amplitudes_deg" if amplitudes_deg else "reference_period_s",
+                list(amplitudes_deg) if amplitudes_deg else period_s,
+                "ssp4's reference is Winter's gait: it takes no amplitudes or period",
+            )
         return Ssp4Reference(model.params, n_phases=phases)
     if isinstance(model, Leg7Model):
-        return Leg7Reference(n_phases=phases)
+        try:
+            return Leg7Reference(
+                amplitudes_deg or DEFAULT_AMPLITUDES_DEG, period_s or DEFAULT_PERIOD_S, phases
+            )
+        except ParameterError as err:
+            name = {"amplitudes_deg": "reference_amplitudes_deg", "period_s": "reference_period_s"}
+            raise ParameterError(name.get(err.name, err.name), err.value, err.rule) from None
     raise ParameterError("model", model.name, "has no reference trajectory")

@@ -150,3 +150,19 @@ def test_linearization_matches_finite_differences() -> None:
     assert np.allclose(a, a_fd, rtol=1e-5, atol=1e-5)
     assert np.allclose(b, b_fd, rtol=1e-5, atol=1e-6)
     assert math.isfinite(float(np.abs(a).max()))
+
+
+@pytest.mark.parametrize("controller", ["lqr", "pd", "fl_lqr", "pid", "ctc", "smc"])
+def test_every_controller_tracks_the_leg_with_friction(controller: str) -> None:
+    """The foundation's controllers and the paper's four all keep the leg on its reference
+    (friction in the plant, none in their model copies)."""
+    from exo_controllers.config import ControllerConfig
+    from exo_tuner.sim.headless import simulate
+
+    traj = simulate(
+        PlantConfig(model="leg7", duration_s=0.5, seed=2),
+        ControllerConfig(controller=controller, model="leg7"),
+    )
+    err = np.degrees(np.abs(traj.q - traj.q_ref))
+    assert np.all(np.isfinite(err)) and traj.unanswered == 0
+    assert err[-100:].max() < 15.0  # bounded: the weakest (lqr with Q = I, R = I) stays ~11 deg

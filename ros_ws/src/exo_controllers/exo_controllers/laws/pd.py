@@ -4,10 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-import numpy as np
-
-from exo_controllers.laws.base import TrackingLaw
-from exo_plant.errors import ParameterError
+from exo_controllers.laws.base import TrackingLaw, joint_gains
 from exo_plant.models.base import FloatArray, Model
 from exo_plant.references.base import Reference
 
@@ -24,14 +21,8 @@ class PdLaw(TrackingLaw):
         control_period_s: float | None = None,
     ) -> None:
         super().__init__(model, reference, control_period_s)
-        n = model.nq
-        for name, gains in (("kp", kp), ("kd", kd)):
-            if len(gains) != n:
-                raise ParameterError(name, list(gains), f"must have {n} entries, one per joint")
-            if any(not np.isfinite(g) or g < 0.0 for g in gains):
-                raise ParameterError(name, list(gains), "every gain must be finite and >= 0")
-        self.kp = np.array(kp, dtype=float)
-        self.kd = np.array(kd, dtype=float)
+        self.kp = joint_gains("kp", kp, model.nq)
+        self.kd = joint_gains("kd", kd, model.nq)
 
     def command(self, t_ns: int, q: FloatArray, qd: FloatArray) -> FloatArray:
         """PD on the tracking error plus feedforward."""

@@ -166,3 +166,22 @@ def test_every_controller_tracks_the_leg_with_friction(controller: str) -> None:
     err = np.degrees(np.abs(traj.q - traj.q_ref))
     assert np.all(np.isfinite(err)) and traj.unanswered == 0
     assert err[-100:].max() < 15.0  # bounded: the weakest (lqr with Q = I, R = I) stays ~11 deg
+
+
+def test_a_subject_of_ones_own() -> None:
+    """Height and mass reach the plant and the controller through Contini's equations."""
+    from exo_controllers.config import ControllerConfig, build_law
+
+    plant = PlantCore(PlantConfig(model="leg7", subject_height_m=1.85, subject_mass_kg=90.0))
+    default = PlantCore(PlantConfig(model="leg7"))
+    tall = plant.model.segments  # type: ignore[attr-defined]
+    assert tall.thigh.length_m > default.model.segments.thigh.length_m  # type: ignore[attr-defined]
+    assert tall.thigh.mass_kg > default.model.segments.thigh.mass_kg  # type: ignore[attr-defined]
+    law = build_law(
+        ControllerConfig(model="leg7", controller="pd", subject_height_m=1.85, subject_mass_kg=90.0)
+    )
+    assert law.model.segments == tall.scaled(1.0)  # type: ignore[attr-defined]
+    with pytest.raises(ParameterError, match="height_m"):
+        PlantCore(PlantConfig(model="leg7", subject_height_m=3.5, subject_mass_kg=90.0))
+    with pytest.raises(ParameterError, match="subject_height_m"):
+        PlantCore(PlantConfig(subject_height_m=1.8, subject_mass_kg=80.0))  # ssp4 has its own

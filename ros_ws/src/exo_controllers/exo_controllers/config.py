@@ -34,7 +34,14 @@ _ARRAY_KEYS = (
     "boundary_layer",
     "reference_amplitudes_deg",
 )
-_FLOAT_KEYS = ("mass_scale", "control_period_s", "integral_limit", "reference_period_s")
+_FLOAT_KEYS = (
+    "mass_scale",
+    "control_period_s",
+    "integral_limit",
+    "reference_period_s",
+    "subject_height_m",
+    "subject_mass_kg",
+)
 _INT_KEYS = ("phases", "nodes")
 _BOOL_KEYS = ("feedforward",)
 
@@ -54,6 +61,8 @@ class ControllerConfig:
         reference_amplitudes_deg, reference_period_s: the reference's shape where the model's
             reference takes one (``leg7``); empty / 0 = the model's default. Must match the
             plant's.
+        subject_height_m, subject_mass_kg: the subject of the controller's leg7 copy (Contini);
+            0 = Table 4. Follows the plant's unless set.
         Q: state weight, 2n (diagonal) or (2n)^2 (full) entries. ``lqr``: on ``x - x0``, empty =
             identity; ``fl_lqr``: on ``[e, e_dot]``, empty = ``FL_LQR_DEFAULTS``.
         R: input weight, n, n(n+1)/2 (Gupta eq. 20 order) or n^2 entries. ``lqr``: on the
@@ -80,6 +89,8 @@ class ControllerConfig:
     phases: int = 1
     reference_amplitudes_deg: tuple[float, ...] = ()
     reference_period_s: float = 0.0
+    subject_height_m: float = 0.0
+    subject_mass_kg: float = 0.0
     Q: tuple[float, ...] = ()
     R: tuple[float, ...] = ()
     nodes: int = 50
@@ -277,7 +288,9 @@ def _given_or_default(
 
 def build_law(config: ControllerConfig) -> ControlLaw:
     """The control law of ``config`` on the controller's own model copy."""
-    model = make_model(config.model, config.mass_scale)
+    model = make_model(
+        config.model, config.mass_scale, config.subject_height_m, config.subject_mass_kg
+    )
     reference = make_reference(
         model, config.phases, config.reference_amplitudes_deg, config.reference_period_s
     )

@@ -60,7 +60,11 @@ class PlantCore:
 
     def __init__(self, config: PlantConfig, model: Model | None = None) -> None:
         self.config = config
-        model = model if model is not None else make_model(config.model)
+        model = (
+            model
+            if model is not None
+            else make_model(config.model, 1.0, config.subject_height_m, config.subject_mass_kg)
+        )
         self.reference: Reference = make_reference(
             model, config.phases, config.reference_amplitudes_deg, config.reference_period_s
         )

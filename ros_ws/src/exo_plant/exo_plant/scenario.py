@@ -31,6 +31,8 @@ class PlantConfig:
         reference_amplitudes_deg, reference_period_s: the reference's shape where the model's
             reference takes one (``leg7``: per-joint amplitudes, deg, inside the joint limits);
             empty / 0 = the default.
+        subject_height_m, subject_mass_kg: a subject of one's own for ``leg7`` (Contini's
+            equations); 0 = the paper's Table 4 subject (73.95 kg, 1.70 m).
     """
 
     model: str = "ssp4"
@@ -45,6 +47,8 @@ class PlantConfig:
     friction: bool = True
     reference_amplitudes_deg: tuple[float, ...] = ()
     reference_period_s: float = 0.0
+    subject_height_m: float = 0.0
+    subject_mass_kg: float = 0.0
 
     def __post_init__(self) -> None:
         if self.model not in MODEL_NAMES:

@@ -35,6 +35,8 @@ _PLANT_FLAGS = {
     "offset_std": "initial_offset_std_rad",
     "noise_std": "sensor_noise_std_rad",
     "effort_limit": "effort_limit_n_m",
+    "subject_height": "subject_height_m",
+    "subject_mass": "subject_mass_kg",
 }
 
 
@@ -63,6 +65,8 @@ def _add_scenario_flags(p: argparse.ArgumentParser) -> None:
     g.add_argument(
         "--mass-scale", type=float, help="controller model masses / plant masses (default 1)"
     )
+    g.add_argument("--subject-height", type=float, help="leg7 subject height, m (Contini)")
+    g.add_argument("--subject-mass", type=float, help="leg7 subject mass, kg (Contini)")
     g.add_argument(
         "--params", type=Path, help="ROS 2 parameter YAML for the plant and controller nodes"
     )
@@ -118,6 +122,8 @@ def scenario_from_args(args: argparse.Namespace) -> tuple[PlantConfig, Controlle
         control_period_s=plant.control_period_s,
         reference_amplitudes_deg=plant.reference_amplitudes_deg,
         reference_period_s=plant.reference_period_s,
+        subject_height_m=controller.subject_height_m or plant.subject_height_m,
+        subject_mass_kg=controller.subject_mass_kg or plant.subject_mass_kg,
     )
     return plant, controller
 

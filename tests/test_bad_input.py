@@ -73,7 +73,7 @@ def test_bad_commands_and_timeout_are_survived_counted_and_recorded(tmp_path: Pa
             context=context,
             parameter_overrides=[
                 Parameter("duration_s", value=0.02),
-                Parameter("command_timeout_s", value=0.3),
+                Parameter("command_timeout_s", value=1.0),
                 Parameter("autostart", value=False),
                 Parameter("exit_when_done", value=False),
             ],

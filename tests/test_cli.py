@@ -81,3 +81,18 @@ def test_compare_runs_every_controller_on_one_scenario(
 
 def test_compare_refuses_unknown_controllers() -> None:
     assert main(["compare", "--controllers", "fl_lqr,mpc"]) == 2
+
+
+def test_run_with_a_perturbation_records_the_forces(
+    tmp_path: Path, capfd: pytest.CaptureFixture[str]
+) -> None:
+    bag = tmp_path / "step.mcap"
+    flags = ["--duration", "0.2", "--perturbation", "step", "--json"]
+    assert main(["run", *flags, "--bag", str(bag)]) == 0
+    graph = json.loads(capfd.readouterr().out)["scores"]
+    assert main(["sim", *flags]) == 0
+    headless = json.loads(capfd.readouterr().out)["scores"]
+    assert graph["joints"] == headless["joints"]  # same forces, same trajectory
+    from exo_tuner.bag.reader import topic_counts
+
+    assert topic_counts(bag)["/hip_force"] == 1

@@ -26,6 +26,7 @@ def executable(package: str, name: str) -> str:
 def test_every_console_script_is_where_ros2_run_looks() -> None:
     for package, name in [
         ("exo_plant", "plant"),
+        ("exo_plant", "perturbation"),
         ("exo_controllers", "lqr"),
         ("exo_controllers", "pd"),
         ("exo_controllers", "fl_lqr"),

@@ -22,6 +22,7 @@ setup(
     entry_points={
         "console_scripts": [
             "plant = exo_plant.nodes.plant_node:main",
+            "perturbation = exo_plant.nodes.perturbation_node:main",
         ],
     },
 )

@@ -165,6 +165,11 @@ class PlantCore:
             self._hip_stamps.insert(i, stamp_ns)
             self._hip_values.insert(i, force_x_n)
 
+    @property
+    def hip_forces_scheduled(self) -> int:
+        """How many hip-force changes the plant holds."""
+        return len(self._hip_stamps)
+
     def hip_force_at(self, t_ns: int) -> float:
         """The latest scheduled hip force with stamp <= ``t_ns`` (0 before any)."""
         i = bisect.bisect_right(self._hip_stamps, t_ns)

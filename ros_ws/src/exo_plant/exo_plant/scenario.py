@@ -82,16 +82,23 @@ class PlantConfig:
     @classmethod
     def from_mapping(cls, values: Mapping[str, object]) -> PlantConfig:
         """Build from a mapping (YAML, ROS parameters), rejecting unknown keys by name."""
-        known = {f.name: f for f in fields(cls)}
-        kwargs: dict[str, object] = {}
-        for key, value in values.items():
-            if key not in known:
-                raise ParameterError(
-                    key, value, f"unknown plant parameter; known: {', '.join(known)}"
-                )
-            default = getattr(cls(), key)
-            kwargs[key] = _coerce(key, value, type(default))
-        return cls(**kwargs)  # type: ignore[arg-type]
+        return config_from_mapping(cls, values, "plant")
+
+
+def config_from_mapping[T](cls: type[T], values: Mapping[str, object], what: str) -> T:
+    """Build the frozen dataclass ``cls`` from a mapping.
+
+    Each value is converted to the field's type (taken from its default) and unknown keys are
+    refused by name; the dataclass validates the rest.
+    """
+    defaults = cls()
+    known = {f.name for f in fields(cls)}  # type: ignore[arg-type]
+    kwargs: dict[str, object] = {}
+    for key, value in values.items():
+        if key not in known:
+            raise ParameterError(key, value, f"unknown {what} parameter; known: {', '.join(known)}")
+        kwargs[key] = _coerce(key, value, type(getattr(defaults, key)))
+    return cls(**kwargs)
 
 
 def _coerce(key: str, value: object, kind: type) -> object:

@@ -21,6 +21,8 @@ import yaml
 from exo_controllers.config import CONTROLLER_NAMES, ControllerConfig
 from exo_plant.errors import ExoPlantError
 from exo_plant.models import MODEL_NAMES
+from exo_plant.perturbation import KINDS, PerturbationConfig, schedule
+from exo_plant.plant_core import PlantCore
 from exo_plant.scenario import PlantConfig
 from exo_tuner.errors import ExoTunerError
 
@@ -65,6 +67,11 @@ def _add_scenario_flags(p: argparse.ArgumentParser) -> None:
     g.add_argument(
         "--mass-scale", type=float, help="controller model masses / plant masses (default 1)"
     )
+    g.add_argument(
+        "--perturbation",
+        choices=KINDS,
+        help="fore-aft hip-force perturbation (type1, type2: the paper's; step, impulse)",
+    )
     g.add_argument("--subject-height", type=float, help="leg7 subject height, m (Contini)")
     g.add_argument("--subject-mass", type=float, help="leg7 subject mass, kg (Contini)")
     g.add_argument(
@@ -88,6 +95,16 @@ def _node_params(path: Path | None, node_names: Sequence[str]) -> dict[str, Any]
         if isinstance(section, dict):
             out.update(section.get("ros__parameters", {}) or {})
     return out
+
+
+def perturbation_from_args(args: argparse.Namespace, plant: PlantConfig) -> PerturbationConfig:
+    """The perturbation of the flags and the ``perturbation:`` section; seeded from ``--seed``."""
+    values = dict(_node_params(args.params, ["perturbation"]))
+    values = {k: v for k, v in values.items() if k in PerturbationConfig.__dataclass_fields__}
+    values.setdefault("seed", plant.seed)
+    if args.perturbation is not None:
+        values["kind"] = args.perturbation
+    return PerturbationConfig.from_mapping(values)
 
 
 def scenario_from_args(args: argparse.Namespace) -> tuple[PlantConfig, ControllerConfig]:
@@ -144,7 +161,9 @@ def cmd_sim(args: argparse.Namespace) -> int:
     from exo_tuner.sim.rundata import run_data_from_trajectory
 
     plant, controller = scenario_from_args(args)
-    traj = simulate(plant, controller)
+    pert = perturbation_from_args(args, plant)
+    duration = PlantCore(plant).n_steps * plant.control_period_s
+    traj = simulate(plant, controller, hip_forces=schedule(pert, duration))
     _print_scores(
         score(run_data_from_trajectory(traj)),
         args.json,
@@ -162,7 +181,8 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     plant, controller = scenario_from_args(args)
     bag = Path(args.bag)
-    result = run_graph(plant, controller, bag, real_time_factor=args.rate)
+    pert = perturbation_from_args(args, plant)
+    result = run_graph(plant, controller, bag, real_time_factor=args.rate, perturbation=pert)
     _print_scores(
         score(run_data_from_bag(bag)),
         args.json,

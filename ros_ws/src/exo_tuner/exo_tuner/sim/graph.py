@@ -22,7 +22,9 @@ from rclpy.task import Future
 
 from exo_controllers.config import ControllerConfig
 from exo_controllers.nodes.controller_node import ControllerNode
+from exo_plant.nodes.perturbation_node import PerturbationNode
 from exo_plant.nodes.plant_node import PlantNode
+from exo_plant.perturbation import PerturbationConfig
 from exo_plant.scenario import PlantConfig
 from exo_tuner.errors import ExoTunerError
 from exo_tuner.provenance import run_metadata
@@ -103,8 +105,13 @@ def run_graph(
     bag_path: Path | None = None,
     real_time_factor: float = 0.0,
     command_timeout_s: float = 2.0,
+    perturbation: PerturbationConfig | None = None,
 ) -> GraphResult:
-    """Run one scenario as a ROS graph in this process; record it if ``bag_path`` is given."""
+    """Run one scenario as a ROS graph in this process; record it if ``bag_path`` is given.
+
+    With ``perturbation`` a perturbation node joins the graph; the forces of its first lead
+    interval reach the plant before step 0, the rest go out ahead of time as ``/clock`` advances.
+    """
     from exo_tuner.nodes.recorder_node import RecorderNode
 
     context = rclpy.Context()
@@ -123,6 +130,18 @@ def run_graph(
         nodes.append(plant)
         controller = make_controller_node(context, controller_config)
         nodes.append(controller)
+        perturber: PerturbationNode | None = None
+        if perturbation is not None and perturbation.kind != "none":
+            duration = plant.core.n_steps * plant_config.control_period_s
+            perturber = PerturbationNode(
+                context=context,
+                parameter_overrides=[
+                    *config_parameters(perturbation),
+                    Parameter("duration_s", value=duration),
+                    Parameter("use_sim_time", value=True),
+                ],
+            )
+            nodes.append(perturber)
         if bag_path is not None:
             bag_path.parent.mkdir(parents=True, exist_ok=True)
             meta = run_metadata(plant_config, controller_config)
@@ -147,12 +166,23 @@ def run_graph(
             (controller._cmd_pub, 1 + rec),
             (controller._ref_pub, rec),
         ]
+        if perturber is not None:
+            expected.append((perturber._pub, 1 + rec))
         _wait(
             executor,
             lambda: all(p.get_subscription_count() >= n for p, n in expected),
             MATCH_TIMEOUT_S,
             "topics not matched",
         )
+        if perturber is not None:
+            perturber.start()
+            p = perturber
+            _wait(
+                executor,
+                lambda: plant.core.hip_forces_scheduled >= p.published,
+                MATCH_TIMEOUT_S,
+                "the first hip forces did not reach the plant",
+            )
         wall0 = time.monotonic()
         finished = Future()
         plant.on_finished = lambda: finished.set_result(True)
@@ -177,6 +207,8 @@ def run_graph(
                 "/reference": controller.answered,
                 "/diagnostics": plant.diagnostics_published,
             }
+            if perturber is not None:
+                want["/hip_force"] = perturber.published
             _wait(
                 executor,
                 lambda: all(recorder.received(t) >= n for t, n in want.items()),

@@ -1,0 +1,85 @@
+"""The perturbation node: publishes a seeded fore-aft hip-force schedule, each force ahead of time.
+
+``ros2 run exo_plant perturbation --ros-args -p kind:=type1 -p seed:=3 -p duration_s:=30.0``
+
+Parameters: the fields of ``exo_plant.perturbation.PerturbationConfig`` (``kind``, ``seed``,
+``interval_s``, ...), ``duration_s`` (how much schedule to make) and ``lead_s`` (default 0.5 s:
+how far ahead of its stamp each force goes out). Each ``geometry_msgs/WrenchStamped`` on
+``/hip_force`` carries the sim time from which it holds in ``header.stamp`` and the force in
+``wrench.force.x`` (N, + forward). The first ``lead_s`` of the schedule goes out at ``start()``
+(or with the first ``/clock``), the rest as ``/clock`` advances.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import rclpy
+from geometry_msgs.msg import WrenchStamped
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+
+from exo_plant.errors import ExoPlantError, ParameterError
+from exo_plant.nodes.messages import LOCKSTEP_QOS, ns_from_stamp, stamp_from_ns
+from exo_plant.nodes.params import declare_config
+from exo_plant.perturbation import PerturbationConfig, schedule
+from exo_plant.scenario import NS_PER_S
+
+
+class PerturbationNode(Node):
+    """Thin adapter around ``exo_plant.perturbation.schedule``."""
+
+    def __init__(self, **kwargs: object) -> None:
+        super().__init__("perturbation", **kwargs)  # type: ignore[arg-type]
+        self.config: PerturbationConfig = declare_config(self, PerturbationConfig)
+        duration = float(self.declare_parameter("duration_s", 10.0).value)
+        lead = float(self.declare_parameter("lead_s", 0.5).value)
+        if not duration > 0.0:
+            raise ParameterError("duration_s", duration, "must be > 0")
+        if not lead > 0.0:
+            raise ParameterError("lead_s", lead, "must be > 0")
+        self.entries = schedule(self.config, duration)
+        self.published = 0
+        self._lead_ns = round(lead * NS_PER_S)
+        self._pub = self.create_publisher(WrenchStamped, "/hip_force", LOCKSTEP_QOS)
+        self.create_subscription(Clock, "/clock", self._on_clock, LOCKSTEP_QOS)
+
+    def start(self) -> None:
+        """Publish the forces of the first ``lead_s``."""
+        self._publish_until(self._lead_ns)
+
+    def _on_clock(self, msg: Clock) -> None:
+        self._publish_until(ns_from_stamp(msg.clock) + self._lead_ns)
+
+    def _publish_until(self, horizon_ns: int) -> None:
+        while self.published < len(self.entries) and self.entries[self.published][0] <= horizon_ns:
+            stamp_ns, force = self.entries[self.published]
+            msg = WrenchStamped()
+            msg.header.stamp = stamp_from_ns(stamp_ns)
+            msg.header.frame_id = "world"
+            msg.wrench.force.x = force
+            self._pub.publish(msg)
+            self.published += 1
+
+
+def main(args: list[str] | None = None) -> None:
+    """``ros2 run exo_plant perturbation``."""
+    rclpy.init(args=args)
+    try:
+        node = PerturbationNode()
+    except ExoPlantError as err:
+        print(f"perturbation: {err}", file=sys.stderr)
+        rclpy.try_shutdown()
+        raise SystemExit(2) from None
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    main()

@@ -1,6 +1,6 @@
 """A controller node: answers each ``/joint_states`` with ``/joint_commands`` and ``/reference``.
 
-Every controller executable (``lqr``, ``pd``) is this node with a different law, on the same
+Every controller executable (``lqr``, ``pd``, ``fl_lqr``, ``pid``, ``ctc``, ``smc``) is this node with a different law, on the same
 topics, so controllers swap without touching the plant. Parameters are the fields of
 ``exo_controllers.config.ControllerConfig``; ``controller`` is fixed by the executable.
 

@@ -30,7 +30,7 @@ Applied forces, all entering as generalized forces (``Walker9Model.generalized_f
   world-frame and enters as ``J_p(q)^T F`` (``J_p`` the point's world-aligned linear Jacobian).
   The law's weak ``-y`` term acts on every point at every height, so all 10 points change the
   accelerations even in flight (leaving out the six non-foot points changes the conformance
-  accelerations by up to 5.9 rad/s^2).
+  accelerations by up to 5.9 m/s^2 or rad/s^2).
 * Passive joint moments (YAML ``passive_joint_moments``, ``passive_joint_moments`` below) on the
   six joints, switchable (``passive=True`` for the plant; the conformance set has none).
 * The original 9 inputs (``acceleration_full``): ``Fx, Fy`` world-frame at the TRUNK centre of
@@ -52,13 +52,16 @@ component-wise) with the YAML taken literally; no deviation from it was needed. 
 are the original model's ground-reaction outputs, identified from the data:
 ``[Fx_r, Fy_r, Mz_r, Fx_l, Fy_l, Mz_l]``, the world-frame force summed over a foot's heel and toe
 and its moment about the GROUND ORIGIN (not the ankle; the ankle point's own contact force is not
-counted); ``ground_reaction`` reproduces them to 5e-8 N (N m) absolute. The centre of pressure of
-a foot on the ground is ``x = Mz / Fy``.
+counted: its weak ``-y`` pull would show as a 0.07 N mismatch); ``ground_reaction`` reproduces
+them to 4e-12 relative (5e-8 N or N m absolute on values up to 1e5). The centre of pressure of a
+foot on the ground is ``x = Mz / Fy``. One ``rhs`` evaluation costs about 50 us.
 
-Integration: the contact is stiff (about 3.6e4 N/m per loaded point in standing) and its friction
-is nearly viscous below ``v0`` (``mu Fy / (2 v0)``, about 9e3 N s/m per loaded point), so the
-fastest stance eigenvalues are about -3e3 1/s: RK4 needs steps of about 0.5 ms or less in stance
-(the standing test uses 0.1 ms); the original model was integrated implicitly.
+Integration: the contact is stiff (about 3.6e4 N/m per loaded point in standing) and its
+friction is nearly viscous below ``v0`` (``mu Fy / (2 v0)``, about 9e3 N s/m per loaded
+point), so standing has eigenvalues down to -1.14e4 1/s: classical RK4 (stable to
+``h |lambda| < 2.785``) needs steps of 0.24 ms or less in stance. Measured at the standing
+equilibrium of the tests: RK4 at 1 ms and 0.5 ms diverges, at 0.2 ms and 0.1 ms it holds the
+posture to 1e-13 rad over 0.5 s. The original model was integrated implicitly.
 """
 
 from __future__ import annotations
@@ -135,8 +138,12 @@ class Segment:
 
 @dataclass(frozen=True)
 class PassiveJointMoments:
-    """``M = -K1 theta - B thetadot - K2 (theta - max)^2 [theta > max] + K2 (theta - min)^2
-    [theta < min]`` per joint (YAML ``passive_joint_moments``); ranges are (min, max), rad.
+    """Passive joint-moment constants (YAML ``passive_joint_moments``); ranges (min, max), rad.
+
+    Per joint, ``M = -K1 theta - B thetadot - K2 (theta - max)^2 [theta > max]
+    + K2 (theta - min)^2 [theta < min]``: weak stiffness and damping about zero and a quadratic
+    stop at each end of the range of motion. The paper quotes 1 N m/rad, 1 N m s/rad and
+    1000 N m/rad; the YAML's values (from the original model code) are used.
     """
 
     k1_n_m_rad: float
@@ -165,7 +172,10 @@ class PassiveJointMoments:
 
 
 def passive_joint_moments(
-    theta: FloatArray, thetad: FloatArray, p: PassiveJointMoments
+    theta: FloatArray,
+    thetad: FloatArray,
+    p: PassiveJointMoments,
+    limits: tuple[FloatArray, FloatArray] | None = None,
 ) -> FloatArray:
     """Passive moments of the six joints (``PassiveJointMoments``' law), N m.
 
@@ -173,19 +183,25 @@ def passive_joint_moments(
         theta: The six relative joint angles, rad (``JOINT_NAMES[3:]``).
         thetad: Their rates, rad/s.
         p: The law's constants.
+        limits: ``p.limits_rad()``, passed in by callers on a hot path.
 
     Returns:
         The six moments, N m, acting like joint torques.
     """
-    lower, upper = p.limits_rad()
+    lower, upper = p.limits_rad() if limits is None else limits
     over = np.maximum(theta - upper, 0.0)
     under = np.minimum(theta - lower, 0.0)
-    return -p.k1_n_m_rad * theta - p.b_n_m_s_rad * thetad - p.k2_n_m_rad2 * (over**2 - under**2)
+    moments: FloatArray = (
+        -p.k1_n_m_rad * theta - p.b_n_m_s_rad * thetad - p.k2_n_m_rad2 * (over**2 - under**2)
+    )
+    return moments
 
 
-def passive_joint_stiffness(theta: FloatArray, p: PassiveJointMoments) -> FloatArray:
+def passive_joint_stiffness(
+    theta: FloatArray, p: PassiveJointMoments, limits: tuple[FloatArray, FloatArray] | None = None
+) -> FloatArray:
     """``dM/dtheta`` of ``passive_joint_moments`` (diagonal), N m/rad; ``dM/dthetadot = -B``."""
-    lower, upper = p.limits_rad()
+    lower, upper = p.limits_rad() if limits is None else limits
     over = np.maximum(theta - upper, 0.0)
     under = np.minimum(theta - lower, 0.0)
     return -p.k1_n_m_rad - 2.0 * p.k2_n_m_rad2 * (over - under)
@@ -206,7 +222,9 @@ def _number(mapping: Mapping[str, Any], key: str, where: str) -> float:
         raise ParameterError(f"{where}.{key}", value, "must be a number") from None
 
 
-def _pair(mapping: Mapping[str, Any], key: str, where: str, scale: float = 1.0) -> tuple[float, float]:
+def _pair(
+    mapping: Mapping[str, Any], key: str, where: str, scale: float = 1.0
+) -> tuple[float, float]:
     value = _section(mapping, key, where)
     try:
         x, y = (float(v) * scale for v in value)
@@ -345,6 +363,9 @@ class Walker9Model:
         self.params = p = params if params is not None else Walker9Params.from_yaml()
         self.passive = passive
         self.contact = contact
+        self._limits = p.passive.limits_rad()
+        for limit in self._limits:
+            limit.setflags(write=False)
         model = pin.Model()
         model.name = "walker9"
         model.gravity = pin.Motion(np.array([0.0, -p.gravity_m_s2, 0.0, 0.0, 0.0, 0.0]))
@@ -412,7 +433,9 @@ class Walker9Model:
         """Mass of all seven segments, kg."""
         return float(sum(inertia.mass for inertia in self.pin_model.inertias))
 
-    def with_options(self, passive: bool | None = None, contact: bool | None = None) -> Walker9Model:
+    def with_options(
+        self, passive: bool | None = None, contact: bool | None = None
+    ) -> Walker9Model:
         """The same walker with the passive moments and/or the contact switched."""
         return Walker9Model(
             self.params,
@@ -431,10 +454,12 @@ class Walker9Model:
         """
         model, data = self.pin_model, self._data
         pin.computeJointJacobians(model, data, q)
-        pin.updateFramePlacements(model, data)
-        frame = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-        jac = np.vstack([pin.getFrameJacobian(model, data, f, frame)[:2] for f in self._frames])
-        pos = np.array([data.oMf[f].translation[:2] for f in self._frames])
+        frame, get = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED, pin.getFrameJacobian
+        jac = np.array([get(model, data, f, frame) for f in self._frames])[:, :2].reshape(-1, NQ)
+        # Every point hangs on the trunk joint, whose axis passes through the hip (q0, q1), so
+        # the trunk column is ez x (p - hip) = (-(p_y - q1), p_x - q0): the positions come with
+        # the Jacobian (reading data.oMf costs more than the rest of this method).
+        pos = np.column_stack((q[0] + jac[1::2, 2], q[1] - jac[0::2, 2]))
         return pos, jac
 
     def contact_point_positions(self, q: FloatArray) -> FloatArray:
@@ -489,7 +514,7 @@ class Walker9Model:
         tau[2] = inputs9[2]
         tau[3:] = inputs9[3:]
         if self.passive:
-            tau[3:] += passive_joint_moments(q[3:], qd[3:], self.params.passive)
+            tau[3:] += passive_joint_moments(q[3:], qd[3:], self.params.passive, self._limits)
         if self.contact or inputs9[0] != 0.0 or inputs9[1] != 0.0:
             pos, jac = self._points(q)
             tau += jac.T @ self._point_forces(pos, jac, qd, inputs9)
@@ -608,7 +633,7 @@ class Walker9Model:
             tau_q += np.einsum("ijkd,id->jk", hess, forces.reshape(-1, 2))
         if self.passive:
             pp = self.params.passive
-            tau_q[3:, 3:] += np.diag(passive_joint_stiffness(q[3:], pp))
+            tau_q[3:, 3:] += np.diag(passive_joint_stiffness(q[3:], pp, self._limits))
             tau_v[3:, 3:] -= pp.b_n_m_s_rad * np.eye(NU)
         tau = self.generalized_forces(q, qd, inputs)
         f_q, f_v, m_inv = pin.computeABADerivatives(self.pin_model, self._data, q, qd, tau)

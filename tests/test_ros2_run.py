@@ -116,3 +116,22 @@ def test_three_processes_in_lockstep(tmp_path: Path) -> None:
         counts[m.topic] = counts.get(m.topic, 0) + 1
     assert counts["/joint_states"] == 51
     assert counts["/joint_commands"] >= 50
+
+
+def test_a_bad_parameter_stops_an_executable_with_one_line() -> None:
+    for package, name, param in [
+        ("exo_plant", "plant", "substeps:=0"),
+        ("exo_controllers", "smc", "boundary_layer:=[0.0, 0.0, 0.0, 0.0]"),
+        ("exo_plant", "perturbation", "kind:=type9"),
+    ]:
+        proc = subprocess.run(
+            [executable(package, name), "--ros-args", "-p", param],
+            capture_output=True,
+            text=True,
+            timeout=120,
+            check=False,
+        )
+        assert proc.returncode == 2, (name, proc.stderr)
+        assert "Traceback" not in proc.stderr
+        assert len(proc.stderr.strip().splitlines()) == 1, proc.stderr
+        assert param.split(":=")[0] in proc.stderr or "perturbation" in proc.stderr

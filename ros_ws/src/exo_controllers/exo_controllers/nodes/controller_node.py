@@ -16,16 +16,13 @@ the active controller; see ``exo_plant.nodes.plant_node``); answers carry this n
 
 from __future__ import annotations
 
-import sys
 from dataclasses import replace
 
-import rclpy
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from exo_controllers.config import ControllerConfig, build_law
-from exo_plant.errors import ExoPlantError
+from exo_plant.nodes.entry import run_node
 from exo_plant.nodes.joint_state_cdr import CdrError, JointStateEncoder, decode_joint_state
 from exo_plant.nodes.messages import LOCKSTEP_QOS
 from exo_plant.nodes.params import declare_config
@@ -90,18 +87,5 @@ class ControllerNode(Node):
 
 
 def run(controller: str, args: list[str] | None = None) -> None:
-    """Entry point shared by the controller executables (Jazzy shutdown idiom)."""
-    rclpy.init(args=args)
-    try:
-        node = ControllerNode(controller)
-    except ExoPlantError as err:
-        print(f"{controller}: {err}", file=sys.stderr)
-        rclpy.try_shutdown()
-        raise SystemExit(2) from None
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    """Entry point shared by the controller executables."""
+    run_node(controller, lambda: ControllerNode(controller), args)

@@ -12,15 +12,12 @@ how far ahead of its stamp each force goes out). Each ``geometry_msgs/WrenchStam
 
 from __future__ import annotations
 
-import sys
-
-import rclpy
 from geometry_msgs.msg import WrenchStamped
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
-from exo_plant.errors import ExoPlantError, ParameterError
+from exo_plant.errors import ParameterError
+from exo_plant.nodes.entry import run_node
 from exo_plant.nodes.messages import LOCKSTEP_QOS, ns_from_stamp, stamp_from_ns
 from exo_plant.nodes.params import declare_config
 from exo_plant.perturbation import PerturbationConfig, schedule
@@ -65,20 +62,7 @@ class PerturbationNode(Node):
 
 def main(args: list[str] | None = None) -> None:
     """``ros2 run exo_plant perturbation``."""
-    rclpy.init(args=args)
-    try:
-        node = PerturbationNode()
-    except ExoPlantError as err:
-        print(f"perturbation: {err}", file=sys.stderr)
-        rclpy.try_shutdown()
-        raise SystemExit(2) from None
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    run_node("perturbation", PerturbationNode, args)
 
 
 if __name__ == "__main__":

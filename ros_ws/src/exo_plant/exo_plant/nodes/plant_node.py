@@ -31,7 +31,6 @@ Parameters: every field of ``exo_plant.scenario.PlantConfig``, plus
 
 from __future__ import annotations
 
-import sys
 import time
 from collections.abc import Callable
 
@@ -40,13 +39,13 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import WrenchStamped
 from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
 from exo_plant.errors import CommandError, ExoPlantError
+from exo_plant.nodes.entry import run_node
 from exo_plant.nodes.joint_state_cdr import CdrError, JointStateEncoder, decode_joint_state
 from exo_plant.nodes.messages import LOCKSTEP_QOS, diagnostic, ns_from_stamp
 from exo_plant.nodes.params import declare_config
@@ -284,32 +283,24 @@ class PlantNode(Node):
             self.on_finished()
 
 
+def _exit_when_done(node: PlantNode) -> None:
+    """With ``exit_when_done``, shut down after the last step, once it was delivered."""
+    if not node.exit_when_done:
+        return
+
+    def finish() -> None:
+        # Discovery is asymmetric: a subscriber this node counts may not have matched us yet.
+        # Reliable writers resend until acknowledged, so wait for that before exiting.
+        if not node.wait_for_delivery(ACK_TIMEOUT_S):
+            node.get_logger().warning("some subscribers did not acknowledge every message")
+        rclpy.try_shutdown(context=node.context)
+
+    node.on_finished = finish
+
+
 def main(args: list[str] | None = None) -> None:
     """``ros2 run exo_plant plant``."""
-    rclpy.init(args=args)
-    try:
-        node = PlantNode()
-    except ExoPlantError as err:
-        print(f"plant: {err}", file=sys.stderr)
-        rclpy.try_shutdown()
-        raise SystemExit(2) from None
-    if node.exit_when_done:
-
-        def finish() -> None:
-            # Discovery is asymmetric: a subscriber this node counts may not have matched us
-            # yet. Reliable writers resend until acknowledged, so wait for that before exiting.
-            if not node.wait_for_delivery(ACK_TIMEOUT_S):
-                node.get_logger().warning("some subscribers did not acknowledge every message")
-            rclpy.try_shutdown(context=node.context)
-
-        node.on_finished = finish
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    run_node("plant", PlantNode, args, prepare=_exit_when_done)
 
 
 if __name__ == "__main__":

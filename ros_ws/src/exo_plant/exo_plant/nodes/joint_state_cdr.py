@@ -21,11 +21,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from exo_plant.models.base import FloatArray
+from exo_plant.scenario import NS_PER_S
 
 _HEADER_LE = b"\x00\x01\x00\x00"  # CDR little endian, no options
 _U32 = struct.Struct("<I")
 _STAMP = struct.Struct("<iI")
-NS_PER_S = 1_000_000_000
 
 
 class CdrError(ValueError):

@@ -1,0 +1,102 @@
+"""The original gait2dem model's optimal periodic gait, as a ``walker9`` reference.
+
+Source: ``shared/data/walker9_original_optimal_halfcycle.csv`` (csu-hmc/gait2dem
+``walksim_FINAL/result005.mat``: backward Euler, 400 nodes over the half cycle of 0.5698 s,
+1.325 m/s, tracking Winter's data), copied into this package's ``data/``. The project is to compute
+its own gait (issue 5); until then this is the comparison and the initial guess.
+
+The full cycle (1.1396 s) is the half cycle followed by its mirror image: right and left joint
+angles, rates and torques exchanged, and the hip moved on by ``speed * T / 2``. Each coordinate
+less the steady forward motion ``speed * t`` is then a periodic cubic spline through the 800
+nodes, which gives ``q``, ``qd``, ``qdd`` continuous across cycles; the six joint torques
+``u_o(t)`` are periodic splines too (``feedforward_many``). The three external inputs of the
+original model (Fx, Fy, trunk torque) are zero all along the optimal gait.
+"""
+
+from __future__ import annotations
+
+import csv
+from functools import cache
+from importlib import resources
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+
+from exo_plant.errors import ParameterError
+from exo_plant.models.base import FloatArray
+from exo_plant.references.base import ReferenceSample
+
+HALF_CYCLE_S = 0.5698
+SPEED_M_S = 1.325
+_COORDS = ("hip_x", "hip_y", "trunk", "rhip", "rknee", "rankle", "lhip", "lknee", "lankle")
+_TORQUES = ("u_rhip", "u_rknee", "u_rankle", "u_lhip", "u_lknee", "u_lankle")
+_MIRROR_Q = (0, 1, 2, 6, 7, 8, 3, 4, 5)  # right <-> left
+_MIRROR_U = (3, 4, 5, 0, 1, 2)
+
+
+@cache
+def _half_cycle() -> tuple[FloatArray, FloatArray]:
+    """Node positions (400 x 9) and joint torques (400 x 6) of the packaged half cycle."""
+    text = resources.files("exo_plant").joinpath("data/walker9_original_optimal_halfcycle.csv")
+    rows = [r for r in csv.reader(text.read_text().splitlines()) if r and not r[0].startswith("#")]
+    header, body = rows[0], np.array([[float(v) for v in r] for r in rows[1:]])
+    col = {name: i for i, name in enumerate(header)}
+    q = body[:, [col[c] for c in _COORDS]]
+    u = body[:, [col[c] for c in _TORQUES]]
+    return q, u
+
+
+class Walker9Reference:
+    """``x_o(t)``, ``u_o(t)`` of the original optimal gait over ``n_phases`` whole cycles."""
+
+    def __init__(self, n_phases: int = 1) -> None:
+        if n_phases < 1:
+            raise ParameterError("phases", n_phases, "must be >= 1")
+        q_half, u_half = _half_cycle()
+        n = len(q_half)
+        period = 2.0 * HALF_CYCLE_S
+        t = np.arange(2 * n + 1) * (HALF_CYCLE_S / n)
+        second = q_half[:, _MIRROR_Q].copy()
+        second[:, 0] += SPEED_M_S * HALF_CYCLE_S
+        q_full = np.vstack((q_half, second, q_half[:1]))
+        q_full[-1, 0] += SPEED_M_S * period
+        u_full = np.vstack((u_half, u_half[:, _MIRROR_U], u_half[:1]))
+        periodic = q_full.copy()
+        periodic[:, 0] -= SPEED_M_S * t
+        self._q = CubicSpline(t, periodic, bc_type="periodic")
+        self._u = CubicSpline(t, u_full, bc_type="periodic")
+        self._period = period
+        self._n = n_phases
+
+    @property
+    def duration_s(self) -> float:
+        """All cycles, s."""
+        return self._period * self._n
+
+    @property
+    def phase_duration_s(self) -> float:
+        """One gait cycle, s."""
+        return self._period
+
+    def phase_jump(self) -> tuple[FloatArray, FloatArray]:
+        """The gait is continuous from one cycle to the next."""
+        return np.zeros(9), np.zeros(9)
+
+    def sample(self, t_s: float) -> ReferenceSample:
+        """The reference at ``t_s``."""
+        s = self.sample_many(np.array([t_s]))
+        return ReferenceSample(s.q[0], s.qd[0], s.qdd[0])
+
+    def sample_many(self, t_s: FloatArray) -> ReferenceSample:
+        """Rows of ``q, qd, qdd`` (held at the ends outside ``[0, duration]``)."""
+        t = np.clip(np.asarray(t_s, dtype=float), 0.0, self.duration_s)
+        local = np.mod(t, self._period)
+        q, qd, qdd = self._q(local), self._q(local, 1), self._q(local, 2)
+        q[:, 0] += SPEED_M_S * t
+        qd[:, 0] += SPEED_M_S
+        return ReferenceSample(np.asarray(q), np.asarray(qd), np.asarray(qdd))
+
+    def feedforward_many(self, t_s: FloatArray) -> FloatArray:
+        """The optimal gait's six joint torques ``u_o(t)``, N m, rows per time."""
+        t = np.clip(np.asarray(t_s, dtype=float), 0.0, self.duration_s)
+        return np.asarray(self._u(np.mod(t, self._period)))

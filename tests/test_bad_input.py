@@ -142,7 +142,7 @@ def test_bad_commands_and_timeout_are_survived_counted_and_recorded(tmp_path: Pa
     "overrides, name",
     [
         ([Parameter("control_period_s", value=0.0)], "control_period_s"),
-        ([Parameter("substeps", value=0)], "substeps"),
+        ([Parameter("substeps", value=-1)], "substeps"),
         ([Parameter("model", value="quadruped")], "model"),
         ([Parameter("effort_limit_n_m", value=-1.0)], "effort_limit_n_m"),
         (

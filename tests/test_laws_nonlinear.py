@@ -265,8 +265,12 @@ def test_defaults_cover_ssp4_and_leg7_with_one_value_per_joint() -> None:
             assert all(len(v) == n and min(v) >= 0.0 for v in table[model]), model
     for model, n in sizes.items():
         assert len(FL_LQR_DEFAULTS[model].Q) == 2 * n and len(FL_LQR_DEFAULTS[model].R) == n
-    for name in ("fl_lqr", "pid", "ctc", "smc", "pd"):  # every registered model builds
+    for name in ("fl_lqr", "pid", "ctc", "smc", "pd"):  # every fully actuated model builds
         for model in MODEL_NAMES:
+            if model == "walker9" and name != "pd":
+                with pytest.raises(ParameterError, match="fully actuated"):
+                    build_law(ControllerConfig(controller=name, model=model))
+                continue
             law = build_law(ControllerConfig(controller=name, model=model))
             q0, qd0, _ = law.reference_at(0)
             assert np.all(np.isfinite(law.command(0, q0, qd0)))

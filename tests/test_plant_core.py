@@ -103,7 +103,7 @@ def test_phase_boundary_reseats_by_the_reference_jump() -> None:
     [
         ("control_period_s", 0.0),
         ("control_period_s", -0.001),
-        ("substeps", 0),
+        ("substeps", -1),
         ("model", "hexapod"),
         ("phases", 0),
         ("effort_limit_n_m", -5.0),

@@ -120,7 +120,7 @@ def test_three_processes_in_lockstep(tmp_path: Path) -> None:
 
 def test_a_bad_parameter_stops_an_executable_with_one_line() -> None:
     for package, name, param in [
-        ("exo_plant", "plant", "substeps:=0"),
+        ("exo_plant", "plant", "substeps:=-1"),
         ("exo_controllers", "smc", "boundary_layer:=[0.0, 0.0, 0.0, 0.0]"),
         ("exo_plant", "perturbation", "kind:=type9"),
     ]:

@@ -19,6 +19,7 @@ from exo_controllers.laws.pid import PidLaw
 from exo_controllers.laws.smc import SlidingModeLaw
 from exo_plant.errors import ParameterError
 from exo_plant.models import make_model
+from exo_plant.models.base import actuated_indices
 from exo_plant.references.factory import make_reference
 
 CONTROLLER_NAMES = ("lqr", "pd", "fl_lqr", "pid", "ctc", "smc")
@@ -225,6 +226,10 @@ PD_DEFAULTS: Mapping[str, PdGains] = MappingProxyType(
     {
         "ssp4": PdGains((1500.0, 300.0, 100.0, 20.0), (300.0, 40.0, 10.0, 2.0)),
         "leg7": PdGains(_PID_LEG7.kp, _PID_LEG7.kd),
+        # walker9 (six joints: r hip, knee, ankle, l hip, knee, ankle), N m/rad and N m s/rad:
+        # first estimates around the optimal gait's feedforward, until the paper's rule (the
+        # largest periodic-LQR gains per joint) can be applied.
+        "walker9": PdGains((300.0, 200.0, 100.0, 300.0, 200.0, 100.0), (30.0, 20.0, 5.0) * 2),
     }
 )
 
@@ -297,6 +302,12 @@ def build_law(config: ControllerConfig) -> ControlLaw:
     n = model.nq
     period = config.control_period_s
     name = config.controller
+    if len(actuated_indices(model)) != n and name != "pd":
+        raise ParameterError(
+            "controller",
+            name,
+            f"needs a fully actuated model; {model.name} (free base) takes pd for now",
+        )
     if name == "lqr":
         q_w = weight_matrix("Q", config.Q, 2 * n) if config.Q else np.eye(2 * n)
         r_w = weight_matrix("R", config.R, n) if config.R else np.eye(n)

@@ -30,7 +30,7 @@ import numpy as np
 from exo_plant.errors import CommandError
 from exo_plant.integrators import rk4_step
 from exo_plant.models import make_model
-from exo_plant.models.base import FloatArray, Model
+from exo_plant.models.base import FloatArray, Model, actuated_indices, default_substeps
 from exo_plant.models.leg7 import Leg7Model, with_paper_friction
 from exo_plant.references.base import Reference
 from exo_plant.references.factory import make_reference
@@ -75,7 +75,11 @@ class PlantCore:
             model = with_paper_friction(model, grid.q, grid.qd, grid.qdd)
         self.model: Model = model
         self.joint_names = self.model.joint_names
-        self._index = {name: i for i, name in enumerate(self.joint_names)}
+        # Commands name the actuated joints only (all of them but for walker9's free base).
+        self.actuated = actuated_indices(model)
+        self.command_names = tuple(self.joint_names[i] for i in self.actuated)
+        self._index = {name: i for i, name in enumerate(self.command_names)}
+        self.substeps = config.substeps or default_substeps(model)
         self.dt_ns = config.control_period_ns
         duration = config.duration_s if config.duration_s > 0.0 else self.reference.duration_s
         self.n_steps = max(1, round(duration * NS_PER_S / self.dt_ns))
@@ -88,7 +92,7 @@ class PlantCore:
         self._x = self.model.internal_state(start.q + offset, start.qd)
         self.q, self.qd = self.model.generalized_state(self._x)
         self.step_index = 0
-        self._effort = np.zeros(self.model.nq)
+        self._effort = np.zeros(len(self.actuated))
         self._limit = config.effort_limit_n_m
         self._noise: FloatArray | None = None
         self._hip_stamps: list[int] = []
@@ -96,7 +100,7 @@ class PlantCore:
         self._phase_ns = round(self.reference.phase_duration_s * NS_PER_S)
         self._jump = self.reference.phase_jump()
         self._phase = 0
-        self._h_s = config.control_period_s / config.substeps
+        self._h_s = config.control_period_s / self.substeps
         self.stats = {"answered": 0, "unanswered": 0, "saturated": 0}
 
     @property
@@ -126,13 +130,21 @@ class PlantCore:
             self.q + self._noise,
             self.q.copy(),
             self.qd.copy(),
-            self._effort.copy(),
+            self._generalized_effort(),
         )
+
+    def _generalized_effort(self) -> FloatArray:
+        """The applied effort on every coordinate (zero where nothing acts)."""
+        if len(self.actuated) == self.model.nq:
+            return self._effort.copy()
+        out = np.zeros(self.model.nq)
+        out[list(self.actuated)] = self._effort
+        return out
 
     def check_command(self, names: Sequence[str], efforts: Sequence[float]) -> FloatArray:
         """The command as an effort vector in model order, or ``CommandError`` (rejected whole)."""
-        n = self.model.nq
-        if tuple(names) == self.joint_names and len(efforts) == n:
+        n = len(self.command_names)
+        if tuple(names) == self.command_names and len(efforts) == n:
             u = np.array(efforts, dtype=float)
             if all(math.isfinite(v) for v in efforts):
                 return u
@@ -145,7 +157,7 @@ class PlantCore:
         if unknown or len(set(names)) != n:
             raise CommandError(
                 "unknown_joint",
-                f"names {list(names)} are not a permutation of {list(self.joint_names)}",
+                f"names {list(names)} are not a permutation of {list(self.command_names)}",
             )
         u = np.empty(n)
         for name, value in zip(names, efforts, strict=True):
@@ -179,7 +191,7 @@ class PlantCore:
         """Integrate one control period holding ``effort`` (``None``: unanswered, zero effort)."""
         if effort is None:
             self.stats["unanswered"] += 1
-            u = np.zeros(self.model.nq)
+            u = np.zeros(len(self.actuated))
         else:
             self.stats["answered"] += 1
             u = effort
@@ -188,7 +200,7 @@ class PlantCore:
                 u = np.clip(effort, -self._limit, self._limit)
         f = self.model.rhs(u, self.hip_force_at(self.t_ns))
         x = self._x
-        for _ in range(self.config.substeps):
+        for _ in range(self.substeps):
             x = rk4_step(f, x, self._h_s)
         q, qd = self.model.generalized_state(x)
         self._effort = u

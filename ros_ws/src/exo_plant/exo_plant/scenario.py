@@ -19,7 +19,8 @@ class PlantConfig:
     Attributes:
         model: model name (``exo_plant.models.MODEL_NAMES``).
         control_period_s: control period, s; must be a whole number of nanoseconds.
-        substeps: integrator steps per control period (RK4).
+        substeps: integrator steps per control period (RK4); 0 = the model's default (1, and 5
+            for walker9's stiff contact).
         duration_s: simulated time, s; 0 means the reference's whole duration.
         phases: consecutive single support phases in the reference.
         seed: seed of every random draw of the plant (initial offset, sensor noise).
@@ -37,7 +38,7 @@ class PlantConfig:
 
     model: str = "ssp4"
     control_period_s: float = 0.001
-    substeps: int = 1
+    substeps: int = 0
     duration_s: float = 0.0
     phases: int = 1
     seed: int = 0
@@ -59,8 +60,8 @@ class PlantConfig:
             raise ParameterError(
                 "control_period_s", self.control_period_s, "must be a whole number of ns"
             )
-        if self.substeps < 1:
-            raise ParameterError("substeps", self.substeps, "must be >= 1")
+        if self.substeps < 0:
+            raise ParameterError("substeps", self.substeps, "must be >= 1 (0: the model's default)")
         if not (math.isfinite(self.duration_s) and self.duration_s >= 0.0):
             raise ParameterError("duration_s", self.duration_s, "must be >= 0 (0: whole reference)")
         if self.phases < 1:

@@ -27,7 +27,7 @@ def _split(
     """Seconds per step in dynamics and in the control law, and steps, of one headless loop."""
     plant = PlantCore(plant_config)
     law = build_law(controller_config)
-    names = list(plant.joint_names)
+    names = list(plant.command_names)
     t_dyn = t_law = 0.0
     clock = time.perf_counter
     while not plant.done:

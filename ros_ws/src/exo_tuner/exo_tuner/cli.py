@@ -58,7 +58,11 @@ def _add_scenario_flags(p: argparse.ArgumentParser) -> None:
     g.add_argument("--seed", type=int, help="seed of every random draw (default 0)")
     g.add_argument("--phases", type=int, help="consecutive single support phases (default 1)")
     g.add_argument("--control-period", type=float, help="control period, s (default 0.001)")
-    g.add_argument("--substeps", type=int, help="RK4 steps per control period (default 1)")
+    g.add_argument(
+        "--substeps",
+        type=int,
+        help="RK4 steps per control period (default: the model's, 1; walker9 5)",
+    )
     g.add_argument("--offset-std", type=float, help="initial offset std, rad (default 0.01)")
     g.add_argument(
         "--noise-std", type=float, help="joint-angle sensor noise std, rad (default 0.0005)"

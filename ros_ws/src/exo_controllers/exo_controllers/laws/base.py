@@ -9,8 +9,8 @@ from typing import Protocol
 import numpy as np
 
 from exo_plant.errors import ParameterError
-from exo_plant.models.base import FloatArray, Model
-from exo_plant.references.base import Reference
+from exo_plant.models.base import FloatArray, Model, actuated_indices
+from exo_plant.references.base import Reference, ReferenceSample
 from exo_plant.scenario import NS_PER_S
 
 
@@ -45,6 +45,8 @@ class TrackingLaw:
         self.model = model
         self.reference = reference
         self.joint_names = model.joint_names
+        self.actuated = actuated_indices(model)
+        self.command_names = tuple(self.joint_names[i] for i in self.actuated)
         # Off-grid stamps: (q0, qd0, qdd0, u0).
         self._cache: dict[int, tuple[FloatArray, FloatArray, FloatArray, FloatArray]] = {}
         self.grid_ns = 0
@@ -56,14 +58,28 @@ class TrackingLaw:
             self.grid_steps = int(reference.duration_s * NS_PER_S // self.grid_ns) + 1
             t = np.arange(self.grid_steps, dtype=np.float64) * (self.grid_ns / NS_PER_S)
             s = reference.sample_many(t)
-            u0 = np.array(
-                [
-                    model.inverse_dynamics(q, qd, qdd)
-                    for q, qd, qdd in zip(s.q, s.qd, s.qdd, strict=True)
-                ]
-            )
-            self._table = (s.q, s.qd, u0)
+            self._table = (s.q, s.qd, self._feedforward_many(t, s))
             self._acc_table = s.qdd
+
+    def _feedforward_many(self, t_s: FloatArray, s: ReferenceSample) -> FloatArray:
+        """``u0`` at each time.
+
+        The reference's own inputs where it has them (an underactuated gait), else inverse
+        dynamics of the controller's model copy.
+        """
+        own = getattr(self.reference, "feedforward_many", None)
+        if own is not None:
+            return np.asarray(own(t_s))
+        if len(self.actuated) != self.model.nq:
+            raise ParameterError(
+                "model", self.model.name, "is underactuated and its reference has no inputs"
+            )
+        return np.array(
+            [
+                self.model.inverse_dynamics(q, qd, qdd)
+                for q, qd, qdd in zip(s.q, s.qd, s.qdd, strict=True)
+            ]
+        )
 
     def grid_index(self, t_ns: int) -> int:
         """Row of ``t_ns`` in the tables, or -1 when it is off the grid."""
@@ -77,8 +93,10 @@ class TrackingLaw:
         """``(q0, qd0, qdd0, u0)`` evaluated directly at ``t_ns``, cached."""
         hit = self._cache.get(t_ns)
         if hit is None:
-            s = self.reference.sample(t_ns / NS_PER_S)
-            hit = (s.q, s.qd, s.qdd, self.model.inverse_dynamics(s.q, s.qd, s.qdd))
+            t = t_ns / NS_PER_S
+            s = self.reference.sample(t)
+            many = ReferenceSample(s.q[np.newaxis], s.qd[np.newaxis], s.qdd[np.newaxis])
+            hit = (s.q, s.qd, s.qdd, self._feedforward_many(np.array([t]), many)[0])
             if len(self._cache) < 100_000:
                 self._cache[t_ns] = hit
         return hit

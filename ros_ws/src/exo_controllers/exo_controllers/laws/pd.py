@@ -21,10 +21,14 @@ class PdLaw(TrackingLaw):
         control_period_s: float | None = None,
     ) -> None:
         super().__init__(model, reference, control_period_s)
-        self.kp = joint_gains("kp", kp, model.nq)
-        self.kd = joint_gains("kd", kd, model.nq)
+        self.kp = joint_gains("kp", kp, len(self.actuated))
+        self.kd = joint_gains("kd", kd, len(self.actuated))
+        self._act = None if len(self.actuated) == model.nq else list(self.actuated)
 
     def command(self, t_ns: int, q: FloatArray, qd: FloatArray) -> FloatArray:
         """PD on the tracking error plus feedforward."""
         q0, qd0, u0 = self.reference_at(t_ns)
-        return u0 + self.kp * (q0 - q) + self.kd * (qd0 - qd)
+        if self._act is None:
+            return u0 + self.kp * (q0 - q) + self.kd * (qd0 - qd)
+        act = self._act  # only the actuated coordinates are fed back
+        return u0 + self.kp * (q0[act] - q[act]) + self.kd * (qd0[act] - qd[act])

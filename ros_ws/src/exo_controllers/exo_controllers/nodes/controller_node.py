@@ -18,10 +18,12 @@ from __future__ import annotations
 
 from dataclasses import replace
 
+import numpy as np
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from exo_controllers.config import ControllerConfig, build_law
+from exo_plant.models.base import actuated_indices
 from exo_plant.nodes.entry import run_node
 from exo_plant.nodes.joint_state_cdr import CdrError, JointStateEncoder, decode_joint_state
 from exo_plant.nodes.messages import LOCKSTEP_QOS
@@ -42,6 +44,11 @@ class ControllerNode(Node):
         self._active = False
         # JointStates are taken and sent as CDR handled here (joint_state_cdr: 2-3x faster).
         self._encoder = JointStateEncoder(self._names)
+        # Commands name the actuated joints; /reference carries every coordinate, with the
+        # feedforward effort zero where nothing acts.
+        actuated = list(actuated_indices(self.law.model))  # type: ignore[attr-defined]
+        self._cmd_encoder = JointStateEncoder([self._names[i] for i in actuated])
+        self._act = None if len(actuated) == len(self._names) else actuated
         self._cmd_pub = self.create_publisher(JointState, "/joint_commands", LOCKSTEP_QOS)
         self._ref_pub = self.create_publisher(JointState, "/reference", LOCKSTEP_QOS)
         self.create_subscription(
@@ -81,8 +88,12 @@ class ControllerNode(Node):
         u = self.law.command(t_ns, q, qd)
         q0, qd0, u0 = self.law.reference_at(t_ns)
         encode = self._encoder.encode
-        self._ref_pub.publish(encode(t_ns, q0.tolist(), qd0.tolist(), u0.tolist(), name))
-        self._cmd_pub.publish(encode(t_ns, (), (), u.tolist(), name))
+        ff = u0
+        if self._act is not None:
+            ff = np.zeros(len(self._names))
+            ff[self._act] = u0
+        self._ref_pub.publish(encode(t_ns, q0.tolist(), qd0.tolist(), ff.tolist(), name))
+        self._cmd_pub.publish(self._cmd_encoder.encode(t_ns, (), (), u.tolist(), name))
         self.answered += 1
 
 

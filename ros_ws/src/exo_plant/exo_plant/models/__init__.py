@@ -9,6 +9,7 @@ from exo_plant.models.anthropometry import contini, table4
 from exo_plant.models.base import Model
 from exo_plant.models.leg7 import Leg7Model
 from exo_plant.models.ssp4 import Ssp4Model, Ssp4Params
+from exo_plant.models.walker9 import Walker9Model, Walker9Params
 
 
 def _make_ssp4(mass_scale: float, subject: tuple[float, float] | None) -> Model:
@@ -24,9 +25,18 @@ def _make_leg7(mass_scale: float, subject: tuple[float, float] | None) -> Model:
     return Leg7Model(segments.scaled(mass_scale))
 
 
+def _make_walker9(mass_scale: float, subject: tuple[float, float] | None) -> Model:
+    if subject is not None:
+        raise ParameterError(
+            "subject_height_m", subject[0], "walker9 uses the YAML's subject; no height or mass"
+        )
+    return Walker9Model(Walker9Params.from_yaml().scaled(mass_scale))
+
+
 _FACTORIES: Mapping[str, Callable[[float, tuple[float, float] | None], Model]] = {
     "ssp4": _make_ssp4,
     "leg7": _make_leg7,
+    "walker9": _make_walker9,
 }
 
 MODEL_NAMES: tuple[str, ...] = tuple(_FACTORIES)

@@ -61,3 +61,13 @@ class Model(Protocol):
     def energy(self, q: FloatArray, qd: FloatArray) -> tuple[float, float]:
         """Kinetic and potential energy (J); potential is zero at the model's origin height."""
         ...
+
+
+def actuated_indices(model: Model) -> tuple[int, ...]:
+    """Coordinates the inputs act on, in input order (all of them for a fully actuated model)."""
+    return tuple(getattr(model, "actuated", range(model.nq)))
+
+
+def default_substeps(model: Model) -> int:
+    """Integrator steps per control period a model needs at 1 kHz (stiff contact needs more)."""
+    return int(getattr(model, "default_substeps", 1))

@@ -356,6 +356,9 @@ class Walker9Model:
 
     name = "walker9"
     joint_names = JOINT_NAMES
+    actuated: tuple[int, ...] = (3, 4, 5, 6, 7, 8)  # the six joints; base and trunk are free
+    # RK4 needs h <= 0.24 ms at the standing equilibrium (friction near zero slip: -1.14e4 1/s).
+    default_substeps = 5
 
     def __init__(
         self, params: Walker9Params | None = None, passive: bool = True, contact: bool = True

@@ -8,9 +8,11 @@ from exo_plant.errors import ParameterError
 from exo_plant.models.base import Model
 from exo_plant.models.leg7 import Leg7Model
 from exo_plant.models.ssp4 import Ssp4Model
+from exo_plant.models.walker9 import Walker9Model
 from exo_plant.references.base import Reference
 from exo_plant.references.leg7 import DEFAULT_AMPLITUDES_DEG, DEFAULT_PERIOD_S, Leg7Reference
 from exo_plant.references.ssp4 import Ssp4Reference
+from exo_plant.references.walker9 import Walker9Reference
 
 
 def make_reference(
@@ -32,6 +34,14 @@ def make_reference(
                 "ssp4's reference is Winter's gait: it takes no amplitudes or period",
             )
         return Ssp4Reference(model.params, n_phases=phases)
+    if isinstance(model, Walker9Model):
+        if amplitudes_deg or period_s:
+            raise ParameterError(
+                "reference_amplitudes_deg" if amplitudes_deg else "reference_period_s",
+                list(amplitudes_deg) if amplitudes_deg else period_s,
+                "walker9's reference is the optimal gait: it takes no amplitudes or period",
+            )
+        return Walker9Reference(n_phases=phases)
     if isinstance(model, Leg7Model):
         try:
             return Leg7Reference(

@@ -66,7 +66,8 @@ def run_batch(plant_configs: Sequence[PlantConfig], laws: Sequence[ControlLaw]) 
     phase_ns = round(plants[0].reference.phase_duration_s * 1e9)
     q = np.stack([p.q for p in plants])
     qd = np.stack([p.qd for p in plants])
-    h = first.control_period_s / first.substeps
+    substeps = plants[0].substeps
+    h = first.control_period_s / substeps
     rows = n + 1
     out_q, out_qd, out_eff, out_cmd = (np.zeros((batch, rows, nq)) for _ in range(4))
     effort = np.zeros((batch, nq))
@@ -80,7 +81,7 @@ def run_batch(plant_configs: Sequence[PlantConfig], laws: Sequence[ControlLaw]) 
         u = u_ff[:, k] - np.einsum("bij,bj->bi", gains[:, k], err)
         out_cmd[:, k] = u
         effort = np.clip(u, -limit, limit)
-        for _ in range(first.substeps):
+        for _ in range(substeps):
             q, qd = _rk4(dyn, q, qd, effort, h)
         new_phase = min(((k + 1) * dt_ns) // phase_ns, first.phases - 1)
         if new_phase > phase:

@@ -53,9 +53,11 @@ def simulate(
     n, nq = plant.n_steps, plant.model.nq
     rows = n + 1
     t_ns = np.zeros(rows, dtype=np.int64)
-    q, qm, qd, eff, cmd = (np.zeros((rows, nq)) for _ in range(5))
-    qr, qdr, uff = (np.zeros((rows, nq)) for _ in range(3))
-    names = list(plant.joint_names)
+    nu = len(plant.command_names)
+    q, qm, qd, eff = (np.zeros((rows, nq)) for _ in range(4))
+    cmd, uff = np.zeros((rows, nu)), np.zeros((rows, nu))
+    qr, qdr = np.zeros((rows, nq)), np.zeros((rows, nq))
+    names = list(plant.command_names)
     for k in range(rows):
         m = plant.measure()
         t_ns[k], q[k], qm[k], qd[k], eff[k] = m.t_ns, m.q_true, m.q_measured, m.qd, m.effort_applied

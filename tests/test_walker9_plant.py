@@ -1,0 +1,45 @@
+"""walker9 in the plant: six commanded joints, nine published coordinates, the original gait."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from exo_controllers.config import ControllerConfig
+from exo_plant.perturbation import PerturbationConfig, schedule
+from exo_plant.plant_core import PlantCore
+from exo_plant.scenario import PlantConfig
+from exo_tuner.bag.reader import read_messages
+from exo_tuner.sim.graph import run_graph
+from exo_tuner.sim.headless import simulate
+
+PLANT = PlantConfig(model="walker9", duration_s=0.3, initial_offset_std_rad=0.0, seed=1)
+PD = ControllerConfig(controller="pd", model="walker9")
+
+
+def test_plant_commands_six_joints_publishes_nine() -> None:
+    plant = PlantCore(PLANT)
+    assert plant.command_names == plant.joint_names[3:] and len(plant.joint_names) == 9
+    assert plant.substeps == 5  # the stiff contact's default
+    plant.advance(plant.check_command(list(plant.command_names), [1.0] * 6))
+    assert plant.measure().effort_applied.tolist() == [0.0, 0.0, 0.0] + [1.0] * 6
+
+
+def test_pd_walks_the_original_gait_for_a_while() -> None:
+    traj = simulate(PLANT, PD)
+    assert traj.q[:, 1].min() > 0.8  # the hip stays up
+    assert traj.q[-1, 0] > 0.3  # and moves forward, ~1.3 m/s
+    assert np.degrees(np.abs(traj.q[:, 3:] - traj.q_ref[:, 3:])).max() < 10.0
+
+
+def test_graph_equals_headless_with_a_push(tmp_path: Path) -> None:
+    plant = PlantConfig(model="walker9", duration_s=0.1, seed=2)
+    pert = PerturbationConfig(kind="type2", seed=2, type2_max_n=20.0, interval_s=0.02)
+    expected = simulate(plant, PD, hip_forces=schedule(pert, 0.1))
+    bag = tmp_path / "walker.mcap"
+    run_graph(plant, PD, bag, perturbation=pert)
+    truth = [m.msg for m in read_messages(bag) if m.topic == "/ground_truth/joint_states"]
+    assert np.abs(np.array([m.position for m in truth]) - expected.q).max() <= 1e-9
+    cmd = next(m.msg for m in read_messages(bag) if m.topic == "/joint_commands")
+    assert list(cmd.name) == ["hip_r", "knee_r", "ankle_r", "hip_l", "knee_l", "ankle_l"]

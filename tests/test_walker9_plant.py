@@ -43,3 +43,22 @@ def test_graph_equals_headless_with_a_push(tmp_path: Path) -> None:
     assert np.abs(np.array([m.position for m in truth]) - expected.q).max() <= 1e-9
     cmd = next(m.msg for m in read_messages(bag) if m.topic == "/joint_commands")
     assert list(cmd.name) == ["hip_r", "knee_r", "ankle_r", "hip_l", "knee_l", "ankle_l"]
+
+
+def test_a_fall_ends_the_run_cleanly(tmp_path: Path) -> None:
+    """A hard shove topples the walker: the run stops there, with the event in the bag."""
+    from exo_tuner.scoring.from_bag import run_data_from_bag
+
+    plant = PlantConfig(model="walker9", duration_s=2.0, seed=1)
+    shove = PerturbationConfig(kind="step", force_n=600.0, start_s=0.05)
+    traj = simulate(plant, PD, hip_forces=schedule(shove, 2.0))
+    assert traj.fallen_ns is not None and traj.fallen_ns < 2_000_000_000
+    assert traj.q[-1, 1] < 0.75 and len(traj.t_ns) == traj.fallen_ns // 1_000_000 + 1
+    bag = tmp_path / "fall.mcap"
+    result = run_graph(plant, PD, bag, perturbation=shove)
+    assert result.steps * 1_000_000 == traj.fallen_ns
+    messages = [
+        s.message for m in read_messages(bag) if m.topic == "/diagnostics" for s in m.msg.status
+    ]
+    assert any("fell" in msg for msg in messages)
+    assert run_data_from_bag(bag).time_to_fall_s == traj.fallen_ns * 1e-9

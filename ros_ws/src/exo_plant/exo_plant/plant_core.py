@@ -102,6 +102,9 @@ class PlantCore:
         self._phase = 0
         self._h_s = config.control_period_s / self.substeps
         self.stats = {"answered": 0, "unanswered": 0, "saturated": 0}
+        # Models with a free base fall: the first time the hip is below this height ends the run.
+        self._fall_height = getattr(model, "fall_height_m", None)
+        self.fallen_ns: int | None = None
 
     @property
     def t_ns(self) -> int:
@@ -110,8 +113,8 @@ class PlantCore:
 
     @property
     def done(self) -> bool:
-        """True once the last control period has been integrated."""
-        return self.step_index >= self.n_steps
+        """True once the last control period has been integrated, or the model fell."""
+        return self.step_index >= self.n_steps or self.fallen_ns is not None
 
     def draw_noise(self) -> FloatArray:
         """The next joint-angle noise vector of this plant's seeded stream, rad."""
@@ -212,3 +215,5 @@ class PlantCore:
             q, qd = q + self._jump[0], qd + self._jump[1]
             x = self.model.internal_state(q, qd)
         self._x, self.q, self.qd = x, q, qd
+        if self._fall_height is not None and float(q[1]) < self._fall_height:
+            self.fallen_ns = self.t_ns

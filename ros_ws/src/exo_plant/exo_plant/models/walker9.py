@@ -359,6 +359,9 @@ class Walker9Model:
     actuated: tuple[int, ...] = (3, 4, 5, 6, 7, 8)  # the six joints; base and trunk are free
     # RK4 needs h <= 0.24 ms at the standing equilibrium (friction near zero slip: -1.14e4 1/s).
     default_substeps = 5
+    # A fall (Nataraj & van den Bogert report the first time the hip drops below 0.75 m): the
+    # plant ends the run cleanly there.
+    fall_height_m = 0.75
 
     def __init__(
         self, params: Walker9Params | None = None, passive: bool = True, contact: bool = True

@@ -56,6 +56,7 @@ ACK_TIMEOUT_S = 10.0  # s, at exit: how long subscribers get to acknowledge the 
 COMMAND_STATUS = "plant/command"
 HIP_FORCE_STATUS = "plant/hip_force"
 CONTROLLER_STATUS = "plant/controller"
+FALL_STATUS = "plant/fall"
 
 
 class PlantNode(Node):
@@ -148,6 +149,17 @@ class PlantNode(Node):
         self.published += 1
         self._waiting_since = time.monotonic()
         if self.core.done:
+            if self.core.fallen_ns is not None:
+                self.diagnostics_published += 1
+                self._diag_pub.publish(
+                    diagnostic(
+                        FALL_STATUS,
+                        DiagnosticStatus.ERROR,
+                        f"the model fell at t={self.core.fallen_ns} ns; run ended",
+                        self.core.fallen_ns,
+                        [("t_ns", str(self.core.fallen_ns))],
+                    )
+                )
             self._finish()
 
     def _step(self, effort: object | None) -> None:

@@ -41,6 +41,7 @@ DIAGNOSTICS_TOPIC: Final = "/diagnostics"
 JOINT_STATE_TYPE: Final = "sensor_msgs/msg/JointState"
 DIAGNOSTIC_ARRAY_TYPE: Final = "diagnostic_msgs/msg/DiagnosticArray"
 COMMAND_STATUS: Final = "plant/command"
+FALL_STATUS: Final = "plant/fall"
 LATE_REASONS: Final = frozenset({LATE_REASON})
 UNANSWERED: Final = frozenset(UNANSWERED_REASONS)
 
@@ -156,6 +157,7 @@ def run_data_from_bag(path: pathlib.Path | str) -> RunData:
     truth: dict[int, _Sample] = {}
     references: dict[int, _Sample] = {}
     steps_total = steps_late = steps_unanswered = 0
+    fall_s: float | None = None
     for message in read_messages(path):
         if message.topic == STATE_TOPIC:
             stamp, sample = _sample(message)
@@ -174,6 +176,8 @@ def run_data_from_bag(path: pathlib.Path | str) -> RunData:
                     f"expected {DIAGNOSTIC_ARRAY_TYPE}"
                 )
             for status in message.msg.status:
+                if status.name == FALL_STATUS:
+                    fall_s = _stamp_ns(message.msg) * 1e-9
                 if status.name != COMMAND_STATUS:
                     continue
                 reason = _reason(status)
@@ -206,6 +210,7 @@ def run_data_from_bag(path: pathlib.Path | str) -> RunData:
             steps_total=steps_total,
             steps_late=steps_late,
             steps_unanswered=steps_unanswered,
+            time_to_fall_s=fall_s,
         )
     except ScoringError as exc:
         raise BagError(f"bag {path}: {exc}") from None

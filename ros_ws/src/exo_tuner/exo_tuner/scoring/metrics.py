@@ -71,6 +71,7 @@ class RunData:
     steps_total: int
     steps_late: int
     steps_unanswered: int
+    time_to_fall_s: float | None = None
 
     def __post_init__(self) -> None:
         n_samples = self.t_s.shape[0] if self.t_s.ndim == 1 else -1
@@ -111,6 +112,7 @@ class OverallScore:
     steps_total: int
     steps_late: int
     steps_unanswered: int
+    time_to_fall_s: float | None = None
 
 
 def _json_float(value: float) -> float | None:
@@ -141,6 +143,7 @@ class ScoreTable:
                 "steps_total": overall.steps_total,
                 "steps_late": overall.steps_late,
                 "steps_unanswered": overall.steps_unanswered,
+                "time_to_fall_s": overall.time_to_fall_s,
             },
         }
 
@@ -170,6 +173,8 @@ class ScoreTable:
                 f"{overall.steps_unanswered} unanswered"
             ),
         ]
+        if overall.time_to_fall_s is not None:
+            lines.append(f"fell at t = {overall.time_to_fall_s:.4g} s (hip below the fall height)")
         return "\n".join(lines)
 
 
@@ -220,5 +225,6 @@ def score(run: RunData) -> ScoreTable:
         steps_total=run.steps_total,
         steps_late=run.steps_late,
         steps_unanswered=run.steps_unanswered,
+        time_to_fall_s=run.time_to_fall_s,
     )
     return ScoreTable(joints, overall)

@@ -34,6 +34,7 @@ class Trajectory:
     qd_ref: FloatArray
     u_ff: FloatArray
     unanswered: int
+    fallen_ns: int | None = None  # sim time of a fall (the run ended there), if any
 
 
 def simulate(
@@ -64,6 +65,7 @@ def simulate(
         qr[k], qdr[k], uff[k] = law.reference_at(m.t_ns)
         if plant.done:
             cmd[k] = np.nan
+            rows = k + 1  # a fall ends the run early
             break
         u = law.command(m.t_ns, m.q_measured, m.qd)
         cmd[k] = u
@@ -72,6 +74,18 @@ def simulate(
         except CommandError:
             effort = None
         plant.advance(effort)
+    cut = slice(0, rows)
     return Trajectory(
-        plant.joint_names, t_ns, q, qm, qd, eff, cmd, qr, qdr, uff, plant.stats["unanswered"]
+        plant.joint_names,
+        t_ns[cut],
+        q[cut],
+        qm[cut],
+        qd[cut],
+        eff[cut],
+        cmd[cut],
+        qr[cut],
+        qdr[cut],
+        uff[cut],
+        plant.stats["unanswered"],
+        plant.fallen_ns,
     )

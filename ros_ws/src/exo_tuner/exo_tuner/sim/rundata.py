@@ -23,4 +23,5 @@ def run_data_from_trajectory(traj: Trajectory) -> RunData:
         steps_total=len(traj.t_ns),
         steps_late=0,
         steps_unanswered=traj.unanswered,
+        time_to_fall_s=None if traj.fallen_ns is None else traj.fallen_ns * 1e-9,
     )

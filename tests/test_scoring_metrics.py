@@ -160,6 +160,7 @@ def test_to_dict_and_table() -> None:
         "steps_total": 3,
         "steps_late": 1,
         "steps_unanswered": 2,
+        "time_to_fall_s": None,
     }
     assert json.loads(json.dumps(as_dict)) == as_dict
     text = table.format_table()

@@ -259,6 +259,51 @@ def cmd_compare(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_tune_lqr_weights(args: argparse.Namespace) -> int:
+    """NSGA-II on the paper's surrogates or on simulations; writes the chosen R for ``lqr``."""
+    from exo_tuner.optim.lqr_weights import tune_lqr_weights
+    from exo_tuner.provenance import versions
+
+    plant, _ = scenario_from_args(args)
+    result = tune_lqr_weights(args.route, args.seed or 0, args.pop, args.gen, plant)
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    chosen = [round(float(v), 6) for v in result.x[result.chosen]]
+    out.write_text(yaml.safe_dump({"lqr": {"ros__parameters": {"R": chosen}}}))
+    report = {
+        "route": result.route,
+        "seed": result.seed,
+        "pop_size": args.pop,
+        "generations": args.gen,
+        "evaluations": result.evaluations,
+        "objectives": ["nrmse_theta1_percent", "nrmse_theta2_percent", "nrmse_thetaA_percent"],
+        "front": [
+            {"f": [float(v) for v in f], "x": [float(v) for v in x]}
+            for f, x in zip(result.f, result.x, strict=True)
+        ],
+        "chosen": result.chosen,
+        "params_file": str(out),
+        "versions": versions(),
+    }
+    out.with_suffix(".json").write_text(json.dumps(report, indent=2))
+    if args.json:
+        print(json.dumps(report, indent=2))
+        return 0
+    print(f"route: {result.route}   seed: {result.seed}   evaluations: {result.evaluations}")
+    head = (
+        "  ".join(f"{h:>7}" for h in ("R1 [%]", "R2 [%]", "R3 [%]"))
+        + "  "
+        + "  ".join(f"{'x' + str(i):>6}" for i in range(1, 11))
+    )
+    print(head)
+    for i, (f, x) in enumerate(zip(result.f, result.x, strict=True)):
+        mark = "  <- chosen" if i == result.chosen else ""
+        cells = "  ".join(f"{v:7.3f}" for v in f) + "  " + "  ".join(f"{v:6.3f}" for v in x)
+        print(cells + mark)
+    print(f"chosen R written to {out} (use: ./exo run --params {out})")
+    return 0
+
+
 def cmd_bench(args: argparse.Namespace) -> int:
     """Real-time factors and the per-step cost split."""
     _ensure_local_dds()
@@ -308,6 +353,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--bag-dir", default="bags/compare", help="where the bags go")
     p.add_argument("--plot", help="PNG of tracking error and torque per joint and controller")
     p.set_defaults(func=cmd_compare)
+    p = sub.add_parser("tune", help="tune controllers")
+    tune = p.add_subparsers(dest="what", required=True)
+    t = tune.add_parser("lqr-weights", help="NSGA-II over the 10 entries of the LQR's R (ssp4)")
+    _add_scenario_flags(t)
+    t.add_argument(
+        "--route",
+        choices=("paper", "simulation"),
+        default="paper",
+        help="objectives: the paper's response surfaces (eqs 24-26) or simulations",
+    )
+    t.add_argument("--pop", type=int, default=40, help="population size (default 40)")
+    t.add_argument("--gen", type=int, default=30, help="generations (default 30)")
+    t.add_argument("--out", default="bags/lqr_weights.yaml", help="parameter file for the chosen R")
+    t.set_defaults(func=cmd_tune_lqr_weights)
     p = sub.add_parser("bench", help="real-time factors and per-step costs")
     _add_scenario_flags(p)
     p.add_argument("--repeats", type=int, default=3, help="runs per measurement (best is kept)")

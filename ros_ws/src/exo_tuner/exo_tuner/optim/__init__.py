@@ -1,0 +1,1 @@
+"""Optimisers that tune controllers (pure: no rclpy; pymoo is the framework)."""

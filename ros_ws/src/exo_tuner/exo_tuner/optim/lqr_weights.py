@@ -1,0 +1,216 @@
+"""LQR input weights for ``ssp4`` by NSGA-II (Gupta et al., section IV, Appendix, Table II).
+
+Decision variables are the ten free entries ``x1 .. x10`` of the symmetric 4 x 4 R of eq. 20
+(upper triangle row by row), bounded as eq. 22. R must be positive definite: eq. 21's leading
+principal minors ``m_k > 0`` are the constraints, written for pymoo as ``g_k = -m_k / s^k <= 0``
+with ``s = 10`` (the upper bound), because the k-th minor scales like R^k and unscaled the
+determinant would dwarf the first minor.
+
+Objectives are the normalized RMS tracking errors (%) of theta1, theta2 and thetaA (the paper
+drops phi, which stayed under 1 %), from either
+
+* the paper's own response surfaces, eqs 24-26 (``paper_surrogates``), which reproduce Table II;
+* or simulations of the ``ssp4`` scenario with the candidate R (``simulated_errors``), all of a
+  generation in one batched run (``exo_tuner.sim.batch``); an R that is not positive definite is
+  not simulated and scores ``INFEASIBLE_ERROR``.
+
+The surrogates are quadratics fitted inside the paper's design box (diagonal 5-10, off-diagonal
+0-2) and the search bounds of eq. 22 reach far outside it: there they extrapolate, down to
+negative "errors" (measured: R1 -0.37 %, R3 -2.1 % after 200 x 200), so a surrogate front must be
+re-simulated before it is believed.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+from pymoo.core.problem import Problem
+
+from exo_plant.errors import ParameterError
+from exo_plant.scenario import PlantConfig
+
+FloatArray = NDArray[np.float64]
+
+LOWER = np.array([0.001, 0.0, 0.0, 0.0, 0.001, 0.0, 0.0, 0.001, 0.0, 0.001])  # eq. 22
+UPPER = np.full(10, 10.0)
+CONSTRAINT_SCALE = 10.0
+INFEASIBLE_ERROR = 1.0e3  # %, the objective of an R that is not positive definite (not simulated)
+DIAGONAL = (0, 4, 7, 9)  # x1, x5, x8, x10
+
+# Eqs 24-26: {monomial: coefficient}, a monomial being the 1-based variable indices multiplied.
+_R1: dict[tuple[int, ...], float] = {
+    (): 0.716, (1,): 0.024, (2,): 0.312, (3,): -0.065, (4,): 0.095, (5,): 0.087, (6,): 0.296,
+    (7,): -0.106, (8,): -0.139, (9,): 0.14, (10,): -0.021, (1, 2): -0.03, (1, 3): 0.009,
+    (1, 4): -0.011, (2, 3): -0.039, (2, 4): 0.032, (2, 5): 0.018, (2, 6): 0.017, (2, 7): -0.025,
+    (2, 9): 0.024, (2, 10): -0.013, (3, 4): -0.022, (3, 5): -0.01, (3, 7): 0.016, (3, 8): 0.011,
+    (3, 9): -0.020, (3, 10): 0.011, (4, 5): 0.018, (4, 8): -0.006, (4, 9): 0.022,
+    (4, 10): -0.011, (5, 6): -0.01, (5, 8): -0.014, (5, 9): 0.026, (5, 10): -0.011,
+    (6, 8): -0.015, (7, 8): 0.01, (7, 9): -0.024, (8, 9): -0.021, (8, 10): 0.008,
+    (9, 10): -0.02, (2, 2): 0.024, (5, 5): 0.008, (8, 8): 0.009, (9, 9): 0.024, (10, 10): 0.003,
+}  # fmt: skip
+_R2: dict[tuple[int, ...], float] = {
+    (): 7.354, (1,): 0.426, (2,): 0.097, (3,): -0.009, (4,): -0.272, (5,): -0.003, (6,): -0.04,
+    (7,): 0.007, (8,): -0.335, (9,): -0.049, (10,): -0.037, (1, 2): 0.009, (1, 3): 0.009,
+    (1, 4): 0.014, (1, 5): 0.001, (1, 7): -0.004, (1, 8): 0.003, (1, 9): -0.005, (1, 10): 0.001,
+    (2, 5): -0.007, (2, 7): 0.016, (2, 8): -0.003, (2, 9): 0.005, (3, 4): 0.01, (3, 5): -0.004,
+    (3, 6): -0.015, (3, 8): -0.004, (3, 10): -0.004, (4, 8): -0.003, (4, 10): 0.009,
+    (5, 9): 0.004, (5, 10): -0.001, (6, 7): 0.006, (6, 8): -0.003, (6, 9): -0.007,
+    (8, 9): -0.006, (8, 10): -0.002, (9, 10): 0.003, (1, 1): -0.019, (2, 2): -0.024,
+    (3, 3): 0.014, (4, 4): -0.01, (6, 6): 0.024, (8, 8): 0.013, (9, 9): 0.022, (10, 10): 0.002,
+}  # fmt: skip
+_R3: dict[tuple[int, ...], float] = {
+    (): 14.893, (1,): 0.973, (2,): 2.919, (3,): -1.124, (4,): 1.03, (5,): 1.615, (6,): -0.358,
+    (7,): 0.588, (8,): -1.463, (9,): 1.607, (10,): -1.485, (1, 2): -0.092, (1, 3): 0.089,
+    (1, 4): -0.071, (1, 5): 0.075, (1, 7): 0.022, (1, 8): -0.016, (1, 9): 0.018, (1, 10): -0.021,
+    (2, 5): -0.029, (2, 6): 0.048, (2, 7): -0.05, (2, 10): -0.066, (3, 4): -0.054,
+    (3, 6): -0.143, (3, 7): 0.073, (4, 6): 0.11, (4, 7): -0.08, (4, 8): -0.015, (5, 7): -0.056,
+    (5, 10): -0.035, (6, 8): 0.045, (6, 10): -0.024, (7, 8): -0.015, (8, 9): -0.11,
+    (8, 10): 0.057, (9, 10): -0.065, (1, 1): -0.049, (2, 2): -0.073, (4, 4): 0.092,
+    (5, 5): -0.068, (7, 7): 0.084, (8, 8): 0.033, (9, 9): 0.162, (10, 10): 0.059,
+}  # fmt: skip
+
+
+def _polynomial(terms: dict[tuple[int, ...], float]) -> Callable[[FloatArray], FloatArray]:
+    keys = list(terms)
+    coeffs = np.array([terms[k] for k in keys])
+
+    def evaluate(x: FloatArray) -> FloatArray:
+        x = np.atleast_2d(x)
+        cols = [np.prod(x[:, [i - 1 for i in k]], axis=1) if k else np.ones(len(x)) for k in keys]
+        return np.asarray(np.column_stack(cols) @ coeffs)
+
+    return evaluate
+
+
+_SURROGATES = tuple(_polynomial(t) for t in (_R1, _R2, _R3))
+
+
+def paper_surrogates(x: FloatArray) -> FloatArray:
+    """Eqs 24-26: NRMSE (%) of theta1, theta2, thetaA for each row of ``x``, shape (N, 3)."""
+    return np.column_stack([f(x) for f in _SURROGATES])
+
+
+def r_matrix(x: FloatArray) -> FloatArray:
+    """Eq. 20: the symmetric R of one decision vector."""
+    r = np.zeros((4, 4))
+    r[np.triu_indices(4)] = x
+    return np.asarray(r + np.triu(r, 1).T)
+
+
+def scaled_minor_constraints(x: FloatArray) -> FloatArray:
+    """``-m_k / s^k`` for k = 1..4 (eq. 21), each row of ``x``; feasible when all are <= 0."""
+    x = np.atleast_2d(x)
+    out = np.empty((len(x), 4))
+    for i, row in enumerate(x):
+        r = r_matrix(row)
+        for k in range(1, 5):
+            out[i, k - 1] = -np.linalg.det(r[:k, :k]) / CONSTRAINT_SCALE**k
+    return out
+
+
+def simulated_errors(x: FloatArray, plant_config: PlantConfig) -> FloatArray:
+    """NRMSE (%) of theta1, theta2, thetaA from ``ssp4`` runs with each row's R, batched."""
+    from exo_controllers.config import ControllerConfig, build_law
+    from exo_tuner.scoring.metrics import score
+    from exo_tuner.sim.batch import run_batch
+    from exo_tuner.sim.rundata import run_data_from_trajectory
+
+    rows = np.atleast_2d(x)
+    out = np.full((len(rows), 3), INFEASIBLE_ERROR)
+    feasible = np.flatnonzero((scaled_minor_constraints(rows) < 0.0).all(axis=1))
+    if not len(feasible):
+        return out  # no R to design with: NSGA-II ranks these by their constraint violation
+    laws = [
+        build_law(ControllerConfig(R=tuple(float(v) for v in rows[i]), phases=plant_config.phases))
+        for i in feasible
+    ]
+    trajectories = run_batch([plant_config] * len(laws), laws)
+    for i, traj in zip(feasible, trajectories, strict=True):
+        table = score(run_data_from_trajectory(traj))
+        out[i] = [table.joints[j].nrmse_percent for j in (1, 2, 3)]
+    return out
+
+
+class LqrWeightProblem(Problem):  # type: ignore[misc]
+    """Minimize the three NRMSEs over ``x1 .. x10`` with R positive definite (eqs 20-22)."""
+
+    def __init__(self, objectives: Callable[[FloatArray], FloatArray]) -> None:
+        super().__init__(n_var=10, n_obj=3, n_ieq_constr=4, xl=LOWER, xu=UPPER)
+        self._objectives = objectives
+
+    def _evaluate(self, x: FloatArray, out: dict[str, Any], *args: Any, **kwargs: Any) -> None:
+        out["F"] = self._objectives(x)
+        out["G"] = scaled_minor_constraints(x)
+
+
+@dataclass(frozen=True)
+class TuneResult:
+    """The non-dominated set: objectives ``f`` (N, 3), variables ``x`` (N, 10), and the pick."""
+
+    f: FloatArray
+    x: FloatArray
+    chosen: int
+    route: str
+    seed: int
+    evaluations: int
+
+
+def tune_lqr_weights(
+    route: str,
+    seed: int,
+    pop_size: int = 40,
+    generations: int = 30,
+    plant_config: PlantConfig | None = None,
+) -> TuneResult:
+    """NSGA-II (pymoo) on the paper's surrogates or on simulations; seeded, deterministic.
+
+    The chosen point minimizes the sum of the three normalized objectives (each divided by its
+    range over the front): a neutral pick; the whole front is returned.
+    """
+    from pymoo.algorithms.moo.nsga2 import NSGA2
+    from pymoo.optimize import minimize
+
+    if route == "paper":
+        objectives: Callable[[FloatArray], FloatArray] = paper_surrogates
+    elif route == "simulation":
+        cfg = plant_config if plant_config is not None else PlantConfig()
+        objectives = lambda x: simulated_errors(x, cfg)  # noqa: E731
+    else:
+        raise ParameterError("route", route, "must be 'paper' or 'simulation'")
+    if pop_size < 4 or generations < 1:
+        raise ParameterError("pop_size/generations", (pop_size, generations), "need >= 4 and >= 1")
+    # Half the first population from the paper's design box (diagonal 5-10, off-diagonal 0-2,
+    # nearly always positive definite), half uniform in the bounds of eq. 22: a uniform start
+    # alone is almost never positive definite, and NSGA-II would spend its first generations
+    # only finding feasibility.
+    rng = np.random.default_rng(seed)
+    box_lo, box_hi = np.zeros(10), np.full(10, 2.0)
+    box_lo[list(DIAGONAL)], box_hi[list(DIAGONAL)] = 5.0, 10.0
+    half = pop_size // 2
+    start = np.vstack(
+        (
+            rng.uniform(box_lo, box_hi, (half, 10)),
+            rng.uniform(LOWER, UPPER, (pop_size - half, 10)),
+        )
+    )
+    res = minimize(
+        LqrWeightProblem(objectives),
+        NSGA2(pop_size=pop_size, sampling=start),
+        ("n_gen", generations),
+        seed=seed,
+        verbose=False,
+    )
+    if res.X is None:
+        raise ParameterError(
+            "generations", generations, "found no positive definite R; raise --gen or --pop"
+        )
+    f = np.atleast_2d(np.asarray(res.F, dtype=float))
+    x = np.atleast_2d(np.asarray(res.X, dtype=float))
+    span = np.ptp(f, axis=0)
+    span[span == 0.0] = 1.0
+    chosen = int(np.argmin(((f - f.min(axis=0)) / span).sum(axis=1)))
+    return TuneResult(f, x, chosen, route, seed, int(res.algorithm.evaluator.n_eval))

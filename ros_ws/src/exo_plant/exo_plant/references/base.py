@@ -5,6 +5,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Protocol
 
+import numpy as np
+
 from exo_plant.models.base import FloatArray
 
 
@@ -41,3 +43,38 @@ class Reference(Protocol):
     def phase_jump(self) -> tuple[FloatArray, FloatArray]:
         """Start of a phase minus the end of the one before: ``(dq, dqd)``."""
         ...
+
+
+class RepeatedMovement:
+    """Shared parts of references that repeat one continuous movement ``n`` times.
+
+    A subclass sets ``_period`` (s) and ``_n`` and implements ``sample_many``; the movement
+    ends where the next starts, so there is no jump between phases.
+    """
+
+    _period: float
+    _n: int
+    _nq: int
+
+    @property
+    def duration_s(self) -> float:
+        """All repetitions, s."""
+        return self._period * self._n
+
+    @property
+    def phase_duration_s(self) -> float:
+        """One movement, s."""
+        return self._period
+
+    def phase_jump(self) -> tuple[FloatArray, FloatArray]:
+        """Continuous from one repetition to the next: no jump."""
+        return np.zeros(self._nq), np.zeros(self._nq)
+
+    def sample_many(self, t_s: FloatArray) -> ReferenceSample:
+        """Rows of ``q, qd, qdd`` at every time."""
+        raise NotImplementedError
+
+    def sample(self, t_s: float) -> ReferenceSample:
+        """The reference at ``t_s``."""
+        s = self.sample_many(np.array([t_s]))
+        return ReferenceSample(s.q[0], s.qd[0], s.qdd[0])

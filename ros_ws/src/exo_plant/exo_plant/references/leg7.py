@@ -26,7 +26,7 @@ import numpy as np
 
 from exo_plant.errors import ParameterError
 from exo_plant.models.base import FloatArray
-from exo_plant.references.base import ReferenceSample
+from exo_plant.references.base import ReferenceSample, RepeatedMovement
 
 # Kurz (2015) ranges of motion (paper Table 2) in the model's signs, deg: (min, max).
 JOINT_LIMITS_DEG: tuple[tuple[float, float], ...] = (
@@ -42,7 +42,7 @@ DEFAULT_AMPLITUDES_DEG: tuple[float, ...] = (-20.0, 60.0, 20.0, -60.0, 5.0, 15.0
 DEFAULT_PERIOD_S = 2.0
 
 
-class Leg7Reference:
+class Leg7Reference(RepeatedMovement):
     """One out-and-back movement of every joint; ``phases`` repeats it."""
 
     def __init__(
@@ -67,25 +67,7 @@ class Leg7Reference:
         self._a = np.radians(np.asarray(amplitudes_deg, dtype=float))
         self._period = period_s
         self._n = n_phases
-
-    @property
-    def duration_s(self) -> float:
-        """All repetitions, s."""
-        return self._period * self._n
-
-    @property
-    def phase_duration_s(self) -> float:
-        """One movement, s."""
-        return self._period
-
-    def phase_jump(self) -> tuple[FloatArray, FloatArray]:
-        """Each movement ends where the next starts: no jump."""
-        return np.zeros(7), np.zeros(7)
-
-    def sample(self, t_s: float) -> ReferenceSample:
-        """The reference at ``t_s``."""
-        s = self.sample_many(np.array([t_s]))
-        return ReferenceSample(s.q[0], s.qd[0], s.qdd[0])
+        self._nq = 7
 
     def sample_many(self, t_s: FloatArray) -> ReferenceSample:
         """Rows of ``q, qd, qdd`` at every time (held at rest outside ``[0, duration]``)."""

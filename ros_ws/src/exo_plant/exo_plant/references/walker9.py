@@ -24,7 +24,7 @@ from scipy.interpolate import CubicSpline
 
 from exo_plant.errors import ParameterError
 from exo_plant.models.base import FloatArray
-from exo_plant.references.base import ReferenceSample
+from exo_plant.references.base import ReferenceSample, RepeatedMovement
 
 HALF_CYCLE_S = 0.5698
 SPEED_M_S = 1.325
@@ -46,7 +46,7 @@ def _half_cycle() -> tuple[FloatArray, FloatArray]:
     return q, u
 
 
-class Walker9Reference:
+class Walker9Reference(RepeatedMovement):
     """``x_o(t)``, ``u_o(t)`` of the original optimal gait over ``n_phases`` whole cycles."""
 
     def __init__(self, n_phases: int = 1) -> None:
@@ -67,25 +67,7 @@ class Walker9Reference:
         self._u = CubicSpline(t, u_full, bc_type="periodic")
         self._period = period
         self._n = n_phases
-
-    @property
-    def duration_s(self) -> float:
-        """All cycles, s."""
-        return self._period * self._n
-
-    @property
-    def phase_duration_s(self) -> float:
-        """One gait cycle, s."""
-        return self._period
-
-    def phase_jump(self) -> tuple[FloatArray, FloatArray]:
-        """The gait is continuous from one cycle to the next."""
-        return np.zeros(9), np.zeros(9)
-
-    def sample(self, t_s: float) -> ReferenceSample:
-        """The reference at ``t_s``."""
-        s = self.sample_many(np.array([t_s]))
-        return ReferenceSample(s.q[0], s.qd[0], s.qdd[0])
+        self._nq = 9
 
     def sample_many(self, t_s: FloatArray) -> ReferenceSample:
         """Rows of ``q, qd, qdd`` (held at the ends outside ``[0, duration]``)."""

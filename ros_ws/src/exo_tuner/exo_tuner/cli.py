@@ -16,6 +16,7 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import yaml
 
 from exo_controllers.config import CONTROLLER_NAMES, ControllerConfig
@@ -283,6 +284,15 @@ def cmd_tune_lqr_weights(args: argparse.Namespace) -> int:
         ],
         "chosen": result.chosen,
         "params_file": str(out),
+        "doe": None
+        if result.doe is None
+        else {
+            "runs": result.doe.runs,
+            "center_points": result.doe.center_points,
+            "r2": result.doe.r2,
+            "adjusted_r2": result.doe.adjusted_r2,
+        },
+        "resimulated": None if result.resimulated is None else result.resimulated.tolist(),
         "versions": versions(),
     }
     out.with_suffix(".json").write_text(json.dumps(report, indent=2))
@@ -300,6 +310,14 @@ def cmd_tune_lqr_weights(args: argparse.Namespace) -> int:
         mark = "  <- chosen" if i == result.chosen else ""
         cells = "  ".join(f"{v:7.3f}" for v in f) + "  " + "  ".join(f"{v:6.3f}" for v in x)
         print(cells + mark)
+    if result.doe is not None and result.resimulated is not None:
+        print(
+            f"design: {result.doe.runs} runs ({result.doe.center_points} centre points); "
+            f"R^2 {', '.join(f'{v:.4f}' for v in result.doe.r2)}; adjusted "
+            f"{', '.join(f'{v:.4f}' for v in result.doe.adjusted_r2)}"
+        )
+        gap = np.abs(result.resimulated - result.f).max(axis=0)
+        print(f"surrogate vs re-simulated, max |difference| [%]: {np.round(gap, 3).tolist()}")
     print(f"chosen R written to {out} (use: ./exo run --params {out})")
     return 0
 
@@ -359,9 +377,10 @@ def build_parser() -> argparse.ArgumentParser:
     _add_scenario_flags(t)
     t.add_argument(
         "--route",
-        choices=("paper", "simulation"),
+        choices=("paper", "doe", "simulation"),
         default="paper",
-        help="objectives: the paper's response surfaces (eqs 24-26) or simulations",
+        help="objectives: the paper's surfaces (eqs 24-26), surfaces fitted to a Box-Behnken "
+        "design of simulations (re-simulated at the end), or simulations directly",
     )
     t.add_argument("--pop", type=int, default=40, help="population size (default 40)")
     t.add_argument("--gen", type=int, default=30, help="generations (default 30)")

@@ -10,6 +10,8 @@ Objectives are the normalized RMS tracking errors (%) of theta1, theta2 and thet
 drops phi, which stayed under 1 %), from either
 
 * the paper's own response surfaces, eqs 24-26 (``paper_surrogates``), which reproduce Table II;
+* or response surfaces we fit ourselves (route ``doe``, the paper's route 1): a Box-Behnken design
+  at the paper's levels, simulated, a full quadratic per objective; the front is re-simulated;
 * or simulations of the ``ssp4`` scenario with the candidate R (``simulated_errors``), all of a
   generation in one batched run (``exo_tuner.sim.batch``); an R that is not positive definite is
   not simulated and scores ``INFEASIBLE_ERROR``.
@@ -32,6 +34,7 @@ from pymoo.core.problem import Problem
 
 from exo_plant.errors import ParameterError
 from exo_plant.scenario import PlantConfig
+from exo_tuner.optim.doe import QuadraticSurface, box_behnken, decode
 
 FloatArray = NDArray[np.float64]
 
@@ -148,8 +151,23 @@ class LqrWeightProblem(Problem):  # type: ignore[misc]
 
 
 @dataclass(frozen=True)
+class DoeFit:
+    """Route 1's design, its simulations and the fitted response surfaces."""
+
+    runs: int
+    center_points: int
+    r2: tuple[float, float, float]
+    adjusted_r2: tuple[float, float, float]
+    surfaces: tuple[QuadraticSurface, QuadraticSurface, QuadraticSurface]
+
+
+@dataclass(frozen=True)
 class TuneResult:
-    """The non-dominated set: objectives ``f`` (N, 3), variables ``x`` (N, 10), and the pick."""
+    """The non-dominated set: objectives ``f`` (N, 3), variables ``x`` (N, 10), and the pick.
+
+    ``resimulated`` (route ``doe``): the front's errors from simulations, to set against the
+    surrogate's ``f``.
+    """
 
     f: FloatArray
     x: FloatArray
@@ -157,6 +175,29 @@ class TuneResult:
     route: str
     seed: int
     evaluations: int
+    doe: DoeFit | None = None
+    resimulated: FloatArray | None = None
+
+
+def fit_doe_surrogates(plant_config: PlantConfig, center_points: int = 6) -> DoeFit:
+    """The paper's route 1: design, simulate, fit.
+
+    A Box-Behnken design over the ten entries at the paper's levels (diagonal 5 and 10,
+    off-diagonal 0 and 2), one batched simulation of every run, and a full quadratic response
+    surface per objective.
+    """
+    low, high = np.zeros(10), np.full(10, 2.0)
+    low[list(DIAGONAL)], high[list(DIAGONAL)] = 5.0, 10.0
+    x = decode(box_behnken(10, center_points), low, high)
+    y = simulated_errors(x, plant_config)
+    surfaces = tuple(QuadraticSurface.fit(x, y[:, j]) for j in range(3))
+    return DoeFit(
+        len(x),
+        center_points,
+        tuple(s.r2 for s in surfaces),  # type: ignore[arg-type]
+        tuple(s.adjusted_r2 for s in surfaces),  # type: ignore[arg-type]
+        surfaces,  # type: ignore[arg-type]
+    )
 
 
 def tune_lqr_weights(
@@ -174,13 +215,18 @@ def tune_lqr_weights(
     from pymoo.algorithms.moo.nsga2 import NSGA2
     from pymoo.optimize import minimize
 
+    cfg = plant_config if plant_config is not None else PlantConfig()
+    doe: DoeFit | None = None
     if route == "paper":
         objectives: Callable[[FloatArray], FloatArray] = paper_surrogates
     elif route == "simulation":
-        cfg = plant_config if plant_config is not None else PlantConfig()
         objectives = lambda x: simulated_errors(x, cfg)  # noqa: E731
+    elif route == "doe":
+        doe = fit_doe_surrogates(cfg)
+        fitted = doe.surfaces
+        objectives = lambda x: np.column_stack([s.predict(x) for s in fitted])  # noqa: E731
     else:
-        raise ParameterError("route", route, "must be 'paper' or 'simulation'")
+        raise ParameterError("route", route, "must be 'paper', 'doe' or 'simulation'")
     if pop_size < 4 or generations < 1:
         raise ParameterError("pop_size/generations", (pop_size, generations), "need >= 4 and >= 1")
     # Half the first population from the paper's design box (diagonal 5-10, off-diagonal 0-2,
@@ -213,4 +259,6 @@ def tune_lqr_weights(
     span = np.ptp(f, axis=0)
     span[span == 0.0] = 1.0
     chosen = int(np.argmin(((f - f.min(axis=0)) / span).sum(axis=1)))
-    return TuneResult(f, x, chosen, route, seed, int(res.algorithm.evaluator.n_eval))
+    resimulated = simulated_errors(x, cfg) if doe is not None else None
+    evaluations = int(res.algorithm.evaluator.n_eval)
+    return TuneResult(f, x, chosen, route, seed, evaluations, doe, resimulated)

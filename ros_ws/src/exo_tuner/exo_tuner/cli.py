@@ -296,6 +296,10 @@ def cmd_tune_lqr_weights(args: argparse.Namespace) -> int:
         "versions": versions(),
     }
     out.with_suffix(".json").write_text(json.dumps(report, indent=2))
+    if args.plot:
+        from exo_tuner.optim.lqr_weights import plot_front
+
+        plot_front(result, args.plot)
     if args.json:
         print(json.dumps(report, indent=2))
         return 0
@@ -385,6 +389,7 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--pop", type=int, default=40, help="population size (default 40)")
     t.add_argument("--gen", type=int, default=30, help="generations (default 30)")
     t.add_argument("--out", default="bags/lqr_weights.yaml", help="parameter file for the chosen R")
+    t.add_argument("--plot", help="PNG of the front, pairwise, with the paper's Table II points")
     t.set_defaults(func=cmd_tune_lqr_weights)
     p = sub.add_parser("bench", help="real-time factors and per-step costs")
     _add_scenario_flags(p)

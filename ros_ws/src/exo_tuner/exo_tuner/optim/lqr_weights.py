@@ -262,3 +262,50 @@ def tune_lqr_weights(
     resimulated = simulated_errors(x, cfg) if doe is not None else None
     evaluations = int(res.algorithm.evaluator.n_eval)
     return TuneResult(f, x, chosen, route, seed, evaluations, doe, resimulated)
+
+
+# Table II of the paper (objectives of its 11 Pareto points), drawn beside ours.
+TABLE2_F = np.array(
+    [
+        [0.555, 0.802, 0.764, 0.355, 0.105, 0.54, 0.429, 0.019, 0.434, 0.241, 0.021],
+        [4.335, 4.638, 4.653, 4.721, 5.016, 4.631, 4.793, 5.563, 4.821, 4.775, 5.545],
+        [7.611, 0.178, 0.252, 4.074, 5.486, 1.841, 2.606, 8.206, 0.840, 5.036, 8.164],
+    ]
+).T
+
+
+def plot_front(result: TuneResult, path: str) -> None:
+    """Pairwise views of the front (PNG), the paper's Table II points and the chosen one marked."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    names = ("R1: theta1 NRMSE [%]", "R2: theta2 NRMSE [%]", "R3: thetaA NRMSE [%]")
+    fig, axes = plt.subplots(1, 3, figsize=(13, 4))
+    for ax, (i, j) in zip(axes, ((0, 1), (0, 2), (1, 2)), strict=True):
+        ax.scatter(result.f[:, i], result.f[:, j], s=12, label=f"front ({result.route})")
+        if result.resimulated is not None:
+            ax.scatter(
+                result.resimulated[:, i],
+                result.resimulated[:, j],
+                s=12,
+                marker="x",
+                label="front re-simulated",
+            )
+        ax.scatter(TABLE2_F[:, i], TABLE2_F[:, j], s=30, marker="^", label="paper, Table II")
+        c = result.chosen
+        ax.scatter(
+            [result.f[c, i]],
+            [result.f[c, j]],
+            s=80,
+            facecolors="none",
+            edgecolors="k",
+            label="chosen",
+        )
+        ax.set_xlabel(names[i])
+        ax.set_ylabel(names[j])
+    axes[0].legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

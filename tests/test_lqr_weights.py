@@ -84,10 +84,10 @@ def test_bad_route() -> None:
 def test_cli_writes_a_parameter_file_the_lqr_loads(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    out = tmp_path / "R.yaml"
-    assert (
-        main(["tune", "lqr-weights", "--pop", "8", "--gen", "3", "--out", str(out), "--json"]) == 0
-    )
+    out, png = tmp_path / "R.yaml", tmp_path / "front.png"
+    args = ["tune", "lqr-weights", "--pop", "8", "--gen", "3", "--out", str(out), "--json"]
+    assert main([*args, "--plot", str(png)]) == 0
+    assert png.stat().st_size > 10_000
     report = json.loads(capsys.readouterr().out)
     assert report["params_file"] == str(out) and len(report["front"]) >= 1
     assert json.loads(out.with_suffix(".json").read_text())["seed"] == 0

@@ -266,7 +266,21 @@ def cmd_tune_lqr_weights(args: argparse.Namespace) -> int:
     from exo_tuner.provenance import versions
 
     plant, _ = scenario_from_args(args)
-    result = tune_lqr_weights(args.route, args.seed or 0, args.pop, args.gen, plant)
+
+    def progress(gen: int, evaluations: int, best: Any) -> None:
+        done = int(30 * gen / args.gen)
+        bar = "#" * done + "." * (30 - done)
+        best_text = " ".join(f"{v:.3f}" for v in best)
+        print(
+            f"\r[{bar}] gen {gen}/{args.gen}  evals {evaluations}  best R1 R2 R3 [%] {best_text}",
+            end="" if gen < args.gen else "\n",
+            file=sys.stderr,
+            flush=True,
+        )
+
+    result = tune_lqr_weights(
+        args.route, args.seed or 0, args.pop, args.gen, plant, progress=progress
+    )
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     chosen = [round(float(v), 6) for v in result.x[result.chosen]]

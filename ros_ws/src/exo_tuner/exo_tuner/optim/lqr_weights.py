@@ -206,6 +206,7 @@ def tune_lqr_weights(
     pop_size: int = 40,
     generations: int = 30,
     plant_config: PlantConfig | None = None,
+    progress: Callable[[int, int, FloatArray], None] | None = None,
 ) -> TuneResult:
     """NSGA-II (pymoo) on the paper's surrogates or on simulations; seeded, deterministic.
 
@@ -243,12 +244,26 @@ def tune_lqr_weights(
             rng.uniform(LOWER, UPPER, (pop_size - half, 10)),
         )
     )
+    extra: dict[str, Any] = {}
+    if progress is not None:
+        from pymoo.core.callback import Callback
+
+        report = progress
+
+        class _Progress(Callback):  # type: ignore[misc]
+            def notify(self, algorithm: Any) -> None:
+                f = algorithm.opt.get("F")
+                best = np.min(f, axis=0) if len(f) else np.full(3, np.nan)
+                report(int(algorithm.n_gen), int(algorithm.evaluator.n_eval), best)
+
+        extra["callback"] = _Progress()
     res = minimize(
         LqrWeightProblem(objectives),
         NSGA2(pop_size=pop_size, sampling=start),
         ("n_gen", generations),
         seed=seed,
         verbose=False,
+        **extra,
     )
     if res.X is None:
         raise ParameterError(

@@ -93,3 +93,18 @@ def test_cli_writes_a_parameter_file_the_lqr_loads(
     assert json.loads(out.with_suffix(".json").read_text())["seed"] == 0
     assert main(["sim", "--duration", "0.05", "--params", str(out), "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["controller"] == "lqr"
+
+
+def test_a_resumed_run_equals_an_uninterrupted_one(tmp_path: Path) -> None:
+    full = tune_lqr_weights("paper", seed=9, pop_size=20, generations=12)
+    ck = tmp_path / "search.ck"
+    tune_lqr_weights("paper", seed=9, pop_size=20, generations=5, checkpoint=ck)
+    resumed = tune_lqr_weights("paper", seed=9, pop_size=20, generations=12, resume=ck)
+    assert np.array_equal(resumed.f, full.f) and np.array_equal(resumed.x, full.x)
+    assert resumed.evaluations == full.evaluations
+    with pytest.raises(ParameterError, match="resume"):
+        tune_lqr_weights("paper", seed=10, pop_size=20, generations=12, resume=ck)
+    junk = tmp_path / "junk.ck"
+    junk.write_bytes(b"not a checkpoint")
+    with pytest.raises(ParameterError, match="resume"):
+        tune_lqr_weights("paper", seed=9, pop_size=20, generations=12, resume=junk)

@@ -279,7 +279,14 @@ def cmd_tune_lqr_weights(args: argparse.Namespace) -> int:
         )
 
     result = tune_lqr_weights(
-        args.route, args.seed or 0, args.pop, args.gen, plant, progress=progress
+        args.route,
+        args.seed or 0,
+        args.pop,
+        args.gen,
+        plant,
+        progress=progress,
+        checkpoint=Path(args.checkpoint) if args.checkpoint else None,
+        resume=Path(args.resume) if args.resume else None,
     )
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -404,6 +411,8 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--gen", type=int, default=30, help="generations (default 30)")
     t.add_argument("--out", default="bags/lqr_weights.yaml", help="parameter file for the chosen R")
     t.add_argument("--plot", help="PNG of the front, pairwise, with the paper's Table II points")
+    t.add_argument("--checkpoint", help="save the search after every generation to this file")
+    t.add_argument("--resume", help="continue a search from a --checkpoint file")
     t.set_defaults(func=cmd_tune_lqr_weights)
     p = sub.add_parser("bench", help="real-time factors and per-step costs")
     _add_scenario_flags(p)

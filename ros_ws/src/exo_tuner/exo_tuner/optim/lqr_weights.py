@@ -24,8 +24,11 @@ re-simulated before it is believed.
 
 from __future__ import annotations
 
+import pickle
+import random
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -207,14 +210,18 @@ def tune_lqr_weights(
     generations: int = 30,
     plant_config: PlantConfig | None = None,
     progress: Callable[[int, int, FloatArray], None] | None = None,
+    checkpoint: Path | None = None,
+    resume: Path | None = None,
 ) -> TuneResult:
     """NSGA-II (pymoo) on the paper's surrogates or on simulations; seeded, deterministic.
 
     The chosen point minimizes the sum of the three normalized objectives (each divided by its
-    range over the front): a neutral pick; the whole front is returned.
+    range over the front): a neutral pick; the whole front is returned. ``checkpoint`` saves the
+    algorithm after every generation; ``resume`` continues from such a file (to ``generations``
+    in all), and a resumed run equals an uninterrupted one (tested).
     """
     from pymoo.algorithms.moo.nsga2 import NSGA2
-    from pymoo.optimize import minimize
+    from pymoo.termination import get_termination
 
     cfg = plant_config if plant_config is not None else PlantConfig()
     doe: DoeFit | None = None
@@ -244,27 +251,24 @@ def tune_lqr_weights(
             rng.uniform(LOWER, UPPER, (pop_size - half, 10)),
         )
     )
-    extra: dict[str, Any] = {}
-    if progress is not None:
-        from pymoo.core.callback import Callback
-
-        report = progress
-
-        class _Progress(Callback):  # type: ignore[misc]
-            def notify(self, algorithm: Any) -> None:
-                f = algorithm.opt.get("F")
-                best = np.min(f, axis=0) if len(f) else np.full(3, np.nan)
-                report(int(algorithm.n_gen), int(algorithm.evaluator.n_eval), best)
-
-        extra["callback"] = _Progress()
-    res = minimize(
-        LqrWeightProblem(objectives),
-        NSGA2(pop_size=pop_size, sampling=start),
-        ("n_gen", generations),
-        seed=seed,
-        verbose=False,
-        **extra,
-    )
+    problem = LqrWeightProblem(objectives)
+    settings = {"route": route, "seed": seed, "pop_size": pop_size}
+    if resume is not None:
+        algorithm = _load_checkpoint(resume, settings)
+        algorithm.problem = problem
+        algorithm.termination = get_termination("n_gen", generations)
+    else:
+        algorithm = NSGA2(pop_size=pop_size, sampling=start)
+        algorithm.setup(problem, termination=("n_gen", generations), seed=seed, verbose=False)
+    while algorithm.has_next():
+        algorithm.next()
+        if progress is not None:
+            front = algorithm.opt.get("F")
+            best = np.min(front, axis=0) if len(front) else np.full(3, np.nan)
+            progress(int(algorithm.n_gen), int(algorithm.evaluator.n_eval), best)
+        if checkpoint is not None:
+            _save_checkpoint(checkpoint, algorithm, settings)
+    res = algorithm.result()
     if res.X is None:
         raise ParameterError(
             "generations", generations, "found no positive definite R; raise --gen or --pop"
@@ -275,8 +279,46 @@ def tune_lqr_weights(
     span[span == 0.0] = 1.0
     chosen = int(np.argmin(((f - f.min(axis=0)) / span).sum(axis=1)))
     resimulated = simulated_errors(x, cfg) if doe is not None else None
-    evaluations = int(res.algorithm.evaluator.n_eval)
+    evaluations = int(algorithm.evaluator.n_eval)
     return TuneResult(f, x, chosen, route, seed, evaluations, doe, resimulated)
+
+
+def _save_checkpoint(path: Path, algorithm: Any, settings: dict[str, object]) -> None:
+    """Pickle the algorithm and the global RNG states pymoo draws from, atomically.
+
+    The problem (closures) is left out and re-attached on resume; a kill mid-write leaves the
+    previous checkpoint.
+    """
+    problem, algorithm.problem = algorithm.problem, None
+    try:
+        blob = pickle.dumps(
+            {
+                "settings": settings,
+                "algorithm": algorithm,
+                "numpy_rng": np.random.get_state(),
+                "python_rng": random.getstate(),
+            }
+        )
+    finally:
+        algorithm.problem = problem
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    tmp.write_bytes(blob)
+    tmp.replace(path)
+
+
+def _load_checkpoint(path: Path, settings: dict[str, object]) -> Any:
+    """The algorithm of a checkpoint, with the RNG states restored; settings must match."""
+    try:
+        state = pickle.loads(path.read_bytes())
+    except (OSError, pickle.UnpicklingError, EOFError, AttributeError) as err:
+        raise ParameterError("resume", str(path), f"not a readable checkpoint ({err})") from None
+    if state.get("settings") != settings:
+        raise ParameterError(
+            "resume", str(path), f"was made with {state.get('settings')}, not {settings}"
+        )
+    np.random.set_state(state["numpy_rng"])
+    random.setstate(state["python_rng"])
+    return state["algorithm"]
 
 
 # Table II of the paper (objectives of its 11 Pareto points), drawn beside ours.

@@ -27,20 +27,10 @@ def make_reference(
     keep the default. A reference outside the model's joint limits is refused, naming it.
     """
     if isinstance(model, Ssp4Model):
-        if amplitudes_deg or period_s:
-            raise ParameterError(
-                "reference_amplitudes_deg" if amplitudes_deg else "reference_period_s",
-                list(amplitudes_deg) if amplitudes_deg else period_s,
-                "ssp4's reference is Winter's gait: it takes no amplitudes or period",
-            )
+        _takes_no_shape(amplitudes_deg, period_s, "ssp4's reference is Winter's gait")
         return Ssp4Reference(model.params, n_phases=phases)
     if isinstance(model, Walker9Model):
-        if amplitudes_deg or period_s:
-            raise ParameterError(
-                "reference_amplitudes_deg" if amplitudes_deg else "reference_period_s",
-                list(amplitudes_deg) if amplitudes_deg else period_s,
-                "walker9's reference is the optimal gait: it takes no amplitudes or period",
-            )
+        _takes_no_shape(amplitudes_deg, period_s, "walker9's reference is the optimal gait")
         return Walker9Reference(n_phases=phases)
     if isinstance(model, Leg7Model):
         try:
@@ -51,3 +41,13 @@ def make_reference(
             name = {"amplitudes_deg": "reference_amplitudes_deg", "period_s": "reference_period_s"}
             raise ParameterError(name.get(err.name, err.name), err.value, err.rule) from None
     raise ParameterError("model", model.name, "has no reference trajectory")
+
+
+def _takes_no_shape(amplitudes_deg: Sequence[float], period_s: float, why: str) -> None:
+    """Refuse a shape given to a reference that has none, naming the parameter."""
+    if amplitudes_deg:
+        raise ParameterError(
+            "reference_amplitudes_deg", list(amplitudes_deg), f"{why}: it takes no amplitudes"
+        )
+    if period_s:
+        raise ParameterError("reference_period_s", period_s, f"{why}: it takes no period")

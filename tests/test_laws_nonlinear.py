@@ -28,6 +28,7 @@ from exo_controllers.laws.ctc import (
     sampled_spectral_radius,
 )
 from exo_controllers.laws.fl_lqr import PAPER_Q_DIAG, PAPER_R_DIAG, FeedbackLinearizedLqr
+from exo_controllers.laws.impedance import ImpedanceLaw
 from exo_controllers.laws.lqr import lqr_gain
 from exo_controllers.laws.pd import PdLaw
 from exo_controllers.laws.pid import PidLaw
@@ -251,11 +252,14 @@ def test_build_law_dispatches_every_controller() -> None:
         "pid": PidLaw,
         "ctc": ComputedTorqueLaw,
         "smc": SlidingModeLaw,
+        "impedance": ImpedanceLaw,
     }
     assert set(CONTROLLER_NAMES) == set(kinds)
     for name, kind in kinds.items():
+        model = "prosthesis3" if name == "impedance" else "ssp4"
         if kind is not None:
-            assert type(build_law(ControllerConfig(controller=name, nodes=3))) is kind
+            law = build_law(ControllerConfig(controller=name, model=model, nodes=3))
+            assert type(law) is kind
 
 
 def test_defaults_cover_ssp4_and_leg7_with_one_value_per_joint() -> None:
@@ -267,6 +271,10 @@ def test_defaults_cover_ssp4_and_leg7_with_one_value_per_joint() -> None:
         assert len(FL_LQR_DEFAULTS[model].Q) == 2 * n and len(FL_LQR_DEFAULTS[model].R) == n
     for name in ("fl_lqr", "pid", "ctc", "smc", "pd"):  # every fully actuated model builds
         for model in MODEL_NAMES:
+            if model == "prosthesis3":
+                with pytest.raises(ParameterError, match="impedance"):
+                    build_law(ControllerConfig(controller=name, model=model))
+                continue
             if model == "walker9" and name != "pd":
                 with pytest.raises(ParameterError, match="fully actuated"):
                     build_law(ControllerConfig(controller=name, model=model))

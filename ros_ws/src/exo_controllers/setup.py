@@ -30,6 +30,7 @@ setup(
             "pid = exo_controllers.nodes.pid_node:main",
             "ctc = exo_controllers.nodes.ctc_node:main",
             "smc = exo_controllers.nodes.smc_node:main",
+            "impedance = exo_controllers.nodes.impedance_node:main",
         ],
     },
 )

@@ -13,6 +13,7 @@ import numpy as np
 from exo_controllers.laws.base import ControlLaw, joint_gains
 from exo_controllers.laws.ctc import ComputedTorqueLaw
 from exo_controllers.laws.fl_lqr import PAPER_Q_DIAG, FeedbackLinearizedLqr
+from exo_controllers.laws.impedance import ImpedanceLaw, ImpedanceParams
 from exo_controllers.laws.lqr import GainScheduledLqr, weight_matrix
 from exo_controllers.laws.pd import PdLaw
 from exo_controllers.laws.pid import PidLaw
@@ -20,9 +21,10 @@ from exo_controllers.laws.smc import SlidingModeLaw
 from exo_plant.errors import ParameterError
 from exo_plant.models import make_model
 from exo_plant.models.base import actuated_indices
+from exo_plant.models.prosthesis3 import Prosthesis3Model
 from exo_plant.references.factory import make_reference
 
-CONTROLLER_NAMES = ("lqr", "pd", "fl_lqr", "pid", "ctc", "smc")
+CONTROLLER_NAMES = ("lqr", "pd", "fl_lqr", "pid", "ctc", "smc", "impedance")
 
 _ARRAY_KEYS = (
     "Q",
@@ -34,6 +36,11 @@ _ARRAY_KEYS = (
     "k_smc",
     "boundary_layer",
     "reference_amplitudes_deg",
+    "inertia",
+    "damping",
+    "stiffness",
+    "lam_mc",
+    "k_mc",
 )
 _FLOAT_KEYS = (
     "mass_scale",
@@ -42,6 +49,10 @@ _FLOAT_KEYS = (
     "reference_period_s",
     "subject_height_m",
     "subject_mass_kg",
+    "lam_ic",
+    "k_ic",
+    "compensator_a",
+    "grf_cutoff_hz",
 )
 _INT_KEYS = ("phases", "nodes")
 _BOOL_KEYS = ("feedforward",)
@@ -82,6 +93,16 @@ class ControllerConfig:
         lam: ``smc`` sliding-surface slopes Lambda per joint, 1/s, > 0.
         k_smc: ``smc`` switching gains K per joint, N m, >= 0.
         boundary_layer: ``smc`` boundary-layer widths phi per joint, rad/s, > 0.
+        impedance_preset: ``impedance``: ``high`` (Table V P1), ``low`` (a compliant knee),
+            or ``p1`` .. ``p7`` (Table V); the parameters below left empty / 0 take the
+            preset's values.
+        inertia, damping, stiffness: ``impedance`` target I (kg m^2), b (N m s), k (N m) of the
+            knee: one value, or >= 3 knots of a periodic cubic spline over the stride; > 0.
+        lam_ic, k_ic: ``impedance`` knee gains Lambda_IC (1/s) and K_IC (N m s), > 0.
+        lam_mc, k_mc: ``impedance`` hip and thigh gains (Table II when empty).
+        compensator_a: ``impedance`` compensator pole A, 1/s, < 0 (Table II: -20).
+        grf_cutoff_hz: ``impedance``: first-order low-pass of the measured belt force, Hz; 0 =
+            none (the paper's simulation; its experiment filtered its signals at 10-30 Hz).
     """
 
     controller: str = "lqr"
@@ -104,6 +125,16 @@ class ControllerConfig:
     lam: tuple[float, ...] = ()
     k_smc: tuple[float, ...] = ()
     boundary_layer: tuple[float, ...] = ()
+    impedance_preset: str = "high"
+    inertia: tuple[float, ...] = ()
+    damping: tuple[float, ...] = ()
+    stiffness: tuple[float, ...] = ()
+    lam_ic: float = 0.0
+    k_ic: float = 0.0
+    lam_mc: tuple[float, ...] = ()
+    k_mc: tuple[float, ...] = ()
+    compensator_a: float = -20.0
+    grf_cutoff_hz: float = 0.0
 
     def __post_init__(self) -> None:
         if self.controller not in CONTROLLER_NAMES:
@@ -121,6 +152,12 @@ class ControllerConfig:
             joint_gains(name, getattr(self, name), None)
         for name in ("lam", "boundary_layer"):
             joint_gains(name, getattr(self, name), None, positive=True)
+        if self.impedance_preset not in IMPEDANCE_PRESETS:
+            raise ParameterError(
+                "impedance_preset",
+                self.impedance_preset,
+                f"must be one of {', '.join(IMPEDANCE_PRESETS)}",
+            )
 
     @classmethod
     def from_mapping(cls, values: Mapping[str, object]) -> ControllerConfig:
@@ -274,6 +311,46 @@ SMC_DEFAULTS: Mapping[str, SmcGains] = MappingProxyType(
 )
 
 
+# Impedance presets. ``p1`` .. ``p7``: Table V's Pareto points as printed (I, b, k, then
+# Lambda_IC and K_IC from its K_IC, Lambda_IC columns). ``high`` is P1 (W = (0.5, 0, 0.5), the
+# best knee tracking). ``low`` is ours: a compliant knee (I = 1 kg m^2, b = 50 N m s,
+# k = 2000 N m, natural frequency 45 rad/s, damping ratio 0.56) with gains the 20 kHz loop
+# realises cleanly. Table V's P7 (W = (0, 1, 0)) keeps P1's stiffness k and tracks the knee
+# almost as closely as P1 in this model (see the issue note), so it does not show the trade-off.
+def _point(i: float, b: float, k: float, k_ic: float, lam_ic: float) -> ImpedanceParams:
+    return ImpedanceParams((i,), (b,), (k,), lam_ic=lam_ic, k_ic=k_ic)
+
+
+_TABLE_V = {
+    "p1": _point(1.8569, 5145.6, 59523.0, 3159.2, 867.49),
+    "p2": _point(22.896, 622.03, 19176.0, 1965.4, 164.69),
+    "p3": _point(12.892, 68.463, 59644.0, 2291.4, 2358.7),
+    "p4": _point(12.892, 68.463, 24514.0, 1965.4, 164.68),
+    "p5": _point(21.440, 68.463, 59644.0, 3343.9, 164.69),
+    "p6": _point(23.896, 70.478, 19176.0, 2275.2, 3157.3),
+    "p7": _point(47.644, 68.463, 59644.0, 1965.4, 164.69),
+}
+IMPEDANCE_PRESETS: Mapping[str, ImpedanceParams] = MappingProxyType(
+    {"high": _TABLE_V["p1"], "low": _point(1.0, 50.0, 2000.0, 500.0, 50.0), **_TABLE_V}
+)
+
+
+def impedance_params(config: ControllerConfig) -> ImpedanceParams:
+    """The ``impedance`` law's parameters: the preset, overridden by every field that is set."""
+    base = IMPEDANCE_PRESETS[config.impedance_preset]
+    return ImpedanceParams(
+        inertia=config.inertia or base.inertia,
+        damping=config.damping or base.damping,
+        stiffness=config.stiffness or base.stiffness,
+        lam_ic=config.lam_ic or base.lam_ic,
+        k_ic=config.k_ic or base.k_ic,
+        lam_mc=tuple(config.lam_mc or base.lam_mc),  # type: ignore[arg-type]
+        k_mc=tuple(config.k_mc or base.k_mc),  # type: ignore[arg-type]
+        compensator_a=config.compensator_a,
+        grf_cutoff_hz=config.grf_cutoff_hz,
+    )
+
+
 def _given_or_default(
     config: ControllerConfig, name: str, table: Mapping[str, tuple[tuple[float, ...], ...]]
 ) -> tuple[float, ...]:
@@ -302,6 +379,17 @@ def build_law(config: ControllerConfig) -> ControlLaw:
     n = model.nq
     period = config.control_period_s
     name = config.controller
+    if (name == "impedance") != isinstance(model, Prosthesis3Model):
+        raise ParameterError(
+            "controller",
+            name,
+            "impedance control is for prosthesis3, and prosthesis3 takes only impedance control"
+            if name == "impedance"
+            else "prosthesis3 takes the impedance controller",
+        )
+    if name == "impedance":
+        assert isinstance(model, Prosthesis3Model)
+        return ImpedanceLaw(model, reference, impedance_params(config), period)
     if len(actuated_indices(model)) != n and name != "pd":
         raise ParameterError(
             "controller",

@@ -22,8 +22,8 @@ from __future__ import annotations
 
 import bisect
 import math
-from collections.abc import Sequence
-from dataclasses import dataclass
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -32,6 +32,7 @@ from exo_plant.integrators import rk4_step
 from exo_plant.models import make_model
 from exo_plant.models.base import FloatArray, Model, actuated_indices, default_substeps
 from exo_plant.models.leg7 import Leg7Model, with_paper_friction
+from exo_plant.models.prosthesis3 import Prosthesis3Model
 from exo_plant.references.base import Reference
 from exo_plant.references.factory import make_reference
 from exo_plant.scenario import NS_PER_S, PlantConfig
@@ -53,6 +54,9 @@ class Measurement:
     q_true: FloatArray  # rad
     qd: FloatArray  # rad/s
     effort_applied: FloatArray  # N m, held over the period that ended at t_ns
+    # Model-specific sensors (prosthesis3: ground reaction, capacitor, the knee drive's r3);
+    # empty for the others. Keys and units are documented by the model's ``sensors``.
+    extras: Mapping[str, float] = field(default_factory=dict)
 
 
 class PlantCore:
@@ -65,6 +69,8 @@ class PlantCore:
             if model is not None
             else make_model(config.model, 1.0, config.subject_height_m, config.subject_mass_kg)
         )
+        if config.capacitor_initial_v and isinstance(model, Prosthesis3Model):
+            model = model.with_capacitor_voltage(config.capacitor_initial_v)
         self.reference: Reference = make_reference(
             model, config.phases, config.reference_amplitudes_deg, config.reference_period_s
         )
@@ -93,7 +99,16 @@ class PlantCore:
         self.q, self.qd = self.model.generalized_state(self._x)
         self.step_index = 0
         self._effort = np.zeros(len(self.actuated))
-        self._limit = config.effort_limit_n_m
+        # Per-input saturation: the configured limit, scaled per input where the model says so
+        # (prosthesis3: the hip force in N may be 10 times larger; its knee is limited by r3).
+        factors = getattr(model, "effort_limit_factors", (1.0,) * len(self.actuated))
+        self._limit = config.effort_limit_n_m * np.asarray(factors, dtype=float)
+        # Models with a drive between command and joint (prosthesis3's regenerative knee) turn
+        # the command into the physical input held over the period and report what it realised.
+        self._drive = getattr(model, "drive_input", None)
+        self._sensors = getattr(model, "sensors", None)
+        self._drive_info: dict[str, float] = {}
+        self.backup_since_ns: int | None = None
         self._noise: FloatArray | None = None
         self._hip_stamps: list[int] = []
         self._hip_values: list[float] = []
@@ -102,6 +117,8 @@ class PlantCore:
         self._phase = 0
         self._h_s = config.control_period_s / self.substeps
         self.stats = {"answered": 0, "unanswered": 0, "saturated": 0}
+        if self._drive is not None:
+            self.stats["drive_limited"] = 0
         # Models with a free base fall: the first time the hip is below this height ends the run.
         self._fall_height = getattr(model, "fall_height_m", None)
         self.fallen_ns: int | None = None
@@ -134,7 +151,16 @@ class PlantCore:
             self.q.copy(),
             self.qd.copy(),
             self._generalized_effort(),
+            self._extras(),
         )
+
+    def _extras(self) -> dict[str, float]:
+        """The model's own sensors at the current state, and the drive's last input."""
+        if self._sensors is None:
+            return {}
+        out: dict[str, float] = self._sensors(self._x)
+        out.update(self._drive_info)
+        return out
 
     def _generalized_effort(self) -> FloatArray:
         """The applied effort on every coordinate (zero where nothing acts)."""
@@ -198,10 +224,14 @@ class PlantCore:
         else:
             self.stats["answered"] += 1
             u = effort
-            if float(np.abs(effort).max()) > self._limit:
+            if np.any(np.abs(effort) > self._limit):
                 self.stats["saturated"] += 1
                 u = np.clip(effort, -self._limit, self._limit)
-        f = self.model.rhs(u, self.hip_force_at(self.t_ns))
+        drive_in = u
+        if self._drive is not None:
+            drive_in, u = self._drive(u, self._x)
+            self._note_drive(drive_in, u, effort)
+        f = self.model.rhs(drive_in, self.hip_force_at(self.t_ns))
         x = self._x
         for _ in range(self.substeps):
             x = rk4_step(f, x, self._h_s)
@@ -210,10 +240,28 @@ class PlantCore:
         self.step_index += 1
         self._noise = None
         phase = min(self.t_ns // self._phase_ns, self.config.phases - 1)
-        if phase > self._phase:
+        if phase > self._phase and (np.any(self._jump[0]) or np.any(self._jump[1])):
             self._phase = phase
             q, qd = q + self._jump[0], qd + self._jump[1]
             x = self.model.internal_state(q, qd)
         self._x, self.q, self.qd = x, q, qd
         if self._fall_height is not None and float(q[1]) < self._fall_height:
             self.fallen_ns = self.t_ns
+
+    def _note_drive(
+        self, drive_in: FloatArray, realised: FloatArray, command: FloatArray | None
+    ) -> None:
+        """Record the knee drive's modulation ratio, its limit and the backup mode."""
+        r3, supply_v = float(drive_in[2]), float(drive_in[3])
+        limited = command is not None and abs(float(realised[2]) - float(command[2])) > 1e-9 * (
+            1.0 + abs(float(command[2]))
+        )
+        if limited:
+            self.stats["drive_limited"] += 1
+        if supply_v > 0.0 and self.backup_since_ns is None:
+            self.backup_since_ns = self.t_ns
+        self._drive_info = {
+            "r3": r3,
+            "r3_limited": 1.0 if limited else 0.0,
+            "backup": 1.0 if supply_v > 0.0 else 0.0,
+        }

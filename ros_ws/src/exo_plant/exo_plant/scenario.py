@@ -34,6 +34,8 @@ class PlantConfig:
             empty / 0 = the default.
         subject_height_m, subject_mass_kg: a subject of one's own for ``leg7`` (Contini's
             equations); 0 = the paper's Table 4 subject (73.95 kg, 1.70 m).
+        capacitor_initial_v: ``prosthesis3``'s ultracapacitor voltage at t = 0, V; 0 = Table
+            I's 20 V. Below the drive's backup threshold (0.5 V) the knee starts in backup mode.
     """
 
     model: str = "ssp4"
@@ -50,6 +52,7 @@ class PlantConfig:
     reference_period_s: float = 0.0
     subject_height_m: float = 0.0
     subject_mass_kg: float = 0.0
+    capacitor_initial_v: float = 0.0
 
     def __post_init__(self) -> None:
         if self.model not in MODEL_NAMES:
@@ -72,6 +75,14 @@ class PlantConfig:
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
                 raise ParameterError(name, value, "must be finite and >= 0")
+        if not (math.isfinite(self.capacitor_initial_v) and self.capacitor_initial_v >= 0.0):
+            raise ParameterError(
+                "capacitor_initial_v", self.capacitor_initial_v, "must be >= 0 (0: Table I's 20 V)"
+            )
+        if self.capacitor_initial_v and self.model != "prosthesis3":
+            raise ParameterError(
+                "capacitor_initial_v", self.capacitor_initial_v, "only prosthesis3 has a capacitor"
+            )
         if not self.effort_limit_n_m > 0.0:
             raise ParameterError("effort_limit_n_m", self.effort_limit_n_m, "must be > 0")
 

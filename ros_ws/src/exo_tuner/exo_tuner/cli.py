@@ -40,7 +40,12 @@ _PLANT_FLAGS = {
     "effort_limit": "effort_limit_n_m",
     "subject_height": "subject_height_m",
     "subject_mass": "subject_mass_kg",
+    "capacitor_v": "capacitor_initial_v",
 }
+# prosthesis3 reproduces the paper's continuous-time controller at 20 kHz: Table V's knee gains
+# need K_IC dt / M33 <= 0.5 (exo_controllers.laws.impedance.SAMPLED_LOOP_LIMIT).
+MODEL_CONTROL_PERIOD_S = {"prosthesis3": 5e-5}
+MODEL_CONTROLLER = {"prosthesis3": "impedance"}
 
 
 def _ensure_local_dds() -> None:
@@ -82,6 +87,14 @@ def _add_scenario_flags(p: argparse.ArgumentParser) -> None:
     g.add_argument(
         "--params", type=Path, help="ROS 2 parameter YAML for the plant and controller nodes"
     )
+    g.add_argument(
+        "--impedance",
+        help="prosthesis3's impedance controller: a preset (high = Table V P1, low = a compliant "
+        "knee, p1..p7 = Table V) or a YAML file of its parameters",
+    )
+    g.add_argument(
+        "--capacitor-v", type=float, help="prosthesis3: capacitor voltage at t = 0 (default 20)"
+    )
     p.add_argument("--json", action="store_true", help="machine-readable output")
 
 
@@ -100,6 +113,29 @@ def _node_params(path: Path | None, node_names: Sequence[str]) -> dict[str, Any]
         if isinstance(section, dict):
             out.update(section.get("ros__parameters", {}) or {})
     return out
+
+
+def _impedance_values(spec: str) -> dict[str, Any]:
+    """``--impedance``: a preset name, or a YAML file (flat, or an ``impedance:`` node section)."""
+    from exo_controllers.config import IMPEDANCE_PRESETS
+
+    if spec in IMPEDANCE_PRESETS:
+        return {"impedance_preset": spec}
+    path = Path(spec)
+    if not path.is_file():
+        raise ExoTunerError(
+            f"--impedance {spec!r}: neither a preset ({', '.join(IMPEDANCE_PRESETS)}) nor a file"
+        )
+    nested = _node_params(path, ["impedance"])
+    if nested:
+        return nested
+    try:
+        doc = yaml.safe_load(path.read_text())
+    except (OSError, yaml.YAMLError) as err:
+        raise ExoTunerError(f"cannot read impedance file {path}: {err}") from None
+    if not isinstance(doc, dict):
+        raise ExoTunerError(f"impedance file {path}: expected a mapping of parameters")
+    return dict(doc)
 
 
 def perturbation_from_args(args: argparse.Namespace, plant: PlantConfig) -> PerturbationConfig:
@@ -121,9 +157,19 @@ def scenario_from_args(args: argparse.Namespace) -> tuple[PlantConfig, Controlle
         value = getattr(args, flag)
         if value is not None:
             plant_values[key] = value
+    model = str(plant_values.get("model", "ssp4"))
+    if model in MODEL_CONTROL_PERIOD_S:
+        plant_values.setdefault("control_period_s", MODEL_CONTROL_PERIOD_S[model])
+        # The paper's simulation: exact sensors, starting on the reference (Table V's stiff
+        # knee turns 0.5 mrad of angle noise into kN m of knee torque).
+        plant_values.setdefault("initial_offset_std_rad", 0.0)
+        plant_values.setdefault("sensor_noise_std_rad", 0.0)
     plant = PlantConfig.from_mapping(plant_values)
-    controller_name = args.controller or "lqr"
+    controller_name = args.controller or MODEL_CONTROLLER.get(plant.model, "lqr")
     ctrl_file = _node_params(args.params, [controller_name])
+    impedance = getattr(args, "impedance", None)
+    if impedance is not None:
+        ctrl_file = {**ctrl_file, **_impedance_values(impedance)}
     ctrl_keys = set(ControllerConfig.__dataclass_fields__) - {
         "controller",
         "model",
@@ -159,6 +205,29 @@ def _print_scores(table: Any, as_json: bool, extra: Mapping[str, object] | None 
         print(table.format_table())
 
 
+def _prosthesis_report(
+    series: Any,
+    args: argparse.Namespace,
+    bag_plot: Path | None = None,
+    ground_reaction: Any = None,
+) -> dict[str, float]:
+    """Prosthesis scores (printed unless --json) and the --plot figure."""
+    from exo_tuner.scoring.prosthesis import DEFAULT_V_THRESHOLD_V, score_prosthesis
+
+    v_th = getattr(args, "v_threshold", None)
+    scores = score_prosthesis(series, DEFAULT_V_THRESHOLD_V if v_th is None else v_th)
+    plot = getattr(args, "plot", None)
+    if plot:
+        from exo_tuner.plots import plot_prosthesis
+
+        plot_prosthesis(series, Path(plot), ground_reaction, bag_plot)
+    if not args.json:
+        print()
+        print("prosthesis (Khademi et al. 2018):")
+        print(scores.format_table())
+    return dict(scores.to_dict())
+
+
 def cmd_sim(args: argparse.Namespace) -> int:
     """Headless run (no ROS): the same cores in a plain loop."""
     from exo_tuner.scoring.metrics import score
@@ -169,46 +238,68 @@ def cmd_sim(args: argparse.Namespace) -> int:
     pert = perturbation_from_args(args, plant)
     duration = PlantCore(plant).n_steps * plant.control_period_s
     traj = simulate(plant, controller, hip_forces=schedule(pert, duration))
-    _print_scores(
-        score(run_data_from_trajectory(traj)),
-        args.json,
-        {"model": plant.model, "controller": controller.controller, "seed": plant.seed},
-    )
+    extra: dict[str, object] = {
+        "model": plant.model,
+        "controller": controller.controller,
+        "seed": plant.seed,
+    }
+    table = score(run_data_from_trajectory(traj))
+    if plant.model != "prosthesis3":
+        _print_scores(table, args.json, extra)
+        return 0
+    from exo_tuner.scoring.prosthesis import series_from_trajectory
+
+    if not args.json:
+        _print_scores(table, False, extra)
+    grf = (traj.t_ns * 1e-9, traj.extras["grf_z_n"])
+    report = _prosthesis_report(series_from_trajectory(traj), args, None, grf)
+    if args.json:
+        print(json.dumps({**extra, "scores": table.to_dict(), "prosthesis": report}, indent=2))
     return 0
 
 
 def cmd_run(args: argparse.Namespace) -> int:
     """The in-process ROS graph, recorded to a bag, then scored from the bag alone."""
     _ensure_local_dds()
-    from exo_tuner.scoring.from_bag import run_data_from_bag
-    from exo_tuner.scoring.metrics import score
     from exo_tuner.sim.graph import run_graph
 
     plant, controller = scenario_from_args(args)
     bag = Path(args.bag)
     pert = perturbation_from_args(args, plant)
     result = run_graph(plant, controller, bag, real_time_factor=args.rate, perturbation=pert)
-    _print_scores(
-        score(run_data_from_bag(bag)),
-        args.json,
-        {
-            "bag": str(bag),
-            "model": plant.model,
-            "controller": controller.controller,
-            "seed": plant.seed,
-            "steps": result.steps,
-        },
-    )
+    extra: dict[str, object] = {
+        "bag": str(bag),
+        "model": plant.model,
+        "controller": controller.controller,
+        "seed": plant.seed,
+        "steps": result.steps,
+    }
+    return _report_bag(bag, args, extra)
+
+
+def _report_bag(bag: Path, args: argparse.Namespace, extra: dict[str, object]) -> int:
+    """Scores of a bag: the tracking table, and the prosthesis figures when it has a capacitor."""
+    from exo_tuner.bag.reader import topic_counts
+    from exo_tuner.scoring.from_bag import run_data_from_bag
+    from exo_tuner.scoring.metrics import score
+
+    table = score(run_data_from_bag(bag))
+    if not topic_counts(bag).get("/capacitor"):
+        _print_scores(table, args.json, extra)
+        return 0
+    from exo_tuner.scoring.prosthesis import series_from_bag
+
+    if not args.json:
+        _print_scores(table, False, extra)
+    report = _prosthesis_report(series_from_bag(bag), args, bag)
+    if args.json:
+        print(json.dumps({**extra, "scores": table.to_dict(), "prosthesis": report}, indent=2))
     return 0
 
 
 def cmd_score(args: argparse.Namespace) -> int:
     """Score a bag from its contents alone."""
-    from exo_tuner.scoring.from_bag import run_data_from_bag
-    from exo_tuner.scoring.metrics import score
-
-    _print_scores(score(run_data_from_bag(Path(args.bag))), args.json, {"bag": args.bag})
-    return 0
+    return _report_bag(Path(args.bag), args, {"bag": args.bag})
 
 
 def cmd_replay(args: argparse.Namespace) -> int:
@@ -362,6 +453,14 @@ def cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def _add_prosthesis_output(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("prosthesis3 output")
+    g.add_argument(
+        "--plot", help="PNG: knee angle against its reference, capacitor voltage, ground reaction"
+    )
+    g.add_argument("--v-threshold", type=float, help="voltage of eq. 23's penalty, V (default 15)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The ``exo`` argument parser."""
     parser = argparse.ArgumentParser(prog="exo", description=__doc__.splitlines()[0])
@@ -372,13 +471,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--rate", type=float, default=0.0, help="real-time factor; 0 = as fast as possible"
     )
+    _add_prosthesis_output(p)
     p.set_defaults(func=cmd_run)
     p = sub.add_parser("sim", help="headless run, no ROS (same cores, same trajectory)")
     _add_scenario_flags(p)
+    _add_prosthesis_output(p)
     p.set_defaults(func=cmd_sim)
     p = sub.add_parser("score", help="score a recorded bag")
     p.add_argument("bag")
     p.add_argument("--json", action="store_true", help="machine-readable output")
+    _add_prosthesis_output(p)
     p.set_defaults(func=cmd_score)
     p = sub.add_parser("replay", help="publish a bag's messages on their topics")
     p.add_argument("bag")

@@ -70,6 +70,9 @@ class TrackingLaw:
         own = getattr(self.reference, "feedforward_many", None)
         if own is not None:
             return np.asarray(own(t_s))
+        many = getattr(self.model, "inverse_dynamics_many", None)
+        if many is not None:
+            return np.asarray(many(s.q, s.qd, s.qdd))
         if len(self.actuated) != self.model.nq:
             raise ParameterError(
                 "model", self.model.name, "is underactuated and its reference has no inputs"

@@ -9,6 +9,9 @@ by the executable.
   /joint_commands (pub)  sensor_msgs/JointState  name + effort (N m), stamp = t_k of the state
   /reference      (pub)  sensor_msgs/JointState  desired q, qd and feedforward effort at t_k
 
+  /ground_reaction (sub) geometry_msgs/WrenchStamped  ``impedance`` only: the measured belt force;
+                         a state is answered once the force of its stamp has arrived
+
 A state whose ``header.frame_id`` names another controller is not answered (the plant addresses
 the active controller; see ``exo_plant.nodes.plant_node``); answers carry this node's name in
 ``header.frame_id``.
@@ -19,6 +22,7 @@ from __future__ import annotations
 from dataclasses import replace
 
 import numpy as np
+from geometry_msgs.msg import WrenchStamped
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
@@ -26,7 +30,7 @@ from exo_controllers.config import ControllerConfig, build_law
 from exo_plant.models.base import actuated_indices
 from exo_plant.nodes.entry import run_node
 from exo_plant.nodes.joint_state_cdr import CdrError, JointStateEncoder, decode_joint_state
-from exo_plant.nodes.messages import LOCKSTEP_QOS
+from exo_plant.nodes.messages import LOCKSTEP_QOS, ns_from_stamp
 from exo_plant.nodes.params import declare_config
 
 
@@ -54,6 +58,28 @@ class ControllerNode(Node):
         self.create_subscription(
             JointState, "/joint_states", self._on_state, LOCKSTEP_QOS, raw=True
         )
+        for warning in getattr(self.law, "warnings", list)():
+            self.get_logger().warning(warning)
+        # Laws that feed back the measured ground reaction (impedance) answer a state only with
+        # the force of the same stamp; either may arrive first.
+        self._grf: dict[int, tuple[float, float]] = {}
+        self._waiting: bytes | None = None
+        self._waiting_t_ns = -1
+        self._set_grf = getattr(self.law, "set_ground_reaction", None)
+        if self._set_grf is not None:
+            self.create_subscription(
+                WrenchStamped, "/ground_reaction", self._on_ground_reaction, LOCKSTEP_QOS
+            )
+
+    def _on_ground_reaction(self, msg: WrenchStamped) -> None:
+        t_ns = ns_from_stamp(msg.header.stamp)
+        self._grf[t_ns] = (float(msg.wrench.force.x), float(msg.wrench.force.z))
+        if len(self._grf) > 1000:  # forces of states that were never ours
+            for old in sorted(self._grf)[:-100]:
+                del self._grf[old]
+        if self._waiting is not None and self._waiting_t_ns == t_ns:
+            data, self._waiting = self._waiting, None
+            self._on_state(data)
 
     def _on_state(self, data: bytes) -> None:
         try:
@@ -85,6 +111,12 @@ class ControllerNode(Node):
                 return
             q, qd = msg.position[order], msg.velocity[order]
         t_ns = msg.t_ns
+        if self._set_grf is not None:
+            force = self._grf.pop(t_ns, None)
+            if force is None:
+                self._waiting, self._waiting_t_ns = data, t_ns  # its force is on the way
+                return
+            self._set_grf(*force)
         u = self.law.command(t_ns, q, qd)
         q0, qd0, u0 = self.law.reference_at(t_ns)
         encode = self._encoder.encode

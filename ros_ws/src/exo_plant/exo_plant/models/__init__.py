@@ -8,6 +8,7 @@ from exo_plant.errors import ParameterError
 from exo_plant.models.anthropometry import contini, table4
 from exo_plant.models.base import Model
 from exo_plant.models.leg7 import Leg7Model
+from exo_plant.models.prosthesis3 import Prosthesis3Model, Prosthesis3Params
 from exo_plant.models.ssp4 import Ssp4Model, Ssp4Params
 from exo_plant.models.walker9 import Walker9Model, Walker9Params
 
@@ -33,10 +34,19 @@ def _make_walker9(mass_scale: float, subject: tuple[float, float] | None) -> Mod
     return Walker9Model(Walker9Params.from_yaml().scaled(mass_scale))
 
 
+def _make_prosthesis3(mass_scale: float, subject: tuple[float, float] | None) -> Model:
+    if subject is not None:
+        raise ParameterError(
+            "subject_height_m", subject[0], "prosthesis3 is the test robot of Table I; no subject"
+        )
+    return Prosthesis3Model(Prosthesis3Params().scaled(mass_scale))
+
+
 _FACTORIES: Mapping[str, Callable[[float, tuple[float, float] | None], Model]] = {
     "ssp4": _make_ssp4,
     "leg7": _make_leg7,
     "walker9": _make_walker9,
+    "prosthesis3": _make_prosthesis3,
 }
 
 MODEL_NAMES: tuple[str, ...] = tuple(_FACTORIES)
@@ -66,4 +76,12 @@ def make_model(
     return _FACTORIES[name](mass_scale, subject)
 
 
-__all__ = ["MODEL_NAMES", "Leg7Model", "Model", "Ssp4Model", "Ssp4Params", "make_model"]
+__all__ = [
+    "MODEL_NAMES",
+    "Leg7Model",
+    "Model",
+    "Prosthesis3Model",
+    "Ssp4Model",
+    "Ssp4Params",
+    "make_model",
+]

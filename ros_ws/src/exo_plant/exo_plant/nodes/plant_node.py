@@ -6,6 +6,12 @@ Topics (all reliable, keep-last 1000):
                                                         the effort applied over the last period
   /ground_truth/joint_states  sensor_msgs/JointState    the true q, qd (for scoring)
   /diagnostics                diagnostic_msgs/DiagnosticArray  rejected or missing commands
+  /ground_reaction            geometry_msgs/WrenchStamped  prosthesis3: the belt's force on the
+                                                        foot, N (force.x forward, force.z up)
+  /capacitor                  sensor_msgs/BatteryState  prosthesis3: the knee's ultracapacitor
+                                                        (voltage V, current A into it, charge
+                                                        and capacity Ah, percentage of the
+                                                        initial energy); both before /joint_states
   /joint_commands  (sub)      sensor_msgs/JointState    name + effort, stamp = the state answered
   /hip_force       (sub)      geometry_msgs/WrenchStamped  force.x fore-aft, N, held from its stamp
   /controller_switch (sub)    std_msgs/String           the controller to hand control to
@@ -32,7 +38,7 @@ Parameters: every field of ``exo_plant.scenario.PlantConfig``, plus
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
@@ -41,13 +47,13 @@ from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
-from sensor_msgs.msg import JointState
+from sensor_msgs.msg import BatteryState, JointState
 from std_msgs.msg import String
 
 from exo_plant.errors import CommandError, ExoPlantError
 from exo_plant.nodes.entry import run_node
 from exo_plant.nodes.joint_state_cdr import CdrError, JointStateEncoder, decode_joint_state
-from exo_plant.nodes.messages import LOCKSTEP_QOS, diagnostic, ns_from_stamp
+from exo_plant.nodes.messages import LOCKSTEP_QOS, diagnostic, ns_from_stamp, stamp_from_ns
 from exo_plant.nodes.params import declare_config
 from exo_plant.plant_core import PlantCore
 from exo_plant.scenario import NS_PER_S, PlantConfig
@@ -57,6 +63,7 @@ COMMAND_STATUS = "plant/command"
 HIP_FORCE_STATUS = "plant/hip_force"
 CONTROLLER_STATUS = "plant/controller"
 FALL_STATUS = "plant/fall"
+BACKUP_STATUS = "plant/knee_backup"
 
 
 class PlantNode(Node):
@@ -98,6 +105,18 @@ class PlantNode(Node):
             "/diagnostics",
             LOCKSTEP_QOS,
         )
+        # Models with sensors of their own (prosthesis3): the belt force and the capacitor.
+        self._grf_pub = self._cap_pub = None
+        self._backup_reported = False
+        if "grf_x_n" in self.core.measure().extras:
+            self._grf_pub = self.create_publisher(WrenchStamped, "/ground_reaction", LOCKSTEP_QOS)
+            self._cap_pub = self.create_publisher(BatteryState, "/capacitor", LOCKSTEP_QOS)
+            self._grf_msg = WrenchStamped()
+            self._grf_msg.header.frame_id = "treadmill"
+            self._cap_msg = BatteryState()
+            self._cap_msg.present = True
+            self._cap_msg.power_supply_technology = BatteryState.POWER_SUPPLY_TECHNOLOGY_UNKNOWN
+            self._cap_prev: tuple[int, float] | None = None
         self.create_subscription(
             JointState, "/joint_commands", self._on_command, LOCKSTEP_QOS, raw=True
         )
@@ -139,6 +158,8 @@ class PlantNode(Node):
             self._controller_status(
                 DiagnosticStatus.OK, f"active controller: {self.active_controller}", m.t_ns
             )
+        if self._grf_pub is not None:
+            self._publish_sensors(m.t_ns, m.extras)
         qd, effort = m.qd.tolist(), m.effort_applied.tolist()
         encode = self._encoder.encode
         # header.frame_id addresses the state to the active controller ("": any controller).
@@ -161,6 +182,51 @@ class PlantNode(Node):
                     )
                 )
             self._finish()
+
+    def _publish_sensors(self, t_ns: int, extras: Mapping[str, float]) -> None:
+        """``/ground_reaction`` and ``/capacitor`` of the current step."""
+        stamp = stamp_from_ns(t_ns)
+        grf = self._grf_msg
+        grf.header.stamp = stamp
+        grf.wrench.force.x, grf.wrench.force.z = extras["grf_x_n"], extras["grf_z_n"]
+        self._grf_pub.publish(grf)  # type: ignore[union-attr]
+        cap = self._cap_msg
+        cap.header.stamp = stamp
+        charge_c = extras["capacitor_c"]
+        # Current into the capacitor over the last period (BatteryState: negative discharging).
+        current = 0.0
+        if self._cap_prev is not None and t_ns > self._cap_prev[0]:
+            current = (charge_c - self._cap_prev[1]) * NS_PER_S / (t_ns - self._cap_prev[0])
+        self._cap_prev = (t_ns, charge_c)
+        drive = self.core.model.drive  # type: ignore[attr-defined]
+        cap.voltage = extras["capacitor_v"]
+        cap.current = current
+        cap.charge = charge_c / 3600.0  # Ah
+        cap.capacity = cap.design_capacity = drive.initial_charge_c / 3600.0
+        cap.percentage = extras["capacitor_j"] / drive.energy_j(drive.initial_charge_c)
+        cap.power_supply_status = (
+            BatteryState.POWER_SUPPLY_STATUS_CHARGING
+            if current > 0.0
+            else BatteryState.POWER_SUPPLY_STATUS_DISCHARGING
+        )
+        self._cap_pub.publish(cap)  # type: ignore[union-attr]
+        if extras.get("backup") and not self._backup_reported:
+            self._backup_reported = True
+            self.diagnostics_published += 1
+            message = (
+                f"capacitor at {extras['capacitor_v']:.3f} V is discharged: the knee runs on the "
+                "backup supply, the capacitor is bypassed for the rest of the run"
+            )
+            self.get_logger().warning(message)
+            self._diag_pub.publish(
+                diagnostic(
+                    BACKUP_STATUS,
+                    DiagnosticStatus.WARN,
+                    message,
+                    t_ns,
+                    [("since_ns", str(self.core.backup_since_ns)), ("mode", "backup")],
+                )
+            )
 
     def _step(self, effort: object | None) -> None:
         self.core.advance(effort)  # type: ignore[arg-type]
@@ -274,7 +340,9 @@ class PlantNode(Node):
     def wait_for_delivery(self, timeout_s: float) -> bool:
         """Block until every reliable subscriber acknowledged everything published (or timeout)."""
         timeout = Duration(seconds=timeout_s)
-        pubs = (self._clock_pub, self._state_pub, self._truth_pub, self._diag_pub)
+        pubs = [self._clock_pub, self._state_pub, self._truth_pub, self._diag_pub]
+        if self._grf_pub is not None and self._cap_pub is not None:
+            pubs += [self._grf_pub, self._cap_pub]
         return all(pub.wait_for_all_acked(timeout) for pub in pubs)
 
     def _finish(self) -> None:

@@ -7,10 +7,12 @@ from collections.abc import Sequence
 from exo_plant.errors import ParameterError
 from exo_plant.models.base import Model
 from exo_plant.models.leg7 import Leg7Model
+from exo_plant.models.prosthesis3 import Prosthesis3Model
 from exo_plant.models.ssp4 import Ssp4Model
 from exo_plant.models.walker9 import Walker9Model
 from exo_plant.references.base import Reference
 from exo_plant.references.leg7 import DEFAULT_AMPLITUDES_DEG, DEFAULT_PERIOD_S, Leg7Reference
+from exo_plant.references.prosthesis3 import DEFAULT_STRIDE_S, Prosthesis3Reference
 from exo_plant.references.ssp4 import Ssp4Reference
 from exo_plant.references.walker9 import Walker9Reference
 
@@ -32,6 +34,25 @@ def make_reference(
     if isinstance(model, Walker9Model):
         _takes_no_shape(amplitudes_deg, period_s, "walker9's reference is the optimal gait")
         return Walker9Reference(n_phases=phases)
+    if isinstance(model, Prosthesis3Model):
+        if amplitudes_deg:
+            raise ParameterError(
+                "reference_amplitudes_deg",
+                list(amplitudes_deg),
+                "prosthesis3's reference is Winter's gait: it takes no amplitudes",
+            )
+        try:
+            p = model.params
+            return Prosthesis3Reference(
+                p.l2_m,
+                p.l3_m,
+                period_s or DEFAULT_STRIDE_S,
+                phases,
+                hip_height_m=p.treadmill.standoff_m + model.static_foot_depth_m(),
+            )
+        except ParameterError as err:
+            name = {"stride_s": "reference_period_s"}
+            raise ParameterError(name.get(err.name, err.name), err.value, err.rule) from None
     if isinstance(model, Leg7Model):
         try:
             return Leg7Reference(

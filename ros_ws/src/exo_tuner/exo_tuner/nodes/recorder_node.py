@@ -66,6 +66,8 @@ DEFAULT_TOPICS: Final = (
     "/hip_force",
     "/diagnostics",
     "/controller_switch",
+    "/ground_reaction",
+    "/capacitor",
 )
 DEFAULT_TYPES: Final = (
     "rosgraph_msgs/msg/Clock",
@@ -76,6 +78,8 @@ DEFAULT_TYPES: Final = (
     "geometry_msgs/msg/WrenchStamped",
     "diagnostic_msgs/msg/DiagnosticArray",
     "std_msgs/msg/String",
+    "geometry_msgs/msg/WrenchStamped",
+    "sensor_msgs/msg/BatteryState",
 )
 CLOCK_TYPE: Final = "rosgraph_msgs/msg/Clock"
 STATUS_TOPIC: Final = "/recorder/status"

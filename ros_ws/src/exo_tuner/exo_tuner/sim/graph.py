@@ -168,6 +168,9 @@ def run_graph(
         ]
         if perturber is not None:
             expected.append((perturber._pub, 1 + rec))
+        if plant._grf_pub is not None and plant._cap_pub is not None:
+            uses_grf = getattr(controller.law, "uses_ground_reaction", False)
+            expected += [(plant._grf_pub, int(uses_grf) + rec), (plant._cap_pub, rec)]
         _wait(
             executor,
             lambda: all(p.get_subscription_count() >= n for p, n in expected),
@@ -209,6 +212,8 @@ def run_graph(
             }
             if perturber is not None:
                 want["/hip_force"] = perturber.published
+            if plant._grf_pub is not None:
+                want["/ground_reaction"] = want["/capacitor"] = plant.published
             _wait(
                 executor,
                 lambda: all(recorder.received(t) >= n for t, n in want.items()),

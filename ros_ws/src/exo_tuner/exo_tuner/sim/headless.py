@@ -7,8 +7,8 @@ a graph run of the same scenario give the same trajectory.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from dataclasses import dataclass
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -35,6 +35,10 @@ class Trajectory:
     u_ff: FloatArray
     unanswered: int
     fallen_ns: int | None = None  # sim time of a fall (the run ended there), if any
+    # The model's own sensors per row (prosthesis3: ground reaction, capacitor, r3; see
+    # ``Prosthesis3Model.sensors``); empty for the other models.
+    extras: Mapping[str, FloatArray] = field(default_factory=dict)
+    stats: Mapping[str, int] = field(default_factory=dict)  # the plant's step counts
 
 
 def simulate(
@@ -59,8 +63,14 @@ def simulate(
     cmd, uff = np.zeros((rows, nu)), np.zeros((rows, nu))
     qr, qdr = np.zeros((rows, nq)), np.zeros((rows, nq))
     names = list(plant.command_names)
+    extras: dict[str, list[float]] = {}
+    ground = getattr(law, "set_ground_reaction", None)
     for k in range(rows):
         m = plant.measure()
+        for key, value in m.extras.items():
+            extras.setdefault(key, []).append(value)
+        if ground is not None:
+            ground(m.extras["grf_x_n"], m.extras["grf_z_n"])
         t_ns[k], q[k], qm[k], qd[k], eff[k] = m.t_ns, m.q_true, m.q_measured, m.qd, m.effort_applied
         qr[k], qdr[k], uff[k] = law.reference_at(m.t_ns)
         if plant.done:
@@ -88,4 +98,6 @@ def simulate(
         uff[cut],
         plant.stats["unanswered"],
         plant.fallen_ns,
+        {key: np.array(values) for key, values in extras.items()},
+        dict(plant.stats),
     )

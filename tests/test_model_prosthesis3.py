@@ -254,3 +254,29 @@ def test_mass_scale_and_params_validation() -> None:
         replace(base, m2_kg=-1.0)
     with pytest.raises(ParameterError, match="subject_height_m"):
         make_model("prosthesis3", subject_height_m=1.8, subject_mass_kg=80.0)
+
+
+def test_a_damping_knee_regenerates() -> None:
+    """A knee commanded as a damper c < a^2/R charges the capacitor by int c qd^2 (1 - c R/a^2)."""
+    params = Prosthesis3Params(treadmill=TreadmillParams(standoff_m=10.0))  # off the belt
+    config = PlantConfig(
+        model="prosthesis3",
+        control_period_s=5e-5,
+        duration_s=0.5,
+        initial_offset_std_rad=0.0,
+        sensor_noise_std_rad=0.0,
+    )
+    core = PlantCore(config, model=Prosthesis3Model(params))
+    drive = core.model.drive  # type: ignore[attr-defined]
+    c = 20.0  # N m s/rad
+    weight = 9.81 * (params.m1_kg + params.m2_kg + params.m3_kg)
+    start = core.measure().extras["capacitor_j"]
+    expected = 0.0
+    while not core.done:
+        m = core.measure()
+        qd3 = float(m.qd[2])
+        core.advance(np.array([-weight, 0.0, (drive.back_emf_damping - c) * qd3]))
+        expected += c * qd3**2 * (1 - c / drive.back_emf_damping) * config.control_period_s
+    gained = core.measure().extras["capacitor_j"] - start
+    assert gained > 0.5
+    assert gained == pytest.approx(expected, rel=0.02)

@@ -12,7 +12,8 @@
 
 ``r3`` is recomputed from the commanded knee torque and the capacitor voltage at each step with
 the drive's own relation (eq. 6, ``KneeDrive.ratio``), so a bag and a headless run of the same
-scenario give the same figures.
+scenario give the same figures, but for precision: ``sensor_msgs/BatteryState`` carries float32,
+so energies read from a bag are good to about 0.02 J of the capacitor's 100 kJ.
 """
 
 from __future__ import annotations
@@ -184,7 +185,8 @@ def series_from_bag(path: pathlib.Path | str) -> ProsthesisSeries:
         knee_ref_rad=np.array([ref[t] for t in stamps]),
         capacitor_v=np.array([volts[t] for t in stamps]),
         capacitor_j=np.array([energy[t] for t in stamps]),
-        knee_command_n_m=np.array([command.get(t, math.nan) for t in stamps]),
+        # The answer to the final state is never applied (the run ends there).
+        knee_command_n_m=np.array([command.get(t, math.nan) for t in stamps[:-1]] + [math.nan]),
     )
 
 

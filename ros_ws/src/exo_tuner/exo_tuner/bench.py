@@ -30,8 +30,11 @@ def _split(
     names = list(plant.command_names)
     t_dyn = t_law = 0.0
     clock = time.perf_counter
+    ground = getattr(law, "set_ground_reaction", None)
     while not plant.done:
         m = plant.measure()
+        if ground is not None:
+            ground(m.extras["grf_x_n"], m.extras["grf_z_n"])
         t0 = clock()
         u = law.command(m.t_ns, m.q_measured, m.qd)
         t1 = clock()

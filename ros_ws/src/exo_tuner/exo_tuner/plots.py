@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from exo_plant.nodes.stamped_cdr import decode_wrench_force
 from exo_tuner.bag.reader import read_messages
 from exo_tuner.scoring.prosthesis import ProsthesisSeries
 
@@ -14,11 +15,11 @@ from exo_tuner.scoring.prosthesis import ProsthesisSeries
 def _ground_reaction(bag: Path) -> tuple[np.ndarray, np.ndarray]:
     """``(t_s, fz)`` of a bag's ``/ground_reaction``."""
     t, fz = [], []
-    for message in read_messages(bag):
+    for message in read_messages(bag, ("/ground_reaction",)):
         if message.topic == "/ground_reaction":
-            stamp = message.msg.header.stamp
-            t.append(int(stamp.sec) + int(stamp.nanosec) * 1e-9)
-            fz.append(float(message.msg.wrench.force.z))
+            t_ns, _fx, _fy, force_z = decode_wrench_force(message.data)
+            t.append(t_ns * 1e-9)
+            fz.append(force_z)
     return np.array(t), np.array(fz)
 
 

@@ -231,18 +231,31 @@ class ImpedanceLaw(TrackingLaw):
 
     def warnings(self) -> list[str]:
         """What is accepted but doubtful: Table III's domain, and the sampled knee loop."""
-        out = self.params.outside_search_domain()
-        if self.grid_ns:
-            ratio = self.params.k_ic * self.grid_ns / NS_PER_S / self.robot.closed_form.m33
-            if ratio > SAMPLED_LOOP_LIMIT:
-                fastest = self.params.k_ic / (SAMPLED_LOOP_LIMIT * self.robot.closed_form.m33)
-                out.append(
-                    f"k_ic = {self.params.k_ic} at a {self.grid_ns / 1e6:g} ms control period "
-                    f"gives K_IC dt / M33 = {ratio:.2f} > {SAMPLED_LOOP_LIMIT}: the sampled knee "
-                    f"loop chatters; run at >= {fastest / 1000:.1f} kHz or lower k_ic"
-                )
-        return out
+        period = self.grid_ns / NS_PER_S if self.grid_ns else None
+        return impedance_warnings(self.params, self.robot, period)
 
     def target_impedance_at(self, t_s: float) -> tuple[float, float, float]:
         """``(I, b, k)`` at ``t_s``."""
         return self.inertia(t_s), self.damping(t_s), self.stiffness(t_s)
+
+
+def impedance_warnings(
+    params: ImpedanceParams, robot: Prosthesis3Model, control_period_s: float | None
+) -> list[str]:
+    """One line per doubtful setting.
+
+    Outside Table III's domain, or a knee loop too fast for the control period
+    (``K_IC dt / M33 > SAMPLED_LOOP_LIMIT``).
+    """
+    out = params.outside_search_domain()
+    if control_period_s:
+        m33 = robot.closed_form.m33
+        ratio = params.k_ic * control_period_s / m33
+        if ratio > SAMPLED_LOOP_LIMIT:
+            fastest = params.k_ic / (SAMPLED_LOOP_LIMIT * m33)
+            out.append(
+                f"k_ic = {params.k_ic} at a {control_period_s * 1e3:g} ms control period gives "
+                f"K_IC dt / M33 = {ratio:.2f} > {SAMPLED_LOOP_LIMIT}: the sampled knee loop "
+                f"chatters; run at >= {fastest / 1000:.1f} kHz or lower k_ic"
+            )
+    return out

@@ -12,7 +12,7 @@ from __future__ import annotations
 import io
 import pathlib
 import struct
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Collection, Iterator
 from dataclasses import dataclass, field
 from functools import cached_property
 from types import SimpleNamespace
@@ -249,7 +249,9 @@ def _message(
     return BagMessage(channel.topic, schema.name, message.log_time, bytes(message.data), decoder)
 
 
-def read_messages(path: pathlib.Path | str) -> Iterator[BagMessage]:
+def read_messages(
+    path: pathlib.Path | str, topics: Collection[str] | None = None
+) -> Iterator[BagMessage]:
     """Iterate over the messages of a bag.
 
     Finished files are read in log-time order through their index. Files without a summary
@@ -258,6 +260,7 @@ def read_messages(path: pathlib.Path | str) -> Iterator[BagMessage]:
 
     Args:
         path: The ``.mcap`` file.
+        topics: Only these topics (None: all); other messages are skipped without parsing.
 
     Yields:
         The messages.
@@ -276,7 +279,9 @@ def read_messages(path: pathlib.Path | str) -> Iterator[BagMessage]:
             summary = reader.get_summary()
             assert summary is not None  # _indexed_reader checked it
             stream.seek(0)
-            iterator = reader.iter_messages(log_time_order=True)
+            iterator = reader.iter_messages(
+                topics=None if topics is None else list(topics), log_time_order=True
+            )
             while True:
                 try:
                     item = next(iterator, None)
@@ -289,7 +294,8 @@ def read_messages(path: pathlib.Path | str) -> Iterator[BagMessage]:
         scanner = _Scanner(stream, bag)
         for record in scanner.messages():
             channel = scanner.channel(record)
-            yield _message(bag, scanner.schemas, channel, record, decoders, factory)
+            if topics is None or channel.topic in topics:
+                yield _message(bag, scanner.schemas, channel, record, decoders, factory)
         scanner.check_readable()
 
 

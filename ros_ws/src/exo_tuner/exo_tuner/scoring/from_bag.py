@@ -29,6 +29,7 @@ from typing import Final
 
 import numpy as np
 
+from exo_plant.nodes.joint_state_cdr import CdrError, decode_joint_state
 from exo_plant.plant_core import LATE_REASON, UNANSWERED_REASONS
 from exo_tuner.bag.reader import BagMessage, read_messages
 from exo_tuner.errors import BagError, ScoringError
@@ -68,14 +69,18 @@ def _sample(message: BagMessage) -> tuple[int, _Sample]:
         raise BagError(
             f"topic {message.topic} holds {message.type_name}, expected {JOINT_STATE_TYPE}"
         )
-    msg = message.msg
+    # The JointState codec of the nodes: several times faster than the general decoder.
+    try:
+        js = decode_joint_state(message.data)
+    except CdrError as err:
+        raise BagError(f"topic {message.topic}: a message does not decode: {err}") from None
     sample = _Sample(
-        names=tuple(str(name) for name in msg.name),
-        position=tuple(float(x) for x in msg.position),
-        velocity=tuple(float(x) for x in msg.velocity),
-        effort=tuple(float(x) for x in msg.effort),
+        names=js.names,
+        position=tuple(js.position.tolist()),
+        velocity=tuple(js.velocity.tolist()),
+        effort=tuple(js.effort.tolist()),
     )
-    return _stamp_ns(msg), sample
+    return js.t_ns, sample
 
 
 def _columns(
@@ -158,7 +163,8 @@ def run_data_from_bag(path: pathlib.Path | str) -> RunData:
     references: dict[int, _Sample] = {}
     steps_total = steps_late = steps_unanswered = 0
     fall_s: float | None = None
-    for message in read_messages(path):
+    wanted = (STATE_TOPIC, TRUTH_TOPIC, REFERENCE_TOPIC, DIAGNOSTICS_TOPIC)
+    for message in read_messages(path, wanted):
         if message.topic == STATE_TOPIC:
             stamp, sample = _sample(message)
             states[stamp] = sample

@@ -25,6 +25,8 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from exo_plant.models.knee_drive import KneeDrive, KneeDriveParams
+from exo_plant.nodes.joint_state_cdr import CdrError, decode_joint_state
+from exo_plant.nodes.stamped_cdr import decode_battery
 from exo_plant.references.prosthesis3 import DEFAULT_STRIDE_S
 from exo_tuner.bag.reader import read_messages
 from exo_tuner.errors import BagError, ScoringError
@@ -158,24 +160,27 @@ def series_from_bag(path: pathlib.Path | str) -> ProsthesisSeries:
     volts: dict[int, float] = {}
     energy: dict[int, float] = {}
     command: dict[int, float] = {}
-    for message in read_messages(path):
-        msg = message.msg
-        if message.topic == "/capacitor":
-            t = _stamp(msg)
-            volts[t] = float(msg.voltage)
-            energy[t] = 0.5 * float(msg.charge) * 3600.0 * float(msg.voltage)  # y V / 2
-        elif message.topic in ("/ground_truth/joint_states", "/reference", "/joint_commands"):
-            names = list(msg.name)
-            if "knee" not in names:
-                raise BagError(f"{message.topic} has no joint 'knee': not a prosthesis3 bag")
-            i = names.index("knee")
-            t = _stamp(msg)
-            if message.topic == "/joint_commands":
-                command[t] = float(msg.effort[i])
-            elif message.topic == "/reference":
-                ref[t] = float(msg.position[i])
-            else:
-                truth[t] = float(msg.position[i])
+    wanted = ("/capacitor", "/ground_truth/joint_states", "/reference", "/joint_commands")
+    for message in read_messages(path, wanted):
+        topic = message.topic
+        try:
+            if topic == "/capacitor":
+                t, voltage, _current, charge_ah = decode_battery(message.data)
+                volts[t] = voltage
+                energy[t] = 0.5 * charge_ah * 3600.0 * voltage  # y V / 2
+            elif topic in ("/ground_truth/joint_states", "/reference", "/joint_commands"):
+                js = decode_joint_state(message.data)
+                if "knee" not in js.names:
+                    raise BagError(f"{topic} has no joint 'knee': not a prosthesis3 bag")
+                i = js.names.index("knee")
+                if topic == "/joint_commands":
+                    command[js.t_ns] = float(js.effort[i])
+                elif topic == "/reference":
+                    ref[js.t_ns] = float(js.position[i])
+                else:
+                    truth[js.t_ns] = float(js.position[i])
+        except CdrError as err:
+            raise BagError(f"bag {path}: a {topic} message does not decode: {err}") from None
     stamps = sorted(set(truth) & set(volts) & set(ref))
     if not stamps:
         raise BagError(f"bag {path} has no /capacitor samples matching its joint states")
@@ -188,8 +193,3 @@ def series_from_bag(path: pathlib.Path | str) -> ProsthesisSeries:
         # The answer to the final state is never applied (the run ends there).
         knee_command_n_m=np.array([command.get(t, math.nan) for t in stamps[:-1]] + [math.nan]),
     )
-
-
-def _stamp(msg: object) -> int:
-    stamp = msg.header.stamp  # type: ignore[attr-defined]
-    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)

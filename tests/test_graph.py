@@ -77,6 +77,16 @@ def test_same_seed_same_bag_other_seed_other_bag(bag: Path, tmp_path: Path) -> N
     assert _raw(other)["/joint_states"] != _raw(bag)["/joint_states"]
 
 
+def test_a_recorder_in_its_own_process_records_the_same_bag(bag: Path, tmp_path: Path) -> None:
+    own = tmp_path / "own.mcap"
+    result = run_graph(PLANT, CONTROLLER, own, recorder_process=True)
+    assert result.steps == 200
+    ours, theirs = _raw(own), _raw(bag)
+    assert set(ours) == set(theirs)
+    for topic in ours:  # equal stamps may interleave differently across topics: per topic
+        assert sorted(ours[topic], key=repr) == sorted(theirs[topic], key=repr), topic
+
+
 def test_recorded_bag_reads_with_rosbags(bag: Path) -> None:
     from rosbags.highlevel import AnyReader
     from rosbags.typesys import Stores, get_typestore

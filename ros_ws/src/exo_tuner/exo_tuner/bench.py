@@ -70,14 +70,22 @@ def run_bench(
     t0 = time.perf_counter()
     build_law(controller_config)
     design_s = time.perf_counter() - t0
-    graph, graph_rec = [], []
+    graph, graph_rec, graph_own = [], [], []
     with tempfile.TemporaryDirectory() as tmp:
         for i in range(repeats):
             graph.append(run_graph(plant_config, controller_config, None).wall_s)
             graph_rec.append(
                 run_graph(plant_config, controller_config, Path(tmp) / f"b{i}.mcap").wall_s
             )
-    g, gr = min(graph), min(graph_rec)
+            graph_own.append(
+                run_graph(
+                    plant_config,
+                    controller_config,
+                    Path(tmp) / f"p{i}.mcap",
+                    recorder_process=True,
+                ).wall_s
+            )
+    g, gr, go = min(graph), min(graph_rec), min(graph_own)
     steps = splits[0][2]
     per_step_graph = g / steps
     return {
@@ -95,6 +103,8 @@ def run_bench(
         "graph real-time factor, no recorder": round(sim_s / g, 1),
         "graph real-time factor, with recorder": round(sim_s / gr, 1),
         "recorder overhead (% of graph wall time)": round(100.0 * (gr - g) / g, 1),
+        "graph real-time factor, recorder in its own process": round(sim_s / go, 1),
+        "recorder overhead, own process (% of graph wall time)": round(100.0 * (go - g) / g, 1),
         "per step: dynamics (us)": round(dyn * 1e6, 1),
         "per step: control law (us)": round(law * 1e6, 1),
         "per step: messaging and executor (us)": round((per_step_graph - dyn - law) * 1e6, 1),

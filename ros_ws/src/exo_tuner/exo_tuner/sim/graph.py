@@ -9,12 +9,19 @@ once the recorder has received every message the nodes published.
 from __future__ import annotations
 
 import json
+import os
+import signal
+import subprocess
+import sys
+import tempfile
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass, fields
 from pathlib import Path
 
 import rclpy
+import yaml
+from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -27,6 +34,7 @@ from exo_plant.nodes.plant_node import PlantNode
 from exo_plant.perturbation import PerturbationConfig
 from exo_plant.scenario import PlantConfig
 from exo_tuner.errors import ExoTunerError
+from exo_tuner.nodes.recorder_node import STATUS_TOPIC
 from exo_tuner.provenance import run_metadata
 
 MATCH_TIMEOUT_S = 30.0
@@ -99,6 +107,62 @@ def _wait(executor: object, condition: object, timeout_s: float, what: str) -> N
         executor.spin_once(timeout_sec=0.01)  # type: ignore[attr-defined]
 
 
+class _RecorderProcess:
+    """The recorder as a process of its own (as ``ros2 run exo_tuner recorder`` would be).
+
+    It is followed through its ``/recorder/status`` reports: the counts of every topic it has
+    written. ``close`` asks it to finish the bag (SIGINT) and waits for it.
+    """
+
+    def __init__(self, node: Node, bag_path: Path, metadata: Mapping[str, str], tmp: Path) -> None:
+        params = tmp / "recorder.yaml"
+        values = {
+            "bag_path": str(bag_path),
+            "metadata_json": json.dumps(metadata),
+            "use_sim_time": True,
+            "status_period_s": 0.02,
+        }
+        params.write_text(yaml.safe_dump({"recorder": {"ros__parameters": values}}))
+        self.counts: dict[str, int] = {}
+        self.publishers: dict[str, int] = {}
+        node.create_subscription(DiagnosticArray, STATUS_TOPIC, self._on_status, 10)
+        self.proc = subprocess.Popen(
+            [sys.executable, "-m", "exo_tuner.nodes.recorder_node", "--ros-args"]
+            + ["--params-file", str(params), "--disable-rosout-logs"],
+            env=os.environ.copy(),
+        )
+
+    def _on_status(self, msg: DiagnosticArray) -> None:
+        for status in msg.status:
+            if status.name == "recorder/status":
+                values = {kv.key: int(kv.value) for kv in status.values}
+                prefix = "publishers "
+                self.counts = {k: v for k, v in values.items() if not k.startswith(prefix)}
+                self.publishers = {
+                    k[len(prefix) :]: v for k, v in values.items() if k.startswith(prefix)
+                }
+
+    def connected(self, topics: list[str]) -> bool:
+        """Whether the recorder has discovered a publisher on each of ``topics``."""
+        return all(self.publishers.get(t, 0) >= 1 for t in topics)
+
+    def received(self, topic: str) -> int:
+        """Messages on ``topic`` the recorder last reported as written."""
+        return self.counts.get(topic, 0)
+
+    def close(self) -> None:
+        """Finish the bag; raise if the recorder failed."""
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGINT)
+        try:
+            code = self.proc.wait(timeout=DRAIN_TIMEOUT_S)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            code = self.proc.wait()
+        if code != 0:
+            raise ExoTunerError(f"graph: the recorder process exited with status {code}")
+
+
 def run_graph(
     plant_config: PlantConfig,
     controller_config: ControllerConfig,
@@ -106,19 +170,23 @@ def run_graph(
     real_time_factor: float = 0.0,
     command_timeout_s: float = 2.0,
     perturbation: PerturbationConfig | None = None,
+    recorder_process: bool = False,
 ) -> GraphResult:
     """Run one scenario as a ROS graph in this process; record it if ``bag_path`` is given.
 
     With ``perturbation`` a perturbation node joins the graph; the forces of its first lead
     interval reach the plant before step 0, the rest go out ahead of time as ``/clock`` advances.
+    With ``recorder_process`` the recorder runs as a process of its own (on another core) and
+    the run ends once its status reports every message; the bag is the same.
     """
     from exo_tuner.nodes.recorder_node import RecorderNode
 
     context = rclpy.Context()
     rclpy.init(context=context)
     nodes: list[Node] = []
-    recorder: RecorderNode | None = None
+    recorder: RecorderNode | _RecorderProcess | None = None
     executor = None
+    tmp = tempfile.TemporaryDirectory()
     try:
         sim_time = Parameter("use_sim_time", value=True)
         plant = make_plant_node(
@@ -145,15 +213,18 @@ def run_graph(
         if bag_path is not None:
             bag_path.parent.mkdir(parents=True, exist_ok=True)
             meta = run_metadata(plant_config, controller_config)
-            recorder = RecorderNode(
-                context=context,
-                parameter_overrides=[
-                    Parameter("bag_path", value=str(bag_path)),
-                    Parameter("metadata_json", value=json.dumps(meta)),
-                    sim_time,
-                ],
-            )
-            nodes.append(recorder)
+            if recorder_process:
+                recorder = _RecorderProcess(plant, bag_path, meta, Path(tmp.name))
+            else:
+                recorder = RecorderNode(
+                    context=context,
+                    parameter_overrides=[
+                        Parameter("bag_path", value=str(bag_path)),
+                        Parameter("metadata_json", value=json.dumps(meta)),
+                        sim_time,
+                    ],
+                )
+                nodes.append(recorder)
         executor = EventsExecutor(context=context)
         for node in nodes:
             executor.add_node(node)
@@ -177,6 +248,16 @@ def run_graph(
             MATCH_TIMEOUT_S,
             "topics not matched",
         )
+        if isinstance(recorder, _RecorderProcess):
+            # Discovery is asymmetric: the recorder must also have matched every publisher.
+            topics = sorted({p.topic_name for p, _ in expected})
+            rp = recorder
+            _wait(
+                executor,
+                lambda: rp.connected(topics),
+                MATCH_TIMEOUT_S,
+                "the recorder process did not discover every publisher",
+            )
         if perturber is not None:
             perturber.start()
             p = perturber
@@ -227,6 +308,7 @@ def run_graph(
             _drain(executor, CRASH_DRAIN_S)
         raise
     finally:
+        tmp.cleanup()
         if recorder is not None:
             recorder.close()
         if executor is not None:

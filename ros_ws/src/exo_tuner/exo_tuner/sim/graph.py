@@ -127,8 +127,15 @@ class _RecorderProcess:
         self.publishers: dict[str, int] = {}
         node.create_subscription(DiagnosticArray, STATUS_TOPIC, self._on_status, 10)
         self.proc = subprocess.Popen(
-            [sys.executable, "-m", "exo_tuner.nodes.recorder_node", "--ros-args"]
-            + ["--params-file", str(params), "--disable-rosout-logs"],
+            [
+                sys.executable,
+                "-m",
+                "exo_tuner.nodes.recorder_node",
+                "--ros-args",
+                "--params-file",
+                str(params),
+                "--disable-rosout-logs",
+            ],
             env=os.environ.copy(),
         )
 

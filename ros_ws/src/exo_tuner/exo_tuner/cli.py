@@ -228,6 +228,23 @@ def _prosthesis_report(
     return dict(scores.to_dict())
 
 
+def _warn_impedance(controller: ControllerConfig) -> None:
+    """Accepted but doubtful impedance settings, on stderr (the nodes log the same lines)."""
+    if controller.controller != "impedance":
+        return
+    from exo_controllers.config import impedance_params
+    from exo_controllers.laws.impedance import impedance_warnings
+    from exo_plant.models import make_model
+    from exo_plant.models.prosthesis3 import Prosthesis3Model
+
+    robot = make_model(controller.model, controller.mass_scale)
+    assert isinstance(robot, Prosthesis3Model)
+    for line in impedance_warnings(
+        impedance_params(controller), robot, controller.control_period_s
+    ):
+        print(f"warning: {line}", file=sys.stderr)
+
+
 def cmd_sim(args: argparse.Namespace) -> int:
     """Headless run (no ROS): the same cores in a plain loop."""
     from exo_tuner.scoring.metrics import score
@@ -235,6 +252,7 @@ def cmd_sim(args: argparse.Namespace) -> int:
     from exo_tuner.sim.rundata import run_data_from_trajectory
 
     plant, controller = scenario_from_args(args)
+    _warn_impedance(controller)
     pert = perturbation_from_args(args, plant)
     duration = PlantCore(plant).n_steps * plant.control_period_s
     traj = simulate(plant, controller, hip_forces=schedule(pert, duration))
@@ -438,6 +456,93 @@ def cmd_tune_lqr_weights(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_tune_impedance(args: argparse.Namespace) -> int:
+    """NSBBO over prosthesis3's knee impedance (Khademi eq. 28); writes the chosen point."""
+    from exo_tuner.optim.impedance_tuning import (
+        GENERATIONS,
+        ImpedanceTuningConfig,
+        TuneProgress,
+        plot_front,
+        report,
+        tune_impedance,
+        write_parameter_file,
+    )
+
+    try:
+        target_w = tuple(float(v) for v in args.target_w.split(","))
+    except ValueError:
+        raise ExoTunerError(
+            f"--target-w {args.target_w!r}: need 3 comma-separated numbers"
+        ) from None
+    config = ImpedanceTuningConfig(
+        kind=args.kind,
+        knots=args.knots,
+        pop_size=args.pop,
+        generations=args.gen if args.gen is not None else GENERATIONS.get(args.kind, 1),
+        walk_s=args.walk,
+        control_period_s=args.control_period,
+        seed=args.seed,
+        workers=args.workers,
+        target_w=target_w,  # type: ignore[arg-type]  # the config checks the length
+        v_threshold_v=args.v_threshold,
+    )
+
+    def progress(p: TuneProgress) -> None:
+        done = int(30 * p.generation / p.generations)
+        bar = "#" * done + "." * (30 - done)
+        print(
+            f"\r[{bar}] gen {p.generation}/{p.generations}  evals {p.evaluations}  "
+            f"best f1 {p.best_f1_rad:.5f} rad  best energy change {p.best_energy_change_j:+.2f} J"
+            f"  {p.wall_time_s:.0f} s",
+            end="" if p.generation < p.generations else "\n",
+            file=sys.stderr,
+            flush=True,
+        )
+
+    result = tune_impedance(
+        config,
+        progress=progress,
+        checkpoint=Path(args.checkpoint) if args.checkpoint else None,
+        resume=Path(args.resume) if args.resume else None,
+    )
+    out = Path(args.out)
+    write_parameter_file(result.chosen_params, out)
+    summary = report(result, out)
+    out.with_suffix(".json").write_text(json.dumps(summary, indent=2))
+    if args.plot:
+        plot_front(result, Path(args.plot))
+    if args.json:
+        print(json.dumps(summary, indent=2))
+        return 0
+    print(
+        f"kind: {config.kind}   seed: {config.seed}   generations: {result.generations}   "
+        f"evaluations: {result.evaluations}   {result.wall_time_s:.1f} s "
+        f"({result.evaluations_per_s:.3g} evaluations/s)"
+    )
+    mean = "geometric mean of the knots" if config.kind == "spline" else ""
+    print(
+        f"{'f1 [rad]':>9} {'phi':>5} {'dE [J]':>9} {'f3':>9} {'I':>8} {'b':>8} {'k':>8} "
+        f"{'Lam_IC':>8} {'K_IC':>8}  pseudo-weight {('(I, b, k: ' + mean + ')') if mean else ''}"
+    )
+    for i, (s, params) in enumerate(zip(result.scores, result.params, strict=True)):
+        ibk = [
+            np.exp(np.mean(np.log(getattr(params, n)))) for n in ("inertia", "damping", "stiffness")
+        ]
+        w = ", ".join(f"{v:.2f}" for v in result.pseudo_weights[i])
+        mark = "  <- chosen" if i == result.chosen else ""
+        failed = "  (walk failed)" if s[-1] else ""
+        print(
+            f"{s[0]:9.5f} {s[1]:5.2f} {s[3]:+9.2f} {s[4]:9.2e} "
+            + " ".join(f"{v:8.4g}" for v in (*ibk, params.lam_ic, params.k_ic))
+            + f"  ({w}){mark}{failed}"
+        )
+    print(
+        f"chosen point (pseudo-weight closest to {config.target_w}) written to {out} "
+        f"(use: ./exo sim --model prosthesis3 --impedance {out})"
+    )
+    return 0
+
+
 def cmd_bench(args: argparse.Namespace) -> int:
     """Real-time factors and the per-step cost split."""
     _ensure_local_dds()
@@ -516,6 +621,41 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--checkpoint", help="save the search after every generation to this file")
     t.add_argument("--resume", help="continue a search from a --checkpoint file")
     t.set_defaults(func=cmd_tune_lqr_weights)
+    t = tune.add_parser(
+        "impedance", help="NSBBO over prosthesis3's knee impedance and gains (Khademi eq. 28)"
+    )
+    t.add_argument(
+        "--kind",
+        default="constant",
+        metavar="{constant,spline}",
+        help="constant I, b, k (5 variables) or periodic splines of --knots knots each "
+        "(3 knots + 2 variables); default constant",
+    )
+    t.add_argument("--knots", type=int, default=10, help="spline knots per parameter (default 10)")
+    t.add_argument("--pop", type=int, default=50, help="population size (default 50, Table IV)")
+    t.add_argument(
+        "--gen", type=int, help="generations (default: the paper's, 400 constant, 700 spline)"
+    )
+    t.add_argument("--walk", type=float, default=10.0, help="walk per evaluation, s (default 10)")
+    t.add_argument(
+        "--control-period", type=float, default=5e-5, help="control period, s (default 5e-5)"
+    )
+    t.add_argument("--seed", type=int, default=0, help="seed of the search (default 0)")
+    t.add_argument("--workers", type=int, default=1, help="evaluation processes (default 1)")
+    t.add_argument(
+        "--target-w",
+        default="0.36,0.15,0.49",
+        help="pseudo-weights of the chosen point (eq. 34; default Table V's P3)",
+    )
+    t.add_argument("--v-threshold", type=float, default=15.0, help="eq. 23's V_th, V (default 15)")
+    t.add_argument(
+        "--out", default="bags/impedance.yaml", help="parameter file of the chosen point"
+    )
+    t.add_argument("--plot", help="PNG of the front's pairwise projections (Fig. 3)")
+    t.add_argument("--checkpoint", help="save the search after every generation to this file")
+    t.add_argument("--resume", help="continue a search from a --checkpoint file")
+    t.add_argument("--json", action="store_true", help="machine-readable output")
+    t.set_defaults(func=cmd_tune_impedance)
     p = sub.add_parser("bench", help="real-time factors and per-step costs")
     _add_scenario_flags(p)
     p.add_argument("--repeats", type=int, default=3, help="runs per measurement (best is kept)")

@@ -1,0 +1,267 @@
+"""Knee impedance tuning (Khademi et al. 2018, sections V-VII): decoding, search, outputs.
+
+Budgets are tiny (4 islands, 2 generations, 0.02 s walks, mostly at 5 kHz): the tests check
+behaviour (bounds, determinism, workers, resume, round trips), not the paper's fronts.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+import yaml
+
+from exo_controllers.config import IMPEDANCE_PRESETS, ControllerConfig, impedance_params
+from exo_controllers.laws.impedance import SEARCH_DOMAIN, PeriodicProfile
+from exo_tuner.cli import main
+from exo_tuner.errors import ParameterError
+from exo_tuner.optim.fronts import normalized_hypervolume
+from exo_tuner.optim.impedance_tuning import (
+    FAILED_F,
+    GAINS,
+    PROFILES,
+    SCORE_FIELDS,
+    ImpedanceTuningConfig,
+    TuneImpedanceResult,
+    compare_fronts,
+    decode,
+    fit_profile_to_domain,
+    n_variables,
+    objectives,
+    profile_range,
+    tune_impedance,
+    variable_bounds,
+    write_parameter_file,
+)
+
+SMALL = ImpedanceTuningConfig(pop_size=4, generations=2, walk_s=0.02, control_period_s=2e-4, seed=3)
+
+
+@pytest.fixture(scope="module")
+def small_run() -> TuneImpedanceResult:
+    return tune_impedance(SMALL)
+
+
+def _same(a: TuneImpedanceResult, b: TuneImpedanceResult) -> bool:
+    return (
+        np.array_equal(a.f, b.f)
+        and np.array_equal(a.x, b.x)
+        and np.array_equal(a.scores, b.scores, equal_nan=True)
+        and a.params == b.params
+        and a.chosen == b.chosen
+        and a.evaluations == b.evaluations
+    )
+
+
+def _within_table3(params: Any) -> bool:
+    for name in PROFILES:
+        low, high = SEARCH_DOMAIN[name]
+        least, most = profile_range(getattr(params, name))
+        if not (low <= least and most <= high):
+            return False
+    return all(SEARCH_DOMAIN[g][0] <= getattr(params, g) <= SEARCH_DOMAIN[g][1] for g in GAINS)
+
+
+# --- decoding -------------------------------------------------------------------------------
+
+
+def test_constant_decoding_is_log10_of_table3() -> None:
+    p1 = IMPEDANCE_PRESETS["p1"]
+    x = np.log10([p1.inertia[0], p1.damping[0], p1.stiffness[0], p1.lam_ic, p1.k_ic])
+    params = decode(x, "constant")
+    for name in (*PROFILES, *GAINS):
+        assert np.asarray(getattr(params, name)) == pytest.approx(
+            np.asarray(getattr(p1, name)), rel=1e-12
+        )
+    low, high = variable_bounds("constant")
+    assert decode(low, "constant").lam_ic == 1.0 and decode(high, "constant").stiffness == (6e4,)
+    assert n_variables("constant") == 5 and n_variables("spline", 10) == 32  # the paper's 32
+
+
+def test_a_spline_inside_the_domain_is_left_alone() -> None:
+    knots = (1000.0, 1200.0, 1100.0, 900.0)
+    assert fit_profile_to_domain(knots, 1.0, 6.0e4) == knots
+    assert fit_profile_to_domain((7.0,), 1.0, 6.0e4) == (7.0,)
+
+
+def test_an_overshooting_spline_shrinks_to_the_domain_keeping_its_geometric_mean() -> None:
+    knots = np.array([1.0, 1.0, 6.0e4, 1.0, 30.0, 1.0])
+    assert profile_range(knots)[0] < 0.0  # the raw spline goes negative
+    fitted = np.array(fit_profile_to_domain(knots, 1.0, 6.0e4))
+    least, most = profile_range(fitted)
+    assert least >= 1.0 and most <= 6.0e4
+    assert least == pytest.approx(1.0, rel=1e-9)  # the largest shrink factor touches the bound
+    assert np.mean(np.log(fitted)) == pytest.approx(np.mean(np.log(knots)), rel=1e-12)
+    # The law's spline over a real stride has the same extrema (exact, not sampled).
+    t = np.linspace(0.0, 1.15, 20001)
+    dense = PeriodicProfile(tuple(fitted), 1.15).many(t)
+    assert dense.min() >= least - 1e-9 and dense.max() <= most + 1e-9
+    assert dense.min() == pytest.approx(least, rel=1e-4)
+
+
+# --- the search -----------------------------------------------------------------------------
+
+
+def test_objectives_are_finite_and_the_front_lies_within_table3(
+    small_run: TuneImpedanceResult,
+) -> None:
+    r = small_run
+    assert r.f.shape[1] == 3 and len(r.f) >= 1 and np.all(np.isfinite(r.f))
+    assert np.all(r.scores[:, -1] == 0.0)  # no walk failed
+    np.testing.assert_array_equal(r.f, objectives(r.scores))
+    assert np.all(r.f[:, 1] < -9.9e4)  # -f2: the 100 kJ capacitor keeps nearly all its energy
+    low, high = variable_bounds("constant")
+    assert np.all((low <= r.x) & (r.x <= high))
+    assert all(_within_table3(p) for p in r.params)
+    assert 4 <= r.evaluations <= 8 and r.generations == 2
+    assert r.evaluations_per_s > 0.0 and r.wall_time_s > 0.0
+    assert 0 <= r.chosen < len(r.f)
+    np.testing.assert_allclose(r.pseudo_weights.sum(axis=1), 1.0)
+
+
+def test_same_seed_same_front_other_seed_other_front(small_run: TuneImpedanceResult) -> None:
+    assert _same(tune_impedance(SMALL), small_run)
+    other = tune_impedance(replace(SMALL, seed=4))
+    assert other.x.shape != small_run.x.shape or not np.array_equal(other.x, small_run.x)
+
+
+def test_two_workers_give_the_one_worker_front(small_run: TuneImpedanceResult) -> None:
+    assert _same(tune_impedance(replace(SMALL, workers=2)), small_run)
+
+
+def test_a_resumed_run_equals_an_uninterrupted_one(
+    small_run: TuneImpedanceResult, tmp_path: Path
+) -> None:
+    ck = tmp_path / "search.ck"
+    seen: list[int] = []
+    tune_impedance(replace(SMALL, generations=1), checkpoint=ck)
+    resumed = tune_impedance(SMALL, resume=ck, progress=lambda p: seen.append(p.generation))
+    assert _same(resumed, small_run) and seen == [2]
+    with pytest.raises(ParameterError, match="resume"):
+        tune_impedance(replace(SMALL, seed=5), resume=ck)
+    junk = tmp_path / "junk.ck"
+    junk.write_bytes(b"not a checkpoint")
+    with pytest.raises(ParameterError, match="resume"):
+        tune_impedance(SMALL, resume=junk)
+
+
+def test_spline_search_keeps_every_profile_within_table3() -> None:
+    r = tune_impedance(replace(SMALL, kind="spline", seed=1))
+    assert r.x.shape[1] == 32 and np.all(np.isfinite(r.f))
+    for params in r.params:
+        assert all(len(getattr(params, name)) == 10 for name in PROFILES)
+        assert _within_table3(params)
+
+
+# --- outputs --------------------------------------------------------------------------------
+
+
+def test_the_parameter_file_loads_into_the_controller(
+    small_run: TuneImpedanceResult, tmp_path: Path
+) -> None:
+    path = tmp_path / "knee.yaml"
+    write_parameter_file(small_run.chosen_params, path)
+    values = yaml.safe_load(path.read_text())["impedance"]["ros__parameters"]
+    config = ControllerConfig.from_mapping(
+        {"controller": "impedance", "model": "prosthesis3", **values}
+    )
+    assert impedance_params(config) == small_run.chosen_params  # exact: full float precision
+
+
+def test_cli_tunes_writes_and_the_file_reproduces_the_chosen_scores(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """At the paper's 20 kHz: ``exo sim --impedance FILE`` walks exactly the scored walk."""
+    out, png = tmp_path / "knee.yaml", tmp_path / "front.png"
+    args = ["tune", "impedance", "--pop", "4", "--gen", "2", "--walk", "0.02", "--seed", "2"]
+    assert main([*args, "--out", str(out), "--plot", str(png), "--json"]) == 0
+    captured = capsys.readouterr()
+    assert "gen 2/2" in captured.err and "best energy change" in captured.err
+    summary = json.loads(captured.out)
+    assert summary == json.loads(out.with_suffix(".json").read_text())
+    assert summary["params_file"] == str(out) and "numpy" in summary["versions"]
+    assert summary["settings"]["control_period_s"] == 5e-5 and summary["seed"] == 2
+    assert png.stat().st_size > 10_000
+    chosen = summary["front"][summary["chosen"]]
+    sim = ["sim", "--model", "prosthesis3", "--duration", "0.02", "--impedance", str(out)]
+    assert main([*sim, "--json"]) == 0
+    scores = json.loads(capsys.readouterr().out)["prosthesis"]
+    for name in ("f1_knee_rms_rad", "f2_final_energy_j", "f3_hyperextension"):
+        assert scores[name] == chosen["scores"][name]
+
+
+# --- comparing fronts -----------------------------------------------------------------------
+
+
+def test_compare_fronts_by_hand() -> None:
+    constant = np.array([[1.0, -2.0, 1.0], [2.0, -1.0, 1.0], [3.0, -3.0, 0.0]])
+    spline = np.array([[1.0, -2.0, 0.5], [2.0, -4.0, 0.0]])
+    c = compare_fronts(constant, spline)
+    assert c.n_points == (3, 2)
+    # Spline's first point covers the constant's first two, its second the third: all three.
+    assert c.dominated_points == (3, 0) and c.relative_coverage == (1.0, 0.0)
+    assert c.paper_hypervolume == (pytest.approx(-4.0 / 3.0), pytest.approx(-0.5))
+    assert c.normalized_hypervolume == normalized_hypervolume(constant, spline)
+    assert c.normalized_hypervolume[1] > c.normalized_hypervolume[0] and c.hv_reference == 1.1
+    table = c.format_table()
+    assert "constant" in table and "100.0%" in table
+    assert c.to_dict()["spline"]["dominated_points"] == 0
+    same = compare_fronts(constant, constant)
+    assert same.relative_coverage == (1.0, 1.0)  # weak domination: equal points cover
+    with pytest.raises(ParameterError, match="F_a"):
+        compare_fronts(np.zeros((0, 3)), spline)
+
+
+def test_a_failed_walk_scores_worse_than_any_real_one() -> None:
+    row = np.full(len(SCORE_FIELDS), np.nan)
+    row[-1] = 1.0
+    np.testing.assert_array_equal(objectives(row), [FAILED_F])
+
+
+# --- bad input ------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("change", "name"),
+    [
+        ({"pop_size": 0}, "pop_size"),
+        ({"pop_size": 2}, "pop_size"),  # not more than the 2 elites
+        ({"generations": 0}, "generations"),
+        ({"knots": 2}, "knots"),
+        ({"workers": 0}, "workers"),
+        ({"kind": "linear"}, "kind"),
+        ({"walk_s": 0.0}, "walk_s"),
+        ({"walk_s": math.nan}, "walk_s"),
+        ({"control_period_s": -1e-4}, "control_period_s"),
+        ({"target_w": (0.5, 0.5)}, "target_w"),
+        ({"target_w": (0.5, 0.6, 0.1)}, "target_w"),
+        ({"seed": -1}, "seed"),
+    ],
+)
+def test_bad_settings_name_themselves(change: dict[str, Any], name: str) -> None:
+    with pytest.raises(ParameterError, match=name):
+        replace(SMALL, **change)
+
+
+@pytest.mark.parametrize(
+    ("flags", "name"),
+    [
+        (["--pop", "0"], "pop_size"),
+        (["--gen", "0"], "generations"),
+        (["--knots", "2", "--kind", "spline"], "knots"),
+        (["--workers", "0"], "workers"),
+        (["--kind", "linear"], "kind"),
+        (["--target-w", "a,b,c"], "target-w"),
+    ],
+)
+def test_cli_refuses_bad_input_at_start(
+    flags: list[str], name: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "knee.yaml"
+    assert main(["tune", "impedance", *flags, "--out", str(out)]) == 2
+    assert name in capsys.readouterr().err and not out.exists()

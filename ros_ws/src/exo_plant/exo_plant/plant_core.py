@@ -103,6 +103,7 @@ class PlantCore:
         # (prosthesis3: the hip force in N may be 10 times larger; its knee is limited by r3).
         factors = getattr(model, "effort_limit_factors", (1.0,) * len(self.actuated))
         self._limit = config.effort_limit_n_m * np.asarray(factors, dtype=float)
+        self._lowest_limit = float(self._limit.min())  # the per-step fast check
         # Models with a drive between command and joint (prosthesis3's regenerative knee) turn
         # the command into the physical input held over the period and report what it realised.
         self._drive = getattr(model, "drive_input", None)
@@ -224,7 +225,8 @@ class PlantCore:
         else:
             self.stats["answered"] += 1
             u = effort
-            if np.any(np.abs(effort) > self._limit):
+            peak = float(np.abs(effort).max())
+            if peak > self._lowest_limit and np.any(np.abs(effort) > self._limit):
                 self.stats["saturated"] += 1
                 u = np.clip(effort, -self._limit, self._limit)
         drive_in = u

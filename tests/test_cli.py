@@ -96,3 +96,45 @@ def test_run_with_a_perturbation_records_the_forces(
     from exo_tuner.bag.reader import topic_counts
 
     assert topic_counts(bag)["/hip_force"] == 1
+
+
+def test_walker9_sim_prints_the_papers_scores(capsys: pytest.CaptureFixture[str]) -> None:
+    flags = ["sim", "--model", "walker9", "--controller", "pd", "--duration", "0.05"]
+    assert main([*flags, "--json"]) == 0
+    walker9 = json.loads(capsys.readouterr().out)["walker9"]
+    assert walker9["time_to_fall_sd_s"] is None and walker9["time_to_fall_height_s"] is None
+    assert walker9["rms_total_torque_nm"] > walker9["rms_feedback_torque_nm"] > 0.0
+    assert len(walker9["table2"]) == 12  # pd's gain: Table 2 with its torque columns
+    assert main(flags) == 0
+    out = capsys.readouterr().out
+    assert "time to fall, hip below 0.75 m: none" in out and "KNE Ang Pos (rad)" in out
+
+
+def test_walker9_shove_reports_both_fall_times(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """600 N forward from 0.05 s: hip below 0.75 m, then 20 SD off, then the plant's 0.6 m stop."""
+    params = tmp_path / "shove.yaml"
+    params.write_text("perturbation:\n  ros__parameters: {force_n: 600.0, start_s: 0.05}\n")
+    flags = ["--model", "walker9", "--controller", "pd", "--duration", "0.7"]
+    pert = ["--perturbation", "step", "--params", str(params), "--json"]
+    assert main(["sim", *flags, *pert]) == 0
+    out = json.loads(capsys.readouterr().out)
+    end_s = out["scores"]["overall"]["time_to_fall_s"]
+    height_s, sd_s = (out["walker9"][f"time_to_fall_{rule}_s"] for rule in ("height", "sd"))
+    assert end_s is not None and height_s is not None and sd_s is not None
+    assert height_s < sd_s <= end_s < 0.7
+
+
+def test_walker9_run_and_score_report_from_the_bag(
+    tmp_path: Path, capfd: pytest.CaptureFixture[str]
+) -> None:
+    bag = tmp_path / "walker9.mcap"
+    flags = ["--model", "walker9", "--controller", "pd", "--duration", "0.05", "--json"]
+    assert main(["run", *flags, "--bag", str(bag)]) == 0
+    run = json.loads(capfd.readouterr().out)["walker9"]
+    assert main(["score", str(bag), "--json"]) == 0
+    scored = json.loads(capfd.readouterr().out)["walker9"]
+    assert run["table2"] is not None and scored["table2"] is None  # the bag names no controller
+    assert scored["rms_state_error"] == run["rms_state_error"]
+    assert scored["rms_total_torque_nm"] == run["rms_total_torque_nm"]

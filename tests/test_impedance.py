@@ -164,6 +164,11 @@ def test_presets_trade_knee_tracking_against_energy() -> None:
         scores[preset] = score_prosthesis(series_from_trajectory(traj))
         assert traj.stats["drive_limited"] == 0
     high, low = scores["high"], scores["low"]
+    for sc in (high, low):  # eq. 19 from the samples: work + loss = -dE
+        gross = abs(sc.knee_drive_work_j) + sc.resistive_loss_j
+        assert sc.knee_drive_work_j + sc.resistive_loss_j == pytest.approx(
+            -sc.energy_change_j, abs=2e-3 * gross
+        )
     assert high.f1_knee_rms_rad < 0.2 * low.f1_knee_rms_rad
     assert high.energy_change_j < low.energy_change_j < 0.0
     assert high.r3_max < 1.0 and high.r3_saturated_share == 0.0
@@ -178,6 +183,8 @@ def test_scores_by_hand() -> None:
         capacitor_v=np.array([20.0, 19.0, 14.0, 16.0, 18.0]),
         capacitor_j=0.5 * 500 * np.array([20.0, 19.0, 14.0, 16.0, 18.0]) ** 2,
         knee_command_n_m=np.array([0.0, 600.0, 300.0, -700.0, math.nan]),
+        knee_rate_rad_s=np.zeros(5),
+        knee_effort_n_m=np.array([0.0, 30.0, 30.0, 30.0, 30.0]),
     )
     s = score_prosthesis(series, v_threshold_v=15.0, stride_s=1.15)
     assert s.f1_knee_rms_rad == pytest.approx(math.sqrt((0.01 + math.radians(5) ** 2) / 5))
@@ -190,6 +197,9 @@ def test_scores_by_hand() -> None:
     # r3 = u R / (a V): 600 * 0.1 / (3 * 19) > 1; 300 * 0.1 / (3 * 14) < 1; 700 / 16 > 1.
     assert s.r3_saturated_share == pytest.approx(0.5)
     assert s.r3_max == 1.0
+    # A knee held still by 30 N m: no work, a loss of R (30 / a)^2 over 2.3 s.
+    assert s.knee_drive_work_j == 0.0
+    assert s.resistive_loss_j == pytest.approx(0.1 * (30.0 / 3.0) ** 2 * 2.3)
 
 
 def test_graph_equals_headless_and_the_bag_scores_alike(tmp_path: Path) -> None:

@@ -102,8 +102,7 @@ def test_sd_rule_ignores_nan_and_checks_its_arguments() -> None:
         time_to_fall_sd(t, t, np.zeros(3), 0.01)
 
 
-def test_height_rule_is_strictly_below_the_plants_threshold() -> None:
-    assert Walker9Model.fall_height_m == FALL_HEIGHT_M
+def test_height_rule_is_strictly_below_its_threshold() -> None:
     t = np.arange(5) * 0.5
     hip = np.array([0.9, 0.8, 0.75, 0.7499, 0.6])
     assert time_to_fall_height(t, hip) == 1.5
@@ -133,9 +132,11 @@ def test_the_sd_is_that_of_the_optimal_hip_height_about_its_mean() -> None:
     assert sd.shape == (18,)
     assert sd[1] == pytest.approx(0.0130838, abs=1e-6)  # the packaged gait: 13.08 mm
     assert hip_height_sd_m() == sd[1]
-    # Its 20-SD band reaches below the plant's 0.75 m stop everywhere on the cycle.
-    t = np.linspace(0.0, 1.1396, 1000)
-    assert Walker9Reference(1).sample_many(t).q[:, 1].max() - 20.0 * sd[1] < FALL_HEIGHT_M
+    # Its 20-SD band reaches below the 0.75 m rule everywhere on the cycle, and stays above the
+    # plant's end of run (0.6 m), so a fall shows both rules before the run stops.
+    hip_ref = Walker9Reference(1).sample_many(np.linspace(0.0, 1.1396, 1000)).q[:, 1]
+    assert hip_ref.max() - 20.0 * sd[1] < FALL_HEIGHT_M
+    assert hip_ref.min() - 20.0 * sd[1] > Walker9Model.fall_height_m
     with pytest.raises(ScoringError, match="n_samples"):
         optimal_state_sd(n_samples=1)
 
@@ -303,7 +304,7 @@ def walk() -> Trajectory:
 
 @pytest.fixture(scope="module")
 def shoved() -> Trajectory:
-    """A 600 N forward shove from 0.05 s on: the walker falls within half a second."""
+    """A 600 N forward shove from 0.05 s on: hip below 0.75 m at 0.49 s, the run ends at 0.57 s."""
     plant = PlantConfig(model="walker9", duration_s=1.0, seed=1)
     shove = PerturbationConfig(kind="step", force_n=600.0, start_s=0.05)
     return simulate(plant, PD, hip_forces=schedule(shove, 1.0))
@@ -365,14 +366,20 @@ def test_score_walker9_refuses_another_model(walk: Trajectory) -> None:
         score_walker9(run_data_from_trajectory(other))
 
 
-def test_a_fall_agrees_with_the_plant(shoved: Trajectory) -> None:
-    """The height rule is the plant's fall; the 20-SD band lies below it, so it never fires."""
+def test_a_fall_shows_both_rules_before_the_plant_stops(shoved: Trajectory) -> None:
+    """Hip below 0.75 m first, then 20 SD off the optimal curve, then the plant's 0.6 m stop."""
     assert shoved.fallen_ns is not None
+    end_s = shoved.fallen_ns * 1e-9
+    assert shoved.t_ns[-1] == shoved.fallen_ns and shoved.q[-1, 1] < Walker9Model.fall_height_m
     scores = score_walker9(shoved)
     _assert_finite(scores)
-    assert scores.time_to_fall_height_s == shoved.fallen_ns * 1e-9
-    assert scores.time_to_fall_sd_s is None
-    assert 10.0 < scores.peak_hip_y_deviation_sd < 20.0
-    # With a narrower band (10 SD) the SD rule fires, and before the plant's stop.
+    assert scores.time_to_fall_height_s is not None and scores.time_to_fall_sd_s is not None
+    assert scores.time_to_fall_height_s < scores.time_to_fall_sd_s < end_s
+    assert scores.peak_hip_y_deviation_sd > 20.0
+    # Each time is the first sample past its rule.
+    t = shoved.t_ns * 1e-9
+    k = int(np.searchsorted(t, scores.time_to_fall_height_s))
+    assert shoved.q[k, 1] < FALL_HEIGHT_M <= shoved.q[:k, 1].min()
+    # A narrower band (10 SD) fires earlier.
     ten = score_walker9(shoved, hip_y_sd_m=scores.hip_y_sd_m / 2.0)
-    assert ten.time_to_fall_sd_s is not None and ten.time_to_fall_sd_s <= shoved.fallen_ns * 1e-9
+    assert ten.time_to_fall_sd_s is not None and ten.time_to_fall_sd_s < scores.time_to_fall_sd_s

@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from exo_controllers.config import ControllerConfig
+from exo_plant.models.walker9 import Walker9Model
 from exo_plant.perturbation import PerturbationConfig, schedule
 from exo_plant.plant_core import PlantCore
 from exo_plant.scenario import PlantConfig
@@ -46,14 +47,16 @@ def test_graph_equals_headless_with_a_push(tmp_path: Path) -> None:
 
 
 def test_a_fall_ends_the_run_cleanly(tmp_path: Path) -> None:
-    """A hard shove topples the walker: the run stops there, with the event in the bag."""
+    """A hard shove topples the walker: the run stops at the hip's first sample below 0.6 m."""
     from exo_tuner.scoring.from_bag import run_data_from_bag
 
     plant = PlantConfig(model="walker9", duration_s=2.0, seed=1)
     shove = PerturbationConfig(kind="step", force_n=600.0, start_s=0.05)
     traj = simulate(plant, PD, hip_forces=schedule(shove, 2.0))
     assert traj.fallen_ns is not None and traj.fallen_ns < 2_000_000_000
-    assert traj.q[-1, 1] < 0.75 and len(traj.t_ns) == traj.fallen_ns // 1_000_000 + 1
+    end = Walker9Model.fall_height_m
+    assert traj.q[-1, 1] < end <= traj.q[:-1, 1].min()
+    assert len(traj.t_ns) == traj.fallen_ns // 1_000_000 + 1
     bag = tmp_path / "fall.mcap"
     result = run_graph(plant, PD, bag, perturbation=shove)
     assert result.steps * 1_000_000 == traj.fallen_ns

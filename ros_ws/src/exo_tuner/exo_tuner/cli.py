@@ -11,10 +11,11 @@ import argparse
 import json
 import os
 import sys
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import replace
+from functools import partial
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import yaml
@@ -26,6 +27,9 @@ from exo_plant.perturbation import KINDS, PerturbationConfig, schedule
 from exo_plant.plant_core import PlantCore
 from exo_plant.scenario import PlantConfig
 from exo_tuner.errors import ExoTunerError
+
+if TYPE_CHECKING:
+    from exo_tuner.scoring.metrics import RunData
 
 DEMO_BAG = "bags/demo.mcap"
 _PLANT_FLAGS = {
@@ -196,13 +200,10 @@ def scenario_from_args(args: argparse.Namespace) -> tuple[PlantConfig, Controlle
     return plant, controller
 
 
-def _print_scores(table: Any, as_json: bool, extra: Mapping[str, object] | None = None) -> None:
-    if as_json:
-        print(json.dumps({**(extra or {}), "scores": table.to_dict()}, indent=2))
-    else:
-        for key, value in (extra or {}).items():
-            print(f"{key}: {value}")
-        print(table.format_table())
+def _print_scores(table: Any, extra: Mapping[str, object]) -> None:
+    for key, value in extra.items():
+        print(f"{key}: {value}")
+    print(table.format_table())
 
 
 def _prosthesis_report(
@@ -245,9 +246,60 @@ def _warn_impedance(controller: ControllerConfig) -> None:
         print(f"warning: {line}", file=sys.stderr)
 
 
+def _walker9_report(
+    run: RunData, args: argparse.Namespace, controller: ControllerConfig | None
+) -> dict[str, object]:
+    """walker9 scores (printed unless --json): both fall times, RMS torques, Table 2.
+
+    Table 2 needs the law's full-state gain ``K``: for ``pd`` its joint gains (the config's, else
+    ``PD_DEFAULTS``); ``None`` (no Table 2) when the controller is not known, as for a bag.
+    """
+    from exo_tuner.scoring.walker9 import pd_gain_matrix, score_walker9
+
+    gain = None
+    if controller is not None and controller.controller == "pd":
+        from exo_controllers.config import PD_DEFAULTS
+
+        defaults = PD_DEFAULTS["walker9"]
+        gain = pd_gain_matrix(controller.kp or defaults.kp, controller.kd or defaults.kd)
+    scores = score_walker9(run, gain)
+    if not args.json:
+        print()
+        print("walker9 (Nataraj & van den Bogert 2017):")
+        print(scores.format_table())
+    return scores.to_dict()
+
+
+def _report(
+    run: RunData,
+    args: argparse.Namespace,
+    extra: Mapping[str, object],
+    controller: ControllerConfig | None = None,
+    prosthesis: Callable[[], Mapping[str, object]] | None = None,
+) -> int:
+    """The tracking table, then the model's own scores; with --json all in one document.
+
+    ``prosthesis``: prints (unless --json) and returns prosthesis3's report, when the run is
+    one; walker9 runs are recognised by their coordinates.
+    """
+    from exo_tuner.scoring.metrics import score
+    from exo_tuner.scoring.walker9 import is_walker9_run
+
+    table = score(run)
+    if not args.json:
+        _print_scores(table, extra)
+    out: dict[str, object] = {**extra, "scores": table.to_dict()}
+    if prosthesis is not None:
+        out["prosthesis"] = prosthesis()
+    if is_walker9_run(run):
+        out["walker9"] = _walker9_report(run, args, controller)
+    if args.json:
+        print(json.dumps(out, indent=2))
+    return 0
+
+
 def cmd_sim(args: argparse.Namespace) -> int:
     """Headless run (no ROS): the same cores in a plain loop."""
-    from exo_tuner.scoring.metrics import score
     from exo_tuner.sim.headless import simulate
     from exo_tuner.sim.rundata import run_data_from_trajectory
 
@@ -261,19 +313,13 @@ def cmd_sim(args: argparse.Namespace) -> int:
         "controller": controller.controller,
         "seed": plant.seed,
     }
-    table = score(run_data_from_trajectory(traj))
-    if plant.model != "prosthesis3":
-        _print_scores(table, args.json, extra)
-        return 0
-    from exo_tuner.scoring.prosthesis import series_from_trajectory
+    prosthesis = None
+    if plant.model == "prosthesis3":
+        from exo_tuner.scoring.prosthesis import series_from_trajectory
 
-    if not args.json:
-        _print_scores(table, False, extra)
-    grf = (traj.t_ns * 1e-9, traj.extras["grf_z_n"])
-    report = _prosthesis_report(series_from_trajectory(traj), args, None, grf)
-    if args.json:
-        print(json.dumps({**extra, "scores": table.to_dict(), "prosthesis": report}, indent=2))
-    return 0
+        grf = (traj.t_ns * 1e-9, traj.extras["grf_z_n"])
+        prosthesis = partial(_prosthesis_report, series_from_trajectory(traj), args, None, grf)
+    return _report(run_data_from_trajectory(traj), args, extra, controller, prosthesis)
 
 
 def cmd_run(args: argparse.Namespace) -> int:
@@ -292,27 +338,29 @@ def cmd_run(args: argparse.Namespace) -> int:
         "seed": plant.seed,
         "steps": result.steps,
     }
-    return _report_bag(bag, args, extra)
+    return _report_bag(bag, args, extra, controller)
 
 
-def _report_bag(bag: Path, args: argparse.Namespace, extra: dict[str, object]) -> int:
-    """Scores of a bag: the tracking table, and the prosthesis figures when it has a capacitor."""
+def _report_bag(
+    bag: Path,
+    args: argparse.Namespace,
+    extra: dict[str, object],
+    controller: ControllerConfig | None = None,
+) -> int:
+    """Scores of a bag: the tracking table, and the model's own when the bag shows which.
+
+    A capacitor (``/capacitor``) marks prosthesis3, the nine coordinates walker9; ``controller``
+    is the one that ran, when known (``exo run``), for walker9's Table 2.
+    """
     from exo_tuner.bag.reader import topic_counts
     from exo_tuner.scoring.from_bag import run_data_from_bag
-    from exo_tuner.scoring.metrics import score
 
-    table = score(run_data_from_bag(bag))
-    if not topic_counts(bag).get("/capacitor"):
-        _print_scores(table, args.json, extra)
-        return 0
-    from exo_tuner.scoring.prosthesis import series_from_bag
+    prosthesis = None
+    if topic_counts(bag).get("/capacitor"):
+        from exo_tuner.scoring.prosthesis import series_from_bag
 
-    if not args.json:
-        _print_scores(table, False, extra)
-    report = _prosthesis_report(series_from_bag(bag), args, bag)
-    if args.json:
-        print(json.dumps({**extra, "scores": table.to_dict(), "prosthesis": report}, indent=2))
-    return 0
+        prosthesis = partial(_prosthesis_report, series_from_bag(bag), args, bag)
+    return _report(run_data_from_bag(bag), args, extra, controller, prosthesis)
 
 
 def cmd_score(args: argparse.Namespace) -> int:

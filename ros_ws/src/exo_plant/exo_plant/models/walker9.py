@@ -359,9 +359,11 @@ class Walker9Model:
     actuated: tuple[int, ...] = (3, 4, 5, 6, 7, 8)  # the six joints; base and trunk are free
     # RK4 needs h <= 0.24 ms at the standing equilibrium (friction near zero slip: -1.14e4 1/s).
     default_substeps = 5
-    # A fall (Nataraj & van den Bogert report the first time the hip drops below 0.75 m): the
-    # plant ends the run cleanly there.
-    fall_height_m = 0.75
+    # End of a run, m: the first time the hip is below it the plant stops cleanly. Set below
+    # both fall rules so that the scores can report the first time of each: the paper's (hip
+    # height off its optimal curve by more than 20 SD, a band whose lower edge is 0.63 to
+    # 0.67 m; section 2.5) and the hip below 0.75 m (exo_tuner.scoring.walker9).
+    fall_height_m = 0.6
 
     def __init__(
         self, params: Walker9Params | None = None, passive: bool = True, contact: bool = True

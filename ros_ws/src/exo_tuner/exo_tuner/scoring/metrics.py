@@ -174,7 +174,10 @@ class ScoreTable:
             ),
         ]
         if overall.time_to_fall_s is not None:
-            lines.append(f"fell at t = {overall.time_to_fall_s:.4g} s (hip below the fall height)")
+            lines.append(
+                f"run ended at t = {overall.time_to_fall_s:.4g} s "
+                "(fell: hip below the plant's fall height)"
+            )
         return "\n".join(lines)
 
 

@@ -8,7 +8,9 @@
   penalty, ``gamma(G) G`` with ``G = max(0, rho - min q3)^1.5``, angles in rad;
 * energy regenerated per stride (the change divided by the strides walked), max ``|r3|`` and the
   share of steps whose commanded knee torque needed ``|r3| > 1`` (realised smaller) or ran on the
-  backup supply.
+  backup supply;
+* eq. 19's two terms: the work the knee drive does on the link and its resistive loss (their
+  sum is minus the energy change).
 
 ``r3`` is recomputed from the commanded knee torque and the capacitor voltage at each step with
 the drive's own relation (eq. 6, ``KneeDrive.ratio``), so a bag and a headless run of the same
@@ -48,6 +50,8 @@ class ProsthesisSeries:
     capacitor_v: FloatArray
     capacitor_j: FloatArray
     knee_command_n_m: FloatArray  # NaN where the step has no command (the last)
+    knee_rate_rad_s: FloatArray
+    knee_effort_n_m: FloatArray  # the realised u3, held over the period ending at each row
 
 
 @dataclass(frozen=True)
@@ -66,6 +70,8 @@ class ProsthesisScores:
     r3_max: float
     r3_saturated_share: float
     capacitor_min_v: float
+    knee_drive_work_j: float
+    resistive_loss_j: float
 
     def to_dict(self) -> dict[str, float]:
         """Plain numbers, for JSON."""
@@ -85,6 +91,8 @@ class ProsthesisScores:
             ("f3 hyperextension (eqs 25-27)", f"{self.f3_hyperextension:.3e}"),
             ("knee minimum (deg)", f"{self.knee_min_deg:.2f}"),
             ("capacitor minimum (V)", f"{self.capacitor_min_v:.4f}"),
+            ("work of the knee drive on the link (J)", f"{self.knee_drive_work_j:+.2f}"),
+            ("resistive loss R i^2 (J)", f"{self.resistive_loss_j:.2f}"),
             ("max |r3|", f"{self.r3_max:.3f}"),
             ("steps with |r3| limited", f"{100 * self.r3_saturated_share:.2f} %"),
         ]
@@ -119,6 +127,7 @@ def score_prosthesis(
         ]
     )
     q_min = float(series.knee_rad.min())
+    work, loss = _drive_energy(series, drive)
     return ProsthesisScores(
         f1_knee_rms_rad=f1,
         f2_final_energy_j=float(series.capacitor_j[-1]),
@@ -132,7 +141,26 @@ def score_prosthesis(
         r3_max=float(min(1.0, ratios.max())) if ratios.size else math.nan,
         r3_saturated_share=float(np.mean(ratios > 1.0)) if ratios.size else math.nan,
         capacitor_min_v=float(series.capacitor_v.min()),
+        knee_drive_work_j=work,
+        resistive_loss_j=loss,
     )
+
+
+def _drive_energy(series: ProsthesisSeries, drive: KneeDrive) -> tuple[float, float]:
+    """Eq. 19's two terms from the samples: ``int tau_m qd3 dt`` and ``int R tau_m^2/a^2 dt``.
+
+    Over each period the realised ``u3`` is held and ``tau_m = u3 - (a^2/R) qd3`` (eq. 4), so
+    both integrands are known at its two ends; the trapezoid rule integrates them. Their sum is
+    minus the change of the capacitor energy to the sampling error (tested).
+    """
+    u = series.knee_effort_n_m[1:]
+    rate0, rate1 = series.knee_rate_rad_s[:-1], series.knee_rate_rad_s[1:]
+    tau0, tau1 = u - drive.back_emf_damping * rate0, u - drive.back_emf_damping * rate1
+    dt = np.diff(series.t_s)
+    work = 0.5 * np.sum((tau0 * rate0 + tau1 * rate1) * dt)
+    scale = drive.resistance_ohm / drive.torque_constant**2
+    loss = 0.5 * scale * np.sum((tau0**2 + tau1**2) * dt)
+    return float(work), float(loss)
 
 
 def series_from_trajectory(traj: Trajectory) -> ProsthesisSeries:
@@ -146,6 +174,8 @@ def series_from_trajectory(traj: Trajectory) -> ProsthesisSeries:
         capacitor_v=traj.extras["capacitor_v"],
         capacitor_j=traj.extras["capacitor_j"],
         knee_command_n_m=traj.command[:, KNEE],
+        knee_rate_rad_s=traj.qd[:, KNEE],
+        knee_effort_n_m=traj.effort_applied[:, KNEE],
     )
 
 
@@ -160,7 +190,15 @@ def series_from_bag(path: pathlib.Path | str) -> ProsthesisSeries:
     volts: dict[int, float] = {}
     energy: dict[int, float] = {}
     command: dict[int, float] = {}
-    wanted = ("/capacitor", "/ground_truth/joint_states", "/reference", "/joint_commands")
+    rate: dict[int, float] = {}
+    effort: dict[int, float] = {}
+    wanted = (
+        "/capacitor",
+        "/ground_truth/joint_states",
+        "/reference",
+        "/joint_commands",
+        "/joint_states",
+    )
     for message in read_messages(path, wanted):
         topic = message.topic
         try:
@@ -168,7 +206,7 @@ def series_from_bag(path: pathlib.Path | str) -> ProsthesisSeries:
                 t, voltage, _current, charge_ah = decode_battery(message.data)
                 volts[t] = voltage
                 energy[t] = 0.5 * charge_ah * 3600.0 * voltage  # y V / 2
-            elif topic in ("/ground_truth/joint_states", "/reference", "/joint_commands"):
+            elif topic in wanted:
                 js = decode_joint_state(message.data)
                 if "knee" not in js.names:
                     raise BagError(f"{topic} has no joint 'knee': not a prosthesis3 bag")
@@ -177,11 +215,14 @@ def series_from_bag(path: pathlib.Path | str) -> ProsthesisSeries:
                     command[js.t_ns] = float(js.effort[i])
                 elif topic == "/reference":
                     ref[js.t_ns] = float(js.position[i])
+                elif topic == "/joint_states":
+                    effort[js.t_ns] = float(js.effort[i])
                 else:
                     truth[js.t_ns] = float(js.position[i])
+                    rate[js.t_ns] = float(js.velocity[i])
         except CdrError as err:
             raise BagError(f"bag {path}: a {topic} message does not decode: {err}") from None
-    stamps = sorted(set(truth) & set(volts) & set(ref))
+    stamps = sorted(set(truth) & set(volts) & set(ref) & set(effort))
     if not stamps:
         raise BagError(f"bag {path} has no /capacitor samples matching its joint states")
     return ProsthesisSeries(
@@ -192,4 +233,6 @@ def series_from_bag(path: pathlib.Path | str) -> ProsthesisSeries:
         capacitor_j=np.array([energy[t] for t in stamps]),
         # The answer to the final state is never applied (the run ends there).
         knee_command_n_m=np.array([command.get(t, math.nan) for t in stamps[:-1]] + [math.nan]),
+        knee_rate_rad_s=np.array([rate[t] for t in stamps]),
+        knee_effort_n_m=np.array([effort[t] for t in stamps]),
     )

@@ -18,12 +18,14 @@ Definitions (``n`` state samples ``t_0 .. t_{n-1}``; sample ``k`` starts control
   (sigma) from the mean of the optimal trajectory for each state", and the fall definition
   repeats its wording "from the mean". For the packaged gait ``sigma_y = 13.08 mm``
   (``optimal_state_sd``), so the band is +-0.262 m about the optimal hip height (which itself
-  spans 0.893 to 0.931 m). Also reported: the first ``t_k`` with the hip below 0.75 m, the
-  plant's own fall rule (``Walker9Model.fall_height_m``; ``PlantCore`` ends the run there).
-  Consequence for this plant: the 20-sigma band's lower edge (0.632 to 0.669 m) lies BELOW
-  0.75 m, so a run the plant ended in a fall stops about 11 to 14 sigma below the optimal curve
-  and its 20-sigma time-to-fall is ``None``; ``Walker9Scores.peak_hip_y_deviation_sd`` shows how
-  far the run got.
+  spans 0.893 to 0.931 m). Also reported: the first ``t_k`` with the hip below 0.75 m
+  (``FALL_HEIGHT_M``), a reporting threshold of this project, not the paper's. The band's lower
+  edge (0.632 to 0.669 m) lies below 0.75 m and above 0.6 m. The plant ends a walker9 run the
+  first time the hip is below ``Walker9Model.fall_height_m`` = 0.6 m, past both rules, so a run
+  the plant ended in a fall has both times, and for a fall down the 0.75 m one <= the 20-sigma
+  one <= the end of the run. That end is ``RunData.time_to_fall_s`` (the plant's ``plant/fall``
+  diagnostic in a bag, ``Trajectory.fallen_ns`` headless): when the run stopped, not the time of
+  either rule.
 * Effort (section 2.5): "the RMS of the torque signal at each joint across an entire
   simulation, and then summed across all six leg joints", for the total torque ``u`` and the
   feedback torque ``v = u - u_o`` alike: ``sum_k sqrt(mean_t u_k(t)^2)`` (the sum of per-joint
@@ -74,7 +76,9 @@ NQ: Final = 9
 N_STATES: Final = 18
 N_JOINTS: Final = 6
 HIP_Y: Final = 1  # index of the hip height in q
-FALL_HEIGHT_M: Final = 0.75  # the plant's fall rule, Walker9Model.fall_height_m
+# The hip-height rule, m: reported beside the paper's; the plant runs on to 0.6 m
+# (Walker9Model.fall_height_m) so that both can be observed.
+FALL_HEIGHT_M: Final = 0.75
 FALL_N_SD: Final = 20.0  # section 2.5
 
 # Table 2 rows: the paper's label, the unit of the state, the states it gathers (right and left).
@@ -214,7 +218,7 @@ def time_to_fall_sd(
 def time_to_fall_height(
     t_s: ArrayLike, hip_y: ArrayLike, threshold_m: float = FALL_HEIGHT_M
 ) -> float | None:
-    """First time the hip is below ``threshold_m`` (strictly; the plant's rule ``q[1] < 0.75``).
+    """First time the hip is below ``threshold_m`` (strictly: ``q[1] < 0.75`` by default).
 
     Args:
         t_s: Sample times, s, shape (n,).
@@ -566,6 +570,11 @@ def series_from_trajectory(traj: Trajectory) -> Walker9Series:
     )
 
 
+def is_walker9_run(run: RunData) -> bool:
+    """Whether ``run`` holds every walker9 coordinate (a bag names its model only so)."""
+    return set(COORDINATE_NAMES) <= set(run.joint_names)
+
+
 def series_from_run_data(run: RunData, reference: OptimalGait | None = None) -> Walker9Series:
     """The series of a scored run (a bag, or ``run_data_from_trajectory``).
 
@@ -736,7 +745,7 @@ def score_series(
             measurements produced its torque from those instead.
         hip_y_sd_m: The fall rule's SD, m (default: ``hip_height_sd_m()`` of the packaged gait).
         n_sd: SDs that make a fall (the paper: 20).
-        fall_height_m: The height rule, m (the plant's: 0.75).
+        fall_height_m: The height rule, m (default 0.75; the plant's end of run is 0.6).
 
     Returns:
         The scores.

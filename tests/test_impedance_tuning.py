@@ -30,6 +30,7 @@ from exo_tuner.optim.impedance_tuning import (
     TuneImpedanceResult,
     compare_fronts,
     decode,
+    evaluate_many,
     fit_profile_to_domain,
     n_variables,
     objectives,
@@ -192,7 +193,19 @@ def test_cli_tunes_writes_and_the_file_reproduces_the_chosen_scores(
     assert main([*sim, "--json"]) == 0
     scores = json.loads(capsys.readouterr().out)["prosthesis"]
     for name in ("f1_knee_rms_rad", "f2_final_energy_j", "f3_hyperextension"):
-        assert scores[name] == chosen["scores"][name]
+        # The tuner simulates in batches: the same walk to rounding.
+        assert scores[name] == pytest.approx(chosen["scores"][name], rel=1e-9, abs=1e-12)
+
+
+@pytest.mark.parametrize("kind", ["constant", "spline"])
+def test_batched_walks_score_as_single_walks(kind: str) -> None:
+    config = ImpedanceTuningConfig(kind=kind, knots=4, walk_s=0.05, control_period_s=5e-5)
+    rng = np.random.default_rng(4)
+    xl, xu = variable_bounds(kind, 4)
+    params = [decode(rng.uniform(xl, xu), kind, 4) for _ in range(3)]
+    batched = evaluate_many(params, config)
+    single = evaluate_many(params, replace(config, batch=False))
+    np.testing.assert_allclose(batched, single, rtol=1e-9, atol=1e-12)
 
 
 # --- comparing fronts -----------------------------------------------------------------------

@@ -532,6 +532,7 @@ def cmd_tune_impedance(args: argparse.Namespace) -> int:
         seed=args.seed,
         workers=args.workers,
         target_w=target_w,  # type: ignore[arg-type]  # the config checks the length
+        batch=not args.single,
         v_threshold_v=args.v_threshold,
     )
 
@@ -696,6 +697,11 @@ def build_parser() -> argparse.ArgumentParser:
         help="pseudo-weights of the chosen point (eq. 34; default Table V's P3)",
     )
     t.add_argument("--v-threshold", type=float, default=15.0, help="eq. 23's V_th, V (default 15)")
+    t.add_argument(
+        "--single",
+        action="store_true",
+        help="one simulation per candidate instead of batches of 25 vectorized walks",
+    )
     t.add_argument(
         "--out", default="bags/impedance.yaml", help="parameter file of the chosen point"
     )

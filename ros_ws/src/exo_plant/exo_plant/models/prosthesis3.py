@@ -181,10 +181,33 @@ class ClosedForm:
         self, q2: float, q3: float, qd: FloatArray, v: FloatArray, a: FloatArray
     ) -> tuple[float, float, float]:
         """``M(q) a + C(q, qd) v + g(q)``, the model part of eq. 9, in floats."""
-        m12, m13, m22, m23, p2, p3, h, g2, g3 = self.terms(q2, q3)
-        d2, d3 = float(qd[1]), float(qd[2])
-        v2, v3 = float(v[1]), float(v[2])
-        a1, a2, a3 = float(a[0]), float(a[1]), float(a[2])
+        return self.passivity_parts(
+            q2,
+            q3,
+            float(qd[1]),
+            float(qd[2]),
+            float(v[1]),
+            float(v[2]),
+            float(a[0]),
+            float(a[1]),
+            float(a[2]),
+        )
+
+    def passivity_parts(
+        self,
+        q2: Any,
+        q3: Any,
+        d2: Any,
+        d3: Any,
+        v2: Any,
+        v3: Any,
+        a1: Any,
+        a2: Any,
+        a3: Any,
+        lib: Any = math,
+    ) -> tuple[Any, Any, Any]:
+        """``passivity_terms`` by components: floats (``lib=math``) or arrays (``lib=numpy``)."""
+        m12, m13, m22, m23, p2, p3, h, g2, g3 = self.terms(q2, q3, lib)
         g = GRAVITY_M_S2
         return (
             self.mt * a1
@@ -229,10 +252,13 @@ class ClosedForm:
         )
 
     def solve(
-        self, q2: float, q3: float, d2: float, d3: float, t1: float, t2: float, t3: float
-    ) -> tuple[float, float, float]:
-        """``qdd`` for joint forces ``t`` by a 3x3 LDL^T solve in floats (``qd1`` plays no part)."""
-        m12, m13, m22, m23, p2, p3, h, g2, g3 = self.terms(q2, q3)
+        self, q2: Any, q3: Any, d2: Any, d3: Any, t1: Any, t2: Any, t3: Any, lib: Any = math
+    ) -> tuple[Any, Any, Any]:
+        """``qdd`` for joint forces ``t`` by a 3x3 LDL^T solve (``qd1`` plays no part).
+
+        Floats with ``lib=math``; arrays of states with ``lib=numpy``.
+        """
+        m12, m13, m22, m23, p2, p3, h, g2, g3 = self.terms(q2, q3, lib)
         g = GRAVITY_M_S2
         b1 = t1 + p2 * d2 * d2 + 2.0 * p3 * d2 * d3 + p3 * d3 * d3 + g * self.mt
         b2 = t2 + h * (2.0 * d2 * d3 + d3 * d3) + g * g2

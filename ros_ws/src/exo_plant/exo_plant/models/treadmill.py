@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -104,20 +105,31 @@ class Treadmill:
         self, q1: float, q2: float, q3: float, d2: float, d3: float
     ) -> tuple[float, float, float]:
         """``T_e`` of the state in floats (the integrator's hot path; same as above)."""
-        p = self.params
         l2, l3 = self.l2, self.l3
         s2, s23 = math.sin(q2), math.sin(q2 + q3)
-        depth = q1 + l2 * s2 + l3 * s23 - p.standoff_m
-        if depth <= 0.0:
+        if q1 + l2 * s2 + l3 * s23 <= self.params.standoff_m:
             return 0.0, 0.0, 0.0
-        c2, c23 = math.cos(q2), math.cos(q2 + q3)
+        t1, t2, t3, _, _ = self.generalized_parts(q1, q2, q3, d2, d3, math)
+        return t1, t2, t3
+
+    def generalized_parts(
+        self, q1: Any, q2: Any, q3: Any, d2: Any, d3: Any, lib: Any
+    ) -> tuple[Any, Any, Any, Any, Any]:
+        """``(T_e1, T_e2, T_e3, fx, fz)`` by components: floats (``lib=math``) or arrays."""
+        p = self.params
+        l2, l3 = self.l2, self.l3
+        s2, s23 = lib.sin(q2), lib.sin(q2 + q3)
+        c2, c23 = lib.cos(q2), lib.cos(q2 + q3)
+        depth = q1 + l2 * s2 + l3 * s23 - p.standoff_m
+        fz = p.stiffness_n_m * depth * (depth > 0.0)
         vw = -d2 * (l2 * s2 + l3 * s23) - d3 * l3 * s23
-        fz = p.stiffness_n_m * depth
-        fx = -p.friction * fz * math.tanh((vw - self._belt_v) / (2.0 * p.v0_m_s))
+        fx = -p.friction * fz * lib.tanh((vw - self._belt_v) / (2.0 * p.v0_m_s))
         return (
             fz,
             fz * (l2 * c2 + l3 * c23) + fx * (l2 * s2 + l3 * s23),
             fz * l3 * c23 + fx * l3 * s23,
+            fx,
+            fz,
         )
 
     def external_torques(self, q: FloatArray, fx: float, fz: float) -> FloatArray:

@@ -115,6 +115,9 @@ class ImpedanceTuningConfig:
         n_elites: Islands kept unchanged (Table IV: 2).
         target_w: Pseudo-weights (eq. 34) of the chosen point, 3 values >= 0 summing to 1.
         v_threshold_v: Eq. 23's V_th, V.
+        batch: Simulate the candidates in batches of ``BATCH_SIZE`` walks at once
+            (``exo_tuner.sim.prosthesis_batch``, the same scores to rounding, several times
+            cheaper per walk); False runs one walk per candidate through ``simulate``.
     """
 
     kind: str = "constant"
@@ -129,6 +132,7 @@ class ImpedanceTuningConfig:
     n_elites: int = N_ELITES
     target_w: tuple[float, float, float] = TARGET_W
     v_threshold_v: float = V_THRESHOLD_V
+    batch: bool = True
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
@@ -346,6 +350,48 @@ def evaluate_candidate(
     return row
 
 
+# Candidates per batched simulation. Fixed, so that the chunks (and so the rounding) do not
+# depend on the number of workers: a front is the same for any ``workers``.
+BATCH_SIZE = 25
+
+
+def evaluate_batch(
+    params: Sequence[ImpedanceParams], walk_s: float, control_period_s: float, v_threshold_v: float
+) -> FloatArray:
+    """``evaluate_candidate`` of several candidates in one vectorized simulation."""
+    from exo_tuner.sim.prosthesis_batch import simulate_many
+
+    plant = PlantConfig(
+        model="prosthesis3",
+        control_period_s=control_period_s,
+        duration_s=walk_s,
+        initial_offset_std_rad=0.0,
+        sensor_noise_std_rad=0.0,
+    )
+    with np.errstate(all="ignore"):
+        scores = simulate_many(plant, params, v_threshold_v)
+    rows = np.array(
+        [
+            [
+                s.f1_knee_rms_rad,
+                s.phi_voltage_penalty,
+                s.f2_final_energy_j,
+                s.energy_change_j,
+                s.f3_hyperextension,
+                s.knee_min_deg,
+                s.r3_saturated_share,
+                0.0,
+            ]
+            for s in scores
+        ],
+        dtype=float,
+    ).reshape(len(params), len(SCORE_FIELDS))
+    bad = ~np.all(np.isfinite(rows[:, :5]), axis=1)
+    rows[bad] = np.nan
+    rows[bad, -1] = 1.0
+    return rows
+
+
 def objectives(scores: ArrayLike) -> FloatArray:
     """Eq. 28's ``[phi + f1, -f2, f3]`` of rows of ``SCORE_FIELDS``; ``FAILED_F`` if failed."""
     s = np.atleast_2d(np.asarray(scores, dtype=float))
@@ -359,13 +405,23 @@ def evaluate_many(
     config: ImpedanceTuningConfig,
     executor: Executor | None = None,
 ) -> FloatArray:
-    """``evaluate_candidate`` of every entry, in order, in-process or on ``executor``."""
-    fn = partial(
-        evaluate_candidate,
-        walk_s=config.walk_s,
-        control_period_s=config.control_period_s,
-        v_threshold_v=config.v_threshold_v,
-    )
+    """``evaluate_candidate`` of every entry, in order, in-process or on ``executor``.
+
+    With ``config.batch`` the entries go in fixed chunks of ``BATCH_SIZE`` to ``evaluate_batch``.
+    """
+    walk, period, v_th = config.walk_s, config.control_period_s, config.v_threshold_v
+    if config.batch:
+        chunks = [list(params[i : i + BATCH_SIZE]) for i in range(0, len(params), BATCH_SIZE)]
+        batch_fn = partial(evaluate_batch, walk_s=walk, control_period_s=period, v_threshold_v=v_th)
+        parts = (
+            list(map(batch_fn, chunks))
+            if executor is None
+            else list(executor.map(batch_fn, chunks))
+        )
+        if not parts:
+            return np.zeros((0, len(SCORE_FIELDS)))
+        return np.vstack(parts)
+    fn = partial(evaluate_candidate, walk_s=walk, control_period_s=period, v_threshold_v=v_th)
     rows = list(map(fn, params)) if executor is None else list(executor.map(fn, params))
     return np.array(rows, dtype=float).reshape(len(params), len(SCORE_FIELDS))
 

@@ -41,8 +41,6 @@ from __future__ import annotations
 
 import math
 import multiprocessing
-import pickle
-import random
 import time
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import Executor, ProcessPoolExecutor
@@ -62,6 +60,7 @@ from exo_controllers.config import ControllerConfig
 from exo_controllers.laws.impedance import SEARCH_DOMAIN, ImpedanceParams
 from exo_plant.scenario import PlantConfig
 from exo_tuner.errors import ExoTunerError, ParameterError
+from exo_tuner.optim.checkpoint import load_checkpoint, save_checkpoint
 from exo_tuner.optim.fronts import (
     HV_REFERENCE,
     normalized_hypervolume,
@@ -71,6 +70,7 @@ from exo_tuner.optim.fronts import (
     weakly_dominated_count,
 )
 from exo_tuner.optim.nsbbo import MUTATION_RATE, N_ELITES, POP_SIZE
+from exo_tuner.scoring.prosthesis import ProsthesisScores
 
 FloatArray = NDArray[np.float64]
 
@@ -160,13 +160,7 @@ class ImpedanceTuningConfig:
 
     def plant_config(self) -> PlantConfig:
         """The walk: ``prosthesis3`` from the reference, exact sensors (the paper's simulation)."""
-        return PlantConfig(
-            model="prosthesis3",
-            control_period_s=self.control_period_s,
-            duration_s=self.walk_s,
-            initial_offset_std_rad=0.0,
-            sensor_noise_std_rad=0.0,
-        )
+        return walk_config(self.walk_s, self.control_period_s)
 
     def search_settings(self) -> dict[str, object]:
         """What a checkpoint must share to be resumed (not generations, workers or target_w)."""
@@ -318,13 +312,7 @@ def evaluate_candidate(
     from exo_tuner.scoring.prosthesis import score_prosthesis, series_from_trajectory
     from exo_tuner.sim.headless import simulate
 
-    plant = PlantConfig(
-        model="prosthesis3",
-        control_period_s=control_period_s,
-        duration_s=walk_s,
-        initial_offset_std_rad=0.0,
-        sensor_noise_std_rad=0.0,
-    )
+    plant = walk_config(walk_s, control_period_s)
     failed = np.full(len(SCORE_FIELDS), np.nan)
     failed[-1] = 1.0
     try:
@@ -333,18 +321,7 @@ def evaluate_candidate(
             s = score_prosthesis(series_from_trajectory(traj), v_threshold_v)
     except (ArithmeticError, np.linalg.LinAlgError, ExoTunerError):
         return failed
-    row = np.array(
-        [
-            s.f1_knee_rms_rad,
-            s.phi_voltage_penalty,
-            s.f2_final_energy_j,
-            s.energy_change_j,
-            s.f3_hyperextension,
-            s.knee_min_deg,
-            s.r3_saturated_share,
-            0.0,
-        ]
-    )
+    row = score_row(s)
     if traj.unanswered or traj.fallen_ns is not None or not np.all(np.isfinite(row[:5])):
         return failed
     return row
@@ -361,35 +338,42 @@ def evaluate_batch(
     """``evaluate_candidate`` of several candidates in one vectorized simulation."""
     from exo_tuner.sim.prosthesis_batch import simulate_many
 
-    plant = PlantConfig(
+    with np.errstate(all="ignore"):
+        scores = simulate_many(walk_config(walk_s, control_period_s), params, v_threshold_v)
+    rows = np.array([score_row(s) for s in scores], dtype=float).reshape(
+        len(params), len(SCORE_FIELDS)
+    )
+    bad = ~np.all(np.isfinite(rows[:, :5]), axis=1)
+    rows[bad] = np.nan
+    rows[bad, -1] = 1.0
+    return rows
+
+
+def walk_config(walk_s: float, control_period_s: float) -> PlantConfig:
+    """The evaluation walk: ``prosthesis3`` from the reference with exact sensors."""
+    return PlantConfig(
         model="prosthesis3",
         control_period_s=control_period_s,
         duration_s=walk_s,
         initial_offset_std_rad=0.0,
         sensor_noise_std_rad=0.0,
     )
-    with np.errstate(all="ignore"):
-        scores = simulate_many(plant, params, v_threshold_v)
-    rows = np.array(
+
+
+def score_row(s: ProsthesisScores) -> FloatArray:
+    """The ``SCORE_FIELDS`` row of a walk's scores (``failed`` = 0)."""
+    return np.array(
         [
-            [
-                s.f1_knee_rms_rad,
-                s.phi_voltage_penalty,
-                s.f2_final_energy_j,
-                s.energy_change_j,
-                s.f3_hyperextension,
-                s.knee_min_deg,
-                s.r3_saturated_share,
-                0.0,
-            ]
-            for s in scores
-        ],
-        dtype=float,
-    ).reshape(len(params), len(SCORE_FIELDS))
-    bad = ~np.all(np.isfinite(rows[:, :5]), axis=1)
-    rows[bad] = np.nan
-    rows[bad, -1] = 1.0
-    return rows
+            s.f1_knee_rms_rad,
+            s.phi_voltage_penalty,
+            s.f2_final_energy_j,
+            s.energy_change_j,
+            s.f3_hyperextension,
+            s.knee_min_deg,
+            s.r3_saturated_share,
+            0.0,
+        ]
+    )
 
 
 def objectives(scores: ArrayLike) -> FloatArray:
@@ -548,7 +532,7 @@ def tune_impedance(
     from exo_tuner.optim.nsbbo import NSBBO
 
     settings = config.search_settings()
-    state = _load_checkpoint(resume, settings) if resume is not None else None
+    state = load_checkpoint(resume, settings, _bad) if resume is not None else None
     start = time.perf_counter()
     with _evaluation_pool(config.workers if executor is None else 1) as pool:
         problem = ImpedanceTuningProblem(config, executor if executor is not None else pool)
@@ -572,7 +556,7 @@ def tune_impedance(
         while algorithm.has_next():
             algorithm.next()
             if checkpoint is not None:
-                _save_checkpoint(checkpoint, algorithm, settings)
+                save_checkpoint(checkpoint, algorithm, settings)
             if progress is not None:
                 scores = np.atleast_2d(np.asarray(algorithm.opt.get("scores"), dtype=float))
                 ok = scores[scores[:, -1] == 0.0]
@@ -609,44 +593,6 @@ def tune_impedance(
         wall_time_s=wall,
         evaluations_per_s=session / wall if wall > 0.0 else math.nan,
     )
-
-
-def _save_checkpoint(path: Path, algorithm: Any, settings: dict[str, object]) -> None:
-    """Pickle the algorithm (its population carries the scores) and the global RNG states.
-
-    The problem (it holds the executor) is left out and re-attached on resume; the file is
-    replaced atomically, so a kill mid-write leaves the previous checkpoint.
-    """
-    problem, algorithm.problem = algorithm.problem, None
-    try:
-        blob = pickle.dumps(
-            {
-                "settings": settings,
-                "algorithm": algorithm,
-                "numpy_rng": np.random.get_state(),
-                "python_rng": random.getstate(),
-            }
-        )
-    finally:
-        algorithm.problem = problem
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_bytes(blob)
-    tmp.replace(path)
-
-
-def _load_checkpoint(path: Path, settings: dict[str, object]) -> Any:
-    """The algorithm of a checkpoint, with the RNG states restored; settings must match."""
-    try:
-        state = pickle.loads(path.read_bytes())
-    except (OSError, pickle.UnpicklingError, EOFError, AttributeError, ImportError) as err:
-        _bad("resume", str(path), f"not a readable checkpoint ({err})")
-    if not isinstance(state, dict) or state.get("settings") != settings:
-        made = state.get("settings") if isinstance(state, dict) else None
-        _bad("resume", str(path), f"was made with {made}, not {settings}")
-    np.random.set_state(state["numpy_rng"])
-    random.setstate(state["python_rng"])
-    return state["algorithm"]
 
 
 # --- outputs --------------------------------------------------------------------------------

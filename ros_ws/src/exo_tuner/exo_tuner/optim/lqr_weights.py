@@ -24,12 +24,10 @@ re-simulated before it is believed.
 
 from __future__ import annotations
 
-import pickle
-import random
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 
 import numpy as np
 from numpy.typing import NDArray
@@ -37,6 +35,7 @@ from pymoo.core.problem import Problem
 
 from exo_plant.errors import ParameterError
 from exo_plant.scenario import PlantConfig
+from exo_tuner.optim.checkpoint import load_checkpoint, save_checkpoint
 from exo_tuner.optim.doe import QuadraticSurface, box_behnken, decode
 
 FloatArray = NDArray[np.float64]
@@ -254,7 +253,7 @@ def tune_lqr_weights(
     problem = LqrWeightProblem(objectives)
     settings = {"route": route, "seed": seed, "pop_size": pop_size}
     if resume is not None:
-        algorithm = _load_checkpoint(resume, settings)
+        algorithm = load_checkpoint(resume, settings, _fail)
         algorithm.problem = problem
         algorithm.termination = get_termination("n_gen", generations)
     else:
@@ -267,7 +266,7 @@ def tune_lqr_weights(
             best = np.min(front, axis=0) if len(front) else np.full(3, np.nan)
             progress(int(algorithm.n_gen), int(algorithm.evaluator.n_eval), best)
         if checkpoint is not None:
-            _save_checkpoint(checkpoint, algorithm, settings)
+            save_checkpoint(checkpoint, algorithm, settings)
     res = algorithm.result()
     if res.X is None:
         raise ParameterError(
@@ -281,44 +280,6 @@ def tune_lqr_weights(
     resimulated = simulated_errors(x, cfg) if doe is not None else None
     evaluations = int(algorithm.evaluator.n_eval)
     return TuneResult(f, x, chosen, route, seed, evaluations, doe, resimulated)
-
-
-def _save_checkpoint(path: Path, algorithm: Any, settings: dict[str, object]) -> None:
-    """Pickle the algorithm and the global RNG states pymoo draws from, atomically.
-
-    The problem (closures) is left out and re-attached on resume; a kill mid-write leaves the
-    previous checkpoint.
-    """
-    problem, algorithm.problem = algorithm.problem, None
-    try:
-        blob = pickle.dumps(
-            {
-                "settings": settings,
-                "algorithm": algorithm,
-                "numpy_rng": np.random.get_state(),
-                "python_rng": random.getstate(),
-            }
-        )
-    finally:
-        algorithm.problem = problem
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_bytes(blob)
-    tmp.replace(path)
-
-
-def _load_checkpoint(path: Path, settings: dict[str, object]) -> Any:
-    """The algorithm of a checkpoint, with the RNG states restored; settings must match."""
-    try:
-        state = pickle.loads(path.read_bytes())
-    except (OSError, pickle.UnpicklingError, EOFError, AttributeError) as err:
-        raise ParameterError("resume", str(path), f"not a readable checkpoint ({err})") from None
-    if state.get("settings") != settings:
-        raise ParameterError(
-            "resume", str(path), f"was made with {state.get('settings')}, not {settings}"
-        )
-    np.random.set_state(state["numpy_rng"])
-    random.setstate(state["python_rng"])
-    return state["algorithm"]
 
 
 # Table II of the paper (objectives of its 11 Pareto points), drawn beside ours.
@@ -366,3 +327,8 @@ def plot_front(result: TuneResult, path: str) -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def _fail(name: str, value: object, rule: str) -> NoReturn:
+    """Raise this module's parameter error (for ``load_checkpoint``)."""
+    raise ParameterError(name, value, rule)

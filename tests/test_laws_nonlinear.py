@@ -31,6 +31,7 @@ from exo_controllers.laws.fl_lqr import PAPER_Q_DIAG, PAPER_R_DIAG, FeedbackLine
 from exo_controllers.laws.impedance import ImpedanceLaw
 from exo_controllers.laws.lqr import lqr_gain
 from exo_controllers.laws.pd import PdLaw
+from exo_controllers.laws.periodic_lqr import PeriodicLqr
 from exo_controllers.laws.pid import PidLaw
 from exo_controllers.laws.smc import SlidingModeLaw, sat
 from exo_plant.errors import ParameterError
@@ -253,10 +254,12 @@ def test_build_law_dispatches_every_controller() -> None:
         "ctc": ComputedTorqueLaw,
         "smc": SlidingModeLaw,
         "impedance": ImpedanceLaw,
+        "periodic_lqr": PeriodicLqr,
     }
+    models = {"impedance": "prosthesis3", "periodic_lqr": "walker9"}
     assert set(CONTROLLER_NAMES) == set(kinds)
     for name, kind in kinds.items():
-        model = "prosthesis3" if name == "impedance" else "ssp4"
+        model = models.get(name, "ssp4")
         if kind is not None:
             law = build_law(ControllerConfig(controller=name, model=model, nodes=3))
             assert type(law) is kind

@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from exo_controllers.config import ControllerConfig
 from exo_plant.models.walker9 import Walker9Model
@@ -17,6 +18,7 @@ from exo_tuner.sim.headless import simulate
 
 PLANT = PlantConfig(model="walker9", duration_s=0.3, initial_offset_std_rad=0.0, seed=1)
 PD = ControllerConfig(controller="pd", model="walker9")
+LQR = ControllerConfig(controller="periodic_lqr", model="walker9", qr_ratio=1.0)
 
 
 def test_plant_commands_six_joints_publishes_nine() -> None:
@@ -34,12 +36,13 @@ def test_pd_walks_the_original_gait_for_a_while() -> None:
     assert np.degrees(np.abs(traj.q[:, 3:] - traj.q_ref[:, 3:])).max() < 10.0
 
 
-def test_graph_equals_headless_with_a_push(tmp_path: Path) -> None:
+@pytest.mark.parametrize("controller", [PD, LQR], ids=["pd", "periodic_lqr"])
+def test_graph_equals_headless_with_a_push(tmp_path: Path, controller: ControllerConfig) -> None:
     plant = PlantConfig(model="walker9", duration_s=0.1, seed=2)
     pert = PerturbationConfig(kind="type2", seed=2, type2_max_n=20.0, interval_s=0.02)
-    expected = simulate(plant, PD, hip_forces=schedule(pert, 0.1))
+    expected = simulate(plant, controller, hip_forces=schedule(pert, 0.1))
     bag = tmp_path / "walker.mcap"
-    run_graph(plant, PD, bag, perturbation=pert)
+    run_graph(plant, controller, bag, perturbation=pert)
     truth = [m.msg for m in read_messages(bag) if m.topic == "/ground_truth/joint_states"]
     assert np.abs(np.array([m.position for m in truth]) - expected.q).max() <= 1e-9
     cmd = next(m.msg for m in read_messages(bag) if m.topic == "/joint_commands")

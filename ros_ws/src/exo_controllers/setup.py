@@ -19,7 +19,7 @@ setup(
     maintainer_email="exostack@example.com",
     description=(
         "Swappable joint-effort controllers (gain-scheduled LQR, PD, feedback-linearized LQR, "
-        "PID, computed torque, sliding mode) for exostack."
+        "PID, computed torque, sliding mode, impedance, periodic LQR) for exostack."
     ),
     license="Apache-2.0",
     entry_points={
@@ -31,6 +31,7 @@ setup(
             "ctc = exo_controllers.nodes.ctc_node:main",
             "smc = exo_controllers.nodes.smc_node:main",
             "impedance = exo_controllers.nodes.impedance_node:main",
+            "periodic_lqr = exo_controllers.nodes.periodic_lqr_node:main",
         ],
     },
 )

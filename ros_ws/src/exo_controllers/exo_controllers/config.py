@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, fields
@@ -10,12 +11,13 @@ from typing import NamedTuple
 
 import numpy as np
 
-from exo_controllers.laws.base import ControlLaw, joint_gains
+from exo_controllers.laws.base import ControlLaw, TrackingLaw, joint_gains
 from exo_controllers.laws.ctc import ComputedTorqueLaw
 from exo_controllers.laws.fl_lqr import PAPER_Q_DIAG, FeedbackLinearizedLqr
 from exo_controllers.laws.impedance import ImpedanceLaw, ImpedanceParams
 from exo_controllers.laws.lqr import GainScheduledLqr, weight_matrix
 from exo_controllers.laws.pd import PdLaw
+from exo_controllers.laws.periodic_lqr import PeriodicLqr, PeriodicLqrDesign, design_for, pd_gains
 from exo_controllers.laws.pid import PidLaw
 from exo_controllers.laws.smc import SlidingModeLaw
 from exo_plant.errors import ParameterError
@@ -24,7 +26,7 @@ from exo_plant.models.base import actuated_indices
 from exo_plant.models.prosthesis3 import Prosthesis3Model
 from exo_plant.references.factory import make_reference
 
-CONTROLLER_NAMES = ("lqr", "pd", "fl_lqr", "pid", "ctc", "smc", "impedance")
+CONTROLLER_NAMES = ("lqr", "pd", "fl_lqr", "pid", "ctc", "smc", "impedance", "periodic_lqr")
 
 _ARRAY_KEYS = (
     "Q",
@@ -53,8 +55,9 @@ _FLOAT_KEYS = (
     "k_ic",
     "compensator_a",
     "grf_cutoff_hz",
+    "qr_ratio",
 )
-_INT_KEYS = ("phases", "nodes")
+_INT_KEYS = ("phases", "nodes", "cycle_nodes")
 _BOOL_KEYS = ("feedforward",)
 
 
@@ -103,6 +106,11 @@ class ControllerConfig:
         compensator_a: ``impedance`` compensator pole A, 1/s, < 0 (Table II: -20).
         grf_cutoff_hz: ``impedance``: first-order low-pass of the measured belt force, Hz; 0 =
             none (the paper's simulation; its experiment filtered its signals at 10-30 Hz).
+        qr_ratio: Nataraj's ``phi = Q/R`` (eqs 9-10), > 0. ``periodic_lqr``: 0 = 1.0.
+            ``pd``: when > 0 and ``kp``, ``kd`` are empty, the gains are the paper's PD
+            counterpart of the periodic LQR at this ratio (the largest absolute position and
+            velocity gain of each joint over the cycle).
+        cycle_nodes: ``periodic_lqr`` (and the PD built from it): nodes per cycle, >= 2.
     """
 
     controller: str = "lqr"
@@ -135,6 +143,8 @@ class ControllerConfig:
     k_mc: tuple[float, ...] = ()
     compensator_a: float = -20.0
     grf_cutoff_hz: float = 0.0
+    qr_ratio: float = 0.0
+    cycle_nodes: int = 100
 
     def __post_init__(self) -> None:
         if self.controller not in CONTROLLER_NAMES:
@@ -158,6 +168,10 @@ class ControllerConfig:
                 self.impedance_preset,
                 f"must be one of {', '.join(IMPEDANCE_PRESETS)}",
             )
+        if not (math.isfinite(self.qr_ratio) and self.qr_ratio >= 0.0):
+            raise ParameterError("qr_ratio", self.qr_ratio, "must be finite and > 0 (0: default)")
+        if self.cycle_nodes < 2:
+            raise ParameterError("cycle_nodes", self.cycle_nodes, "must be >= 2")
 
     @classmethod
     def from_mapping(cls, values: Mapping[str, object]) -> ControllerConfig:
@@ -368,6 +382,45 @@ def _given_or_default(
     return tuple(getattr(table[config.model], name))
 
 
+@functools.cache
+def _design(
+    model_name: str,
+    mass_scale: float,
+    height: float,
+    mass: float,
+    amplitudes: tuple[float, ...],
+    ref_period: float,
+    ratio: float,
+    nodes: int,
+) -> PeriodicLqrDesign:
+    model = make_model(model_name, mass_scale, height, mass)
+    law = TrackingLaw(model, make_reference(model, 1, amplitudes, ref_period))
+    return design_for(
+        model,
+        law.reference,
+        ratio,
+        nodes,
+        feedforward=lambda t: law._feedforward_many(t, law.reference.sample_many(t)),
+    )
+
+
+def periodic_design(config: ControllerConfig) -> PeriodicLqrDesign:
+    """The periodic LQR design of ``config`` (``qr_ratio``, ``cycle_nodes``), made once per process.
+
+    About one cycle of the model's default reference on the controller's model copy.
+    """
+    return _design(
+        config.model,
+        config.mass_scale,
+        config.subject_height_m,
+        config.subject_mass_kg,
+        config.reference_amplitudes_deg,
+        config.reference_period_s,
+        config.qr_ratio or 1.0,
+        config.cycle_nodes,
+    )
+
+
 def build_law(config: ControllerConfig) -> ControlLaw:
     """The control law of ``config`` on the controller's own model copy."""
     model = make_model(
@@ -390,11 +443,18 @@ def build_law(config: ControllerConfig) -> ControlLaw:
     if name == "impedance":
         assert isinstance(model, Prosthesis3Model)
         return ImpedanceLaw(model, reference, impedance_params(config), period)
+    if name == "periodic_lqr" or (name == "pd" and config.qr_ratio > 0.0):
+        d = periodic_design(config)
+        if name == "periodic_lqr":
+            return PeriodicLqr(model, reference, control_period_s=period, periodic_design=d)
+        if not (config.kp or config.kd):
+            lqr_kp, lqr_kd = pd_gains(d.gains, actuated_indices(model), n)
+            return PdLaw(model, reference, tuple(lqr_kp), tuple(lqr_kd), period)
     if len(actuated_indices(model)) != n and name != "pd":
         raise ParameterError(
             "controller",
             name,
-            f"needs a fully actuated model; {model.name} (free base) takes pd for now",
+            f"needs a fully actuated model; {model.name} (free base) takes pd or periodic_lqr",
         )
     if name == "lqr":
         q_w = weight_matrix("Q", config.Q, 2 * n) if config.Q else np.eye(2 * n)

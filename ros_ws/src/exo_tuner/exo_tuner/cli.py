@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import sys
 from collections.abc import Callable, Mapping, Sequence
@@ -25,6 +26,7 @@ from exo_plant.errors import ExoPlantError
 from exo_plant.models import MODEL_NAMES
 from exo_plant.perturbation import KINDS, PerturbationConfig, schedule
 from exo_plant.plant_core import PlantCore
+from exo_plant.references.walker9 import HALF_CYCLE_S as WALKER9_HALF_CYCLE_S
 from exo_plant.scenario import PlantConfig
 from exo_tuner.errors import ExoTunerError
 
@@ -49,7 +51,10 @@ _PLANT_FLAGS = {
 # prosthesis3 reproduces the paper's continuous-time controller at 20 kHz: Table V's knee gains
 # need K_IC dt / M33 <= 0.5 (exo_controllers.laws.impedance.SAMPLED_LOOP_LIMIT).
 MODEL_CONTROL_PERIOD_S = {"prosthesis3": 5e-5}
-MODEL_CONTROLLER = {"prosthesis3": "impedance"}
+MODEL_CONTROLLER = {"prosthesis3": "impedance", "walker9": "periodic_lqr"}
+# Models whose reference is one periodic cycle repeated: without --phases, enough cycles are
+# taken to cover --duration (the reference would otherwise hold its last state).
+CYCLE_S = {"walker9": 2.0 * WALKER9_HALF_CYCLE_S}
 
 
 def _ensure_local_dds() -> None:
@@ -66,7 +71,12 @@ def _add_scenario_flags(p: argparse.ArgumentParser) -> None:
         "--duration", type=float, help="simulated seconds (default: the whole reference)"
     )
     g.add_argument("--seed", type=int, help="seed of every random draw (default 0)")
-    g.add_argument("--phases", type=int, help="consecutive single support phases (default 1)")
+    g.add_argument(
+        "--phases",
+        type=int,
+        help="consecutive phases of the reference (default 1; walker9: the cycles that cover "
+        "--duration)",
+    )
     g.add_argument("--control-period", type=float, help="control period, s (default 0.001)")
     g.add_argument(
         "--substeps",
@@ -162,6 +172,9 @@ def scenario_from_args(args: argparse.Namespace) -> tuple[PlantConfig, Controlle
         if value is not None:
             plant_values[key] = value
     model = str(plant_values.get("model", "ssp4"))
+    duration = float(plant_values.get("duration_s", 0.0))
+    if model in CYCLE_S and "phases" not in plant_values and duration > 0.0:
+        plant_values["phases"] = max(1, math.ceil(duration / CYCLE_S[model] - 1e-9))
     if model in MODEL_CONTROL_PERIOD_S:
         plant_values.setdefault("control_period_s", MODEL_CONTROL_PERIOD_S[model])
         # The paper's simulation: exact sensors, starting on the reference (Table V's stiff
@@ -251,17 +264,14 @@ def _walker9_report(
 ) -> dict[str, object]:
     """walker9 scores (printed unless --json): both fall times, RMS torques, Table 2.
 
-    Table 2 needs the law's full-state gain ``K``: for ``pd`` its joint gains (the config's, else
-    ``PD_DEFAULTS``); ``None`` (no Table 2) when the controller is not known, as for a bag.
+    Table 2 needs the law's full-state gain ``K`` (``feedback_gain``); ``None`` (no Table 2)
+    when the controller is not known, as for a bag.
     """
-    from exo_tuner.scoring.walker9 import pd_gain_matrix, score_walker9
+    from exo_tuner.scoring.walker9 import feedback_gain, score_walker9
 
     gain = None
-    if controller is not None and controller.controller == "pd":
-        from exo_controllers.config import PD_DEFAULTS
-
-        defaults = PD_DEFAULTS["walker9"]
-        gain = pd_gain_matrix(controller.kp or defaults.kp, controller.kd or defaults.kd)
+    if controller is not None:
+        gain = feedback_gain(controller, run.t_s[:-1])  # the samples commands answered
     scores = score_walker9(run, gain)
     if not args.json:
         print()
@@ -607,6 +617,45 @@ def cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_sweep_qr(args: argparse.Namespace) -> int:
+    """Nataraj & van den Bogert's Q/R study: periodic LQR against its PD, Fig. 7."""
+    import time
+
+    from exo_tuner import sweep
+
+    ratios = tuple(args.ratios) if args.ratios else sweep.PAPER_RATIOS
+    runs = sweep.plan(ratios, args.seeds, args.cycles)
+    workers = args.workers or (os.cpu_count() or 1)
+    if not args.json:
+        print(
+            f"Q/R sweep: {len(ratios)} ratios x LQR, PD x type1, type2 x {args.seeds} seeds = "
+            f"{len(runs)} runs of {args.cycles} cycles on {workers} worker(s)",
+            file=sys.stderr,
+        )
+
+    def progress(done: int, total: int, r: sweep.RunResult) -> None:
+        if not args.json and (done % max(1, total // 20) == 0 or done == total):
+            print(f"  {done}/{total} runs", file=sys.stderr)
+
+    start = time.perf_counter()
+    results = sweep.run_sweep(runs, workers, progress)
+    wall = time.perf_counter() - start
+    rows = sweep.summarize(results)
+    if args.plot:
+        sweep.plot_fig7(rows, Path(args.plot))
+    if args.json:
+        print(json.dumps({**sweep.to_dict(results, rows), "wall_s": wall, "workers": workers}))
+    else:
+        print(sweep.format_table(rows))
+        print(
+            f"time-to-fall: type 1, 20-SD hip-height rule; a run that did not fall counts with "
+            f"its length ({args.cycles} cycles). Effort: type 2. Wall time {wall:.1f} s."
+        )
+        if args.plot:
+            print(f"Fig. 7 written to {args.plot}")
+    return 0
+
+
 def _add_prosthesis_output(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("prosthesis3 output")
     g.add_argument(
@@ -710,6 +759,23 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--resume", help="continue a search from a --checkpoint file")
     t.add_argument("--json", action="store_true", help="machine-readable output")
     t.set_defaults(func=cmd_tune_impedance)
+    p = sub.add_parser("sweep", help="parameter studies")
+    sweeps = p.add_subparsers(dest="what", required=True)
+    t = sweeps.add_parser(
+        "qr", help="walker9: periodic LQR and its PD over Q/R ratios (Nataraj 2017, Fig. 7)"
+    )
+    t.add_argument(
+        "--model", choices=("walker9",), default="walker9", help="the study's model (walker9)"
+    )
+    t.add_argument(
+        "--ratios", type=float, nargs="+", help="Q/R ratios (default: the paper's twelve)"
+    )
+    t.add_argument("--seeds", type=int, default=20, help="runs per perturbation type (20)")
+    t.add_argument("--cycles", type=int, default=10, help="gait cycles per run (10)")
+    t.add_argument("--workers", type=int, default=0, help="processes (default: all cores)")
+    t.add_argument("--plot", help="PNG of Fig. 7")
+    t.add_argument("--json", action="store_true", help="machine-readable output")
+    t.set_defaults(func=cmd_sweep_qr)
     p = sub.add_parser("bench", help="real-time factors and per-step costs")
     _add_scenario_flags(p)
     p.add_argument("--repeats", type=int, default=3, help="runs per measurement (best is kept)")

@@ -13,6 +13,7 @@ import itertools
 from collections.abc import Sequence
 
 import numpy as np
+import numpy.typing as npt
 import scipy.linalg
 
 from exo_controllers.laws.base import TrackingLaw
@@ -115,7 +116,63 @@ def lqr_gain(a: FloatArray, b: FloatArray, q: FloatArray, r: FloatArray) -> Floa
     return np.asarray(np.linalg.solve(r, b.T @ care(a, b, q, r)))
 
 
-class GainScheduledLqr(TrackingLaw):
+class ScheduledGainLaw(TrackingLaw):
+    """``u = u0(t) - K(t) (x - x0(t))`` with ``K(t)`` interpolated linearly between gain nodes.
+
+    A subclass computes its gains and calls ``_set_schedule``: ``node_times_s`` equally spaced
+    from 0 to the phase duration inclusive, one gain per node; phases share the schedule.
+    """
+
+    gains: FloatArray
+    node_times_s: FloatArray
+
+    def _set_schedule(self, node_times_s: FloatArray, gains: FloatArray) -> None:
+        n = self.model.nq
+        self.node_times_s = node_times_s
+        self.gains = gains  # (n_nodes, n_inputs, 2n)
+        self._phase_s = self.reference.phase_duration_s
+        self._phases = max(1, round(self.reference.duration_s / self._phase_s))
+        self._gain_table = (
+            np.array([self._interpolate(k * self.grid_ns) for k in range(self.grid_steps)])
+            if self.grid_steps
+            else np.zeros((0, len(self.actuated), 2 * n))
+        )
+
+    def _interpolate(self, t_ns: int) -> FloatArray:
+        """``K(t)`` linearly interpolated between nodes; phases share one schedule."""
+        t = t_ns / NS_PER_S
+        phase = min(max(int(t // self._phase_s), 0), self._phases - 1)
+        tau = min(max(t - phase * self._phase_s, 0.0), self._phase_s)
+        pos = tau / self._phase_s * (len(self.node_times_s) - 1)
+        i = min(int(pos), len(self.node_times_s) - 2)
+        w = pos - i
+        k: FloatArray = (1.0 - w) * self.gains[i] + w * self.gains[i + 1]
+        return k
+
+    def gain_at(self, t_ns: int) -> FloatArray:
+        """``K(t)``: a table row on the control grid, interpolated off it."""
+        k = self.grid_index(t_ns)
+        return self._gain_table[k] if k >= 0 else self._interpolate(t_ns)
+
+    def gains_many(self, t_ns: Sequence[int] | npt.NDArray[np.int64]) -> FloatArray:
+        """``K(t)`` at many stamps (ns), (n, n_inputs, 2n): for scoring a run."""
+        return np.array([self.gain_at(int(t)) for t in t_ns])
+
+    def command(self, t_ns: int, q: FloatArray, qd: FloatArray) -> FloatArray:
+        """``u0(t) - K(t) (x - x0(t))``."""
+        k = self.grid_index(t_ns)
+        if k >= 0:
+            q_t, qd_t, u_t = self._table
+            gain = self._gain_table[k]
+            u: FloatArray = (
+                u_t[k] - gain[:, : q.size] @ (q - q_t[k]) - gain[:, q.size :] @ (qd - qd_t[k])
+            )
+            return u
+        _, _, u0 = self.reference_at(t_ns)
+        return u0 - self.gain_at(t_ns) @ self.state_error(t_ns, q, qd)
+
+
+class GainScheduledLqr(ScheduledGainLaw):
     """The paper's controller; ``q_weight`` is 2n x 2n, ``r_weight`` n x n."""
 
     def __init__(
@@ -137,47 +194,11 @@ class GainScheduledLqr(TrackingLaw):
             raise ParameterError("nodes", n_nodes, "must be >= 2")
         validate_weights(q_weight, r_weight)
         self.q_weight, self.r_weight = q_weight, r_weight
-        self._phase_s = reference.phase_duration_s
-        self.node_times_s = np.linspace(0.0, self._phase_s, n_nodes)
+        node_times = np.linspace(0.0, reference.phase_duration_s, n_nodes)
         gains = []
-        for t in self.node_times_s:
+        for t in node_times:
             s = reference.sample(float(t))
             u0 = model.inverse_dynamics(s.q, s.qd, s.qdd)
             a, b = model.linearize(s.q, s.qd, u0)
             gains.append(lqr_gain(a, b, q_weight, r_weight))
-        self.gains = np.array(gains)  # (n_nodes, n, 2n)
-        self._phases = max(1, round(reference.duration_s / self._phase_s))
-        self._gain_table = (
-            np.array([self._interpolate(k * self.grid_ns) for k in range(self.grid_steps)])
-            if self.grid_steps
-            else np.zeros((0, n, 2 * n))
-        )
-
-    def _interpolate(self, t_ns: int) -> FloatArray:
-        """``K(t)`` linearly interpolated between nodes; phases share one schedule."""
-        t = t_ns / NS_PER_S
-        phase = min(max(int(t // self._phase_s), 0), self._phases - 1)
-        tau = min(max(t - phase * self._phase_s, 0.0), self._phase_s)
-        pos = tau / self._phase_s * (len(self.node_times_s) - 1)
-        i = min(int(pos), len(self.node_times_s) - 2)
-        w = pos - i
-        k: FloatArray = (1.0 - w) * self.gains[i] + w * self.gains[i + 1]
-        return k
-
-    def gain_at(self, t_ns: int) -> FloatArray:
-        """``K(t)``: a table row on the control grid, interpolated off it."""
-        k = self.grid_index(t_ns)
-        return self._gain_table[k] if k >= 0 else self._interpolate(t_ns)
-
-    def command(self, t_ns: int, q: FloatArray, qd: FloatArray) -> FloatArray:
-        """``u0(t) - K(t) (x - x0(t))``."""
-        k = self.grid_index(t_ns)
-        if k >= 0:
-            q_t, qd_t, u_t = self._table
-            gain = self._gain_table[k]
-            u: FloatArray = (
-                u_t[k] - gain[:, : q.size] @ (q - q_t[k]) - gain[:, q.size :] @ (qd - qd_t[k])
-            )
-            return u
-        _, _, u0 = self.reference_at(t_ns)
-        return u0 - self.gain_at(t_ns) @ self.state_error(t_ns, q, qd)
+        self._set_schedule(node_times, np.array(gains))

@@ -56,6 +56,7 @@ from exo_tuner.errors import ScoringError
 from exo_tuner.scoring.metrics import FloatArray, RunData
 
 if TYPE_CHECKING:
+    from exo_controllers.config import ControllerConfig
     from exo_plant.references.base import ReferenceSample
     from exo_tuner.sim.headless import Trajectory
 
@@ -294,6 +295,26 @@ def pd_gain_matrix(kp: ArrayLike, kd: ArrayLike) -> FloatArray:
     gain[joints, 3 + joints] = p
     gain[joints, NQ + 3 + joints] = d
     return gain
+
+
+def feedback_gain(controller: ControllerConfig, t_s: ArrayLike) -> FloatArray | None:
+    """The full-state feedback gain ``K`` of ``controller``'s law at the run's sample times.
+
+    ``pd``: its joint gains as a constant (6, 18) ``K`` (``pd_gain_matrix``); a scheduled gain
+    (``periodic_lqr``): ``K(t_k)`` per sample, (n, 6, 18), exactly as the law applied it.
+    Other laws have no such gain: ``None``.
+    """
+    from exo_controllers.config import build_law
+    from exo_controllers.laws.lqr import ScheduledGainLaw
+    from exo_controllers.laws.pd import PdLaw
+
+    law = build_law(controller)
+    if isinstance(law, PdLaw):
+        return pd_gain_matrix(law.kp, law.kd)
+    if isinstance(law, ScheduledGainLaw):
+        stamps = np.round(np.asarray(t_s, dtype=np.float64) * 1e9).astype(np.int64)
+        return law.gains_many(stamps)
+    return None
 
 
 def _gain_series(gain: ArrayLike, n: int) -> FloatArray:

@@ -1,0 +1,64 @@
+"""The Q/R study (``exo sweep qr``): its plan, one real run per kind, the summary, Fig. 7."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from exo_tuner import sweep
+from exo_tuner.cli import main
+from exo_tuner.errors import ExoTunerError
+
+
+def _result(controller: str, kind: str, seed: int, fall: float | None, fb: float = 10.0):
+    return sweep.RunResult(controller, 1.0, kind, seed, 11.4, fall, fall, 100.0, fb)
+
+
+def test_plan_is_the_papers_grid() -> None:
+    runs = sweep.plan()
+    assert len(runs) == 12 * 2 * 2 * 20
+    assert {r.cycles for r in runs} == {10}
+    assert runs[0].ratio == 0.001 and runs[-1].ratio == 10000.0
+    with pytest.raises(ExoTunerError, match="must be finite and > 0"):
+        sweep.plan([0.0])
+    with pytest.raises(ExoTunerError, match="seeds"):
+        sweep.plan([1.0], seeds=0)
+
+
+def test_summary_counts_censored_falls_at_the_run_length() -> None:
+    results = [
+        _result("periodic_lqr", "type1", 0, 5.0),
+        _result("periodic_lqr", "type1", 1, None),  # did not fall: 11.4 s, censored
+        _result("periodic_lqr", "type2", 0, None, 8.0),
+        _result("periodic_lqr", "type2", 1, None, 12.0),
+        _result("pd", "type1", 0, 2.0),
+        _result("pd", "type2", 0, 3.0, 90.0),
+    ]
+    lqr, pd = sweep.summarize(results)
+    assert lqr.controller == "periodic_lqr" and pd.controller == "pd"
+    assert lqr.fall_mean_s == pytest.approx(8.2) and lqr.fall_sd_s == pytest.approx(3.2)
+    assert lqr.censored == 1 and lqr.feedback_mean_n_m == 10.0 and lqr.successful
+    assert pd.type2_falls == 1 and not pd.successful
+    table = sweep.format_table([lqr, pd])
+    assert "1/2" in table and "LQR" in table and "PD" in table
+
+
+def test_one_cycle_sweep_runs_and_draws_fig7(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    png = tmp_path / "fig7.png"
+    flags = ["sweep", "qr", "--ratios", "1", "--seeds", "1", "--cycles", "1", "--workers", "1"]
+    assert main([*flags, "--plot", str(png), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert len(out["runs"]) == 4 and len(out["summary"]) == 2
+    lqr = next(r for r in out["summary"] if r["controller"] == "periodic_lqr")
+    assert lqr["type2_falls"] == 0 and lqr["feedback_mean_n_m"] > 0.0
+    assert png.stat().st_size > 10_000
+    # the same run twice gives the same numbers (seeded, simulated time)
+    again = sweep.run_one(sweep.SweepRun("periodic_lqr", 1.0, "type2", 0, 1))
+    first = next(
+        r for r in out["runs"] if r["controller"] == "periodic_lqr" and r["kind"] == "type2"
+    )
+    assert again.rms_feedback_n_m == first["rms_feedback_n_m"]

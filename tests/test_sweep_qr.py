@@ -56,9 +56,12 @@ def test_one_cycle_sweep_runs_and_draws_fig7(
     lqr = next(r for r in out["summary"] if r["controller"] == "periodic_lqr")
     assert lqr["type2_falls"] == 0 and lqr["feedback_mean_n_m"] > 0.0
     assert png.stat().st_size > 10_000
-    # the same run twice gives the same numbers (seeded, simulated time)
-    again = sweep.run_one(sweep.SweepRun("periodic_lqr", 1.0, "type2", 0, 1))
-    first = next(
-        r for r in out["runs"] if r["controller"] == "periodic_lqr" and r["kind"] == "type2"
-    )
-    assert again.rms_feedback_n_m == first["rms_feedback_n_m"]
+    # the same runs twice give the same numbers (seeded, simulated time); one run alone through
+    # Pinocchio agrees with its batched twin to the walk's amplified round-off
+    runs = sweep.plan([1.0], seeds=1, cycles=1)
+    again = {(r.controller, r.kind): r for r in sweep.run_chunk(runs)}
+    for r in out["runs"]:
+        assert again[r["controller"], r["kind"]].rms_feedback_n_m == r["rms_feedback_n_m"]
+    single = sweep.run_one(sweep.SweepRun("periodic_lqr", 1.0, "type2", 0, 1))
+    batched = again["periodic_lqr", "type2"]
+    assert single.rms_feedback_n_m == pytest.approx(batched.rms_feedback_n_m, rel=1e-3)

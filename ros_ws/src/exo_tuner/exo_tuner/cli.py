@@ -633,12 +633,12 @@ def cmd_sweep_qr(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
 
-    def progress(done: int, total: int, r: sweep.RunResult) -> None:
-        if not args.json and (done % max(1, total // 20) == 0 or done == total):
-            print(f"  {done}/{total} runs", file=sys.stderr)
+    def progress(done: int, total: int) -> None:
+        if not args.json:
+            print(f"  {done}/{total} runs, {time.perf_counter() - start:.0f} s", file=sys.stderr)
 
     start = time.perf_counter()
-    results = sweep.run_sweep(runs, workers, progress)
+    results = sweep.run_sweep(runs, workers, progress, 1 if args.single else args.batch)
     wall = time.perf_counter() - start
     rows = sweep.summarize(results)
     if args.plot:
@@ -773,6 +773,12 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--seeds", type=int, default=20, help="runs per perturbation type (20)")
     t.add_argument("--cycles", type=int, default=10, help="gait cycles per run (10)")
     t.add_argument("--workers", type=int, default=0, help="processes (default: all cores)")
+    t.add_argument(
+        "--batch", type=int, default=24, help="runs per lockstep chunk (closed-form dynamics)"
+    )
+    t.add_argument(
+        "--single", action="store_true", help="one Pinocchio simulation per run, no batching"
+    )
     t.add_argument("--plot", help="PNG of Fig. 7")
     t.add_argument("--json", action="store_true", help="machine-readable output")
     t.set_defaults(func=cmd_sweep_qr)

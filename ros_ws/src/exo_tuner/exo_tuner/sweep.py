@@ -36,13 +36,21 @@ from pathlib import Path
 
 import numpy as np
 
+from exo_controllers.config import ControllerConfig
+from exo_plant.perturbation import PerturbationConfig
+from exo_plant.scenario import PlantConfig
 from exo_tuner.errors import ExoTunerError
+from exo_tuner.sim.headless import Trajectory
 
 PAPER_RATIOS = (0.001, 0.01, 0.1, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0, 1000.0, 10000.0)
 CONTROLLERS = ("periodic_lqr", "pd")
 KINDS = ("type1", "type2")
 PAPER_SEEDS = 20
 PAPER_CYCLES = 10
+# Runs per lockstep chunk: large enough to amortize numpy's per-call cost (the closed-form
+# dynamics cost ~9 us per state at 50 rows against ~36 us for one state through Pinocchio,
+# measured), small enough that a chunk's stored trajectories stay ~150 MB.
+DEFAULT_BATCH = 24
 
 
 @dataclass(frozen=True)
@@ -71,11 +79,7 @@ class RunResult:
     rms_feedback_n_m: float
 
 
-def _configs(run: SweepRun) -> tuple[object, object, object]:
-    from exo_controllers.config import ControllerConfig
-    from exo_plant.perturbation import PerturbationConfig
-    from exo_plant.scenario import PlantConfig
-
+def _configs(run: SweepRun) -> tuple[PlantConfig, ControllerConfig, PerturbationConfig]:
     plant = PlantConfig(
         model="walker9",
         phases=run.cycles,
@@ -93,15 +97,9 @@ def _configs(run: SweepRun) -> tuple[object, object, object]:
     return plant, controller, PerturbationConfig(kind=run.kind, seed=run.seed)
 
 
-def run_one(run: SweepRun) -> RunResult:
-    """Simulate and score one run."""
-    from exo_plant.perturbation import schedule
+def _result(run: SweepRun, traj: Trajectory) -> RunResult:
     from exo_tuner.scoring.walker9 import score_walker9
-    from exo_tuner.sim.headless import simulate
 
-    plant, controller, pert = _configs(run)
-    duration = run.cycles * _cycle_s()
-    traj = simulate(plant, controller, hip_forces=schedule(pert, duration))  # type: ignore[arg-type]
     scores = score_walker9(traj)
     return RunResult(
         controller=run.controller,
@@ -114,6 +112,34 @@ def run_one(run: SweepRun) -> RunResult:
         rms_total_n_m=scores.rms_total_torque_nm,
         rms_feedback_n_m=scores.rms_feedback_torque_nm,
     )
+
+
+def run_one(run: SweepRun) -> RunResult:
+    """Simulate (``simulate``, the graph's cores) and score one run."""
+    from exo_plant.perturbation import schedule
+    from exo_tuner.sim.headless import simulate
+
+    plant, controller, pert = _configs(run)
+    traj = simulate(plant, controller, hip_forces=schedule(pert, run.cycles * _cycle_s()))
+    return _result(run, traj)
+
+
+def run_chunk(runs: Sequence[SweepRun]) -> list[RunResult]:
+    """Simulate ``runs`` together (``simulate_walkers``: lockstep, vectorized) and score each.
+
+    The runs must share ``cycles``. Batched and single runs agree to round-off amplified by the
+    walk (``tests/test_walker9_batch.py``), not bit for bit.
+    """
+    from exo_plant.perturbation import schedule
+    from exo_tuner.sim.walker9_batch import simulate_walkers
+
+    configs = [_configs(r) for r in runs]
+    trajs = simulate_walkers(
+        [c[0] for c in configs],
+        [c[1] for c in configs],
+        [schedule(c[2], r.cycles * _cycle_s()) for c, r in zip(configs, runs, strict=True)],
+    )
+    return [_result(r, t) for r, t in zip(runs, trajs, strict=True)]
 
 
 def _cycle_s() -> float:
@@ -151,25 +177,38 @@ def plan(
 def run_sweep(
     runs: Sequence[SweepRun],
     workers: int = 1,
-    progress: Callable[[int, int, RunResult], None] | None = None,
+    progress: Callable[[int, int], None] | None = None,
+    batch: int = DEFAULT_BATCH,
 ) -> list[RunResult]:
-    """All ``runs`` (in their order in the result), on ``workers`` spawned processes (1: here)."""
-    if workers < 1:
-        raise ExoTunerError(f"workers must be >= 1, got {workers}")
+    """All ``runs`` (in their order in the result) on ``workers`` spawned processes (1: here).
+
+    ``batch`` > 1: chunks of that many runs in lockstep (``run_chunk``); 1: one ``simulate``
+    per run (``run_one``).
+    """
+    if workers < 1 or batch < 1:
+        raise ExoTunerError(f"workers ({workers}) and batch ({batch}) must be >= 1")
+    chunks = [list(runs[i : i + batch]) for i in range(0, len(runs), batch)]
+    task = run_chunk if batch > 1 else _run_singly
     results: list[RunResult] = []
+
+    def note(done: list[RunResult]) -> None:
+        results.extend(done)
+        if progress is not None:
+            progress(len(results), len(runs))
+
     if workers == 1:
-        for i, run in enumerate(runs):
-            results.append(run_one(run))
-            if progress is not None:
-                progress(i + 1, len(runs), results[-1])
+        for chunk in chunks:
+            note(task(chunk))
         return results
     context = multiprocessing.get_context("spawn")
     with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
-        for i, result in enumerate(pool.map(run_one, runs, chunksize=1)):
-            results.append(result)
-            if progress is not None:
-                progress(i + 1, len(runs), result)
+        for done in pool.map(task, chunks, chunksize=1):
+            note(done)
     return results
+
+
+def _run_singly(runs: Sequence[SweepRun]) -> list[RunResult]:
+    return [run_one(r) for r in runs]
 
 
 @dataclass(frozen=True)

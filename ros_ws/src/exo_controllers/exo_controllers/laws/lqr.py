@@ -127,25 +127,35 @@ class ScheduledGainLaw(TrackingLaw):
     node_times_s: FloatArray
 
     def _set_schedule(self, node_times_s: FloatArray, gains: FloatArray) -> None:
-        n = self.model.nq
         self.node_times_s = node_times_s
         self.gains = gains  # (n_nodes, n_inputs, 2n)
         self._phase_s = self.reference.phase_duration_s
         self._phases = max(1, round(self.reference.duration_s / self._phase_s))
-        self._gain_table = (
-            np.array([self._interpolate(k * self.grid_ns) for k in range(self.grid_steps)])
-            if self.grid_steps
-            else np.zeros((0, len(self.actuated), 2 * n))
-        )
+        self._table_of_gains: FloatArray | None = None  # on the control grid, made on first use
 
-    def _interpolate(self, t_ns: int) -> FloatArray:
-        """``K(t)`` linearly interpolated between nodes; phases share one schedule."""
+    @property
+    def _gain_table(self) -> FloatArray:
+        if self._table_of_gains is None:
+            n = self.model.nq
+            self._table_of_gains = (
+                np.array([self._interpolate(k * self.grid_ns) for k in range(self.grid_steps)])
+                if self.grid_steps
+                else np.zeros((0, len(self.actuated), 2 * n))
+            )
+        return self._table_of_gains
+
+    def interpolation_weight(self, t_ns: int) -> tuple[int, float]:
+        """``(i, w)`` with ``K(t) = (1 - w) K_i + w K_(i+1)``; phases share one schedule."""
         t = t_ns / NS_PER_S
         phase = min(max(int(t // self._phase_s), 0), self._phases - 1)
         tau = min(max(t - phase * self._phase_s, 0.0), self._phase_s)
         pos = tau / self._phase_s * (len(self.node_times_s) - 1)
         i = min(int(pos), len(self.node_times_s) - 2)
-        w = pos - i
+        return i, pos - i
+
+    def _interpolate(self, t_ns: int) -> FloatArray:
+        """``K(t)`` linearly interpolated between nodes."""
+        i, w = self.interpolation_weight(t_ns)
         k: FloatArray = (1.0 - w) * self.gains[i] + w * self.gains[i + 1]
         return k
 

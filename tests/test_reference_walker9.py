@@ -1,4 +1,5 @@
-"""The original optimal gait as a walker9 reference: symmetry, periodicity, smoothness."""
+"""The optimal gaits (the project's, the original) as walker9 references: symmetry, periodicity,
+smoothness."""
 
 from __future__ import annotations
 
@@ -9,16 +10,20 @@ from exo_plant.errors import ParameterError
 from exo_plant.models.walker9 import Walker9Model
 from exo_plant.references.walker9 import HALF_CYCLE_S, SPEED_M_S, Walker9Reference, _half_cycle
 
+GAITS = pytest.mark.parametrize("gait", ["project", "original"])
 
-def test_passes_through_the_published_nodes() -> None:
-    q_half, _ = _half_cycle()
-    ref = Walker9Reference()
+
+@GAITS
+def test_passes_through_the_published_nodes(gait: str) -> None:
+    q_half, _ = _half_cycle(gait)
+    ref = Walker9Reference(gait=gait)
     t = np.arange(len(q_half)) * (HALF_CYCLE_S / len(q_half))
     assert np.abs(ref.sample_many(t).q - q_half).max() < 1e-12
 
 
-def test_second_half_is_the_mirror_image() -> None:
-    ref = Walker9Reference()
+@GAITS
+def test_second_half_is_the_mirror_image(gait: str) -> None:
+    ref = Walker9Reference(gait=gait)
     t = np.linspace(0.0, HALF_CYCLE_S, 37)
     a, b = ref.sample_many(t).q, ref.sample_many(t + HALF_CYCLE_S).q
     assert np.allclose(b[:, 3:6], a[:, 6:9], atol=1e-9) and np.allclose(
@@ -27,21 +32,24 @@ def test_second_half_is_the_mirror_image() -> None:
     assert np.allclose(b[:, 0] - a[:, 0], SPEED_M_S * HALF_CYCLE_S, atol=1e-9)
 
 
-def test_continuous_and_walking_forward_across_cycles() -> None:
-    ref = Walker9Reference(n_phases=2)
+@GAITS
+def test_continuous_and_walking_forward_across_cycles(gait: str) -> None:
+    ref = Walker9Reference(n_phases=2, gait=gait)
     period = ref.phase_duration_s
     eps = 1e-7
     before, after = ref.sample(period - eps), ref.sample(period + eps)
     assert np.allclose(before.q, after.q, atol=1e-5) and np.allclose(before.qd, after.qd, atol=1e-4)
-    assert ref.sample(period).q[0] == pytest.approx(SPEED_M_S * period, abs=1e-9)
+    forward = ref.sample(period).q[0] - ref.sample(0.0).q[0]
+    assert forward == pytest.approx(SPEED_M_S * period, abs=1e-9)
     h = 1e-6
     for t in (0.1, 0.7, 1.5):
         a, b, c = ref.sample(t - h), ref.sample(t + h), ref.sample(t)
         assert np.allclose((b.q - a.q) / (2 * h), c.qd, atol=1e-5)
 
 
-def test_feet_on_the_ground_and_torques_mirrored() -> None:
-    ref = Walker9Reference()
+@GAITS
+def test_feet_on_the_ground_and_torques_mirrored(gait: str) -> None:
+    ref = Walker9Reference(gait=gait)
     model = Walker9Model()
     s = ref.sample(0.0)
     heights = model.contact_point_positions(s.q)[:, 1]
@@ -56,3 +64,5 @@ def test_feet_on_the_ground_and_torques_mirrored() -> None:
 def test_invalid_phases() -> None:
     with pytest.raises(ParameterError, match="phases"):
         Walker9Reference(n_phases=0)
+    with pytest.raises(ParameterError, match="gait"):
+        Walker9Reference(gait="mine")

@@ -130,7 +130,9 @@ def test_the_sd_is_that_of_the_optimal_hip_height_about_its_mean() -> None:
     assert hip_height_sd_m(_SineGait()) == pytest.approx(0.02 / math.sqrt(2.0), rel=1e-12)
     sd = optimal_state_sd()
     assert sd.shape == (18,)
-    assert sd[1] == pytest.approx(0.0130838, abs=1e-6)  # the packaged gait: 13.08 mm
+    original = optimal_state_sd(Walker9Reference(1, gait="original"))
+    assert original[1] == pytest.approx(0.0130838, abs=1e-6)  # the original gait: 13.08 mm
+    assert 0.01 < sd[1] < 0.02  # the project's (the default)
     assert hip_height_sd_m() == sd[1]
     # Its 20-SD band reaches below the 0.75 m rule everywhere on the cycle, and stays above the
     # plant's end of run (0.6 m), so a fall shows both rules before the run stops.

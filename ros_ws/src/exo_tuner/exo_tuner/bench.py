@@ -67,6 +67,24 @@ def run_bench(
             t0 = time.perf_counter()
             run_batch(plants, laws)
             batch_loop.append(time.perf_counter() - t0)
+    elif plant_config.model == "walker9":
+        from exo_tuner.sim.walker9_batch import simulate_walkers
+        from exo_tuner.sweep import DEFAULT_BATCH
+
+        batch_size = DEFAULT_BATCH  # exact sensors: the batched path's scope
+        exact = replace(plant_config, sensor_noise_std_rad=0.0)
+        plants = [replace(exact, seed=exact.seed + i) for i in range(batch_size)]
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            simulate_walkers(plants, [controller_config] * batch_size, [[]] * batch_size)
+            batch_loop.append(time.perf_counter() - t0)
+    periodic = controller_config.controller == "periodic_lqr" or (
+        controller_config.controller == "pd" and controller_config.qr_ratio > 0.0
+    )
+    if periodic:
+        from exo_controllers import config as ctrl_config
+
+        ctrl_config._design.cache_clear()  # time the design itself, not the process's cache
     t0 = time.perf_counter()
     build_law(controller_config)
     design_s = time.perf_counter() - t0
@@ -88,10 +106,23 @@ def run_bench(
     g, gr, go = min(graph), min(graph_rec), min(graph_own)
     steps = splits[0][2]
     per_step_graph = g / steps
+    core = PlantCore(plant_config)
+    extra: dict[str, object] = {}
+    if periodic:
+        from exo_controllers.config import periodic_design
+
+        d = periodic_design(controller_config)
+        extra["periodic LQR design"] = (
+            f"{len(d.node_times_s)} nodes, {d.sweeps} Riccati sweeps, change {d.change:.1e}, "
+            f"residual {d.residual:.1e}, monodromy spectral radius {d.spectral_radius:.3f}, "
+            f"worst cond(I - h A) {d.max_condition:.2e} at node {d.max_condition_node}"
+        )
     return {
         "scenario": f"{plant_config.model}/{controller_config.controller}, "
         f"{1.0 / plant_config.control_period_s:.0f} Hz control, {sim_s:.3f} s simulated, "
         f"{int(steps)} steps",
+        "integrator": f"RK4, {core.substeps} substep(s) per control period",
+        **extra,
         "headless real-time factor (incl. setup)": round(sim_s / min(headless), 1),
         "headless real-time factor (loop only)": round(
             plant_config.control_period_s / (dyn + law), 1
@@ -99,7 +130,7 @@ def run_bench(
         f"headless batched, {batch_size} scenarios: aggregate real-time factor (loop)": (
             round(batch_size * sim_s / min(batch_loop), 1) if batch_loop else "no batched model"
         ),
-        "controller design (LQR schedule + tables) per scenario (ms)": round(design_s * 1e3, 1),
+        "controller design (gains + tables) per scenario (ms)": round(design_s * 1e3, 1),
         "graph real-time factor, no recorder": round(sim_s / g, 1),
         "graph real-time factor, with recorder": round(sim_s / gr, 1),
         "recorder overhead (% of graph wall time)": round(100.0 * (gr - g) / g, 1),

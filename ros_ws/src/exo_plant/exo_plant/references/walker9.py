@@ -1,13 +1,17 @@
-"""The original gait2dem model's optimal periodic gait, as a ``walker9`` reference.
+"""walker9's optimal periodic gait, as a reference: this project's, or the original model's.
 
-Source: ``shared/data/walker9_original_optimal_halfcycle.csv`` (csu-hmc/gait2dem
+``gait="project"`` (the default): ``data/walker9_project_optimal_halfcycle.csv``, made by
+``exo gait optimize`` (``exo_tuner.optim.gait``: direct collocation, backward Euler, 50 nodes over
+the half cycle, tracking Winter's angles and ground reaction forces; the file's comments hold the
+settings and the solver's report). ``gait="original"``:
+``shared/data/walker9_original_optimal_halfcycle.csv`` (csu-hmc/gait2dem
 ``walksim_FINAL/result005.mat``: backward Euler, 400 nodes over the half cycle of 0.5698 s,
-1.325 m/s, tracking Winter's data), copied into this package's ``data/``. The project is to compute
-its own gait (issue 5); until then this is the comparison and the initial guess.
+1.325 m/s, tracking Winter's data), copied into this package's ``data/``: the comparison and the
+collocation's initial guess.
 
 The full cycle (1.1396 s) is the half cycle followed by its mirror image: right and left joint
 angles, rates and torques exchanged, and the hip moved on by ``speed * T / 2``. Each coordinate
-less the steady forward motion ``speed * t`` is then a periodic cubic spline through the 800
+less the steady forward motion ``speed * t`` is then a periodic cubic spline through the 2n
 nodes, which gives ``q``, ``qd``, ``qdd`` continuous across cycles; the six joint torques
 ``u_o(t)`` are periodic splines too (``feedforward_many``). The three external inputs of the
 original model (Fx, Fy, trunk torque) are zero all along the optimal gait.
@@ -34,10 +38,24 @@ _MIRROR_Q = (0, 1, 2, 6, 7, 8, 3, 4, 5)  # right <-> left
 _MIRROR_U = (3, 4, 5, 0, 1, 2)
 
 
+GAITS = {
+    "original": "data/walker9_original_optimal_halfcycle.csv",
+    "project": "data/walker9_project_optimal_halfcycle.csv",
+}
+
+
+def default_gait() -> str:
+    """The gait a reference uses unless told: ``project`` when packaged, else ``original``."""
+    packaged = resources.files("exo_plant").joinpath(GAITS["project"]).is_file()
+    return "project" if packaged else "original"
+
+
 @cache
-def _half_cycle() -> tuple[FloatArray, FloatArray]:
-    """Node positions (400 x 9) and joint torques (400 x 6) of the packaged half cycle."""
-    text = resources.files("exo_plant").joinpath("data/walker9_original_optimal_halfcycle.csv")
+def _half_cycle(gait: str) -> tuple[FloatArray, FloatArray]:
+    """Node positions (n x 9) and joint torques (n x 6) of a packaged half cycle."""
+    if gait not in GAITS:
+        raise ParameterError("gait", gait, f"must be one of {', '.join(GAITS)}")
+    text = resources.files("exo_plant").joinpath(GAITS[gait])
     rows = [r for r in csv.reader(text.read_text().splitlines()) if r and not r[0].startswith("#")]
     header, body = rows[0], np.array([[float(v) for v in r] for r in rows[1:]])
     col = {name: i for i, name in enumerate(header)}
@@ -49,10 +67,11 @@ def _half_cycle() -> tuple[FloatArray, FloatArray]:
 class Walker9Reference(RepeatedMovement):
     """``x_o(t)``, ``u_o(t)`` of the original optimal gait over ``n_phases`` whole cycles."""
 
-    def __init__(self, n_phases: int = 1) -> None:
+    def __init__(self, n_phases: int = 1, gait: str | None = None) -> None:
         if n_phases < 1:
             raise ParameterError("phases", n_phases, "must be >= 1")
-        q_half, u_half = _half_cycle()
+        self.gait = gait or default_gait()
+        q_half, u_half = _half_cycle(self.gait)
         n = len(q_half)
         period = 2.0 * HALF_CYCLE_S
         t = np.arange(2 * n + 1) * (HALF_CYCLE_S / n)

@@ -454,6 +454,8 @@ def cmd_tune_lqr_weights(args: argparse.Namespace) -> int:
         progress=progress,
         checkpoint=Path(args.checkpoint) if args.checkpoint else None,
         resume=Path(args.resume) if args.resume else None,
+        workers=args.workers,
+        scheduler=args.scheduler,
     )
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -541,6 +543,7 @@ def cmd_tune_impedance(args: argparse.Namespace) -> int:
         control_period_s=args.control_period,
         seed=args.seed,
         workers=args.workers,
+        scheduler=args.scheduler or "",
         target_w=target_w,  # type: ignore[arg-type]  # the config checks the length
         batch=not args.single,
         v_threshold_v=args.v_threshold,
@@ -695,6 +698,16 @@ def cmd_sweep_qr(args: argparse.Namespace) -> int:
     return 0
 
 
+def _add_where(p: argparse.ArgumentParser) -> None:
+    """Where a tuner evaluates: local processes or an existing Dask cluster."""
+    p.add_argument("--workers", type=int, default=1, help="evaluation processes (default 1)")
+    p.add_argument(
+        "--scheduler",
+        help="evaluate on the running Dask distributed scheduler at this address "
+        "(tcp://HOST:PORT; its workers need this environment) instead of local processes",
+    )
+
+
 def _add_prosthesis_output(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("prosthesis3 output")
     g.add_argument(
@@ -757,6 +770,7 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--plot", help="PNG of the front, pairwise, with the paper's Table II points")
     t.add_argument("--checkpoint", help="save the search after every generation to this file")
     t.add_argument("--resume", help="continue a search from a --checkpoint file")
+    _add_where(t)
     t.set_defaults(func=cmd_tune_lqr_weights)
     t = tune.add_parser(
         "impedance", help="NSBBO over prosthesis3's knee impedance and gains (Khademi eq. 28)"
@@ -778,7 +792,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--control-period", type=float, default=5e-5, help="control period, s (default 5e-5)"
     )
     t.add_argument("--seed", type=int, default=0, help="seed of the search (default 0)")
-    t.add_argument("--workers", type=int, default=1, help="evaluation processes (default 1)")
+    _add_where(t)
     t.add_argument(
         "--target-w",
         default="0.36,0.15,0.49",

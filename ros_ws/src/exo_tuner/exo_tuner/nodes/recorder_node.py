@@ -23,6 +23,7 @@ Parameters:
 
 from __future__ import annotations
 
+import contextlib
 import importlib
 import json
 import pathlib
@@ -403,9 +404,16 @@ def _request_shutdown(signum: int, frame: FrameType | None) -> None:
     ``ExternalShutdownException``. This Python-level handler runs between two bytecodes of the
     main thread and does the same, so the signals finish the bag even when rclpy's handlers
     are absent, and SIGINT no longer raises ``KeyboardInterrupt`` inside a write.
+
+    It must never raise itself: it runs inside whatever the main thread was doing (a timer
+    callback publishing the status, a bag write). When rclpy's handler has just shut the
+    context down, ``try_shutdown`` can still raise "rcl_shutdown already called" (seen in
+    ``tests/test_ros2_run.py``: the exception surfaced in the status timer and the recorder
+    exited 1 with its bag finished); that only means the shutdown is done.
     """
     del signum, frame
-    try_shutdown()
+    with contextlib.suppress(Exception):  # already shut down: nothing left to do
+        try_shutdown()
 
 
 def main(args: list[str] | None = None) -> None:

@@ -30,8 +30,9 @@ written to the parameter file, so the file reproduces the scores exactly.
 A simulation that fails (non-finite scores, commands or a fall) scores ``FAILED_F``, worse than
 any real walk, so that NSBBO ranks it last instead of stopping.
 
-Evaluation runs in-process (``workers = 1``) or on a pool of ``workers`` spawned processes (or
-any ``concurrent.futures.Executor`` the caller passes), one task per candidate; results come back
+Evaluation runs in-process (``workers = 1``), on a pool of ``workers`` spawned processes, on
+an existing Dask cluster (``scheduler``), or on any ``concurrent.futures.Executor`` the caller
+passes, one task per candidate; results come back
 in order and every evaluation is a pure function of its parameters, so the front does not depend
 on the number of workers (tested). The same seed gives the same front; a run resumed from a
 checkpoint equals an uninterrupted one (tested).
@@ -40,11 +41,9 @@ checkpoint equals an uninterrupted one (tested).
 from __future__ import annotations
 
 import math
-import multiprocessing
 import time
-from collections.abc import Callable, Iterator, Sequence
-from concurrent.futures import Executor, ProcessPoolExecutor
-from contextlib import contextmanager
+from collections.abc import Callable, Sequence
+from concurrent.futures import Executor
 from dataclasses import asdict, dataclass, fields
 from functools import partial
 from pathlib import Path
@@ -61,6 +60,7 @@ from exo_controllers.laws.impedance import SEARCH_DOMAIN, ImpedanceParams
 from exo_plant.scenario import PlantConfig
 from exo_tuner.errors import ExoTunerError, ParameterError
 from exo_tuner.optim.checkpoint import load_checkpoint, save_checkpoint
+from exo_tuner.optim.executors import evaluation_pool
 from exo_tuner.optim.fronts import (
     HV_REFERENCE,
     normalized_hypervolume,
@@ -111,6 +111,8 @@ class ImpedanceTuningConfig:
         control_period_s: Control period, s (the paper's gains need 5e-5).
         seed: Seed of NSBBO's every draw, >= 0.
         workers: Evaluation processes, >= 1 (1: in-process).
+        scheduler: Address of a running Dask distributed scheduler (``tcp://HOST:PORT``) to
+            evaluate on instead of local processes; empty: none (``optim.executors``).
         mutation_rate: Per-variable redraw probability (Table IV: 0.04).
         n_elites: Islands kept unchanged (Table IV: 2).
         target_w: Pseudo-weights (eq. 34) of the chosen point, 3 values >= 0 summing to 1.
@@ -133,6 +135,7 @@ class ImpedanceTuningConfig:
     target_w: tuple[float, float, float] = TARGET_W
     v_threshold_v: float = V_THRESHOLD_V
     batch: bool = True
+    scheduler: str = ""
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
@@ -163,8 +166,8 @@ class ImpedanceTuningConfig:
         return walk_config(self.walk_s, self.control_period_s)
 
     def search_settings(self) -> dict[str, object]:
-        """What a checkpoint must share to be resumed (not generations, workers or target_w)."""
-        skip = {"generations", "workers", "target_w"}
+        """What a checkpoint must share to be resumed (not generations, where or target_w)."""
+        skip = {"generations", "workers", "target_w", "scheduler"}
         return {f.name: getattr(self, f.name) for f in fields(self) if f.name not in skip}
 
 
@@ -482,24 +485,6 @@ class TuneImpedanceResult:
         return self.params[self.chosen]
 
 
-@contextmanager
-def _evaluation_pool(workers: int) -> Iterator[Executor | None]:
-    """``None`` (in-process) for one worker, else a pool of spawned processes.
-
-    Spawned, not forked: a worker starts from a clean interpreter whatever threads the parent
-    runs, and imports the cores once for all its evaluations.
-    """
-    if workers == 1:
-        yield None
-        return
-    context = multiprocessing.get_context("spawn")
-    pool = ProcessPoolExecutor(max_workers=workers, mp_context=context)
-    try:
-        yield pool
-    finally:  # an interrupted search drops the walks not yet started
-        pool.shutdown(wait=True, cancel_futures=True)
-
-
 def tune_impedance(
     config: ImpedanceTuningConfig,
     progress: Callable[[TuneProgress], None] | None = None,
@@ -534,7 +519,7 @@ def tune_impedance(
     settings = config.search_settings()
     state = load_checkpoint(resume, settings, _bad) if resume is not None else None
     start = time.perf_counter()
-    with _evaluation_pool(config.workers if executor is None else 1) as pool:
+    with evaluation_pool(config.workers if executor is None else 1, config.scheduler) as pool:
         problem = ImpedanceTuningProblem(config, executor if executor is not None else pool)
         if state is not None:
             algorithm = state

@@ -25,7 +25,9 @@ re-simulated before it is believed.
 from __future__ import annotations
 
 from collections.abc import Callable
+from concurrent.futures import Executor
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 from typing import Any, NoReturn
 
@@ -37,6 +39,7 @@ from exo_plant.errors import ParameterError
 from exo_plant.scenario import PlantConfig
 from exo_tuner.optim.checkpoint import load_checkpoint, save_checkpoint
 from exo_tuner.optim.doe import QuadraticSurface, box_behnken, decode
+from exo_tuner.optim.executors import evaluation_pool, worker_count
 
 FloatArray = NDArray[np.float64]
 
@@ -140,6 +143,22 @@ def simulated_errors(x: FloatArray, plant_config: PlantConfig) -> FloatArray:
     return out
 
 
+def simulated_errors_on(
+    x: FloatArray, plant_config: PlantConfig, executor: Executor | None, chunks: int = 1
+) -> FloatArray:
+    """``simulated_errors`` with the rows split into ``chunks`` batches mapped on ``executor``.
+
+    Each row's batched simulation does not depend on the other rows in its batch (the batched
+    core is row-wise), so the result equals the in-process one (tested).
+    """
+    rows = np.atleast_2d(x)
+    if executor is None or chunks <= 1 or len(rows) < 2:
+        return simulated_errors(rows, plant_config)
+    parts = np.array_split(rows, min(chunks, len(rows)))
+    fn = partial(simulated_errors, plant_config=plant_config)
+    return np.vstack(list(executor.map(fn, parts)))
+
+
 class LqrWeightProblem(Problem):  # type: ignore[misc]
     """Minimize the three NRMSEs over ``x1 .. x10`` with R positive definite (eqs 20-22)."""
 
@@ -181,7 +200,12 @@ class TuneResult:
     resimulated: FloatArray | None = None
 
 
-def fit_doe_surrogates(plant_config: PlantConfig, center_points: int = 6) -> DoeFit:
+def fit_doe_surrogates(
+    plant_config: PlantConfig,
+    center_points: int = 6,
+    executor: Executor | None = None,
+    chunks: int = 1,
+) -> DoeFit:
     """The paper's route 1: design, simulate, fit.
 
     A Box-Behnken design over the ten entries at the paper's levels (diagonal 5 and 10,
@@ -191,7 +215,7 @@ def fit_doe_surrogates(plant_config: PlantConfig, center_points: int = 6) -> Doe
     low, high = np.zeros(10), np.full(10, 2.0)
     low[list(DIAGONAL)], high[list(DIAGONAL)] = 5.0, 10.0
     x = decode(box_behnken(10, center_points), low, high)
-    y = simulated_errors(x, plant_config)
+    y = simulated_errors_on(x, plant_config, executor, chunks)
     surfaces = tuple(QuadraticSurface.fit(x, y[:, j]) for j in range(3))
     return DoeFit(
         len(x),
@@ -211,14 +235,37 @@ def tune_lqr_weights(
     progress: Callable[[int, int, FloatArray], None] | None = None,
     checkpoint: Path | None = None,
     resume: Path | None = None,
+    workers: int = 1,
+    scheduler: str | None = None,
 ) -> TuneResult:
     """NSGA-II (pymoo) on the paper's surrogates or on simulations; seeded, deterministic.
 
     The chosen point minimizes the sum of the three normalized objectives (each divided by its
     range over the front): a neutral pick; the whole front is returned. ``checkpoint`` saves the
     algorithm after every generation; ``resume`` continues from such a file (to ``generations``
-    in all), and a resumed run equals an uninterrupted one (tested).
+    in all), and a resumed run equals an uninterrupted one (tested). Simulations run in-process,
+    on ``workers`` spawned processes, or on the Dask cluster at ``scheduler``
+    (``optim.executors``); the front is the same wherever they run (tested).
     """
+    with evaluation_pool(workers, scheduler) as executor:
+        return _tune(
+            route, seed, pop_size, generations, plant_config, progress, checkpoint, resume,
+            executor, worker_count(executor, workers),
+        )  # fmt: skip
+
+
+def _tune(
+    route: str,
+    seed: int,
+    pop_size: int,
+    generations: int,
+    plant_config: PlantConfig | None,
+    progress: Callable[[int, int, FloatArray], None] | None,
+    checkpoint: Path | None,
+    resume: Path | None,
+    executor: Executor | None,
+    chunks: int,
+) -> TuneResult:
     from pymoo.algorithms.moo.nsga2 import NSGA2
     from pymoo.termination import get_termination
 
@@ -227,9 +274,9 @@ def tune_lqr_weights(
     if route == "paper":
         objectives: Callable[[FloatArray], FloatArray] = paper_surrogates
     elif route == "simulation":
-        objectives = lambda x: simulated_errors(x, cfg)  # noqa: E731
+        objectives = lambda x: simulated_errors_on(x, cfg, executor, chunks)  # noqa: E731
     elif route == "doe":
-        doe = fit_doe_surrogates(cfg)
+        doe = fit_doe_surrogates(cfg, executor=executor, chunks=chunks)
         fitted = doe.surfaces
         objectives = lambda x: np.column_stack([s.predict(x) for s in fitted])  # noqa: E731
     else:
@@ -277,7 +324,7 @@ def tune_lqr_weights(
     span = np.ptp(f, axis=0)
     span[span == 0.0] = 1.0
     chosen = int(np.argmin(((f - f.min(axis=0)) / span).sum(axis=1)))
-    resimulated = simulated_errors(x, cfg) if doe is not None else None
+    resimulated = simulated_errors_on(x, cfg, executor, chunks) if doe is not None else None
     evaluations = int(algorithm.evaluator.n_eval)
     return TuneResult(f, x, chosen, route, seed, evaluations, doe, resimulated)
 

@@ -68,3 +68,26 @@ def test_a_fall_ends_the_run_cleanly(tmp_path: Path) -> None:
     ]
     assert any("fell" in msg for msg in messages)
     assert run_data_from_bag(bag).time_to_fall_s == traj.fallen_ns * 1e-9
+
+
+def test_the_original_gait_can_be_chosen_in_the_graph_and_headless(tmp_path: Path) -> None:
+    plant = PlantConfig(model="walker9", duration_s=0.05, seed=2, gait="original")
+    lqr = ControllerConfig(controller="periodic_lqr", model="walker9", gait="original")
+    expected = simulate(plant, lqr)
+    default = simulate(PlantConfig(model="walker9", duration_s=0.05, seed=2), LQR)
+    assert np.abs(expected.q_ref - default.q_ref).max() > 1e-4  # another gait
+    bag = tmp_path / "original.mcap"
+    run_graph(plant, lqr, bag)
+    truth = [m.msg for m in read_messages(bag) if m.topic == "/ground_truth/joint_states"]
+    assert np.abs(np.array([m.position for m in truth]) - expected.q).max() <= 1e-9
+
+
+def test_a_gait_is_walker9s_alone() -> None:
+    from exo_plant.errors import ParameterError
+
+    with pytest.raises(ParameterError, match="gait"):
+        PlantConfig(model="ssp4", gait="original")
+    with pytest.raises(ParameterError, match="gait"):
+        PlantConfig(model="walker9", gait="mine")
+    with pytest.raises(ParameterError, match="gait"):
+        ControllerConfig(controller="pd", model="ssp4", gait="project")

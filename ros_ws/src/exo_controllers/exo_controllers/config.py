@@ -25,6 +25,7 @@ from exo_plant.models import make_model
 from exo_plant.models.base import actuated_indices
 from exo_plant.models.prosthesis3 import Prosthesis3Model
 from exo_plant.references.factory import make_reference
+from exo_plant.scenario import check_gait
 
 CONTROLLER_NAMES = ("lqr", "pd", "fl_lqr", "pid", "ctc", "smc", "impedance", "periodic_lqr")
 
@@ -111,6 +112,8 @@ class ControllerConfig:
             counterpart of the periodic LQR at this ratio (the largest absolute position and
             velocity gain of each joint over the cycle).
         cycle_nodes: ``periodic_lqr`` (and the PD built from it): nodes per cycle, >= 2.
+        gait: ``walker9``'s reference gait (``project``, ``original``; empty: the default).
+            Must match the plant's.
     """
 
     controller: str = "lqr"
@@ -145,6 +148,7 @@ class ControllerConfig:
     grf_cutoff_hz: float = 0.0
     qr_ratio: float = 0.0
     cycle_nodes: int = 100
+    gait: str = ""
 
     def __post_init__(self) -> None:
         if self.controller not in CONTROLLER_NAMES:
@@ -172,6 +176,7 @@ class ControllerConfig:
             raise ParameterError("qr_ratio", self.qr_ratio, "must be finite and > 0 (0: default)")
         if self.cycle_nodes < 2:
             raise ParameterError("cycle_nodes", self.cycle_nodes, "must be >= 2")
+        check_gait(self.gait, self.model)
 
     @classmethod
     def from_mapping(cls, values: Mapping[str, object]) -> ControllerConfig:
@@ -392,9 +397,10 @@ def _design(
     ref_period: float,
     ratio: float,
     nodes: int,
+    gait: str,
 ) -> PeriodicLqrDesign:
     model = make_model(model_name, mass_scale, height, mass)
-    law = TrackingLaw(model, make_reference(model, 1, amplitudes, ref_period))
+    law = TrackingLaw(model, make_reference(model, 1, amplitudes, ref_period, gait))
     return design_for(
         model,
         law.reference,
@@ -418,6 +424,7 @@ def periodic_design(config: ControllerConfig) -> PeriodicLqrDesign:
         config.reference_period_s,
         config.qr_ratio or 1.0,
         config.cycle_nodes,
+        config.gait,
     )
 
 
@@ -427,7 +434,11 @@ def build_law(config: ControllerConfig) -> ControlLaw:
         config.model, config.mass_scale, config.subject_height_m, config.subject_mass_kg
     )
     reference = make_reference(
-        model, config.phases, config.reference_amplitudes_deg, config.reference_period_s
+        model,
+        config.phases,
+        config.reference_amplitudes_deg,
+        config.reference_period_s,
+        config.gait,
     )
     n = model.nq
     period = config.control_period_s

@@ -72,7 +72,11 @@ class PlantCore:
         if config.capacitor_initial_v and isinstance(model, Prosthesis3Model):
             model = model.with_capacitor_voltage(config.capacitor_initial_v)
         self.reference: Reference = make_reference(
-            model, config.phases, config.reference_amplitudes_deg, config.reference_period_s
+            model,
+            config.phases,
+            config.reference_amplitudes_deg,
+            config.reference_period_s,
+            config.gait,
         )
         if config.friction and isinstance(model, Leg7Model) and model.friction is None:
             grid = self.reference.sample_many(

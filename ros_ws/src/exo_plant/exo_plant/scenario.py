@@ -36,6 +36,8 @@ class PlantConfig:
             equations); 0 = the paper's Table 4 subject (73.95 kg, 1.70 m).
         capacitor_initial_v: ``prosthesis3``'s ultracapacitor voltage at t = 0, V; 0 = Table
             I's 20 V. Below the drive's backup threshold (0.5 V) the knee starts in backup mode.
+        gait: ``walker9``'s reference gait: ``project`` (this project's collocation) or
+            ``original`` (the original model's); empty = the default (``project``).
     """
 
     model: str = "ssp4"
@@ -53,6 +55,7 @@ class PlantConfig:
     subject_height_m: float = 0.0
     subject_mass_kg: float = 0.0
     capacitor_initial_v: float = 0.0
+    gait: str = ""
 
     def __post_init__(self) -> None:
         if self.model not in MODEL_NAMES:
@@ -85,6 +88,7 @@ class PlantConfig:
             )
         if not self.effort_limit_n_m > 0.0:
             raise ParameterError("effort_limit_n_m", self.effort_limit_n_m, "must be > 0")
+        check_gait(self.gait, self.model)
 
     @property
     def control_period_ns(self) -> int:
@@ -95,6 +99,17 @@ class PlantConfig:
     def from_mapping(cls, values: Mapping[str, object]) -> PlantConfig:
         """Build from a mapping (YAML, ROS parameters), rejecting unknown keys by name."""
         return config_from_mapping(cls, values, "plant")
+
+
+GAIT_NAMES = ("project", "original")
+
+
+def check_gait(gait: str, model: str) -> None:
+    """A reference gait must be one of ``GAIT_NAMES`` (or empty) and is walker9's alone."""
+    if gait and gait not in GAIT_NAMES:
+        raise ParameterError("gait", gait, f"must be one of {', '.join(GAIT_NAMES)} (or empty)")
+    if gait and model != "walker9":
+        raise ParameterError("gait", gait, "only walker9's reference has a choice of gait")
 
 
 def config_from_mapping[T](cls: type[T], values: Mapping[str, object], what: str) -> T:

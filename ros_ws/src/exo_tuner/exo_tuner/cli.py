@@ -47,6 +47,7 @@ _PLANT_FLAGS = {
     "subject_height": "subject_height_m",
     "subject_mass": "subject_mass_kg",
     "capacitor_v": "capacitor_initial_v",
+    "gait": "gait",
 }
 # prosthesis3 reproduces the paper's continuous-time controller at 20 kHz: Table V's knee gains
 # need K_IC dt / M33 <= 0.5 (exo_controllers.laws.impedance.SAMPLED_LOOP_LIMIT).
@@ -108,6 +109,12 @@ def _add_scenario_flags(p: argparse.ArgumentParser) -> None:
     )
     g.add_argument(
         "--capacitor-v", type=float, help="prosthesis3: capacitor voltage at t = 0 (default 20)"
+    )
+    g.add_argument(
+        "--gait",
+        choices=("project", "original"),
+        help="walker9: the reference gait, this project's collocation (default) or the original "
+        "model's",
     )
     p.add_argument("--json", action="store_true", help="machine-readable output")
 
@@ -194,6 +201,7 @@ def scenario_from_args(args: argparse.Namespace) -> tuple[PlantConfig, Controlle
         "control_period_s",
         "reference_amplitudes_deg",
         "reference_period_s",
+        "gait",
     }
     ctrl_values: dict[str, object] = {k: v for k, v in ctrl_file.items() if k in ctrl_keys}
     if args.mass_scale is not None:
@@ -207,6 +215,7 @@ def scenario_from_args(args: argparse.Namespace) -> tuple[PlantConfig, Controlle
         control_period_s=plant.control_period_s,
         reference_amplitudes_deg=plant.reference_amplitudes_deg,
         reference_period_s=plant.reference_period_s,
+        gait=plant.gait,
         subject_height_m=controller.subject_height_m or plant.subject_height_m,
         subject_mass_kg=controller.subject_mass_kg or plant.subject_mass_kg,
     )
@@ -269,10 +278,15 @@ def _walker9_report(
     """
     from exo_tuner.scoring.walker9 import feedback_gain, score_walker9
 
-    gain = None
+    gain = reference = None
     if controller is not None:
         gain = feedback_gain(controller, run.t_s[:-1])  # the samples commands answered
-    scores = score_walker9(run, gain)
+        if controller.gait:
+            from exo_plant.references.walker9 import Walker9Reference
+
+            cycles = max(1, math.ceil(float(run.t_s[-1]) / CYCLE_S["walker9"] - 1e-9))
+            reference = Walker9Reference(cycles, gait=controller.gait)
+    scores = score_walker9(run, gain, reference=reference)
     if not args.json:
         print()
         print("walker9 (Nataraj & van den Bogert 2017):")
@@ -666,7 +680,7 @@ def cmd_sweep_qr(args: argparse.Namespace) -> int:
     from exo_tuner import sweep
 
     ratios = tuple(args.ratios) if args.ratios else sweep.PAPER_RATIOS
-    runs = sweep.plan(ratios, args.seeds, args.cycles)
+    runs = sweep.plan(ratios, args.seeds, args.cycles, gait=args.gait or "")
     workers = args.workers or (os.cpu_count() or 1)
     if not args.json:
         print(
@@ -838,6 +852,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     t.add_argument("--seeds", type=int, default=20, help="runs per perturbation type (20)")
     t.add_argument("--cycles", type=int, default=10, help="gait cycles per run (10)")
+    t.add_argument(
+        "--gait", choices=("project", "original"), help="the reference gait (default: project)"
+    )
     t.add_argument("--workers", type=int, default=0, help="processes (default: all cores)")
     t.add_argument(
         "--batch", type=int, default=24, help="runs per lockstep chunk (closed-form dynamics)"

@@ -62,6 +62,7 @@ class SweepRun:
     kind: str
     seed: int
     cycles: int = PAPER_CYCLES
+    gait: str = ""  # walker9's reference gait ("": the default)
 
 
 @dataclass(frozen=True)
@@ -86,6 +87,7 @@ def _configs(run: SweepRun) -> tuple[PlantConfig, ControllerConfig, Perturbation
         seed=run.seed,
         initial_offset_std_rad=0.0,
         sensor_noise_std_rad=0.0,
+        gait=run.gait,
     )
     controller = ControllerConfig(
         controller=run.controller,
@@ -93,14 +95,18 @@ def _configs(run: SweepRun) -> tuple[PlantConfig, ControllerConfig, Perturbation
         phases=run.cycles,
         control_period_s=plant.control_period_s,
         qr_ratio=run.ratio,
+        gait=run.gait,
     )
     return plant, controller, PerturbationConfig(kind=run.kind, seed=run.seed)
 
 
 def _result(run: SweepRun, traj: Trajectory) -> RunResult:
+    from exo_plant.references.walker9 import Walker9Reference
     from exo_tuner.scoring.walker9 import score_walker9
 
-    scores = score_walker9(traj)
+    # The fall rule's SD is the run's own gait's.
+    reference = Walker9Reference(run.cycles, gait=run.gait) if run.gait else None
+    scores = score_walker9(traj, reference=reference)
     return RunResult(
         controller=run.controller,
         ratio=run.ratio,
@@ -153,6 +159,7 @@ def plan(
     seeds: int = PAPER_SEEDS,
     cycles: int = PAPER_CYCLES,
     controllers: Sequence[str] = CONTROLLERS,
+    gait: str = "",
 ) -> list[SweepRun]:
     """Every run of the study, grouped by ratio (a worker reuses its ratio's design)."""
     if not ratios:
@@ -166,7 +173,7 @@ def plan(
     if bad:
         raise ExoTunerError(f"unknown sweep controller {bad[0]!r}; known: {', '.join(CONTROLLERS)}")
     return [
-        SweepRun(c, float(r), kind, seed, cycles)
+        SweepRun(c, float(r), kind, seed, cycles, gait)
         for r in ratios
         for c in controllers
         for kind in KINDS

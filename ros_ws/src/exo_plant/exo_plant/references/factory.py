@@ -22,18 +22,22 @@ def make_reference(
     phases: int = 1,
     amplitudes_deg: Sequence[float] = (),
     period_s: float = 0.0,
+    gait: str = "",
 ) -> Reference:
     """The reference trajectory of ``model`` (geometry from the model's parameters).
 
     ``amplitudes_deg`` / ``period_s`` shape the references that take them (``leg7``); empty / 0
-    keep the default. A reference outside the model's joint limits is refused, naming it.
+    keep the default; ``gait`` chooses walker9's optimal gait (empty: the default). A reference
+    outside the model's joint limits is refused, naming it.
     """
+    if gait and not isinstance(model, Walker9Model):
+        raise ParameterError("gait", gait, "only walker9's reference has a choice of gait")
     if isinstance(model, Ssp4Model):
         _takes_no_shape(amplitudes_deg, period_s, "ssp4's reference is Winter's gait")
         return Ssp4Reference(model.params, n_phases=phases)
     if isinstance(model, Walker9Model):
         _takes_no_shape(amplitudes_deg, period_s, "walker9's reference is the optimal gait")
-        return Walker9Reference(n_phases=phases)
+        return Walker9Reference(n_phases=phases, gait=gait or None)
     if isinstance(model, Prosthesis3Model):
         if amplitudes_deg:
             raise ParameterError(

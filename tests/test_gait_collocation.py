@@ -10,7 +10,7 @@ import pytest
 from exo_plant.references.walker9 import Walker9Reference, default_gait
 from exo_tuner.cli import main
 from exo_tuner.errors import ExoTunerError
-from exo_tuner.optim.gait import GaitProblem, GaitSettings, read_gait
+from exo_tuner.optim.gait import GaitProblem, GaitSettings, kkt_residual, read_gait
 
 SMALL = GaitSettings(nodes=8, max_iter=15)
 
@@ -36,18 +36,23 @@ def test_the_last_node_closes_on_the_mirrored_first() -> None:
     assert np.array_equal(xn[:-1], x[1:])
 
 
-def test_a_short_solve_reduces_the_dynamics_residual(tmp_path: Path) -> None:
+@pytest.mark.parametrize(("solver", "iterations"), [("slsqp", 40), ("trust-constr", 15)])
+def test_a_short_solve_reduces_the_dynamics_residual(
+    tmp_path: Path, solver: str, iterations: int
+) -> None:
     out = tmp_path / "gait.csv"
     png = tmp_path / "gait.png"
-    flags = ["gait", "optimize", "--nodes", "8", "--max-iter", "15", "--out", str(out)]
-    assert main([*flags, "--plot", str(png), "--json"]) == 0
+    flags = ["gait", "optimize", "--nodes", "8", "--max-iter", str(iterations), "--out", str(out)]
+    assert main([*flags, "--solver", solver, "--plot", str(png), "--json"]) == 0
     p = GaitProblem(SMALL)
     start = float(np.abs(p.constraints(p.initial_guess()) * np.tile(p.x_scale, 8)).max())
     x, u = read_gait(out)
     assert x.shape == (8, 18) and u.shape == (8, 6)
     end = float(np.abs(p.constraints(p.pack(x, u)) * np.tile(p.x_scale, 8)).max())
     assert end < 0.1 * start
-    assert "# solver: scipy.optimize.minimize" in out.read_text()
+    assert f"# solver: scipy.optimize.minimize(method='{solver.replace('slsqp', 'SLSQP')}'" in (
+        out.read_text()
+    )
     assert png.stat().st_size > 10_000
 
 
@@ -58,6 +63,7 @@ def test_packaged_gait_satisfies_the_dynamics_and_is_the_default() -> None:
     assert x.shape == (settings.nodes, 18)
     violation = np.abs(p.constraints(p.pack(x, u)) * np.tile(p.x_scale, settings.nodes)).max()
     assert violation < 1e-6  # m, rad, m/s, rad/s: backward Euler holds at every node
+    assert kkt_residual(p, p.pack(x, u)) < 1e-5  # converged (SLSQP: 2.6e-7)
     tracking, _ = p.terms(p.pack(x, u))
     assert tracking < p.terms(p.initial_guess())[0]  # tracks Winter better than the original
     assert default_gait() == "project" and Walker9Reference(1).gait == "project"
@@ -72,3 +78,5 @@ def test_bad_settings_are_refused() -> None:
         GaitSettings(nodes=2)
     with pytest.raises(ExoTunerError, match="effort_weight"):
         GaitSettings(effort_weight=-1.0)
+    with pytest.raises(ExoTunerError, match="solver"):
+        GaitSettings(solver="ipopt")

@@ -643,6 +643,7 @@ def cmd_gait_optimize(args: argparse.Namespace) -> int:
         grf_weight=args.grf_weight,
         effort_weight=args.effort_weight,
         max_iter=args.max_iter,
+        solver=args.solver,
     )
     result = optimize_gait(settings)
     out = Path(args.out)
@@ -834,7 +835,13 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--nodes", type=int, default=50, help="nodes per half cycle (50: 100/cycle)")
     t.add_argument("--grf-weight", type=float, default=1.0, help="weight of the GRF tracking")
     t.add_argument("--effort-weight", type=float, default=1.0, help="weight of the torque term")
-    t.add_argument("--max-iter", type=int, default=500, help="solver iterations (500)")
+    t.add_argument("--max-iter", type=int, default=1000, help="solver iterations (1000)")
+    t.add_argument(
+        "--solver",
+        choices=("slsqp", "trust-constr"),
+        default="slsqp",
+        help="scipy's SLSQP (dense SQP, default) or trust-constr (sparse Jacobian)",
+    )
     t.add_argument("--out", default="bags/walker9_gait.csv", help="CSV of the half cycle")
     t.add_argument("--plot", help="PNG: joint angles against Winter +- SD, stick figures")
     t.add_argument("--json", action="store_true", help="machine-readable output")

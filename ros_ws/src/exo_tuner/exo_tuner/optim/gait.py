@@ -28,9 +28,12 @@ Formulation (the choices where the paper is silent are stated here and tested):
   paper gives no weights, only that the trajectories be "smooth, efficient, and realistic").
   The ground reaction's derivatives are central finite differences of
   ``Walker9Model.ground_reaction`` (the contact law only).
-* Solver: scipy's ``trust-constr`` (equality-constrained SQP) with the sparse constraint
-  Jacobian and exact objective gradient, quasi-Newton (BFGS) Hessians. Variables are scaled
-  (positions 0.1, velocities 1, torques 100). The initial guess is the original model's optimal
+* Solver: scipy's SLSQP (SQP, dense BFGS Hessian; the analytic sparse Jacobian densified,
+  900 x 1200) by default, or ``trust-constr`` (trust-region SQP with the sparse Jacobian and
+  BFGS Hessians), both with the exact objective gradient. On the default problem SLSQP
+  converges where ``trust-constr`` stalls (README). The first-order optimality is reported the
+  same way for both (``kkt_residual``). Variables are scaled (positions 0.1, velocities 1,
+  torques 100). The initial guess is the original model's optimal
   gait (``exo_plant.references.walker9``), sampled at the nodes.
 """
 
@@ -61,6 +64,7 @@ _ANGLES = ("hip_flexion", "knee_angle", "ankle_angle")
 _SD_FLOOR_RAD = np.radians(2.0)
 _SD_FLOOR_BW = 0.05
 GAIT_RESOURCE = "data/walker9_project_optimal_halfcycle.csv"
+SOLVERS = ("slsqp", "trust-constr")
 
 
 @dataclass(frozen=True)
@@ -73,8 +77,9 @@ class GaitSettings:
     grf_weight: float = 1.0
     effort_weight: float = 1.0
     torque_ref_n_m: float = 100.0
-    max_iter: int = 500
-    tol: float = 1e-6
+    max_iter: int = 1000
+    tol: float = 1e-10
+    solver: str = "slsqp"
 
     def __post_init__(self) -> None:
         if self.nodes < 4:
@@ -82,6 +87,8 @@ class GaitSettings:
         for name in ("cycle_s", "speed_m_s", "torque_ref_n_m", "tol"):
             if not getattr(self, name) > 0.0:
                 raise ExoTunerError(f"{name} must be > 0, got {getattr(self, name)}")
+        if self.solver not in SOLVERS:
+            raise ExoTunerError(f"solver must be one of {', '.join(SOLVERS)}, got {self.solver!r}")
         for name in ("grf_weight", "effort_weight"):
             if not getattr(self, name) >= 0.0:
                 raise ExoTunerError(f"{name} must be >= 0, got {getattr(self, name)}")
@@ -104,7 +111,7 @@ class GaitResult:
     tracking: float
     effort: float
     max_violation: float  # max |backward Euler residual| over the nodes, state units (m, rad, /s)
-    optimality: float  # trust-constr's infinity norm of the Lagrangian gradient (scaled z)
+    optimality: float  # kkt_residual: max |Lagrangian gradient| (scaled z), least-sq. multipliers
     iterations: int
     wall_s: float
     solver: str
@@ -283,23 +290,60 @@ class GaitProblem:
         )
 
 
+def kkt_residual(problem: GaitProblem, z: FloatArray) -> float:
+    """``max |grad J + A^T lambda|`` with the least-squares multipliers ``lambda`` (scaled ``z``).
+
+    The first-order optimality of an equality-constrained problem, the same measure for every
+    solver (``trust-constr`` reports its own version of it as ``optimality``).
+    """
+    g = problem.gradient(z)
+    a = problem.jacobian(z).toarray()
+    lam, *_ = np.linalg.lstsq(a.T, -g, rcond=None)
+    return float(np.abs(g + a.T @ lam).max())
+
+
 def optimize_gait(settings: GaitSettings, z0: FloatArray | None = None) -> GaitResult:
-    """Solve the problem with scipy's ``trust-constr`` from the original gait (or ``z0``)."""
+    """Solve the problem from the original gait (or ``z0``) with ``settings.solver``.
+
+    ``slsqp`` (default): scipy's SLSQP, sequential quadratic programming with a dense BFGS
+    Hessian of the Lagrangian; the sparse Jacobian is handed over densified (900 x 1200 at the
+    default size). ``trust-constr``: scipy's trust-region SQP with the sparse Jacobian and BFGS
+    Hessians. Measured on the default problem (README): SLSQP converges in minutes where
+    ``trust-constr`` stalls far from the optimum.
+    """
     problem = GaitProblem(settings)
     start = problem.initial_guess() if z0 is None else z0
-    constraint = scipy.optimize.NonlinearConstraint(
-        problem.constraints, 0.0, 0.0, jac=problem.jacobian, hess=scipy.optimize.BFGS()
-    )
     t0 = time.perf_counter()
-    res = scipy.optimize.minimize(
-        problem.objective,
-        start,
-        jac=problem.gradient,
-        hess=scipy.optimize.BFGS(),
-        constraints=[constraint],
-        method="trust-constr",
-        options={"maxiter": settings.max_iter, "gtol": settings.tol, "xtol": 1e-12},
-    )
+    if settings.solver == "slsqp":
+        res = scipy.optimize.minimize(
+            problem.objective,
+            start,
+            jac=problem.gradient,
+            method="SLSQP",
+            constraints=[
+                {
+                    "type": "eq",
+                    "fun": problem.constraints,
+                    "jac": lambda z: problem.jacobian(z).toarray(),
+                }
+            ],
+            options={"maxiter": settings.max_iter, "ftol": settings.tol},
+        )
+        solver = "scipy.optimize.minimize(method='SLSQP'), dense BFGS SQP, analytic Jacobian"
+    else:
+        constraint = scipy.optimize.NonlinearConstraint(
+            problem.constraints, 0.0, 0.0, jac=problem.jacobian, hess=scipy.optimize.BFGS()
+        )
+        res = scipy.optimize.minimize(
+            problem.objective,
+            start,
+            jac=problem.gradient,
+            hess=scipy.optimize.BFGS(),
+            constraints=[constraint],
+            method="trust-constr",
+            options={"maxiter": settings.max_iter, "gtol": settings.tol, "xtol": 1e-12},
+        )
+        solver = "scipy.optimize.minimize(method='trust-constr'), sparse constraint Jacobian, BFGS"
     wall = time.perf_counter() - t0
     x, u = problem.unpack(res.x)
     tracking, effort = problem.terms(res.x)
@@ -315,10 +359,10 @@ def optimize_gait(settings: GaitSettings, z0: FloatArray | None = None) -> GaitR
         tracking=tracking,
         effort=effort,
         max_violation=violation,
-        optimality=float(res.optimality),
+        optimality=kkt_residual(problem, res.x),
         iterations=int(res.nit),
         wall_s=wall,
-        solver="scipy.optimize.minimize(method='trust-constr'), sparse constraint Jacobian, BFGS",
+        solver=solver,
         message=str(res.message),
     )
 

@@ -17,11 +17,11 @@ Definitions (``n`` state samples ``t_0 .. t_{n-1}``; sample ``k`` starts control
   deviation the paper defines is that of section 2.3.3 (eqs. 9-10), "the standard deviation
   (sigma) from the mean of the optimal trajectory for each state", and the fall definition
   repeats its wording "from the mean". For the project's gait (the default reference)
-  ``sigma_y = 13.26 mm`` (``optimal_state_sd``; the original gait's: 13.08 mm), so the band is
-  +-0.265 m about the optimal hip height (which itself spans 0.893 to 0.931 m). Also reported:
+  ``sigma_y = 14.46 mm`` (``optimal_state_sd``; the original gait's: 13.08 mm), so the band is
+  +-0.289 m about the optimal hip height (which itself spans 0.895 to 0.936 m). Also reported:
   the first ``t_k`` with the hip below 0.75 m
   (``FALL_HEIGHT_M``), a reporting threshold of this project, not the paper's. The band's lower
-  edge (0.628 to 0.666 m) lies below 0.75 m and above 0.6 m. The plant ends a walker9 run the
+  edge (0.606 to 0.647 m) lies below 0.75 m and above 0.6 m. The plant ends a walker9 run the
   first time the hip is below ``Walker9Model.fall_height_m`` = 0.6 m, past both rules, so a run
   the plant ended in a fall has both times, and for a fall down the 0.75 m one <= the 20-sigma
   one <= the end of the run. That end is ``RunData.time_to_fall_s`` (the plant's ``plant/fall``
@@ -177,7 +177,7 @@ def hip_height_sd_m(reference: OptimalGait | None = None) -> float:
 
 @cache
 def _packaged_hip_height_sd_m() -> float:
-    """``hip_height_sd_m()`` of the default gait, computed once (13.26 mm)."""
+    """``hip_height_sd_m()`` of the default gait, computed once (14.46 mm)."""
     return hip_height_sd_m()
 
 

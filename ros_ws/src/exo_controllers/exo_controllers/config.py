@@ -11,13 +11,13 @@ from typing import NamedTuple
 
 import numpy as np
 
-from exo_controllers.laws.base import ControlLaw, TrackingLaw, joint_gains
+from exo_controllers.laws.base import ControlLaw, joint_gains
 from exo_controllers.laws.ctc import ComputedTorqueLaw
 from exo_controllers.laws.fl_lqr import PAPER_Q_DIAG, FeedbackLinearizedLqr
 from exo_controllers.laws.impedance import ImpedanceLaw, ImpedanceParams
 from exo_controllers.laws.lqr import GainScheduledLqr, weight_matrix
 from exo_controllers.laws.pd import PdLaw
-from exo_controllers.laws.periodic_lqr import PeriodicLqr, PeriodicLqrDesign, design_for, pd_gains
+from exo_controllers.laws.periodic_lqr import PeriodicLqr, PeriodicLqrDesign, pd_gains
 from exo_controllers.laws.pid import PidLaw
 from exo_controllers.laws.smc import SlidingModeLaw
 from exo_plant.errors import ParameterError
@@ -400,14 +400,8 @@ def _design(
     gait: str,
 ) -> PeriodicLqrDesign:
     model = make_model(model_name, mass_scale, height, mass)
-    law = TrackingLaw(model, make_reference(model, 1, amplitudes, ref_period, gait))
-    return design_for(
-        model,
-        law.reference,
-        ratio,
-        nodes,
-        feedforward=lambda t: law._feedforward_many(t, law.reference.sample_many(t)),
-    )
+    reference = make_reference(model, 1, amplitudes, ref_period, gait)
+    return PeriodicLqr(model, reference, ratio, nodes).design
 
 
 def periodic_design(config: ControllerConfig) -> PeriodicLqrDesign:

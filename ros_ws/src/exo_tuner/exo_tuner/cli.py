@@ -26,7 +26,7 @@ from exo_plant.errors import ExoPlantError
 from exo_plant.models import MODEL_NAMES
 from exo_plant.perturbation import KINDS, PerturbationConfig, schedule
 from exo_plant.plant_core import PlantCore
-from exo_plant.references.walker9 import HALF_CYCLE_S as WALKER9_HALF_CYCLE_S
+from exo_plant.references.walker9 import CYCLE_S as WALKER9_CYCLE_S
 from exo_plant.scenario import PlantConfig
 from exo_tuner.errors import ExoTunerError
 
@@ -55,7 +55,7 @@ MODEL_CONTROL_PERIOD_S = {"prosthesis3": 5e-5}
 MODEL_CONTROLLER = {"prosthesis3": "impedance", "walker9": "periodic_lqr"}
 # Models whose reference is one periodic cycle repeated: without --phases, enough cycles are
 # taken to cover --duration (the reference would otherwise hold its last state).
-CYCLE_S = {"walker9": 2.0 * WALKER9_HALF_CYCLE_S}
+CYCLE_S = {"walker9": WALKER9_CYCLE_S}
 
 
 def _ensure_local_dds() -> None:

@@ -38,6 +38,7 @@ import numpy as np
 
 from exo_controllers.config import ControllerConfig
 from exo_plant.perturbation import PerturbationConfig
+from exo_plant.references.walker9 import CYCLE_S
 from exo_plant.scenario import PlantConfig
 from exo_tuner.errors import ExoTunerError
 from exo_tuner.sim.headless import Trajectory
@@ -126,7 +127,7 @@ def run_one(run: SweepRun) -> RunResult:
     from exo_tuner.sim.headless import simulate
 
     plant, controller, pert = _configs(run)
-    traj = simulate(plant, controller, hip_forces=schedule(pert, run.cycles * _cycle_s()))
+    traj = simulate(plant, controller, hip_forces=schedule(pert, run.cycles * CYCLE_S))
     return _result(run, traj)
 
 
@@ -143,15 +144,9 @@ def run_chunk(runs: Sequence[SweepRun]) -> list[RunResult]:
     trajs = simulate_walkers(
         [c[0] for c in configs],
         [c[1] for c in configs],
-        [schedule(c[2], r.cycles * _cycle_s()) for c, r in zip(configs, runs, strict=True)],
+        [schedule(c[2], r.cycles * CYCLE_S) for c, r in zip(configs, runs, strict=True)],
     )
     return [_result(r, t) for r, t in zip(runs, trajs, strict=True)]
-
-
-def _cycle_s() -> float:
-    from exo_plant.references.walker9 import HALF_CYCLE_S
-
-    return 2.0 * HALF_CYCLE_S
 
 
 def plan(

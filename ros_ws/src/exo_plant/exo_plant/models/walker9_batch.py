@@ -23,13 +23,7 @@ import numpy as np
 
 from exo_plant.models.base import FloatArray
 from exo_plant.models.contact import contact_force
-from exo_plant.models.walker9 import (
-    CONTACT_POINT_NAMES,
-    NQ,
-    NU,
-    Walker9Params,
-    passive_joint_moments,
-)
+from exo_plant.models.walker9 import CONTACT_POINT_NAMES, NQ, Walker9Params, passive_joint_moments
 
 # Bodies: trunk, thigh_r, shank_r, foot_r, thigh_l, shank_l, foot_l.
 _N_BODIES = 7
@@ -181,6 +175,3 @@ class Walker9Batch:
         """``[qd, qdd]`` rows for states ``x`` (B, 18)."""
         q, qd = x[:, :NQ], x[:, NQ:]
         return np.concatenate((qd, self.acceleration(q, qd, u, hip_force_x_n)), axis=1)
-
-
-__all__ = ["NU", "Walker9Batch"]

@@ -20,6 +20,7 @@ original model (Fx, Fy, trunk torque) are zero all along the optimal gait.
 from __future__ import annotations
 
 import csv
+from collections.abc import Sequence
 from functools import cache
 from importlib import resources
 
@@ -31,11 +32,23 @@ from exo_plant.models.base import FloatArray
 from exo_plant.references.base import ReferenceSample, RepeatedMovement
 
 HALF_CYCLE_S = 0.5698
+CYCLE_S = 2.0 * HALF_CYCLE_S
 SPEED_M_S = 1.325
-_COORDS = ("hip_x", "hip_y", "trunk", "rhip", "rknee", "rankle", "lhip", "lknee", "lankle")
-_TORQUES = ("u_rhip", "u_rknee", "u_rankle", "u_lhip", "u_lknee", "u_lankle")
-_MIRROR_Q = (0, 1, 2, 6, 7, 8, 3, 4, 5)  # right <-> left
-_MIRROR_U = (3, 4, 5, 0, 1, 2)
+# Column names of the gait files (positions; ``<name>_dot`` their rates in the project's file).
+COORDINATE_COLUMNS = (
+    "hip_x",
+    "hip_y",
+    "trunk",
+    "rhip",
+    "rknee",
+    "rankle",
+    "lhip",
+    "lknee",
+    "lankle",
+)
+TORQUE_COLUMNS = ("u_rhip", "u_rknee", "u_rankle", "u_lhip", "u_lknee", "u_lankle")
+MIRROR_Q = (0, 1, 2, 6, 7, 8, 3, 4, 5)  # right <-> left
+MIRROR_U = (3, 4, 5, 0, 1, 2)
 
 
 GAITS = {
@@ -50,18 +63,26 @@ def default_gait() -> str:
     return "project" if packaged else "original"
 
 
+def read_columns(text: str, names: Sequence[str]) -> FloatArray:
+    """The named columns of a gait CSV (``#`` lines are comments), rows of floats."""
+    rows = [r for r in csv.reader(text.splitlines()) if r and not r[0].startswith("#")]
+    col = {name: i for i, name in enumerate(rows[0])}
+    body = np.array([[float(v) for v in r] for r in rows[1:]])
+    return np.asarray(body[:, [col[c] for c in names]])
+
+
+def packaged_text(gait: str) -> str:
+    """The CSV of a packaged gait."""
+    if gait not in GAITS:
+        raise ParameterError("gait", gait, f"must be one of {', '.join(GAITS)}")
+    return resources.files("exo_plant").joinpath(GAITS[gait]).read_text()
+
+
 @cache
 def _half_cycle(gait: str) -> tuple[FloatArray, FloatArray]:
     """Node positions (n x 9) and joint torques (n x 6) of a packaged half cycle."""
-    if gait not in GAITS:
-        raise ParameterError("gait", gait, f"must be one of {', '.join(GAITS)}")
-    text = resources.files("exo_plant").joinpath(GAITS[gait])
-    rows = [r for r in csv.reader(text.read_text().splitlines()) if r and not r[0].startswith("#")]
-    header, body = rows[0], np.array([[float(v) for v in r] for r in rows[1:]])
-    col = {name: i for i, name in enumerate(header)}
-    q = body[:, [col[c] for c in _COORDS]]
-    u = body[:, [col[c] for c in _TORQUES]]
-    return q, u
+    text = packaged_text(gait)
+    return read_columns(text, COORDINATE_COLUMNS), read_columns(text, TORQUE_COLUMNS)
 
 
 class Walker9Reference(RepeatedMovement):
@@ -73,13 +94,13 @@ class Walker9Reference(RepeatedMovement):
         self.gait = gait or default_gait()
         q_half, u_half = _half_cycle(self.gait)
         n = len(q_half)
-        period = 2.0 * HALF_CYCLE_S
+        period = CYCLE_S
         t = np.arange(2 * n + 1) * (HALF_CYCLE_S / n)
-        second = q_half[:, _MIRROR_Q].copy()
+        second = q_half[:, MIRROR_Q].copy()
         second[:, 0] += SPEED_M_S * HALF_CYCLE_S
         q_full = np.vstack((q_half, second, q_half[:1]))
         q_full[-1, 0] += SPEED_M_S * period
-        u_full = np.vstack((u_half, u_half[:, _MIRROR_U], u_half[:1]))
+        u_full = np.vstack((u_half, u_half[:, MIRROR_U], u_half[:1]))
         periodic = q_full.copy()
         periodic[:, 0] -= SPEED_M_S * t
         self._q = CubicSpline(t, periodic, bc_type="periodic")

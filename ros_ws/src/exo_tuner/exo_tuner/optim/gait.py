@@ -43,27 +43,33 @@ import csv
 import io
 import time
 from dataclasses import asdict, dataclass
-from importlib import resources
 from pathlib import Path
 
 import numpy as np
 import scipy.optimize
 import scipy.sparse
 
-from exo_plant.models.walker9 import NQ, NU, Walker9Model
+from exo_plant.models.walker9 import CONTACT_POINT_NAMES, NQ, NU, Walker9Model
+from exo_plant.references.walker9 import (
+    COORDINATE_COLUMNS,
+    MIRROR_Q,
+    MIRROR_U,
+    SPEED_M_S,
+    TORQUE_COLUMNS,
+    packaged_text,
+    read_columns,
+)
 from exo_plant.references.winter import STRIDE_S, load_winter
 from exo_tuner.errors import ExoTunerError
 from exo_tuner.scoring.metrics import FloatArray
 
 NX = 2 * NQ
-SPEED_M_S = 1.325
-_MIRROR_Q = np.array([0, 1, 2, 6, 7, 8, 3, 4, 5])
-_MIRROR_X = np.concatenate((_MIRROR_Q, NQ + _MIRROR_Q))
-_MIRROR_U = np.array([3, 4, 5, 0, 1, 2])
+_MIRROR_X = np.concatenate((MIRROR_Q, NQ + np.array(MIRROR_Q)))
+_MIRROR_U = np.array(MIRROR_U)
+_STATE_COLUMNS = (*COORDINATE_COLUMNS, *(f"{c}_dot" for c in COORDINATE_COLUMNS))
 _ANGLES = ("hip_flexion", "knee_angle", "ankle_angle")
 _SD_FLOOR_RAD = np.radians(2.0)
 _SD_FLOOR_BW = 0.05
-GAIT_RESOURCE = "data/walker9_project_optimal_halfcycle.csv"
 SOLVERS = ("slsqp", "trust-constr")
 
 
@@ -367,9 +373,6 @@ def optimize_gait(settings: GaitSettings, z0: FloatArray | None = None) -> GaitR
     )
 
 
-_COLUMNS = ("hip_x", "hip_y", "trunk", "rhip", "rknee", "rankle", "lhip", "lknee", "lankle")
-
-
 def write_gait(result: GaitResult, path: Path) -> None:
     """The half cycle as CSV (the packaged layout), the settings and solver report as comments."""
     buf = io.StringIO()
@@ -388,9 +391,7 @@ def write_gait(result: GaitResult, path: Path) -> None:
         buf.write(f"# {key}: {getattr(result, key)}\n")
     buf.write(f"# solver: {result.solver}\n# message: {result.message}\n")
     writer = csv.writer(buf, lineterminator="\n")
-    names = [*_COLUMNS, *(f"{c}_dot" for c in _COLUMNS)]
-    torques = ["u_rhip", "u_rknee", "u_rankle", "u_lhip", "u_lknee", "u_lankle"]
-    writer.writerow(["t", *names, *torques])
+    writer.writerow(["t", *_STATE_COLUMNS, *TORQUE_COLUMNS])
     for t, xi, ui in zip(result.t_s, result.x, result.u, strict=True):
         writer.writerow(
             [repr(float(t)), *(repr(float(v)) for v in xi), *(repr(float(v)) for v in ui)]
@@ -401,17 +402,11 @@ def write_gait(result: GaitResult, path: Path) -> None:
 
 def read_gait(path: Path | None = None) -> tuple[FloatArray, FloatArray]:
     """States (N, 18) and torques (N, 6) of a written gait (default: the packaged one)."""
-    text = (
-        resources.files("exo_plant").joinpath(GAIT_RESOURCE).read_text()
-        if path is None
-        else Path(path).read_text()
-    )
-    rows = [r for r in csv.reader(text.splitlines()) if r and not r[0].startswith("#")]
-    col = {name: i for i, name in enumerate(rows[0])}
-    body = np.array([[float(v) for v in r] for r in rows[1:]])
-    names = [*_COLUMNS, *(f"{c}_dot" for c in _COLUMNS)]
-    torques = ["u_rhip", "u_rknee", "u_rankle", "u_lhip", "u_lknee", "u_lankle"]
-    return body[:, [col[c] for c in names]], body[:, [col[c] for c in torques]]
+    text = packaged_text("project") if path is None else Path(path).read_text()
+    return read_columns(text, _STATE_COLUMNS), read_columns(text, TORQUE_COLUMNS)
+
+
+_STICK = ("hip", "knee_r", "ankle_r", "heel_r", "toe_r", "ankle_r")  # one leg's outline
 
 
 def plot_gait(result: GaitResult, problem: GaitProblem, path: Path) -> None:
@@ -448,15 +443,12 @@ def plot_gait(result: GaitResult, problem: GaitProblem, path: Path) -> None:
                 ax.legend(fontsize=7)
     ax = fig.add_subplot(grid[2, :])
     model = problem.model
+    idx = {name: j for j, name in enumerate(CONTACT_POINT_NAMES)}
     for i in range(0, 2 * n, max(1, n // 6)):
         q = x_full[i, :NQ]
         pts = model.contact_point_positions(q)
-        names = ("hip", "knee_r", "ankle_r", "heel_r", "toe_r", "ankle_r")
-        from exo_plant.models.walker9 import CONTACT_POINT_NAMES as P
-
-        idx = {name: j for j, name in enumerate(P)}
         for side, color in (("r", "tab:blue"), ("l", "tab:red")):
-            chain = [n_.replace("_r", f"_{side}") for n_ in names]
+            chain = [name.replace("_r", f"_{side}") for name in _STICK]
             xy = pts[[idx[c] for c in chain]]
             ax.plot(xy[:, 0], xy[:, 1], color=color, lw=1.0)
         top = pts[idx["hip"]] + 2.0 * (pts[idx["trunk_com"]] - pts[idx["hip"]])

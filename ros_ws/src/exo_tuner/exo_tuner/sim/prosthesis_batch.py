@@ -1,10 +1,9 @@
-"""Many prosthesis walks at once: the plant and the impedance law vectorized over candidates.
+"""Many prosthesis walks at once: the tuner's evaluation of a population of impedance settings.
 
-The tuner evaluates a population of impedance settings on the same walk. Here the state of every
-candidate is a row of one array, and each control step runs the plant (RK4 of
-``Prosthesis3Model.rhs``), the knee drive and the law (``ImpedanceLaw.command``) once for all
-rows, with the same component formulas as the single-walk path (``ClosedForm.solve``,
-``ClosedForm.passivity_parts``, ``Treadmill.generalized_parts`` with ``lib=numpy``). Only the
+Every candidate walks the same scenario, so what they share is made once per process (the
+reference at every control step, the constants of the model, belt, drive and law), and each
+candidate's walk runs in the compiled loop of ``prosthesis_kernel`` with the formulas of the
+single-walk path (``ClosedForm``, ``Treadmill``, ``KneeDrive``, ``ImpedanceLaw``). Only the
 scores are kept (accumulated step by step), not the trajectories.
 
 Scope: exact sensors and a start on the reference (the prosthesis default), no hip force, no
@@ -16,38 +15,140 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from functools import lru_cache
+from typing import NamedTuple
 
 import numpy as np
+import numpy.typing as npt
 from scipy.interpolate import CubicSpline
 
 from exo_controllers.config import ControllerConfig, build_law
 from exo_controllers.laws.impedance import ImpedanceLaw, ImpedanceParams
-from exo_plant.models.prosthesis3 import V_COULOMB_M_S, Prosthesis3Model
+from exo_plant.models.prosthesis3 import Prosthesis3Model
 from exo_plant.plant_core import PlantCore
 from exo_plant.scenario import NS_PER_S, PlantConfig
 from exo_tuner.errors import ExoTunerError
 from exo_tuner.optim.penalty import RHO_KNEE_RAD, static_penalty, voltage_penalty
 from exo_tuner.scoring.metrics import FloatArray
 from exo_tuner.scoring.prosthesis import DEFAULT_V_THRESHOLD_V, ProsthesisScores
+from exo_tuner.sim import prosthesis_kernel as kern
+
+IntArray = npt.NDArray[np.int64]
 
 
-def _profiles(values: Sequence[tuple[float, ...]], stride_s: float) -> CubicSpline | FloatArray:
-    """Per-candidate constants ``(N,)``, or one periodic spline with ``N`` columns."""
+def _profile_pieces(
+    values: Sequence[tuple[float, ...]], stride_s: float, t_s: FloatArray
+) -> tuple[FloatArray, IntArray, FloatArray]:
+    """One impedance parameter of every candidate as cubic pieces, and where each step falls.
+
+    Returns ``(c, i, dx)``: ``c`` ``(4, pieces, N)`` polynomial coefficients (highest power
+    first, as ``CubicSpline.c``), and per step the piece ``i`` and the offset ``dx`` into it. A
+    constant is one piece ``[0, 0, 0, value]``; knots make the periodic cubic spline of
+    ``ImpedanceLaw`` through them over the stride.
+    """
     lengths = {len(v) for v in values}
-    if lengths == {1}:
-        return np.array([v[0] for v in values])
     if len(lengths) != 1:
         raise ExoTunerError("a batch needs the same number of spline knots for every candidate")
     n = lengths.pop()
-    t = np.arange(n + 1) * (stride_s / n)
+    if n == 1:
+        c = np.zeros((4, 1, len(values)))
+        c[3, 0] = [v[0] for v in values]
+        return c, np.zeros(len(t_s), dtype=np.int64), np.zeros(len(t_s))
+    knots = np.arange(n + 1) * (stride_s / n)
     y = np.array([[*v, v[0]] for v in values]).T  # (knots + 1, N)
-    return CubicSpline(t, y, bc_type="periodic", axis=0)
+    spline = CubicSpline(knots, y, bc_type="periodic", axis=0)
+    tm = t_s % stride_s
+    i = np.clip(np.searchsorted(spline.x, tm, side="right") - 1, 0, n - 1)
+    return np.asarray(spline.c), i.astype(np.int64), tm - spline.x[i]
 
 
-def _at(profile: CubicSpline | FloatArray, t_s: float, stride_s: float) -> FloatArray:
-    if isinstance(profile, np.ndarray):
-        return profile
-    return np.asarray(profile(t_s % stride_s))
+def _stack_pieces(
+    parts: list[tuple[FloatArray, IntArray, FloatArray]],
+) -> tuple[FloatArray, IntArray, FloatArray]:
+    """The three parameters' pieces in one array, a constant repeated to the spline's pieces."""
+    pieces = max(c.shape[1] for c, _, _ in parts)
+    coeffs = np.stack([np.repeat(c, pieces // c.shape[1], axis=1) for c, _, _ in parts])
+    return coeffs, np.stack([i for _, i, _ in parts]), np.stack([d for _, _, d in parts])
+
+
+class _Walk(NamedTuple):
+    core: PlantCore  # read only: the initial state, limits, steps and the model
+    stride_s: float
+    t_s: FloatArray  # every control step's time, and the end
+    reference: tuple[FloatArray, FloatArray, FloatArray]  # q0, qd0, qdd0 at t_s
+    capacitance_f: float
+
+
+@lru_cache(maxsize=4)
+def _walk(plant_config: PlantConfig) -> _Walk:
+    """What every batch of the same walk shares, made once per process.
+
+    The tuner's generations all walk the same 10 s, and making the reference alone takes
+    longer than the kernel's batch of short walks.
+    """
+    core = PlantCore(plant_config)
+    robot = core.model
+    assert isinstance(robot, Prosthesis3Model)
+    law = build_law(
+        ControllerConfig(
+            controller="impedance",
+            model="prosthesis3",
+            reference_period_s=plant_config.reference_period_s,
+            phases=plant_config.phases,
+        )
+    )
+    assert isinstance(law, ImpedanceLaw)
+    t_s = np.arange(core.n_steps + 1) * core.dt_ns / NS_PER_S
+    ref = law.reference.sample_many(t_s)
+    return _Walk(
+        core,
+        float(law.reference.stride_s),  # type: ignore[attr-defined]
+        t_s,
+        tuple(np.ascontiguousarray(a, dtype=float) for a in (ref.q, ref.qd, ref.qdd)),  # type: ignore[arg-type]
+        robot.drive.params.capacitance_f,
+    )
+
+
+def kernel_constants(core: PlantCore, gains: ImpedanceParams) -> FloatArray:
+    """The model, belt, drive, limits and shared law gains as ``prosthesis_kernel``'s ``p``."""
+    robot = core.model
+    assert isinstance(robot, Prosthesis3Model)
+    cf, tm, drive = robot.closed_form, robot.treadmill, robot.drive
+    belt = tm.params
+    p = np.empty(kern.N_CONSTANTS)
+    p[kern.MT], p[kern.M2C2], p[kern.M3L2], p[kern.M3C3], p[kern.H0] = (
+        cf.mt,
+        cf.m2c2,
+        cf.m3l2,
+        cf.m3c3,
+        cf.h0,
+    )
+    p[kern.M22], p[kern.M23], p[kern.M33] = cf.m22, cf.m23, cf.m33
+    p[kern.L2], p[kern.L3], p[kern.STANDOFF] = tm.l2, tm.l3, belt.standoff_m
+    p[kern.BELT_K], p[kern.BELT_MU], p[kern.BELT_V0] = (
+        belt.stiffness_n_m,
+        belt.friction,
+        belt.v0_m_s,
+    )
+    p[kern.BELT_V] = belt.belt_direction * belt.belt_speed_m_s
+    p[kern.COULOMB] = robot.params.coulomb1_n
+    p[kern.B2], p[kern.B3] = float(robot._damping[1]), float(robot._damping[2])
+    p[kern.A_T], p[kern.RES], p[kern.BACK_EMF] = (
+        drive.torque_constant,
+        drive.resistance_ohm,
+        drive.back_emf_damping,
+    )
+    p[kern.CAP] = drive.params.capacitance_f
+    p[kern.THRESHOLD], p[kern.BACKUP_V] = (
+        drive.params.backup_threshold_v,
+        drive.params.backup_supply_v,
+    )
+    p[kern.LIM1], p[kern.LIM2], p[kern.LIM3] = (float(v) for v in core._limit)
+    p[kern.A_C] = gains.compensator_a
+    p[kern.LAM1], p[kern.LAM2] = gains.lam_mc
+    p[kern.K1], p[kern.K2] = gains.k_mc
+    p[kern.DT] = core.config.control_period_s
+    return p
 
 
 def simulate_many(
@@ -71,155 +172,40 @@ def simulate_many(
         )
         if not same or p.grf_cutoff_hz:
             raise ExoTunerError("a batch shares Table II's gains and A, and filters no force")
-    core = PlantCore(plant_config)  # the initial state, limits, steps and the model
-    robot = core.model
-    assert isinstance(robot, Prosthesis3Model)
-    law = build_law(
-        ControllerConfig(
-            controller="impedance",
-            model="prosthesis3",
-            control_period_s=plant_config.control_period_s,
-            reference_period_s=plant_config.reference_period_s,
-            phases=plant_config.phases,
-        )
-    )
-    assert isinstance(law, ImpedanceLaw)
-    stride = float(law.reference.stride_s)  # type: ignore[attr-defined]
+    walk = _walk(plant_config)
+    core, stride, t_s, ref = walk.core, walk.stride_s, walk.t_s, walk.reference
     n = len(params)
-    cf, tm, drive = robot.closed_form, robot.treadmill, robot.drive
-    inertia = _profiles([p.inertia for p in params], stride)
-    damping = _profiles([p.damping for p in params], stride)
-    stiffness = _profiles([p.stiffness for p in params], stride)
-    lam = np.column_stack(
-        (np.full(n, first.lam_mc[0]), np.full(n, first.lam_mc[1]), [p.lam_ic for p in params])
-    )
-    gain_k = np.column_stack(
-        (np.full(n, first.k_mc[0]), np.full(n, first.k_mc[1]), [p.k_ic for p in params])
-    )
-    a_c = first.compensator_a
-    dt = plant_config.control_period_s
-    h = dt / core.substeps
-    decay = math.exp(a_c * dt)
-    limit = core._limit  # per input
-    back_emf, res, a_t = drive.back_emf_damping, drive.resistance_ohm, drive.torque_constant
-    cap, threshold, backup_v = (
-        drive.params.capacitance_f,
-        drive.params.backup_threshold_v,
-        drive.params.backup_supply_v,
-    )
-    coulomb = robot.params.coulomb1_n
-    b2, b3 = float(robot._damping[1]), float(robot._damping[2])
-    x = np.tile(core._x, (n, 1))
-    z = np.zeros(n)
-    w_prev = np.zeros(n)
-    # Score accumulators.
-    sq_err = np.zeros(n)
-    knee_min = np.full(n, np.inf)
-    v_min = np.full(n, np.inf)
-    r3_max = np.zeros(n)
-    r3_over = np.zeros(n)
-    work = np.zeros(n)
-    loss = np.zeros(n)
-    scale = res / a_t**2
-    e_start = 0.5 * x[:, 6] ** 2 / cap
-    backup = np.zeros(n, dtype=bool)
-
-    def rhs(
-        xs: FloatArray, f_hip: FloatArray, tau2: FloatArray, r3: FloatArray, supply: FloatArray
-    ) -> FloatArray:
-        q1, q2, q3, d1, d2, d3, charge = (xs[:, i] for i in range(7))
-        volts = np.where(supply > 0.0, supply, charge / cap)
-        current = (r3 * volts - a_t * d3) / res
-        tau_m = a_t * current
-        t1, t2, t3, _, _ = tm.generalized_parts(q1, q2, q3, d2, d3, np)
-        acc = cf.solve(
-            q2,
-            q3,
-            d2,
-            d3,
-            f_hip - coulomb * np.tanh(d1 / V_COULOMB_M_S) - t1,
-            tau2 - b2 * d2 - t2,
-            tau_m - b3 * d3 - t3,
-            np,
-        )
-        out = np.empty_like(xs)
-        out[:, 0], out[:, 1], out[:, 2] = d1, d2, d3
-        out[:, 3], out[:, 4], out[:, 5] = acc
-        out[:, 6] = np.where(supply > 0.0, 0.0, -r3 * current)
-        out[:, 7] = tau_m * d3
-        out[:, 8] = res * current * current
-        out[:, 9] = np.where(supply > 0.0, r3 * supply * current, 0.0)
-        return out
-
     steps = core.n_steps
-    for k in range(steps + 1):
-        t_ns = k * core.dt_ns
-        q, qd = x[:, :3], x[:, 3:6]
-        q0, qd0, _ = law.reference_at(t_ns)
-        volts_now = x[:, 6] / cap
-        sq_err += (q[:, 2] - q0[2]) ** 2
-        knee_min = np.minimum(knee_min, q[:, 2])
-        v_min = np.minimum(v_min, volts_now)
-        if k == steps:
-            break
-        # The law (eqs 5, 7-17) on the measured state and belt force.
-        qdd0 = law.reference_acc_at(t_ns)
-        t_s = t_ns / NS_PER_S
-        i_t = _at(inertia, t_s, stride)
-        b_t = _at(damping, t_s, stride)
-        k_t = _at(stiffness, t_s, stride)
-        if k:
-            z = decay * z + (decay - 1.0) / a_c * w_prev
-        q2, q3 = q[:, 1], q[:, 2]
-        t_e1, t_e2, t_e3, _, _ = tm.generalized_parts(q[:, 0], q2, q3, qd[:, 1], qd[:, 2], np)
-        f_r = 1.0 / i_t
-        kd = b_t - i_t * lam[:, 2] + a_c * i_t
-        kp = k_t + a_c * i_t * lam[:, 2]
-        e, ed = q - q0, qd - qd0
-        w = kp * e[:, 2] + kd * ed[:, 2] + t_e3
-        zd = a_c * z + w
-        v = qd0 - lam * e
-        acc = qdd0 - lam * ed
-        v[:, 2] -= f_r * z
-        acc[:, 2] -= f_r * zd
-        r = qd - v
-        m1, m2, m3 = cf.passivity_parts(
-            q2, q3, qd[:, 1], qd[:, 2], v[:, 1], v[:, 2], acc[:, 0], acc[:, 1], acc[:, 2], np
-        )
-        u1 = m1 + coulomb * np.tanh(qd[:, 0] / V_COULOMB_M_S) - gain_k[:, 0] * r[:, 0] + t_e1
-        u2 = m2 + b2 * qd[:, 1] - gain_k[:, 1] * r[:, 1] + t_e2
-        u3 = m3 + b3 * qd[:, 2] - gain_k[:, 2] * r[:, 2] + t_e3 + back_emf * qd[:, 2]
-        w_prev = w
-        # The plant: saturation, then the knee drive (eq. 6) at this step's voltage.
-        u1 = np.clip(u1, -limit[0], limit[0])
-        u2 = np.clip(u2, -limit[1], limit[1])
-        u3 = np.clip(u3, -limit[2], limit[2])
-        backup |= volts_now < threshold
-        supply = np.where(backup, backup_v, 0.0)
-        drive_v = np.where(backup, backup_v, volts_now)
-        ratio = u3 * res / (a_t * drive_v)
-        r3_max = np.maximum(r3_max, np.minimum(np.abs(ratio), 1.0))
-        r3_over += np.abs(ratio) > 1.0
-        r3 = np.clip(ratio, -1.0, 1.0)
-        u3_real = a_t * r3 * drive_v / res
-        tau0 = u3_real - back_emf * qd[:, 2]
-        rate0 = qd[:, 2].copy()
-        for _ in range(core.substeps):
-            k1 = rhs(x, u1, u2, r3, supply)
-            k2 = rhs(x + 0.5 * h * k1, u1, u2, r3, supply)
-            k3 = rhs(x + 0.5 * h * k2, u1, u2, r3, supply)
-            k4 = rhs(x + h * k3, u1, u2, r3, supply)
-            x = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-        rate1 = x[:, 5]
-        tau1 = u3_real - back_emf * rate1
-        work += 0.5 * (tau0 * rate0 + tau1 * rate1) * dt
-        loss += 0.5 * scale * (tau0**2 + tau1**2) * dt
+    coeffs, piece, offset = _stack_pieces(
+        [
+            _profile_pieces([getattr(p, name) for p in params], stride, t_s[:-1])
+            for name in ("inertia", "damping", "stiffness")
+        ]
+    )
+    cap = walk.capacitance_f
+    acc = kern.walk_many(
+        kernel_constants(core, first),
+        np.asarray(core._x, dtype=float),
+        core.substeps,
+        *ref,
+        np.ascontiguousarray(coeffs),
+        np.ascontiguousarray(piece),
+        np.ascontiguousarray(offset),
+        np.array([p.lam_ic for p in params], dtype=float),
+        np.array([p.k_ic for p in params], dtype=float),
+    )
+    dt = plant_config.control_period_s
+    e_start = 0.5 * float(core._x[6]) ** 2 / cap
+    e_end = 0.5 * acc[:, kern.CHARGE_END] ** 2 / cap
+    sq_err, knee_min, v_min = acc[:, kern.SQ_ERR], acc[:, kern.KNEE_MIN], acc[:, kern.V_MIN]
+    r3_max, r3_over, work, loss = (
+        acc[:, j] for j in (kern.R3_MAX, kern.R3_OVER, kern.WORK, kern.LOSS)
+    )
     rows = steps + 1
-    e_end = 0.5 * x[:, 6] ** 2 / cap
     strides = steps * dt / stride
     out = []
     for i in range(n):
-        change = float(e_end[i] - e_start[i])
+        change = float(e_end[i] - e_start)
         out.append(
             ProsthesisScores(
                 f1_knee_rms_rad=float(np.sqrt(sq_err[i] / rows)),

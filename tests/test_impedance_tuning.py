@@ -28,6 +28,7 @@ from exo_tuner.optim.impedance_tuning import (
     SCORE_FIELDS,
     ImpedanceTuningConfig,
     TuneImpedanceResult,
+    choose,
     compare_fronts,
     decode,
     evaluate_many,
@@ -35,6 +36,8 @@ from exo_tuner.optim.impedance_tuning import (
     n_variables,
     objectives,
     profile_range,
+    rate_converged,
+    report,
     tune_impedance,
     variable_bounds,
     write_parameter_file,
@@ -228,6 +231,100 @@ def test_compare_fronts_by_hand() -> None:
     assert same.relative_coverage == (1.0, 1.0)  # weak domination: equal points cover
     with pytest.raises(ParameterError, match="F_a"):
         compare_fronts(np.zeros((0, 3)), spline)
+
+
+def test_tune_compare_reads_two_runs(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    constant = [[1.0, -2.0, 1.0], [2.0, -1.0, 1.0], [3.0, -3.0, 0.0]]
+    spline = [[1.0, -2.0, 0.5], [2.0, -4.0, 0.0]]
+    files = []
+    for kind, front in (("constant", constant), ("spline", spline)):
+        path = tmp_path / f"{kind}.json"
+        path.write_text(json.dumps({"kind": kind, "front": [{"f": f} for f in front]}))
+        files.append(str(path))
+    assert main(["tune", "compare", *files, "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc == json.loads(json.dumps(compare_fronts(constant, spline).to_dict()))
+    assert main(["tune", "compare", *files]) == 0
+    assert "100.0%" in capsys.readouterr().out
+    # A missing or foreign file: one line, exit 2.
+    assert main(["tune", "compare", files[0], str(tmp_path / "none.json")]) == 2
+    assert "no such file" in capsys.readouterr().err
+    (tmp_path / "bag.json").write_text('{"topics": []}')
+    assert main(["tune", "compare", files[0], str(tmp_path / "bag.json")]) == 2
+    assert "not a 'tune impedance' summary" in capsys.readouterr().err
+
+
+def test_profile_range_is_that_of_scipys_periodic_spline() -> None:
+    from scipy.interpolate import CubicSpline
+
+    rng = np.random.default_rng(5)
+    for n in (2, 3, 4, 10, 12):
+        for _ in range(50):
+            y = np.exp(rng.normal(0.0, 2.0, n))
+            spline = CubicSpline(np.arange(n + 1.0), np.append(y, y[0]), bc_type="periodic")
+            dense = spline(np.linspace(0.0, n, 20001))
+            least, most = profile_range(y)
+            scale = float(np.max(y))
+            assert least <= dense.min() + 1e-9 * scale and most >= dense.max() - 1e-9 * scale
+            assert least == pytest.approx(dense.min(), rel=1e-6, abs=1e-6 * scale)
+            assert most == pytest.approx(dense.max(), rel=1e-6, abs=1e-6 * scale)
+
+
+# --- the control-rate check ------------------------------------------------------------------
+
+
+def _row(f1: float, energy: float, failed: float = 0.0) -> list[float]:
+    return [f1, 0.0, 1e5 + energy, energy, 0.0, 0.0, 0.0, failed]
+
+
+def test_rate_check_keeps_scores_that_hold_and_marks_the_rest() -> None:
+    a = np.array([_row(0.01, -336.1), _row(0.04, 757.8), _row(0.02, -50.0), _row(0.01, 5.0)])
+    b = np.array(
+        [_row(0.0101, -336.2), _row(0.0014, -354.8), _row(0.02, -50.0, 1.0), _row(0.01, -4.0)]
+    )
+    # Agrees; gains only through the sampling; failed at the faster rate; within 10 J.
+    assert rate_converged(a, b).tolist() == [True, False, False, True]
+    weights = np.array([[0.5, 0.0, 0.5], [0.36, 0.15, 0.49], [0.4, 0.1, 0.5]])
+    target = (0.36, 0.15, 0.49)
+    assert choose(weights, target, np.array([True, True, True])) == 1
+    assert choose(weights, target, np.array([True, False, True])) == 2
+    assert choose(weights, target, np.array([False, False, False])) == 1  # none holds: all
+
+
+def test_an_energy_gain_of_the_sampling_alone_is_caught() -> None:
+    # A point of the seed-1 constant front at the paper's budget (20 kHz): it gains 758 J with
+    # r3 saturated on 22 % of the steps; at 40 kHz the same impedance tracks and drains.
+    point = replace(
+        IMPEDANCE_PRESETS["high"],
+        inertia=(0.47514368852820354,),
+        damping=(1.1254711054035187,),
+        stiffness=(31668.159155490684,),
+        lam_ic=463.1640002011177,
+        k_ic=2475.1447438437312,
+    )
+    config = ImpedanceTuningConfig()
+    at_20k = evaluate_many([point], config)
+    at_40k = evaluate_many([point], replace(config, control_period_s=2.5e-5))
+    assert at_20k[0, 3] > 500.0 and at_20k[0, 6] > 0.1  # energy change, r3 saturated share
+    assert at_40k[0, 3] < -300.0 and at_40k[0, 6] < 0.01
+    assert not rate_converged(at_20k, at_40k)[0]
+    high = evaluate_many([IMPEDANCE_PRESETS["high"]], config)
+    assert rate_converged(
+        high, evaluate_many([IMPEDANCE_PRESETS["high"]], replace(config, control_period_s=2.5e-5))
+    )[0]
+
+
+def test_the_summary_reports_the_rate_check(small_run: TuneImpedanceResult) -> None:
+    assert small_run.rate_scores.shape == (len(small_run.f), len(SCORE_FIELDS))
+    assert small_run.rate_converged[small_run.chosen] or not small_run.rate_converged.any()
+    doc = report(small_run)
+    assert doc["rate_check"]["factor"] == 2 and doc["rate_check"]["control_period_s"] == 1e-4
+    assert all("rate_check_scores" in p and "rate_converged" in p for p in doc["front"])
+    off = tune_impedance(replace(SMALL, rate_check=0))
+    assert off.rate_converged.all() and off.rate_scores.shape == (0, len(SCORE_FIELDS))
+    assert np.array_equal(off.f, small_run.f)  # the search itself is the same
+    with pytest.raises(ParameterError, match="rate_check"):
+        replace(SMALL, rate_check=1)
 
 
 def test_a_failed_walk_scores_worse_than_any_real_one() -> None:

@@ -60,8 +60,14 @@ def run_bench(
     law = min(s[1] for s in splits)
     batch_size = 256
     batch_loop = []
+    compiled_one = []
     if plant_config.model in BATCHED_MODELS:
         laws = [build_law(controller_config)] * batch_size  # one design, many seeds
+        run_batch([plant_config], laws[:1])  # compile (or load numba's cache) first
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            run_batch([plant_config], laws[:1])
+            compiled_one.append(time.perf_counter() - t0)
         plants = [replace(plant_config, seed=plant_config.seed + i) for i in range(batch_size)]
         for _ in range(repeats):
             t0 = time.perf_counter()
@@ -126,6 +132,9 @@ def run_bench(
         "headless real-time factor (incl. setup)": round(sim_s / min(headless), 1),
         "headless real-time factor (loop only)": round(
             plant_config.control_period_s / (dyn + law), 1
+        ),
+        "headless compiled (exo_tuner.sim.batch), one scenario, incl. tables": (
+            round(sim_s / min(compiled_one), 1) if compiled_one else "no compiled model"
         ),
         f"headless batched, {batch_size} scenarios: aggregate real-time factor (loop)": (
             round(batch_size * sim_s / min(batch_loop), 1) if batch_loop else "no batched model"

@@ -530,6 +530,22 @@ def cmd_tune_lqr_weights(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_tune_compare(args: argparse.Namespace) -> int:
+    """Table VII for two ``tune impedance`` runs (their JSON summaries)."""
+    from exo_tuner.optim.fronts import HV_REFERENCE
+    from exo_tuner.optim.impedance_tuning import compare_fronts, load_front
+
+    (kind_a, a), (kind_b, b) = load_front(Path(args.first)), load_front(Path(args.second))
+    names = (kind_a, kind_b) if kind_a != kind_b else (f"{kind_a}-1", f"{kind_b}-2")
+    reference = HV_REFERENCE if args.reference is None else args.reference
+    result = compare_fronts(a, b, reference=reference, names=names)
+    if args.json:
+        print(json.dumps(result.to_dict(), indent=2))
+    else:
+        print(result.format_table())
+    return 0
+
+
 def cmd_tune_impedance(args: argparse.Namespace) -> int:
     """NSBBO over prosthesis3's knee impedance (Khademi eq. 28); writes the chosen point."""
     from exo_tuner.optim.impedance_tuning import (
@@ -561,6 +577,7 @@ def cmd_tune_impedance(args: argparse.Namespace) -> int:
         target_w=target_w,  # type: ignore[arg-type]  # the config checks the length
         batch=not args.single,
         v_threshold_v=args.v_threshold,
+        rate_check=args.rate_check,
     )
 
     def progress(p: TuneProgress) -> None:
@@ -607,10 +624,20 @@ def cmd_tune_impedance(args: argparse.Namespace) -> int:
         w = ", ".join(f"{v:.2f}" for v in result.pseudo_weights[i])
         mark = "  <- chosen" if i == result.chosen else ""
         failed = "  (walk failed)" if s[-1] else ""
+        if config.rate_check and not result.rate_converged[i]:
+            r = result.rate_scores[i]
+            failed += f"  (at {config.rate_check}x the rate: dE {r[3]:+.1f} J, f1 {r[0]:.4f})"
         print(
             f"{s[0]:9.5f} {s[1]:5.2f} {s[3]:+9.2f} {s[4]:9.2e} "
             + " ".join(f"{v:8.4g}" for v in (*ibk, params.lam_ic, params.k_ic))
             + f"  ({w}){mark}{failed}"
+        )
+    if config.rate_check:
+        held = int(result.rate_converged.sum())
+        print(
+            f"control-rate check: {held} of {len(result.f)} points keep their scores at "
+            f"{config.rate_check}x the control rate; the others' figures belong to the sampling "
+            "(the chosen point is taken among those that hold)"
         )
     print(
         f"chosen point (pseudo-weight closest to {config.target_w}) written to {out} "
@@ -815,9 +842,16 @@ def build_parser() -> argparse.ArgumentParser:
     )
     t.add_argument("--v-threshold", type=float, default=15.0, help="eq. 23's V_th, V (default 15)")
     t.add_argument(
+        "--rate-check",
+        type=int,
+        default=2,
+        help="walk the front again at this many times the control rate and mark the points "
+        "whose scores do not hold; 0: no check (default 2)",
+    )
+    t.add_argument(
         "--single",
         action="store_true",
-        help="one simulation per candidate instead of batches of 25 vectorized walks",
+        help="simulate each candidate with the general headless loop, not the compiled walk",
     )
     t.add_argument(
         "--out", default="bags/impedance.yaml", help="parameter file of the chosen point"
@@ -827,6 +861,18 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--resume", help="continue a search from a --checkpoint file")
     t.add_argument("--json", action="store_true", help="machine-readable output")
     t.set_defaults(func=cmd_tune_impedance)
+    t = tune.add_parser(
+        "compare", help="Table VII: two 'tune impedance' fronts (e.g. constant, spline) compared"
+    )
+    t.add_argument("first", help="JSON summary of a run (written next to its --out)")
+    t.add_argument("second", help="JSON summary of the other run")
+    t.add_argument(
+        "--reference",
+        type=float,
+        help="hypervolume reference on the normalized axes, > 1 (default 1.1)",
+    )
+    t.add_argument("--json", action="store_true", help="machine-readable output")
+    t.set_defaults(func=cmd_tune_compare)
     p = sub.add_parser("gait", help="walker9's optimal gait")
     gaits = p.add_subparsers(dest="what", required=True)
     t = gaits.add_parser(

@@ -40,12 +40,13 @@ checkpoint equals an uninterrupted one (tested).
 
 from __future__ import annotations
 
+import json
 import math
 import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import Executor
-from dataclasses import asdict, dataclass, fields
-from functools import partial
+from dataclasses import asdict, dataclass, fields, replace
+from functools import lru_cache, partial
 from pathlib import Path
 from typing import Any, NamedTuple, NoReturn
 
@@ -66,7 +67,6 @@ from exo_tuner.optim.fronts import (
     normalized_hypervolume,
     paper_normalized_hypervolume,
     pseudo_weights,
-    select_by_pseudo_weight,
     weakly_dominated_count,
 )
 from exo_tuner.optim.nsbbo import MUTATION_RATE, N_ELITES, POP_SIZE
@@ -95,6 +95,14 @@ SCORE_FIELDS = (
     "failed",
 )
 FAILED_F = (1.0e3, 0.0, 1.0e3)  # a failed walk: tracking 1000 rad, no energy left, f3 1000
+# The control-rate check: the front walked again at RATE_CHECK x the rate. A point holds when its
+# energy change and knee error agree within these tolerances (measured on the seed-1 constant
+# front at the paper's budget: points that track keep dE to 0.1 J; 31 of the 45 points that
+# gained energy at 20 kHz lost it at 40 kHz, by 400 J and more).
+RATE_CHECK = 2
+RATE_TOL_ENERGY_J = 10.0
+RATE_TOL_REL = 0.1
+RATE_TOL_F1_RAD = 1e-4
 _BISECTIONS = 40  # of the shrink factor s: resolution 2^-40
 
 
@@ -117,8 +125,11 @@ class ImpedanceTuningConfig:
         n_elites: Islands kept unchanged (Table IV: 2).
         target_w: Pseudo-weights (eq. 34) of the chosen point, 3 values >= 0 summing to 1.
         v_threshold_v: Eq. 23's V_th, V.
-        batch: Simulate the candidates in batches of ``BATCH_SIZE`` walks at once
-            (``exo_tuner.sim.prosthesis_batch``, the same scores to rounding, several times
+        rate_check: After the search, walk every front point again at ``rate_check`` times the
+            control rate and mark the points whose scores do not hold (``rate_converged``); the
+            chosen point is taken among those that hold. 0: no check.
+        batch: Simulate the candidates in chunks of ``BATCH_SIZE`` in the compiled walk
+            (``exo_tuner.sim.prosthesis_batch``, the same scores to rounding, about 100 times
             cheaper per walk); False runs one walk per candidate through ``simulate``.
     """
 
@@ -136,6 +147,7 @@ class ImpedanceTuningConfig:
     v_threshold_v: float = V_THRESHOLD_V
     batch: bool = True
     scheduler: str = ""
+    rate_check: int = RATE_CHECK
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
@@ -146,6 +158,9 @@ class ImpedanceTuningConfig:
         _require_int("generations", self.generations, 1)
         _require_int("seed", self.seed, 0)
         _require_int("workers", self.workers, 1)
+        _require_int("rate_check", self.rate_check, 0)
+        if self.rate_check == 1:
+            _bad("rate_check", self.rate_check, "must be 0 (no check) or a factor >= 2")
         if not (math.isfinite(self.walk_s) and self.walk_s > 0.0):
             _bad("walk_s", self.walk_s, "must be a finite number of seconds > 0")
         if not (math.isfinite(self.control_period_s) and 0.0 < self.control_period_s < self.walk_s):
@@ -167,7 +182,7 @@ class ImpedanceTuningConfig:
 
     def search_settings(self) -> dict[str, object]:
         """What a checkpoint must share to be resumed (not generations, where or target_w)."""
-        skip = {"generations", "workers", "target_w", "scheduler"}
+        skip = {"generations", "workers", "target_w", "scheduler", "rate_check"}
         return {f.name: getattr(self, f.name) for f in fields(self) if f.name not in skip}
 
 
@@ -210,15 +225,38 @@ def profile_range(knots: Sequence[float] | FloatArray) -> tuple[float, float]:
     The spline is ``PeriodicProfile``'s (equally spaced knots, periodic cubic); its shape does not
     depend on the stride's length, so it is built on unit spacing. The extrema are exact: the
     knots and the spline at the roots of its derivative. One knot: that constant.
+
+    With unit spacing the knots' second derivatives ``m`` solve the cyclic system
+    ``m[i-1] + 4 m[i] + m[i+1] = 6 (y[i-1] - 2 y[i] + y[i+1])``, whose inverse depends on the
+    number of knots alone (cached), and on piece ``i`` the slope is the quadratic
+    ``(m[i+1] - m[i]) / 2 t^2 + m[i] t + y[i+1] - y[i] - m[i] / 3 - m[i+1] / 6`` in ``t`` in
+    [0, 1] (compiled: ``prosthesis_kernel.periodic_spline_range``). The same spline as scipy's
+    periodic ``CubicSpline`` (tested) at a small fraction of its cost, which matters because the
+    spline repair calls this 40 times per parameter of every candidate, in the tuner's main
+    process.
     """
     y = np.asarray(knots, dtype=float)
-    if len(y) == 1:
+    n = len(y)
+    if n == 1:
         return float(y[0]), float(y[0])
-    t = np.arange(len(y) + 1, dtype=float)
-    spline = CubicSpline(t, np.append(y, y[0]), bc_type="periodic")
-    roots = np.asarray(spline.derivative().roots(extrapolate=False), dtype=float)
-    values = np.concatenate((y, spline(roots[np.isfinite(roots)])))
-    return float(values.min()), float(values.max())
+    if n < 3:
+        t = np.arange(n + 1, dtype=float)
+        spline = CubicSpline(t, np.append(y, y[0]), bc_type="periodic")
+        roots = np.asarray(spline.derivative().roots(extrapolate=False), dtype=float)
+        values = np.concatenate((y, spline(roots[np.isfinite(roots)])))
+        return float(values.min()), float(values.max())
+    from exo_tuner.sim.prosthesis_kernel import periodic_spline_range
+
+    least, most = periodic_spline_range(y, _cyclic_inverse(n))
+    return float(least), float(most)
+
+
+@lru_cache(maxsize=16)
+def _cyclic_inverse(n: int) -> FloatArray:
+    """Inverse of the cyclic matrix with 4 on the diagonal and 1 beside it (``profile_range``)."""
+    c = 4.0 * np.eye(n) + np.roll(np.eye(n), 1, axis=1) + np.roll(np.eye(n), -1, axis=1)
+    inverse: FloatArray = np.linalg.inv(c)
+    return inverse
 
 
 def fit_profile_to_domain(knots: ArrayLike, low: float, high: float) -> tuple[float, ...]:
@@ -330,9 +368,12 @@ def evaluate_candidate(
     return row
 
 
-# Candidates per batched simulation. Fixed, so that the chunks (and so the rounding) do not
-# depend on the number of workers: a front is the same for any ``workers``.
-BATCH_SIZE = 25
+# Candidates per task. Each candidate walks alone in the compiled loop (``sim.prosthesis_kernel``),
+# so its scores do not depend on the chunking, and a front is the same for any ``workers``;
+# small chunks keep the workers evenly loaded (a generation brings about 40 new candidates, and
+# chunks of 25 left one of two workers idle for a third of it). A walk of 10 s takes about
+# 65 ms, so a chunk's task overhead (a few ms) stays small.
+BATCH_SIZE = 5
 
 
 def evaluate_batch(
@@ -465,6 +506,9 @@ class TuneImpedanceResult:
         evaluations: Simulations in all (resumed runs included).
         wall_time_s: Time of this process's part of the search, s.
         evaluations_per_s: This process's simulations per second of ``wall_time_s``.
+        rate_scores: ``SCORE_FIELDS`` of each row at ``config.rate_check`` times the control
+            rate, (N, 8); empty without the check.
+        rate_converged: Whether each row's scores hold at that rate (all True without it).
     """
 
     config: ImpedanceTuningConfig
@@ -478,6 +522,8 @@ class TuneImpedanceResult:
     evaluations: int
     wall_time_s: float
     evaluations_per_s: float
+    rate_scores: FloatArray
+    rate_converged: NDArray[np.bool_]
 
     @property
     def chosen_params(self) -> ImpedanceParams:
@@ -556,28 +602,71 @@ def tune_impedance(
                     )
                 )
         res = algorithm.result()
-    wall = time.perf_counter() - start
-    opt = res.opt
-    f = np.atleast_2d(np.asarray(opt.get("F"), dtype=float))
-    x = np.atleast_2d(np.asarray(opt.get("X"), dtype=float))
-    scores = np.atleast_2d(np.asarray(opt.get("scores"), dtype=float))
-    order = np.lexsort((f[:, 2], f[:, 1], f[:, 0]))
-    f, x, scores = f[order], x[order], scores[order]
+        wall = time.perf_counter() - start
+        opt = res.opt
+        f = np.atleast_2d(np.asarray(opt.get("F"), dtype=float))
+        x = np.atleast_2d(np.asarray(opt.get("X"), dtype=float))
+        scores = np.atleast_2d(np.asarray(opt.get("scores"), dtype=float))
+        order = np.lexsort((f[:, 2], f[:, 1], f[:, 0]))
+        f, x, scores = f[order], x[order], scores[order]
+        params = tuple(decode(row, config.kind, config.knots) for row in x)
+        rate_scores = np.zeros((0, len(SCORE_FIELDS)))
+        converged = np.ones(len(f), dtype=bool)
+        if config.rate_check:
+            faster = replace(config, control_period_s=config.control_period_s / config.rate_check)
+            rate_scores = evaluate_many(params, faster, executor if executor is not None else pool)
+            converged = rate_converged(scores, rate_scores)
     evaluations = int(algorithm.evaluator.n_eval)
     session = evaluations - first_eval
+    weights = pseudo_weights(f)
     return TuneImpedanceResult(
         config=config,
         f=f,
         x=x,
-        params=tuple(decode(row, config.kind, config.knots) for row in x),
+        params=params,
         scores=scores,
-        pseudo_weights=pseudo_weights(f),
-        chosen=select_by_pseudo_weight(f, config.target_w),
+        pseudo_weights=weights,
+        chosen=choose(weights, config.target_w, converged),
         generations=int(algorithm.n_gen) - 1,  # pymoo counts the generation under way
         evaluations=evaluations,
         wall_time_s=wall,
         evaluations_per_s=session / wall if wall > 0.0 else math.nan,
+        rate_scores=rate_scores,
+        rate_converged=converged,
     )
+
+
+def rate_converged(scores: ArrayLike, faster: ArrayLike) -> NDArray[np.bool_]:
+    """Whether each walk's scores hold when the control rate is raised (rows of SCORE_FIELDS).
+
+    The knee's velocity feedback ``K_IC`` is sampled: near its stability limit a walk can
+    chatter with ``r3`` saturated, and the chatter can charge the capacitor (in the seed-1 front
+    at the paper's budget, a point gaining 758 J at 20 kHz tracks to 0.0014 rad and loses 355 J
+    at 40 kHz). Such an energy gain belongs to the sampling, not to the impedance. A row holds
+    when both runs succeeded and its energy change and knee error agree within
+    ``RATE_TOL_ENERGY_J`` / ``RATE_TOL_F1_RAD`` or ``RATE_TOL_REL`` of the faster run's value.
+    """
+    a = np.atleast_2d(np.asarray(scores, dtype=float))
+    b = np.atleast_2d(np.asarray(faster, dtype=float))
+    ok = (a[:, -1] == 0.0) & (b[:, -1] == 0.0)
+    with np.errstate(invalid="ignore"):
+        energy = np.abs(a[:, 3] - b[:, 3]) <= np.maximum(
+            RATE_TOL_ENERGY_J, RATE_TOL_REL * np.abs(b[:, 3])
+        )
+        f1 = np.abs(a[:, 0] - b[:, 0]) <= np.maximum(RATE_TOL_F1_RAD, RATE_TOL_REL * b[:, 0])
+    return np.asarray(ok & energy & f1, dtype=bool)
+
+
+def choose(weights: FloatArray, target_w: Sequence[float], allowed: NDArray[np.bool_]) -> int:
+    """Row of the pseudo-weights closest to ``target_w`` among ``allowed`` (all if none is).
+
+    The distance of ``fronts.select_by_pseudo_weight`` (L1, ties to the first row), with the
+    weights of the whole front.
+    """
+    cost = np.abs(weights - np.asarray(target_w, dtype=float)).sum(axis=1)
+    if allowed.any():
+        cost = np.where(allowed, cost, np.inf)
+    return int(np.argmin(cost))
 
 
 # --- outputs --------------------------------------------------------------------------------
@@ -616,8 +705,13 @@ def report(result: TuneImpedanceResult, params_file: Path | None = None) -> dict
                 "params": parameter_document(params)["impedance"]["ros__parameters"],
                 "scores": score,
                 "pseudo_weight": [float(v) for v in result.pseudo_weights[i]],
+                "rate_converged": bool(result.rate_converged[i]),
             }
         )
+        if len(result.rate_scores):
+            rate = {k: float(v) for k, v in zip(SCORE_FIELDS, result.rate_scores[i], strict=True)}
+            rate["failed"] = bool(rate["failed"])
+            front[-1]["rate_check_scores"] = rate
     return {
         "kind": cfg.kind,
         "seed": cfg.seed,
@@ -626,6 +720,11 @@ def report(result: TuneImpedanceResult, params_file: Path | None = None) -> dict
         "variables": list(variable_names(cfg.kind, cfg.knots)),
         "front": front,
         "chosen": result.chosen,
+        "rate_check": {
+            "factor": cfg.rate_check,
+            "control_period_s": cfg.control_period_s / cfg.rate_check if cfg.rate_check else None,
+            "converged_points": int(result.rate_converged.sum()),
+        },
         "target_w": list(cfg.target_w),
         "generations": result.generations,
         "evaluations": result.evaluations,
@@ -763,3 +862,22 @@ def compare_fronts(
         normalized_hypervolume=hv,
         hv_reference=float(reference),
     )
+
+
+def load_front(path: Path) -> tuple[str, FloatArray]:
+    """``(kind, F)`` of a ``tune impedance`` summary (the JSON written next to ``--out``).
+
+    Raises:
+        ExoTunerError: The file is missing, not JSON, or holds no front of eq. 28's objectives.
+    """
+    try:
+        doc = json.loads(path.read_text())
+        f = np.array([point["f"] for point in doc["front"]], dtype=float)
+        kind = str(doc["kind"])
+    except FileNotFoundError:
+        raise ExoTunerError(f"{path}: no such file") from None
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise ExoTunerError(f"{path}: not a 'tune impedance' summary ({exc})") from None
+    if f.ndim != 2 or f.shape[1] != len(OBJECTIVES) or not len(f):
+        raise ExoTunerError(f"{path}: its front is not rows of {len(OBJECTIVES)} objectives")
+    return kind, f

@@ -2,10 +2,11 @@
 
 Each scenario keeps its own seed, initial offset, sensor noise, effort limit and controller (its
 own LQR weights or PD gains, its own model mismatch); what they share is the model, the control
-period, the substeps and the number of steps. The plant side uses the closed-form batched
+period, the substeps and the number of steps. The plant side uses the closed-form
 dynamics of ``exo_plant.models.ssp4_batch`` (checked against Pinocchio), the control side the
-same start-up tables as each scenario's ``ControlLaw``, so a batched run reproduces
-``simulate`` of each scenario to integration round-off (``tests/test_batch.py``).
+same start-up tables as each scenario's ``ControlLaw``, and the steps run in the compiled loop
+of ``ssp4_kernel``, so a batched run reproduces ``simulate`` of each scenario to integration
+round-off (``tests/test_batch.py``), and one scenario alone runs as fast per step.
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ from exo_plant.plant_core import PlantCore
 from exo_plant.scenario import PlantConfig
 from exo_tuner.errors import ExoTunerError
 from exo_tuner.sim.headless import Trajectory
+from exo_tuner.sim.ssp4_kernel import run_many
 
 BATCHED_MODELS = ("ssp4",)
 _SHARED = ("model", "control_period_s", "substeps", "duration_s", "phases")
@@ -61,32 +63,34 @@ def run_batch(plant_configs: Sequence[PlantConfig], laws: Sequence[ControlLaw]) 
     u_ff = np.stack([law._table[2][: n + 1] for law in laws])  # type: ignore[attr-defined]
     gains = np.stack([_gain_table(law, n + 1, nq) for law in laws])  # (B, n+1, nq, 2nq)
     noise = np.stack([_noise(p, n + 1) for p in plants])  # (B, n+1, nq)
-    limit = np.array([cfg.effort_limit_n_m for cfg in plant_configs])[:, np.newaxis]
+    limit = np.array([cfg.effort_limit_n_m for cfg in plant_configs], dtype=float)
     jump_q, jump_qd = plants[0].reference.phase_jump()
     phase_ns = round(plants[0].reference.phase_duration_s * 1e9)
-    q = np.stack([p.q for p in plants])
-    qd = np.stack([p.qd for p in plants])
     substeps = plants[0].substeps
-    h = first.control_period_s / substeps
     rows = n + 1
-    out_q, out_qd, out_eff, out_cmd = (np.zeros((batch, rows, nq)) for _ in range(4))
-    effort = np.zeros((batch, nq))
-    phase = 0
-    for k in range(rows):
-        out_q[:, k], out_qd[:, k], out_eff[:, k] = q, qd, effort
-        if k == n:
-            out_cmd[:, k] = np.nan
-            break
-        err = np.concatenate((q + noise[:, k] - q_ref[:, k], qd - qd_ref[:, k]), axis=1)
-        u = u_ff[:, k] - np.einsum("bij,bj->bi", gains[:, k], err)
-        out_cmd[:, k] = u
-        effort = np.clip(u, -limit, limit)
-        for _ in range(substeps):
-            q, qd = _rk4(dyn, q, qd, effort, h)
-        new_phase = min(((k + 1) * dt_ns) // phase_ns, first.phases - 1)
-        if new_phase > phase:
-            phase = new_phase
-            q, qd = q + jump_q, qd + jump_qd
+    # The phase changes after step k when min((k + 1) dt // T_phase, phases - 1) grows.
+    phase = np.minimum((np.arange(1, rows + 1) * dt_ns) // phase_ns, first.phases - 1)
+    phase_steps = (np.diff(phase, prepend=0) > 0).astype(np.int64)
+    out_q, out_qd, out_eff, out_cmd = run_many(
+        dyn.a,
+        dyn.y,
+        dyn.inertia,
+        dyn.damping,
+        float(dyn.g),
+        np.stack([p.q for p in plants]),
+        np.stack([p.qd for p in plants]),
+        np.ascontiguousarray(q_ref),
+        np.ascontiguousarray(qd_ref),
+        np.ascontiguousarray(u_ff),
+        np.ascontiguousarray(gains),
+        np.ascontiguousarray(noise),
+        limit,
+        substeps,
+        first.control_period_s / substeps,
+        phase_steps,
+        np.asarray(jump_q, dtype=float),
+        np.asarray(jump_qd, dtype=float),
+    )
     t_ns = np.arange(rows, dtype=np.int64) * dt_ns
     return [
         Trajectory(
@@ -104,22 +108,6 @@ def run_batch(plant_configs: Sequence[PlantConfig], laws: Sequence[ControlLaw]) 
         )
         for b in range(batch)
     ]
-
-
-def _rk4(
-    dyn: Ssp4Batch, q: FloatArray, qd: FloatArray, u: FloatArray, h: float
-) -> tuple[FloatArray, FloatArray]:
-    """One RK4 step of every scenario (the same scheme as ``exo_plant.integrators.rk4_step``)."""
-    half = 0.5 * h
-    a1 = dyn.acceleration(q, qd, u)
-    v2 = qd + half * a1
-    a2 = dyn.acceleration(q + half * qd, v2, u)
-    v3 = qd + half * a2
-    a3 = dyn.acceleration(q + half * v2, v3, u)
-    v4 = qd + h * a3
-    a4 = dyn.acceleration(q + h * v3, v4, u)
-    sixth = h / 6.0
-    return q + sixth * (qd + v4 + 2.0 * (v2 + v3)), qd + sixth * (a1 + a4 + 2.0 * (a2 + a3))
 
 
 def _gain_table(law: object, rows: int, nq: int) -> FloatArray:

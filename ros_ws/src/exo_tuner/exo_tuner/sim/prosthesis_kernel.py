@@ -284,3 +284,46 @@ def walk_many(
         else:
             out[c, :] = np.nan
     return out
+
+
+@njit(cache=True, error_model="numpy")
+def periodic_spline_range(y: np.ndarray, inverse: np.ndarray) -> tuple[float, float]:
+    """Least and greatest value of the periodic cubic spline through ``y`` on unit spacing.
+
+    ``inverse`` is that of the cyclic matrix (4 on the diagonal, 1 beside it), so that the
+    knots' second derivatives are ``m = inverse @ 6 (y[i-1] - 2 y[i] + y[i+1])``; on piece
+    ``i`` the slope is ``(m[i+1] - m[i]) / 2 t^2 + m[i] t + y[i+1] - y[i] - m[i] / 3 -
+    m[i+1] / 6`` for ``t`` in [0, 1], and the extrema are among the knots and its roots
+    (``impedance_tuning.profile_range``).
+    """
+    n = y.shape[0]
+    rhs = np.empty(n)
+    for i in range(n):
+        rhs[i] = 6.0 * (y[i - 1] - 2.0 * y[i] + y[(i + 1) % n])
+    m = inverse @ rhs
+    least, most = y.min(), y.max()
+    for i in range(n):
+        j = (i + 1) % n
+        qa, qb = 0.5 * (m[j] - m[i]), m[i]
+        qc = y[j] - y[i] - m[i] / 3.0 - m[j] / 6.0
+        roots = np.empty(2)
+        count = 0
+        if abs(qa) < 1e-300:
+            if qb != 0.0:
+                roots[0] = -qc / qb
+                count = 1
+        else:
+            disc = qb * qb - 4.0 * qa * qc
+            if disc >= 0.0:
+                sq = math.sqrt(disc)
+                roots[0] = (-qb - sq) / (2.0 * qa)
+                roots[1] = (-qb + sq) / (2.0 * qa)
+                count = 2
+        for r in range(count):
+            t = roots[r]
+            if 0.0 <= t <= 1.0:
+                u = 1.0 - t
+                v = u * y[i] + t * y[j] + (u**3 - u) * m[i] / 6.0 + (t**3 - t) * m[j] / 6.0
+                least = min(least, v)
+                most = max(most, v)
+    return least, most

@@ -31,8 +31,10 @@ from exo_tuner.optim.impedance_tuning import (
     choose,
     compare_fronts,
     decode,
+    eligible,
     evaluate_many,
     fit_profile_to_domain,
+    load_front,
     n_variables,
     objectives,
     profile_range,
@@ -125,7 +127,23 @@ def test_objectives_are_finite_and_the_front_lies_within_table3(
     assert 4 <= r.evaluations <= 8 and r.generations == 2
     assert r.evaluations_per_s > 0.0 and r.wall_time_s > 0.0
     assert 0 <= r.chosen < len(r.f)
-    np.testing.assert_allclose(r.pseudo_weights.sum(axis=1), 1.0)
+    usable = np.isfinite(r.pseudo_weights[:, 0])  # eq. 34 over the eligible points
+    np.testing.assert_allclose(r.pseudo_weights[usable].sum(axis=1), 1.0)
+    assert usable[r.chosen]
+
+
+def test_the_choice_takes_only_walks_that_are_walks() -> None:
+    scores = np.array(
+        [_row(0.0005, -336.0), _row(0.025, -183.0), _row(5.96, 13848.0), _row(0.04, 758.0)]
+    )
+    scores[:, 5] = [0.9, 0.9, -5.3, -12.0]  # knee minimum, degrees
+    held = np.array([True, True, True, True])
+    assert eligible(scores, held, SMALL).tolist() == [True, True, False, False]
+    assert eligible(scores, ~held, SMALL).tolist() == [False] * 4
+    loose = replace(SMALL, choose_max_f1_rad=10.0, choose_max_hyperextension_deg=20.0)
+    assert eligible(scores, held, loose).tolist() == [True] * 4
+    with pytest.raises(ParameterError, match="choose_max_f1_rad"):
+        replace(SMALL, choose_max_f1_rad=0.0)
 
 
 def test_same_seed_same_front_other_seed_other_front(small_run: TuneImpedanceResult) -> None:
@@ -244,8 +262,9 @@ def test_tune_compare_reads_two_runs(tmp_path: Path, capsys: pytest.CaptureFixtu
     assert main(["tune", "compare", *files, "--json"]) == 0
     doc = json.loads(capsys.readouterr().out)
     assert doc == json.loads(json.dumps(compare_fronts(constant, spline).to_dict()))
-    assert main(["tune", "compare", *files]) == 0
-    assert "100.0%" in capsys.readouterr().out
+    png = tmp_path / "fig9.png"
+    assert main(["tune", "compare", *files, "--plot", str(png)]) == 0
+    assert "100.0%" in capsys.readouterr().out and png.stat().st_size > 10_000
     # A missing or foreign file: one line, exit 2.
     assert main(["tune", "compare", files[0], str(tmp_path / "none.json")]) == 2
     assert "no such file" in capsys.readouterr().err
@@ -314,12 +333,18 @@ def test_an_energy_gain_of_the_sampling_alone_is_caught() -> None:
     )[0]
 
 
-def test_the_summary_reports_the_rate_check(small_run: TuneImpedanceResult) -> None:
+def test_the_summary_reports_the_rate_check(small_run: TuneImpedanceResult, tmp_path: Path) -> None:
     assert small_run.rate_scores.shape == (len(small_run.f), len(SCORE_FIELDS))
     assert small_run.rate_converged[small_run.chosen] or not small_run.rate_converged.any()
     doc = report(small_run)
     assert doc["rate_check"]["factor"] == 2 and doc["rate_check"]["control_period_s"] == 1e-4
     assert all("rate_check_scores" in p and "rate_converged" in p for p in doc["front"])
+    path = tmp_path / "run.json"
+    path.write_text(json.dumps(doc))
+    saved = load_front(path)
+    assert np.array_equal(saved.f, small_run.f) and saved.kind == "constant"
+    assert np.array_equal(saved.rate_converged, small_run.rate_converged)
+    assert np.array_equal(saved.energy_change_j, small_run.scores[:, 3])
     off = tune_impedance(replace(SMALL, rate_check=0))
     assert off.rate_converged.all() and off.rate_scores.shape == (0, len(SCORE_FIELDS))
     assert np.array_equal(off.f, small_run.f)  # the search itself is the same

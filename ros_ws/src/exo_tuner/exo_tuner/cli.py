@@ -533,12 +533,14 @@ def cmd_tune_lqr_weights(args: argparse.Namespace) -> int:
 def cmd_tune_compare(args: argparse.Namespace) -> int:
     """Table VII for two ``tune impedance`` runs (their JSON summaries)."""
     from exo_tuner.optim.fronts import HV_REFERENCE
-    from exo_tuner.optim.impedance_tuning import compare_fronts, load_front
+    from exo_tuner.optim.impedance_tuning import compare_fronts, load_front, plot_fronts
 
-    (kind_a, a), (kind_b, b) = load_front(Path(args.first)), load_front(Path(args.second))
-    names = (kind_a, kind_b) if kind_a != kind_b else (f"{kind_a}-1", f"{kind_b}-2")
+    a, b = load_front(Path(args.first)), load_front(Path(args.second))
+    names = (a.kind, b.kind) if a.kind != b.kind else (f"{a.kind}-1", f"{b.kind}-2")
     reference = HV_REFERENCE if args.reference is None else args.reference
-    result = compare_fronts(a, b, reference=reference, names=names)
+    result = compare_fronts(a.f, b.f, reference=reference, names=names)
+    if args.plot:
+        plot_fronts((a, b), names, Path(args.plot))
     if args.json:
         print(json.dumps(result.to_dict(), indent=2))
     else:
@@ -578,6 +580,8 @@ def cmd_tune_impedance(args: argparse.Namespace) -> int:
         batch=not args.single,
         v_threshold_v=args.v_threshold,
         rate_check=args.rate_check,
+        choose_max_f1_rad=args.choose_max_f1,
+        choose_max_hyperextension_deg=args.choose_max_hyperextension,
     )
 
     def progress(p: TuneProgress) -> None:
@@ -639,6 +643,12 @@ def cmd_tune_impedance(args: argparse.Namespace) -> int:
             f"{config.rate_check}x the control rate; the others' figures belong to the sampling "
             "(the chosen point is taken among those that hold)"
         )
+    n_ok = int(np.isfinite(result.pseudo_weights[:, 0]).sum())
+    print(
+        f"eligible for the choice: {n_ok} of {len(result.f)} points (held at the faster rate, "
+        f"f1 <= {config.choose_max_f1_rad:g} rad, hyperextension <= "
+        f"{config.choose_max_hyperextension_deg:g} deg); pseudo-weights are over those"
+    )
     print(
         f"chosen point (pseudo-weight closest to {config.target_w}) written to {out} "
         f"(use: ./exo sim --model prosthesis3 --impedance {out})"
@@ -849,6 +859,18 @@ def build_parser() -> argparse.ArgumentParser:
         "whose scores do not hold; 0: no check (default 2)",
     )
     t.add_argument(
+        "--choose-max-f1",
+        type=float,
+        default=0.1,
+        help="the chosen point's knee RMS error at most this, rad (default 0.1)",
+    )
+    t.add_argument(
+        "--choose-max-hyperextension",
+        type=float,
+        default=10.0,
+        help="and its hyperextension at most this, degrees (default 10)",
+    )
+    t.add_argument(
         "--single",
         action="store_true",
         help="simulate each candidate with the general headless loop, not the compiled walk",
@@ -871,6 +893,7 @@ def build_parser() -> argparse.ArgumentParser:
         type=float,
         help="hypervolume reference on the normalized axes, > 1 (default 1.1)",
     )
+    t.add_argument("--plot", help="PNG: both fronts, energy lost against knee error (Fig. 9)")
     t.add_argument("--json", action="store_true", help="machine-readable output")
     t.set_defaults(func=cmd_tune_compare)
     p = sub.add_parser("gait", help="walker9's optimal gait")

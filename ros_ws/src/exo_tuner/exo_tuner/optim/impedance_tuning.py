@@ -100,6 +100,8 @@ FAILED_F = (1.0e3, 0.0, 1.0e3)  # a failed walk: tracking 1000 rad, no energy le
 # front at the paper's budget: points that track keep dE to 0.1 J; 31 of the 45 points that
 # gained energy at 20 kHz lost it at 40 kHz, by 400 J and more).
 RATE_CHECK = 2
+CHOOSE_MAX_F1_RAD = 0.1
+CHOOSE_MAX_HYPEREXTENSION_DEG = 10.0
 RATE_TOL_ENERGY_J = 10.0
 RATE_TOL_REL = 0.1
 RATE_TOL_F1_RAD = 1e-4
@@ -128,6 +130,10 @@ class ImpedanceTuningConfig:
         rate_check: After the search, walk every front point again at ``rate_check`` times the
             control rate and mark the points whose scores do not hold (``rate_converged``); the
             chosen point is taken among those that hold. 0: no check.
+        choose_max_f1_rad: The chosen point's knee RMS error is at most this (``eligible``;
+            default 0.1 rad, three times the 0.033 rad the paper calls acceptable).
+        choose_max_hyperextension_deg: And its hyperextension at most this (default 10
+            degrees; the paper calls more than 6 impractical).
         batch: Simulate the candidates in chunks of ``BATCH_SIZE`` in the compiled walk
             (``exo_tuner.sim.prosthesis_batch``, the same scores to rounding, about 100 times
             cheaper per walk); False runs one walk per candidate through ``simulate``.
@@ -148,6 +154,8 @@ class ImpedanceTuningConfig:
     batch: bool = True
     scheduler: str = ""
     rate_check: int = RATE_CHECK
+    choose_max_f1_rad: float = CHOOSE_MAX_F1_RAD
+    choose_max_hyperextension_deg: float = CHOOSE_MAX_HYPEREXTENSION_DEG
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
@@ -161,6 +169,9 @@ class ImpedanceTuningConfig:
         _require_int("rate_check", self.rate_check, 0)
         if self.rate_check == 1:
             _bad("rate_check", self.rate_check, "must be 0 (no check) or a factor >= 2")
+        for name in ("choose_max_f1_rad", "choose_max_hyperextension_deg"):
+            if not getattr(self, name) > 0.0:
+                _bad(name, getattr(self, name), "must be > 0")
         if not (math.isfinite(self.walk_s) and self.walk_s > 0.0):
             _bad("walk_s", self.walk_s, "must be a finite number of seconds > 0")
         if not (math.isfinite(self.control_period_s) and 0.0 < self.control_period_s < self.walk_s):
@@ -182,7 +193,15 @@ class ImpedanceTuningConfig:
 
     def search_settings(self) -> dict[str, object]:
         """What a checkpoint must share to be resumed (not generations, where or target_w)."""
-        skip = {"generations", "workers", "target_w", "scheduler", "rate_check"}
+        skip = {
+            "generations",
+            "workers",
+            "target_w",
+            "scheduler",
+            "rate_check",
+            "choose_max_f1_rad",
+            "choose_max_hyperextension_deg",
+        }
         return {f.name: getattr(self, f.name) for f in fields(self) if f.name not in skip}
 
 
@@ -500,8 +519,9 @@ class TuneImpedanceResult:
         x: Decision variables (log10), (N, ``n_variables``).
         params: Decoded parameters of each row (what was simulated).
         scores: ``SCORE_FIELDS`` of each row, (N, 8).
-        pseudo_weights: Eq. 34 over the front, (N, 3).
-        chosen: Row whose pseudo-weights are closest to ``config.target_w``.
+        pseudo_weights: Eq. 34 over the eligible points (``eligible``), (N, 3); NaN for the
+            others (over the whole front when fewer than two are eligible).
+        chosen: The eligible row whose pseudo-weights are closest to ``config.target_w``.
         generations: Generations completed.
         evaluations: Simulations in all (resumed runs included).
         wall_time_s: Time of this process's part of the search, s.
@@ -618,7 +638,13 @@ def tune_impedance(
             converged = rate_converged(scores, rate_scores)
     evaluations = int(algorithm.evaluator.n_eval)
     session = evaluations - first_eval
-    weights = pseudo_weights(f)
+    allowed = eligible(scores, converged, config)
+    weights = np.full(f.shape, np.nan)
+    if allowed.sum() >= 2:  # eq. 34 over the points one could use, so target_w means there
+        weights[allowed] = pseudo_weights(f[allowed])
+    else:
+        weights = pseudo_weights(f)
+        allowed = np.ones(len(f), dtype=bool)
     return TuneImpedanceResult(
         config=config,
         f=f,
@@ -626,7 +652,7 @@ def tune_impedance(
         params=params,
         scores=scores,
         pseudo_weights=weights,
-        chosen=choose(weights, config.target_w, converged),
+        chosen=choose(weights, config.target_w, allowed),
         generations=int(algorithm.n_gen) - 1,  # pymoo counts the generation under way
         evaluations=evaluations,
         wall_time_s=wall,
@@ -634,6 +660,26 @@ def tune_impedance(
         rate_scores=rate_scores,
         rate_converged=converged,
     )
+
+
+def eligible(
+    scores: FloatArray, converged: NDArray[np.bool_], config: ImpedanceTuningConfig
+) -> NDArray[np.bool_]:
+    """The front points the choice may take.
+
+    They held at the faster control rate, their knee RMS error is at most
+    ``config.choose_max_f1_rad`` and their hyperextension at most
+    ``config.choose_max_hyperextension_deg``.
+
+    The search keeps every non-dominated point, including walks whose knee spins (the spline
+    front at the paper's budget reaches 6 rad RMS and 120 degrees of hyperextension, for the
+    energy those pump from the ideal hip actuators); a researcher picking a point by
+    pseudo-weights wants one among walks that are walks.
+    """
+    ok = (scores[:, -1] == 0.0) & converged
+    ok &= scores[:, 0] <= config.choose_max_f1_rad
+    ok &= scores[:, 5] >= -config.choose_max_hyperextension_deg
+    return np.asarray(ok, dtype=bool)
 
 
 def rate_converged(scores: ArrayLike, faster: ArrayLike) -> NDArray[np.bool_]:
@@ -725,6 +771,7 @@ def report(result: TuneImpedanceResult, params_file: Path | None = None) -> dict
             "control_period_s": cfg.control_period_s / cfg.rate_check if cfg.rate_check else None,
             "converged_points": int(result.rate_converged.sum()),
         },
+        "eligible_points": int(np.isfinite(result.pseudo_weights[:, 0]).sum()),
         "target_w": list(cfg.target_w),
         "generations": result.generations,
         "evaluations": result.evaluations,
@@ -738,6 +785,8 @@ def report(result: TuneImpedanceResult, params_file: Path | None = None) -> dict
 def plot_front(result: TuneImpedanceResult, path: Path) -> None:
     """Fig. 3's three projections of the front (PNG), the chosen point circled.
 
+    Points whose scores did not hold at the faster control rate are drawn hollow.
+
     (a) ``E0 - f2`` (energy lost, J) against f1; (b) ``E0 - f2`` against f3; (c) f3 against f1.
     """
     import matplotlib
@@ -745,7 +794,8 @@ def plot_front(result: TuneImpedanceResult, path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    ok = result.scores[:, -1] == 0.0
+    ok = (result.scores[:, -1] == 0.0) & result.rate_converged
+    shaky = (result.scores[:, -1] == 0.0) & ~result.rate_converged
     f1, lost, f3 = result.scores[:, 0], -result.scores[:, 3], result.scores[:, 4]
     panels = (
         (f1, lost, "f1: knee RMS error [rad]", "E0 - f2: energy lost [J]"),
@@ -756,6 +806,15 @@ def plot_front(result: TuneImpedanceResult, path: Path) -> None:
     c = result.chosen
     for ax, (a, b, xlabel, ylabel), tag in zip(axes, panels, "abc", strict=True):
         ax.scatter(a[ok], b[ok], s=14, label=f"front ({result.config.kind}, {int(ok.sum())})")
+        if shaky.any():
+            ax.scatter(
+                a[shaky],
+                b[shaky],
+                s=14,
+                facecolors="none",
+                edgecolors="0.5",
+                label=f"not at {result.config.rate_check}x the rate ({int(shaky.sum())})",
+            )
         ax.scatter([a[c]], [b[c]], s=90, facecolors="none", edgecolors="k", label="chosen (eq. 34)")
         ax.set_xlabel(xlabel)
         ax.set_ylabel(ylabel)
@@ -864,20 +923,81 @@ def compare_fronts(
     )
 
 
-def load_front(path: Path) -> tuple[str, FloatArray]:
-    """``(kind, F)`` of a ``tune impedance`` summary (the JSON written next to ``--out``).
+class SavedFront(NamedTuple):
+    """A ``tune impedance`` run's front as its JSON summary holds it."""
+
+    kind: str
+    f: FloatArray  # eq. 28's objectives, (N, 3)
+    f1: FloatArray  # knee RMS error, rad
+    energy_change_j: FloatArray
+    f3: FloatArray
+    rate_converged: NDArray[np.bool_]  # all True for a run without the control-rate check
+
+
+def load_front(path: Path) -> SavedFront:
+    """The front of a ``tune impedance`` summary (the JSON written next to ``--out``).
 
     Raises:
         ExoTunerError: The file is missing, not JSON, or holds no front of eq. 28's objectives.
     """
     try:
         doc = json.loads(path.read_text())
-        f = np.array([point["f"] for point in doc["front"]], dtype=float)
+        front = doc["front"]
+        f = np.array([point["f"] for point in front], dtype=float)
         kind = str(doc["kind"])
+        scores = [point.get("scores", {}) for point in front]
+        column = [[float(s.get(k, math.nan)) for s in scores] for k in SCORE_FIELDS[:5]]
+        held = np.array([bool(point.get("rate_converged", True)) for point in front])
     except FileNotFoundError:
         raise ExoTunerError(f"{path}: no such file") from None
-    except (OSError, ValueError, KeyError, TypeError) as exc:
+    except (OSError, ValueError, KeyError, TypeError, AttributeError) as exc:
         raise ExoTunerError(f"{path}: not a 'tune impedance' summary ({exc})") from None
     if f.ndim != 2 or f.shape[1] != len(OBJECTIVES) or not len(f):
         raise ExoTunerError(f"{path}: its front is not rows of {len(OBJECTIVES)} objectives")
-    return kind, f
+    f1, _, _, change, f3 = (np.array(c, dtype=float) for c in column)
+    return SavedFront(kind, f, f1, change, f3, held)
+
+
+def plot_fronts(fronts: Sequence[SavedFront], names: Sequence[str], path: Path) -> None:
+    """Fig. 9: the fronts' energy lost ``E0 - f2`` against the knee error f1, f3 as colour.
+
+    Points that did not hold at the faster control rate are drawn hollow.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    finite = np.concatenate([fr.f3[np.isfinite(fr.f3)] for fr in fronts] + [np.zeros(1)])
+    vmax = max(float(finite.max()), 1e-9)
+    for fr, name, marker in zip(fronts, names, "os^v", strict=False):
+        held = fr.rate_converged
+        art = ax.scatter(
+            fr.f1[held],
+            -fr.energy_change_j[held],
+            c=fr.f3[held],
+            vmin=0.0,
+            vmax=vmax,
+            marker=marker,
+            s=22,
+            label=f"{name} ({int(held.sum())} hold)",
+        )
+        ax.scatter(
+            fr.f1[~held],
+            -fr.energy_change_j[~held],
+            marker=marker,
+            s=22,
+            facecolors="none",
+            edgecolors="0.5",
+            label=f"{name}: not at 2x the rate ({int((~held).sum())})",
+        )
+    fig.colorbar(art, ax=ax, label="f3: hyperextension penalty")
+    ax.axhline(0.0, color="0.6", lw=0.8)
+    ax.set_xlabel("f1: knee RMS error [rad]")
+    ax.set_ylabel("E0 - f2: energy lost [J]")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

@@ -73,6 +73,21 @@ def run_bench(
             t0 = time.perf_counter()
             run_batch(plants, laws)
             batch_loop.append(time.perf_counter() - t0)
+    elif plant_config.model == "prosthesis3" and controller_config.controller == "impedance":
+        from exo_controllers.config import impedance_params
+        from exo_tuner.sim.prosthesis_batch import simulate_many
+
+        batch_size = 25
+        exact = replace(plant_config, initial_offset_std_rad=0.0, sensor_noise_std_rad=0.0)
+        params = impedance_params(controller_config)
+        simulate_many(exact, [params])  # compile (or load numba's cache) and make the reference
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            simulate_many(exact, [params])
+            compiled_one.append(time.perf_counter() - t0)
+            t0 = time.perf_counter()
+            simulate_many(exact, [params] * batch_size)
+            batch_loop.append(time.perf_counter() - t0)
     elif plant_config.model == "walker9":
         from exo_tuner.sim.walker9_batch import simulate_walkers
         from exo_tuner.sweep import DEFAULT_BATCH
@@ -133,7 +148,7 @@ def run_bench(
         "headless real-time factor (loop only)": round(
             plant_config.control_period_s / (dyn + law), 1
         ),
-        "headless compiled (exo_tuner.sim.batch), one scenario, incl. tables": (
+        "headless compiled (the tuners' kernels), one scenario": (
             round(sim_s / min(compiled_one), 1) if compiled_one else "no compiled model"
         ),
         f"headless batched, {batch_size} scenarios: aggregate real-time factor (loop)": (

@@ -672,7 +672,7 @@ def eligible(
     ``config.choose_max_hyperextension_deg``.
 
     The search keeps every non-dominated point, including walks whose knee spins (the spline
-    front at the paper's budget reaches 6 rad RMS and 120 degrees of hyperextension, for the
+    front at the paper's budget reaches 17.7 rad RMS and 122 degrees of hyperextension, for the
     energy those pump from the ideal hip actuators); a researcher picking a point by
     pseudo-weights wants one among walks that are walks.
     """

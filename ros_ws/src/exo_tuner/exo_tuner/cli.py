@@ -638,10 +638,14 @@ def cmd_tune_impedance(args: argparse.Namespace) -> int:
         )
     if config.rate_check:
         held = int(result.rate_converged.sum())
+        others = (
+            "; the others' figures belong to the sampling (marked above)"
+            if held < len(result.f)
+            else ""
+        )
         print(
             f"control-rate check: {held} of {len(result.f)} points keep their scores at "
-            f"{config.rate_check}x the control rate; the others' figures belong to the sampling "
-            "(the chosen point is taken among those that hold)"
+            f"{config.rate_check}x the control rate{others}"
         )
     n_ok = int(np.isfinite(result.pseudo_weights[:, 0]).sum())
     print(

@@ -132,3 +132,18 @@ def test_schur_care_matches_scipy_on_the_schedule() -> None:
             ours = care(a, b, np.eye(8), r_w)
             ref = scipy.linalg.solve_continuous_are(a, b, np.eye(8), r_w)
             assert np.abs(ours - ref).max() <= 1e-6 * np.abs(ref).max()
+
+
+def test_a_reweighted_law_equals_one_built_with_those_weights() -> None:
+    r = (5.0, 0.0, 2.0, 0.0, 10.0, 0.0, 2.0, 5.0, 0.0, 10.0)  # eq. 20's 10 numbers
+    built = build_law(ControllerConfig(R=r))
+    template = build_law(ControllerConfig())
+    assert isinstance(built, GainScheduledLqr) and isinstance(template, GainScheduledLqr)
+    law = template.reweighted(template.q_weight, weight_matrix("R", r, 4))
+    np.testing.assert_array_equal(law.gains, built.gains)
+    np.testing.assert_array_equal(law._gain_table, built._gain_table)
+    q, qd = np.array([0.1, -0.2, 0.3, 0.0]), np.array([0.5, 0.0, -0.1, 0.2])
+    np.testing.assert_array_equal(law.command(1_000_000, q, qd), built.command(1_000_000, q, qd))
+    assert not np.array_equal(template.gains, law.gains)  # the template keeps its own weights
+    with pytest.raises(ParameterError, match="R"):
+        template.reweighted(template.q_weight, -np.eye(4))

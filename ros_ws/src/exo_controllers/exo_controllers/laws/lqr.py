@@ -9,6 +9,7 @@ is ``u = u0(t) - K(t) (x - x0(t))`` with ``u0`` the inverse-dynamics feedforward
 
 from __future__ import annotations
 
+import copy
 import itertools
 from collections.abc import Sequence
 
@@ -205,10 +206,30 @@ class GainScheduledLqr(ScheduledGainLaw):
         validate_weights(q_weight, r_weight)
         self.q_weight, self.r_weight = q_weight, r_weight
         node_times = np.linspace(0.0, reference.phase_duration_s, n_nodes)
-        gains = []
+        self._linearized: list[tuple[FloatArray, FloatArray]] = []
         for t in node_times:
             s = reference.sample(float(t))
             u0 = model.inverse_dynamics(s.q, s.qd, s.qdd)
-            a, b = model.linearize(s.q, s.qd, u0)
-            gains.append(lqr_gain(a, b, q_weight, r_weight))
-        self._set_schedule(node_times, np.array(gains))
+            self._linearized.append(model.linearize(s.q, s.qd, u0))
+        self._set_schedule(node_times, self._design(q_weight, r_weight))
+
+    def _design(self, q_weight: FloatArray, r_weight: FloatArray) -> FloatArray:
+        """The gain at every node for these weights."""
+        return np.array([lqr_gain(a, b, q_weight, r_weight) for a, b in self._linearized])
+
+    def reweighted(self, q_weight: FloatArray, r_weight: FloatArray) -> GainScheduledLqr:
+        """The same law with other weights, sharing the reference, tables and linearizations.
+
+        Equal to a law built with these weights (the same numbers, tested); a weight tuner
+        designs hundreds of laws on one reference, and only the Riccati solves depend on them.
+        """
+        n = self.model.nq
+        if q_weight.shape != (2 * n, 2 * n):
+            raise ParameterError("Q", q_weight.shape, f"must be {2 * n} x {2 * n}")
+        if r_weight.shape != (n, n):
+            raise ParameterError("R", r_weight.shape, f"must be {n} x {n}")
+        validate_weights(q_weight, r_weight)
+        law = copy.copy(self)
+        law.q_weight, law.r_weight = q_weight, r_weight
+        law._set_schedule(self.node_times_s, self._design(q_weight, r_weight))
+        return law

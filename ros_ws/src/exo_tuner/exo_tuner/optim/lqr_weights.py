@@ -27,7 +27,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from concurrent.futures import Executor
 from dataclasses import dataclass
-from functools import partial
+from functools import lru_cache, partial
 from pathlib import Path
 from typing import Any, NoReturn
 
@@ -35,6 +35,7 @@ import numpy as np
 from numpy.typing import NDArray
 from pymoo.core.problem import Problem
 
+from exo_controllers.laws.lqr import GainScheduledLqr
 from exo_plant.errors import ParameterError
 from exo_plant.scenario import PlantConfig
 from exo_tuner.optim.checkpoint import load_checkpoint, save_checkpoint
@@ -120,9 +121,19 @@ def scaled_minor_constraints(x: FloatArray) -> FloatArray:
     return out
 
 
+@lru_cache(maxsize=4)
+def _template_law(phases: int) -> GainScheduledLqr:
+    """The ``lqr`` law of the scenario, made once per process; each R reweights it."""
+    from exo_controllers.config import ControllerConfig, build_law
+
+    law = build_law(ControllerConfig(phases=phases))
+    assert isinstance(law, GainScheduledLqr)
+    return law
+
+
 def simulated_errors(x: FloatArray, plant_config: PlantConfig) -> FloatArray:
     """NRMSE (%) of theta1, theta2, thetaA from ``ssp4`` runs with each row's R, batched."""
-    from exo_controllers.config import ControllerConfig, build_law
+    from exo_controllers.laws.lqr import weight_matrix
     from exo_tuner.scoring.metrics import score
     from exo_tuner.sim.batch import run_batch
     from exo_tuner.sim.rundata import run_data_from_trajectory
@@ -132,8 +143,11 @@ def simulated_errors(x: FloatArray, plant_config: PlantConfig) -> FloatArray:
     feasible = np.flatnonzero((scaled_minor_constraints(rows) < 0.0).all(axis=1))
     if not len(feasible):
         return out  # no R to design with: NSGA-II ranks these by their constraint violation
+    template = _template_law(plant_config.phases)
     laws = [
-        build_law(ControllerConfig(R=tuple(float(v) for v in rows[i]), phases=plant_config.phases))
+        template.reweighted(
+            template.q_weight, weight_matrix("R", tuple(float(v) for v in rows[i]), 4)
+        )
         for i in feasible
     ]
     trajectories = run_batch([plant_config] * len(laws), laws)

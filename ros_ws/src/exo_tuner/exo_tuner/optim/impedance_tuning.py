@@ -642,9 +642,8 @@ def tune_impedance(
     weights = np.full(f.shape, np.nan)
     if allowed.sum() >= 2:  # eq. 34 over the points one could use, so target_w means there
         weights[allowed] = pseudo_weights(f[allowed])
-    else:
+    else:  # too few to weigh among: the whole front's weights; ``choose`` keeps the choice
         weights = pseudo_weights(f)
-        allowed = np.ones(len(f), dtype=bool)
     return TuneImpedanceResult(
         config=config,
         f=f,

@@ -28,7 +28,6 @@ from __future__ import annotations
 
 from exo_controllers.laws.ctc import FeedbackLinearizedLaw, error_double_integrator
 from exo_controllers.laws.lqr import lqr_gain, validate_weights
-from exo_plant.errors import ParameterError
 from exo_plant.models.base import FloatArray, Model
 from exo_plant.references.base import Reference
 
@@ -48,12 +47,7 @@ class FeedbackLinearizedLqr(FeedbackLinearizedLaw):
         r_weight: FloatArray,
         control_period_s: float | None = None,
     ) -> None:
-        n = model.nq
-        if q_weight.shape != (2 * n, 2 * n):
-            raise ParameterError("Q", q_weight.shape, f"must be {2 * n} x {2 * n}")
-        if r_weight.shape != (n, n):
-            raise ParameterError("R", r_weight.shape, f"must be {n} x {n}")
-        validate_weights(q_weight, r_weight)
+        validate_weights(q_weight, r_weight, model.nq)
         self.q_weight, self.r_weight = q_weight, r_weight
-        a, b = error_double_integrator(n)
+        a, b = error_double_integrator(model.nq)
         super().__init__(model, reference, lqr_gain(a, b, q_weight, r_weight), control_period_s)

@@ -53,13 +53,19 @@ def weight_matrix(name: str, values: Sequence[float], n: int) -> FloatArray:
     )
 
 
-def validate_weights(q: FloatArray, r: FloatArray) -> None:
+def validate_weights(q: FloatArray, r: FloatArray, nq: int | None = None) -> None:
     """Reject a Q that is not positive semidefinite or an R that is not positive definite.
 
+    With ``nq``, first reject a Q that is not ``2 nq`` square or an R that is not ``nq`` square.
     R: Sylvester's criterion, every LEADING principal minor > 0; the first that fails is named.
     Q: semidefiniteness needs EVERY principal minor >= 0 (leading ones are not enough); the
     smallest failing index set is named.
     """
+    if nq is not None:
+        if q.shape != (2 * nq, 2 * nq):
+            raise ParameterError("Q", q.shape, f"must be {2 * nq} x {2 * nq}")
+        if r.shape != (nq, nq):
+            raise ParameterError("R", r.shape, f"must be {nq} x {nq}")
     scale_r = float(np.abs(r).max()) or 1.0  # relative: a valid R may be tiny (1e-6 I)
     for k in range(1, r.shape[0] + 1):
         minor = float(np.linalg.det(r[:k, :k]))
@@ -196,14 +202,9 @@ class GainScheduledLqr(ScheduledGainLaw):
         control_period_s: float | None = None,
     ) -> None:
         super().__init__(model, reference, control_period_s)
-        n = model.nq
-        if q_weight.shape != (2 * n, 2 * n):
-            raise ParameterError("Q", q_weight.shape, f"must be {2 * n} x {2 * n}")
-        if r_weight.shape != (n, n):
-            raise ParameterError("R", r_weight.shape, f"must be {n} x {n}")
         if n_nodes < 2:
             raise ParameterError("nodes", n_nodes, "must be >= 2")
-        validate_weights(q_weight, r_weight)
+        validate_weights(q_weight, r_weight, model.nq)
         self.q_weight, self.r_weight = q_weight, r_weight
         node_times = np.linspace(0.0, reference.phase_duration_s, n_nodes)
         self._linearized: list[tuple[FloatArray, FloatArray]] = []
@@ -223,12 +224,7 @@ class GainScheduledLqr(ScheduledGainLaw):
         Equal to a law built with these weights (the same numbers, tested); a weight tuner
         designs hundreds of laws on one reference, and only the Riccati solves depend on them.
         """
-        n = self.model.nq
-        if q_weight.shape != (2 * n, 2 * n):
-            raise ParameterError("Q", q_weight.shape, f"must be {2 * n} x {2 * n}")
-        if r_weight.shape != (n, n):
-            raise ParameterError("R", r_weight.shape, f"must be {n} x {n}")
-        validate_weights(q_weight, r_weight)
+        validate_weights(q_weight, r_weight, self.model.nq)
         law = copy.copy(self)
         law.q_weight, law.r_weight = q_weight, r_weight
         law._set_schedule(self.node_times_s, self._design(q_weight, r_weight))

@@ -35,7 +35,7 @@ import numpy as np
 from numpy.typing import NDArray
 from pymoo.core.problem import Problem
 
-from exo_controllers.laws.lqr import GainScheduledLqr
+from exo_controllers.laws.lqr import GainScheduledLqr, weight_matrix
 from exo_plant.errors import ParameterError
 from exo_plant.scenario import PlantConfig
 from exo_tuner.optim.checkpoint import load_checkpoint, save_checkpoint
@@ -133,7 +133,6 @@ def _template_law(phases: int) -> GainScheduledLqr:
 
 def simulated_errors(x: FloatArray, plant_config: PlantConfig) -> FloatArray:
     """NRMSE (%) of theta1, theta2, thetaA from ``ssp4`` runs with each row's R, batched."""
-    from exo_controllers.laws.lqr import weight_matrix
     from exo_tuner.scoring.metrics import score
     from exo_tuner.sim.batch import run_batch
     from exo_tuner.sim.rundata import run_data_from_trajectory

@@ -22,8 +22,7 @@ import numpy as np
 import numpy.typing as npt
 from scipy.interpolate import CubicSpline
 
-from exo_controllers.config import ControllerConfig, build_law
-from exo_controllers.laws.impedance import ImpedanceLaw, ImpedanceParams
+from exo_controllers.laws.impedance import ImpedanceParams
 from exo_plant.models.prosthesis3 import Prosthesis3Model
 from exo_plant.plant_core import PlantCore
 from exo_plant.scenario import NS_PER_S, PlantConfig
@@ -89,20 +88,13 @@ def _walk(plant_config: PlantConfig) -> _Walk:
     core = PlantCore(plant_config)
     robot = core.model
     assert isinstance(robot, Prosthesis3Model)
-    law = build_law(
-        ControllerConfig(
-            controller="impedance",
-            model="prosthesis3",
-            reference_period_s=plant_config.reference_period_s,
-            phases=plant_config.phases,
-        )
-    )
-    assert isinstance(law, ImpedanceLaw)
+    # The plant's reference is the law's: the same model parameters, phases and period.
+    reference = core.reference
     t_s = np.arange(core.n_steps + 1) * core.dt_ns / NS_PER_S
-    ref = law.reference.sample_many(t_s)
+    ref = reference.sample_many(t_s)
     return _Walk(
         core,
-        float(law.reference.stride_s),  # type: ignore[attr-defined]
+        float(reference.stride_s),  # type: ignore[attr-defined]
         t_s,
         tuple(np.ascontiguousarray(a, dtype=float) for a in (ref.q, ref.qd, ref.qdd)),  # type: ignore[arg-type]
         robot.drive.params.capacitance_f,

@@ -33,14 +33,16 @@ def _acceleration(
     u: np.ndarray,
     out: np.ndarray,
     m: np.ndarray,
+    work: np.ndarray,
 ) -> None:
-    """``qdd`` of one state into ``out`` (``m`` is scratch for the mass matrix)."""
-    c = np.empty(NQ)
-    s = np.empty(NQ)
+    """``qdd`` of one state into ``out``.
+
+    ``m`` (4 x 4) and ``work`` (3 x 4) are scratch, passed in so that the step allocates nothing.
+    """
+    c, s, rhs = work[0], work[1], work[2]
     for k in range(NQ):
         c[k] = math.cos(q[k])
         s[k] = math.sin(q[k])
-    rhs = np.empty(NQ)
     for k in range(NQ):
         acc = 0.0
         for j in range(NQ):
@@ -118,6 +120,7 @@ def run_many(
     a1, a2, a3, a4 = np.empty(NQ), np.empty(NQ), np.empty(NQ), np.empty(NQ)
     v2, v3, v4 = np.empty(NQ), np.empty(NQ), np.empty(NQ)
     m = np.empty((NQ, NQ))
+    work = np.empty((3, NQ))
     err = np.empty(2 * NQ)
     half, sixth = 0.5 * h, h / 6.0
     for b in range(batch):
@@ -140,16 +143,16 @@ def run_many(
                 out_cmd[b, k, i] = u
                 effort[i] = min(max(u, -limit[b]), limit[b])
             for _ in range(substeps):
-                _acceleration(a, y, inertia, damping, g, q, qd, effort, a1, m)
+                _acceleration(a, y, inertia, damping, g, q, qd, effort, a1, m, work)
                 _axpy(qd, half, a1, v2)
                 _axpy(q, half, qd, qs)
-                _acceleration(a, y, inertia, damping, g, qs, v2, effort, a2, m)
+                _acceleration(a, y, inertia, damping, g, qs, v2, effort, a2, m, work)
                 _axpy(qd, half, a2, v3)
                 _axpy(q, half, v2, qs)
-                _acceleration(a, y, inertia, damping, g, qs, v3, effort, a3, m)
+                _acceleration(a, y, inertia, damping, g, qs, v3, effort, a3, m, work)
                 _axpy(qd, h, a3, v4)
                 _axpy(q, h, v3, qs)
-                _acceleration(a, y, inertia, damping, g, qs, v4, effort, a4, m)
+                _acceleration(a, y, inertia, damping, g, qs, v4, effort, a4, m, work)
                 for i in range(NQ):
                     vs[i] = qd[i] + sixth * (a1[i] + a4[i] + 2.0 * (a2[i] + a3[i]))
                     q[i] = q[i] + sixth * (qd[i] + v4[i] + 2.0 * (v2[i] + v3[i]))

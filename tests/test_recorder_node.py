@@ -1,4 +1,4 @@
-"""The recorder node in-process: parameter validation and sim-time stamping."""
+"""The recorder node in-process: parameter validation, sim-time stamping, batches, overflow."""
 
 from __future__ import annotations
 
@@ -24,9 +24,10 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
+from exo_tuner.bag.msgdefs import stamp_from_cdr
 from exo_tuner.bag.reader import read_messages, read_metadata
 from exo_tuner.errors import BagError, ParameterError
-from exo_tuner.nodes.recorder_node import RecorderNode, stamp_from_cdr
+from exo_tuner.nodes.recorder_node import TAP_DEPTH, RecorderNode
 
 QOS = QoSProfile(
     history=HistoryPolicy.KEEP_LAST,
@@ -78,6 +79,7 @@ def test_stamp_from_cdr_both_endians() -> None:
         ({"topics": ["/a"], "types": ["sensor_msgs/msg/Nope"]}, "types"),
         ({"topics": ["/a"], "types": ["not a type"]}, "types"),
         ({"chunk_size": 0}, "chunk_size"),
+        ({"drain_period_s": 0.0}, "drain_period_s"),
     ],
 )
 def test_bad_parameters_fail_naming_the_parameter(
@@ -89,6 +91,13 @@ def test_bad_parameters_fail_naming_the_parameter(
     params = [Parameter(name, value=value) for name, value in values.items()]
     with pytest.raises(ParameterError, match=parameter) as info:
         RecorderNode(context=ctx, parameter_overrides=params)
+    assert "\n" not in str(info.value)
+
+
+def test_a_bag_that_cannot_be_created_is_a_one_line_error(ctx: Context, tmp_path: Path) -> None:
+    missing = tmp_path / "no_such_dir" / "x.mcap"
+    with pytest.raises(BagError, match="cannot create bag") as info:
+        RecorderNode(context=ctx, parameter_overrides=[Parameter("bag_path", value=str(missing))])
     assert "\n" not in str(info.value)
 
 
@@ -123,15 +132,13 @@ def test_log_time_is_header_stamp_else_latest_clock(ctx: Context, tmp_path: Path
         for pub in (clock_pub, state_pub, text_pub):
             _spin_until(executor, _subscribed(pub))
 
-        before_clock = String(data="before any clock")
-        text_pub.publish(before_clock)
-        _spin_until(executor, lambda: recorder.received(text_topic) == 1)
-
+        # Published with no spinning in between: the recorder takes them in one batch, and
+        # the stamps must still be those of publication order (the text before the clock has
+        # no clock yet, the one after it has the clock).
+        text_pub.publish(String(data="before any clock"))
         clock = Clock()
         clock.clock.sec, clock.clock.nanosec = 5, 500
         clock_pub.publish(clock)
-        _spin_until(executor, lambda: recorder.received(clock_topic) == 1)
-
         text_pub.publish(String(data="after clock"))
         stamped = JointState(name=["hip"], position=[0.1])
         stamped.header.stamp.sec, stamped.header.stamp.nanosec = 7, 25
@@ -139,8 +146,16 @@ def test_log_time_is_header_stamp_else_latest_clock(ctx: Context, tmp_path: Path
         state_pub.publish(JointState(name=["hip"], position=[0.2]))  # unset stamp
         _spin_until(
             executor,
-            lambda: recorder.received(text_topic) == 2 and recorder.received(state_topic) == 2,
+            lambda: (
+                recorder.received(text_topic) == 2
+                and recorder.received(state_topic) == 2
+                and recorder.received(clock_topic) == 1
+            ),
         )
+        clock.clock.sec = 6
+        clock_pub.publish(clock)
+        text_pub.publish(String(data="a later batch"))
+        _spin_until(executor, lambda: recorder.received(text_topic) == 3)
         with pytest.raises(BagError, match="not recorded"):
             recorder.received("/elsewhere")
     finally:
@@ -157,5 +172,38 @@ def test_log_time_is_header_stamp_else_latest_clock(ctx: Context, tmp_path: Path
         (text_topic, 5_000_000_500),  # unstamped type: latest clock
         (state_topic, 7_000_000_025),  # header stamp
         (state_topic, 5_000_000_500),  # zero header stamp: latest clock
+        (clock_topic, 6_000_000_500),
+        (text_topic, 6_000_000_500),
     }
+    texts = [m.msg.data for m in read_messages(bag) if m.topic == text_topic]
+    assert texts == ["before any clock", "after clock", "a later batch"]
     assert read_metadata(bag) == {"controller": "pd", "seed": "3"}
+
+
+def test_a_full_queue_is_reported_not_silent(ctx: Context, tmp_path: Path) -> None:
+    topic = f"/exo_rec_{uuid.uuid4().hex[:8]}/text"
+    recorder = RecorderNode(
+        context=ctx,
+        parameter_overrides=[
+            Parameter("bag_path", value=str(tmp_path / "full.mcap")),
+            Parameter("topics", value=[topic]),
+            Parameter("types", value=["std_msgs/msg/String"]),
+        ],
+    )
+    publisher_node = rclpy.create_node(f"full_pub_{os.getpid()}", context=ctx)
+    executor = SingleThreadedExecutor(context=ctx)
+    executor.add_node(publisher_node)  # not the recorder: nothing drains while we publish
+    try:
+        pub = publisher_node.create_publisher(String, topic, QOS)
+        _spin_until(executor, _subscribed(pub))
+        for k in range(TAP_DEPTH + 5):
+            pub.publish(String(data=str(k)))
+        executor.add_node(recorder)
+        _spin_until(executor, lambda: recorder.received(topic) == TAP_DEPTH)
+        assert recorder.overflows == 1
+    finally:
+        executor.shutdown()
+        publisher_node.destroy_node()
+        recorder.destroy_node()
+    kept = [m.msg.data for m in read_messages(tmp_path / "full.mcap")]
+    assert kept == [str(k) for k in range(5, TAP_DEPTH + 5)]  # the oldest were overwritten

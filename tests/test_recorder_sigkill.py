@@ -1,4 +1,6 @@
-"""The recorder as a process: SIGKILL leaves a readable bag, SIGTERM/SIGINT a finished one."""
+"""The recorder as a process: SIGTERM/SIGINT and even SIGKILL of the recorder finish the bag
+(its writer process finishes it when its input ends); SIGKILL of the writer leaves a file
+readable up to its last flush or complete chunk."""
 
 from __future__ import annotations
 
@@ -156,28 +158,76 @@ def _assert_prefix(rig: Rig, count: int) -> None:
     assert [m.log_time_ns for m in messages] == [START_NS + k * STEP_NS for k in range(count)]
 
 
-def test_sigkill_after_flush_keeps_every_message(make_rig: Callable[[list[str]], Rig]) -> None:
+def _writer_pid(rig: Rig) -> int:
+    """The recorder's bag writer process (its only child)."""
+    children = Path(f"/proc/{rig.proc.pid}/task/{rig.proc.pid}/children").read_text().split()
+    assert len(children) == 1, children
+    return int(children[0])
+
+
+def _gone(pid: int) -> bool:
+    """Whether ``pid`` has exited (a zombie nobody reaps counts: it runs no more)."""
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except FileNotFoundError:
+        return True
+    return stat.rsplit(")", 1)[1].split()[0] in ("Z", "X")
+
+
+def _kill_writer(pid: int, rig: Rig) -> None:
+    os.kill(pid, signal.SIGKILL)
+    _wait_for(lambda: _gone(pid), "the writer to die", rig.proc)
+
+
+def test_sigkill_of_the_recorder_still_finishes_the_bag(
+    make_rig: Callable[[list[str]], Rig],
+) -> None:
     rig = make_rig(["-p", "chunk_size:=4096", "-p", "flush_period_s:=0.2"])
     rig.publish_all()
     _wait_for(lambda: rig.readable() == N_MESSAGES, "all messages on disk", rig.proc)
+    writer = _writer_pid(rig)
     rig.proc.send_signal(signal.SIGKILL)
     rig.proc.wait(timeout=TIMEOUT_S)
     assert rig.proc.returncode == -signal.SIGKILL
-    assert not rig.bag.read_bytes().endswith(MAGIC)  # never finished: no summary, no footer
+    # The writer's input ends with the recorder: it finishes the file (summary and footer).
+    deadline = time.monotonic() + TIMEOUT_S
+    while not _gone(writer):
+        assert time.monotonic() < deadline, "the writer did not finish"
+        time.sleep(0.05)
+    assert rig.bag.read_bytes().endswith(MAGIC)
     _assert_prefix(rig, N_MESSAGES)
     assert topic_counts(rig.bag) == {rig.clock_topic: 0, rig.topic: N_MESSAGES}
     assert read_metadata(rig.bag) == {"test": "recorder"}
 
 
-def test_sigkill_without_flush_keeps_complete_chunks(make_rig: Callable[[list[str]], Rig]) -> None:
+def test_sigkill_of_the_writer_after_flush_keeps_every_message(
+    make_rig: Callable[[list[str]], Rig],
+) -> None:
+    rig = make_rig(["-p", "chunk_size:=4096", "-p", "flush_period_s:=0.2"])
+    rig.publish_all()
+    _wait_for(lambda: rig.readable() == N_MESSAGES, "all messages on disk", rig.proc)
+    _kill_writer(_writer_pid(rig), rig)
+    assert not rig.bag.read_bytes().endswith(MAGIC)  # never finished: no summary, no footer
+    _assert_prefix(rig, N_MESSAGES)
+    assert topic_counts(rig.bag) == {rig.clock_topic: 0, rig.topic: N_MESSAGES}
+    assert read_metadata(rig.bag) == {"test": "recorder"}
+    # The recorder notices at its next batch: it says why and exits with an error.
+    rig.publisher.publish(rig.sent[0])
+    rig.proc.wait(timeout=TIMEOUT_S)
+    assert rig.proc.returncode == 1
+    assert "recording stopped" in rig.output()
+
+
+def test_sigkill_of_the_writer_without_flush_keeps_complete_chunks(
+    make_rig: Callable[[list[str]], Rig],
+) -> None:
     chunk_size = 2048
     rig = make_rig(["-p", f"chunk_size:={chunk_size}", "-p", "flush_period_s:=0.0"])
     rig.publish_all()
     # Without the timer only full chunks reach the disk; at most one chunk stays in memory.
     per_chunk = chunk_size // len(serialize_message(rig.sent[0])) + 1
     _wait_for(lambda: rig.readable() >= N_MESSAGES - per_chunk, "the full chunks on disk", rig.proc)
-    rig.proc.send_signal(signal.SIGKILL)
-    rig.proc.wait(timeout=TIMEOUT_S)
+    _kill_writer(_writer_pid(rig), rig)
     count = rig.readable()
     assert N_MESSAGES - per_chunk <= count < N_MESSAGES
     _assert_prefix(rig, count)

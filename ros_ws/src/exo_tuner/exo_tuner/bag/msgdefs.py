@@ -15,9 +15,11 @@ found through the ament index when it is configured and under ``sys.prefix/share
 from __future__ import annotations
 
 import re
+import struct
 import sys
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Final
 
 from exo_tuner.errors import BagError
 
@@ -228,3 +230,28 @@ def starts_with_stamp(type_name: str) -> bool:
             return False
         current = fields[0].type_name
     return False
+
+
+_ENCAPSULATION_BYTES: Final = 4
+_STAMP_LE: Final = struct.Struct("<iI")
+_STAMP_BE: Final = struct.Struct(">iI")
+
+
+def stamp_from_cdr(data: bytes) -> int | None:
+    """Read the leading ``builtin_interfaces/Time`` of a serialized message, in ns.
+
+    Valid for types where ``starts_with_stamp`` holds: the stamp (``int32 sec``, ``uint32
+    nanosec``) is the first member, right after the 4-byte encapsulation header, whose second
+    byte's low bit tells little (1) from big (0) endian in all CDR and XCDR variants.
+
+    Args:
+        data: The serialized message, encapsulation header included.
+
+    Returns:
+        The stamp in nanoseconds, or None when the payload is too short to hold one.
+    """
+    if len(data) < _ENCAPSULATION_BYTES + _STAMP_LE.size:
+        return None
+    layout = _STAMP_LE if data[1] & 0x01 else _STAMP_BE
+    sec, nanosec = layout.unpack_from(data, _ENCAPSULATION_BYTES)
+    return int(sec) * 1_000_000_000 + int(nanosec)

@@ -2,10 +2,27 @@
 
 It does what ``ros2 bag record`` would, with two differences that the scoring needs. Messages
 are stamped with simulation time: the ``header.stamp`` of stamped messages (read straight from
-the CDR bytes, nothing is deserialized), else the latest ``/clock``. And the file survives the
-recorder being killed: chunks are small, written to the OS as soon as they are full, and a
-steady-clock timer finishes the chunk in progress every ``flush_period_s``, so a SIGKILL loses
-at most that much. SIGINT and SIGTERM finish the file properly (summary and index included).
+the CDR bytes, nothing is deserialized), else the ``/clock`` that was latest when the message was
+published (``SimTimeStamper``). And the recording survives a crash: the file is written by a
+process of its own (``exo_tuner.bag.writer_process``), which finishes it when the recorder
+closes its input and equally when the recorder dies, even by SIGKILL; its chunks are small,
+written to the OS as soon as they are full, and finished every ``flush_period_s``, so a kill of
+the writer itself loses at most that much. SIGINT and SIGTERM finish the file properly (summary
+and index included).
+
+Messages are taken in batches, not one callback each. The raw subscriptions belong to a helper
+node (``<name>_taps``) that no executor spins; a steady-clock timer of the recorder takes
+everything they hold every ``drain_period_s`` (the ``/clock`` queue last, which the stamping
+needs) and sends it to the writer. In the in-process graph (five messages a control step),
+one Python callback per message and the writing cost about half the graph's speed; see the
+README's measurements for what is left. The subscriptions keep ``TAP_DEPTH`` messages each, far
+more than arrive in one period; a take that finds a queue full means messages may have been
+overwritten, and the recorder says so (log error, ``/recorder/status`` level ERROR and
+``overflows``).
+
+The recorder takes no ``use_sim_time`` of its own in the graph: nothing it does reads its clock
+(log times come from the messages, its timers run on steady time so that flushing goes on when
+sim time stops), and a sim-time clock would cost one more ``/clock`` callback per step.
 
 Parameters:
     bag_path (string, required): The ``.mcap`` file to write; an existing file is replaced.
@@ -14,6 +31,8 @@ Parameters:
     metadata_json (string): A JSON object of strings, stored as the bag's metadata record.
     chunk_size (int): Bytes of messages per chunk, 64 KiB by default.
     flush_period_s (double): Period of the crash-safety flush, s; 0 disables it.
+    drain_period_s (double): Period of taking the subscriptions' messages, s (0.01 by default;
+        must be > 0).
     status_period_s (double): Period of the ``/recorder/status`` report, s (0.1 by default; 0
         disables it): a ``diagnostic_msgs/DiagnosticArray`` whose values are the message count
         of every recorded topic (key: the topic) and the publishers it has discovered on it
@@ -28,11 +47,9 @@ import importlib
 import json
 import pathlib
 import signal
-import struct
 import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
-from functools import partial
 from types import FrameType
 from typing import Final
 
@@ -51,11 +68,13 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
+from rclpy.subscription import Subscription
 from rclpy.timer import Timer
 from rclpy.utilities import try_shutdown
 
 from exo_tuner.bag.msgdefs import normalize_type_name, starts_with_stamp
-from exo_tuner.bag.writer import BagWriter, qos_profile_yaml
+from exo_tuner.bag.writer import qos_profile_yaml
+from exo_tuner.bag.writer_process import TopicSpec, WriterProcess, WriterSpec
 from exo_tuner.errors import BagError, ExoTunerError, ParameterError
 
 DEFAULT_TOPICS: Final = (
@@ -85,32 +104,13 @@ DEFAULT_TYPES: Final = (
 CLOCK_TYPE: Final = "rosgraph_msgs/msg/Clock"
 STATUS_TOPIC: Final = "/recorder/status"
 QOS_DEPTH: Final = 1000
+"""History depth the exostack publishers offer (stored in the bag's ``offered_qos_profiles``)."""
+TAP_DEPTH: Final = 5000
+"""History depth of each recording subscription: what it holds between two drains. Fast DDS
+keeps at most 5000 samples per reader by default (its resource limits), whatever the depth."""
+DEFAULT_DRAIN_PERIOD_S: Final = 0.01  # s
 DEFAULT_CHUNK_SIZE: Final = 64 * 1024  # bytes
 DEFAULT_FLUSH_PERIOD_S: Final = 0.5  # s
-
-_ENCAPSULATION_BYTES: Final = 4
-_STAMP_LE: Final = struct.Struct("<iI")
-_STAMP_BE: Final = struct.Struct(">iI")
-
-
-def stamp_from_cdr(data: bytes) -> int | None:
-    """Read the leading ``builtin_interfaces/Time`` of a serialized message, in ns.
-
-    Valid for types where ``starts_with_stamp`` holds: the stamp (``int32 sec``, ``uint32
-    nanosec``) is the first member, right after the 4-byte encapsulation header, whose second
-    byte's low bit tells little (1) from big (0) endian in all CDR and XCDR variants.
-
-    Args:
-        data: The serialized message, encapsulation header included.
-
-    Returns:
-        The stamp in nanoseconds, or None when the payload is too short to hold one.
-    """
-    if len(data) < _ENCAPSULATION_BYTES + _STAMP_LE.size:
-        return None
-    layout = _STAMP_LE if data[1] & 0x01 else _STAMP_BE
-    sec, nanosec = layout.unpack_from(data, _ENCAPSULATION_BYTES)
-    return int(sec) * 1_000_000_000 + int(nanosec)
 
 
 @dataclass(frozen=True)
@@ -123,6 +123,7 @@ class RecorderConfig:
         metadata: Key/value pairs for the bag's metadata record.
         chunk_size: Bytes of messages per chunk.
         flush_period_s: Period of the crash-safety flush, s (0: never).
+        drain_period_s: Period of taking the subscriptions' messages, s.
     """
 
     bag_path: pathlib.Path
@@ -130,6 +131,7 @@ class RecorderConfig:
     metadata: tuple[tuple[str, str], ...]
     chunk_size: int
     flush_period_s: float
+    drain_period_s: float = DEFAULT_DRAIN_PERIOD_S
 
     @staticmethod
     def from_values(
@@ -139,6 +141,7 @@ class RecorderConfig:
         metadata_json: str,
         chunk_size: int,
         flush_period_s: float,
+        drain_period_s: float = DEFAULT_DRAIN_PERIOD_S,
     ) -> RecorderConfig:
         """Validate raw parameter values.
 
@@ -178,12 +181,15 @@ class RecorderConfig:
             raise ParameterError(
                 f"parameter flush_period_s must be >= 0 (0 disables), got {flush_period_s}"
             )
+        if not drain_period_s > 0.0:
+            raise ParameterError(f"parameter drain_period_s must be > 0, got {drain_period_s}")
         return RecorderConfig(
             bag_path=pathlib.Path(bag_path),
             topics=tuple(zip(topics, types, strict=True)),
             metadata=tuple(sorted(metadata.items())),
             chunk_size=chunk_size,
             flush_period_s=flush_period_s,
+            drain_period_s=drain_period_s,
         )
 
 
@@ -204,15 +210,16 @@ def _message_class(type_name: str) -> type:
 
 @dataclass(frozen=True)
 class _Route:
-    """How one recorded topic's messages are stamped."""
+    """One recorded topic: its index in the writer's list, and where it is taken from."""
 
     topic: str
-    stamped: bool
+    index: int
     is_clock: bool
+    subscription: Subscription
 
 
 class RecorderNode(Node):
-    """Subscribe to the configured topics (raw CDR) and write each message to the bag.
+    """Subscribe to the configured topics (raw CDR) and write their messages to the bag.
 
     Args:
         context: The rclpy context (tests use their own).
@@ -237,10 +244,12 @@ class RecorderNode(Node):
             parameter_overrides=parameter_overrides,
             cli_args=cli_args,
         )
-        self._bag: BagWriter | None = None
-        self._timer: Timer | None = None
+        self._bag: WriterProcess | None = None
+        self._drain_timer: Timer | None = None
+        self._taps: Node | None = None
+        self._routes: list[_Route] = []
         self._received: dict[str, int] = {}
-        self._clock_ns = 0
+        self._overflows = 0
         self._failed = False
         self._status_pub = self.create_publisher(DiagnosticArray, STATUS_TOPIC, 10)
         try:
@@ -258,26 +267,48 @@ class RecorderNode(Node):
         config = self._read_parameters()
         qos = QoSProfile(
             history=HistoryPolicy.KEEP_LAST,
-            depth=QOS_DEPTH,
+            depth=TAP_DEPTH,
             reliability=ReliabilityPolicy.RELIABLE,
             durability=DurabilityPolicy.VOLATILE,
         )
         classes = [_message_class(type_name) for _, type_name in config.topics]
         try:
-            routes = [
-                _Route(topic, starts_with_stamp(type_name), type_name == CLOCK_TYPE)
-                for topic, type_name in config.topics
-            ]
+            stamped = [starts_with_stamp(type_name) for _, type_name in config.topics]
         except BagError as exc:
             raise ParameterError(f"parameter types: {exc}") from None
-        self._bag = BagWriter(config.bag_path, dict(config.metadata), config.chunk_size)
-        for (topic, type_name), route, cls in zip(config.topics, routes, classes, strict=True):
-            self._bag.add_topic(topic, type_name, qos_profile_yaml(depth=QOS_DEPTH))
+        spec = WriterSpec(
+            path=str(config.bag_path),
+            metadata=dict(config.metadata),
+            chunk_size=config.chunk_size,
+            flush_period_s=config.flush_period_s,
+            topics=tuple(
+                TopicSpec(topic, type_name, qos_profile_yaml(depth=QOS_DEPTH), st, clock)
+                for (topic, type_name), st, clock in zip(
+                    config.topics,
+                    stamped,
+                    (type_name == CLOCK_TYPE for _, type_name in config.topics),
+                    strict=True,
+                )
+            ),
+        )
+        self._bag = WriterProcess(spec)
+        # Spun by no executor: its queues are emptied by _drain, a batch at a time.
+        self._taps = Node(
+            f"{self.get_name()}_taps",
+            context=self.context,
+            namespace=self.get_namespace(),
+            enable_rosout=False,
+            start_parameter_services=False,
+        )
+        for index, ((topic, type_name), cls) in enumerate(zip(config.topics, classes, strict=True)):
             self._received[topic] = 0
-            self.create_subscription(cls, topic, partial(self._on_message, route), qos, raw=True)
+            sub = self._taps.create_subscription(cls, topic, _never_called, qos, raw=True)
+            self._routes.append(_Route(topic, index, type_name == CLOCK_TYPE, sub))
+        # The clock's queue is emptied last: then every /clock published before a message
+        # taken in the same drain is taken too, which the stamping needs (SimTimeStamper).
+        self._routes.sort(key=lambda r: r.is_clock)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
-        if config.flush_period_s > 0.0:
-            self._timer = self.create_timer(config.flush_period_s, self._on_flush, clock=steady)
+        self._drain_timer = self.create_timer(config.drain_period_s, self._drain, clock=steady)
         status_period = float(self.declare_parameter("status_period_s", 0.1).value)
         if status_period > 0.0:
             self.create_timer(status_period, self._on_status, clock=steady)
@@ -285,16 +316,25 @@ class RecorderNode(Node):
 
     def _on_status(self) -> None:
         """Report the message count of every recorded topic."""
+        self._drain()
+        bad = self._failed or self._overflows > 0
+        if self._failed:
+            message = "failed"
+        elif self._overflows:
+            message = f"recording; {self._overflows} full queue(s): messages may be missing"
+        else:
+            message = "recording"
         status = DiagnosticStatus(
-            level=DiagnosticStatus.ERROR if self._failed else DiagnosticStatus.OK,
+            level=DiagnosticStatus.ERROR if bad else DiagnosticStatus.OK,
             name="recorder/status",
-            message="failed" if self._failed else "recording",
+            message=message,
             hardware_id="exostack",
             values=[KeyValue(key=t, value=str(n)) for t, n in self._received.items()]
             + [
                 KeyValue(key=f"publishers {t}", value=str(self.count_publishers(t)))
                 for t in self._received
-            ],
+            ]
+            + [KeyValue(key="overflows", value=str(self._overflows))],
         )
         self._status_pub.publish(DiagnosticArray(status=[status]))
 
@@ -307,6 +347,7 @@ class RecorderNode(Node):
             metadata_json = self.declare_parameter("metadata_json", "{}").value
             chunk_size = self.declare_parameter("chunk_size", DEFAULT_CHUNK_SIZE).value
             flush = self.declare_parameter("flush_period_s", DEFAULT_FLUSH_PERIOD_S).value
+            drain = self.declare_parameter("drain_period_s", DEFAULT_DRAIN_PERIOD_S).value
         except (InvalidParameterTypeException, ParameterUninitializedException) as exc:
             raise ParameterError(str(exc)) from None
         return RecorderConfig.from_values(
@@ -316,32 +357,33 @@ class RecorderNode(Node):
             str(metadata_json),
             int(chunk_size),
             float(flush),
+            float(drain),
         )
 
-    def _on_message(self, route: _Route, data: bytes) -> None:
-        """Write one raw message, stamped with its header stamp or the latest /clock."""
+    def _drain(self) -> None:
+        """Take every message the subscriptions hold and send them to the writer in one batch."""
         if self._bag is None or self._bag.closed or self._failed:
             return
-        stamp = stamp_from_cdr(data) if route.stamped else None
-        if route.is_clock and stamp is not None and stamp >= 0:
-            self._clock_ns = stamp
-        # An unset (zero) or negative stamp says nothing about time; fall back to /clock.
-        log_time = stamp if stamp is not None and stamp > 0 else self._clock_ns
-        try:
-            self._bag.write(route.topic, data, log_time)
-        except BagError as exc:
-            self._fail(exc)
-            return
-        self._received[route.topic] += 1
-
-    def _on_flush(self) -> None:
-        """Finish the chunk in progress so that a kill loses at most one flush period."""
-        if self._bag is None or self._bag.closed or self._failed:
-            return
-        try:
-            self._bag.flush()
-        except BagError as exc:
-            self._fail(exc)
+        batch: list[tuple[int, bytes, int]] = []
+        for route in self._routes:
+            sub = route.subscription
+            take, cls, index = sub.handle.take_message, sub.msg_type, route.index
+            before = len(batch)
+            while (item := take(cls, True)) is not None:
+                batch.append((index, item[0], item[1]["source_timestamp"]))
+            n = len(batch) - before
+            self._received[route.topic] += n
+            if n >= TAP_DEPTH:
+                self._overflows += 1
+                self.get_logger().error(
+                    f"the queue of {route.topic} was full ({TAP_DEPTH} messages): older ones "
+                    "may have been lost; lower drain_period_s"
+                )
+        if batch:
+            try:
+                self._bag.send(batch)
+            except BagError as exc:
+                self._fail(exc)
 
     def _fail(self, exc: BagError) -> None:
         """Stop recording after a write error and end spinning; the bag is closed by main."""
@@ -353,6 +395,11 @@ class RecorderNode(Node):
     def failed(self) -> bool:
         """Whether a write error stopped the recording."""
         return self._failed
+
+    @property
+    def overflows(self) -> int:
+        """Takes that found a subscription's queue full (messages may be missing)."""
+        return self._overflows
 
     @property
     def bag_path(self) -> pathlib.Path | None:
@@ -371,15 +418,16 @@ class RecorderNode(Node):
             raise BagError(f"topic {topic} is not recorded by this recorder") from None
 
     def close(self) -> None:
-        """Finish the bag (last chunk, summary, index). Calling it again does nothing.
+        """Take what is left, finish the bag (summary, index). Calling it again does nothing.
 
         Raises:
             BagError: The bag could not be finished.
         """
-        if self._timer is not None:
-            self._timer.cancel()
+        if self._drain_timer is not None:
+            self._drain_timer.cancel()
         if self._bag is None or self._bag.closed:
             return
+        self._drain()  # what arrived since the last drain
         self._bag.close()
         counts = ", ".join(f"{topic}: {n}" for topic, n in self._bag.message_counts.items())
         self.get_logger().info(f"bag {self._bag.path} finished ({counts})")
@@ -393,7 +441,15 @@ class RecorderNode(Node):
         try:
             self.close()
         finally:
+            if self._taps is not None:
+                self._taps.destroy_node()
+                self._taps = None
             super().destroy_node()
+
+
+def _never_called(data: bytes) -> None:
+    """The callback of a subscription no executor spins (rclpy requires one)."""
+    raise AssertionError("the recorder's subscriptions are drained, never spun")
 
 
 def _request_shutdown(signum: int, frame: FrameType | None) -> None:

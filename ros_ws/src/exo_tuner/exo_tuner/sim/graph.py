@@ -119,7 +119,6 @@ class _RecorderProcess:
         values = {
             "bag_path": str(bag_path),
             "metadata_json": json.dumps(metadata),
-            "use_sim_time": True,
             "status_period_s": 0.02,
         }
         params.write_text(yaml.safe_dump({"recorder": {"ros__parameters": values}}))
@@ -195,7 +194,6 @@ def run_graph(
     executor = None
     tmp = tempfile.TemporaryDirectory()
     try:
-        sim_time = Parameter("use_sim_time", value=True)
         plant = make_plant_node(
             context,
             plant_config,
@@ -228,7 +226,6 @@ def run_graph(
                     parameter_overrides=[
                         Parameter("bag_path", value=str(bag_path)),
                         Parameter("metadata_json", value=json.dumps(meta)),
-                        sim_time,
                     ],
                 )
                 nodes.append(recorder)

@@ -311,21 +311,22 @@ def test_rate_check_keeps_scores_that_hold_and_marks_the_rest() -> None:
 
 
 def test_an_energy_gain_of_the_sampling_alone_is_caught() -> None:
-    # A point of the seed-1 constant front at the paper's budget (20 kHz): it gains 758 J with
-    # r3 saturated on 22 % of the steps; at 40 kHz the same impedance tracks and drains.
+    # A stiff knee with almost no target inertia and damping (I 0.1, b 1, k 60 000; Table III's
+    # corner): at 20 kHz it chatters with r3 saturated on 93 % of the steps and gains over
+    # 2 kJ; at 40 kHz the same impedance tracks to 0.3 mrad and drains, like P1.
     point = replace(
         IMPEDANCE_PRESETS["high"],
-        inertia=(0.47514368852820354,),
-        damping=(1.1254711054035187,),
-        stiffness=(31668.159155490684,),
-        lam_ic=463.1640002011177,
-        k_ic=2475.1447438437312,
+        inertia=(0.1,),
+        damping=(1.0,),
+        stiffness=(60000.0,),
+        lam_ic=900.0,
+        k_ic=3000.0,
     )
     config = ImpedanceTuningConfig()
     at_20k = evaluate_many([point], config)
     at_40k = evaluate_many([point], replace(config, control_period_s=2.5e-5))
-    assert at_20k[0, 3] > 500.0 and at_20k[0, 6] > 0.1  # energy change, r3 saturated share
-    assert at_40k[0, 3] < -300.0 and at_40k[0, 6] < 0.01
+    assert at_20k[0, 3] > 1000.0 and at_20k[0, 6] > 0.5  # energy change, r3 saturated share
+    assert at_40k[0, 3] < -80.0 and at_40k[0, 6] < 0.01
     assert not rate_converged(at_20k, at_40k)[0]
     high = evaluate_many([IMPEDANCE_PRESETS["high"]], config)
     assert rate_converged(

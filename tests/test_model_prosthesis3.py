@@ -13,11 +13,12 @@ from exo_plant.errors import ParameterError
 from exo_plant.integrators import rk4_step
 from exo_plant.models import make_model
 from exo_plant.models.knee_drive import KneeDrive, KneeDriveParams
-from exo_plant.models.prosthesis3 import Prosthesis3Model, Prosthesis3Params
+from exo_plant.models.prosthesis3 import Prosthesis3Model, Prosthesis3Params, tracking_budget
 from exo_plant.models.treadmill import Treadmill, TreadmillParams
 from exo_plant.plant_core import PlantCore
 from exo_plant.references.factory import make_reference
 from exo_plant.references.prosthesis3 import DEFAULT_STRIDE_S, Prosthesis3Reference
+from exo_plant.references.winter import load_winter
 from exo_plant.scenario import PlantConfig
 
 RNG = np.random.default_rng(7)
@@ -233,17 +234,75 @@ def test_reference_is_winter_scaled_to_the_gait_frequency_and_smooth() -> None:
     assert -2.0 < np.degrees(s.q[:, 2]).min() < 5.0 < 60.0 < np.degrees(s.q[:, 2]).max() < 70.0
     assert 60.0 < np.degrees(s.q[:, 1]).min() < 90.0 < np.degrees(s.q[:, 1]).max() < 105.0
     assert -0.03 < s.q[:, 0].min() < s.q[:, 0].max() < 0.05
-    # In mid stance the belt carries the robot's weight; the foot clears it in mid swing.
+    # The foot clears the belt in mid swing.
     tm = m.treadmill  # type: ignore[attr-defined]
-    weight = 9.81 * (m.params.m1_kg + m.params.m2_kg + m.params.m3_kg)  # type: ignore[attr-defined]
-    mid = int(0.3 * DEFAULT_STRIDE_S / 1e-3)
-    assert tm.ground_reaction(s.q[mid], s.qd[mid])[1] == pytest.approx(weight, rel=0.01)
     swing = int(0.75 * DEFAULT_STRIDE_S / 1e-3)
     assert tm.ground_reaction(s.q[swing], s.qd[swing]) == (0.0, 0.0)
     with pytest.raises(ParameterError, match="reference_period_s"):
         make_reference(m, 1, (), 10.0)
     with pytest.raises(ParameterError, match="reference_amplitudes_deg"):
         make_reference(m, 1, (5.0,), 0.0)
+
+
+def test_the_belt_carries_winters_ground_reaction_until_the_push_off() -> None:
+    m = make_model("prosthesis3")
+    assert isinstance(m, Prosthesis3Model)
+    ref = make_reference(m, 1, (), 0.0)
+    winter = load_winter()
+    weight = 9.81 * (m.params.m1_kg + m.params.m2_kg + m.params.m3_kg)
+    s = ref.sample_many(winter.pct / 100.0 * DEFAULT_STRIDE_S)
+    grf = np.array([m.treadmill.ground_reaction(q, qd)[1] for q, qd in zip(s.q, s.qd, strict=True)])
+    early = winter.pct <= 36.0  # heel strike to mid stance: the robot's leg carries the hip
+    assert np.abs(grf[early] / weight - winter.columns["GRF_y_r_mean"][early]).max() < 0.015
+    assert grf.max() / weight == pytest.approx(1.1, abs=0.01)  # the first hump
+    # From the push-off on the robot's foot unloads early: no ankle (documented).
+    assert np.all(grf[winter.pct >= 50.0] == 0.0)
+    # The older flat load: the robot's weight all through the stance.
+    flat = Prosthesis3Reference(
+        m.params.l2_m,
+        m.params.l3_m,
+        hip_height_m=m.params.treadmill.standoff_m + m.static_foot_depth_m(),
+    )
+    f = flat.sample_many(np.array([0.3 * DEFAULT_STRIDE_S]))
+    assert m.treadmill.ground_reaction(f.q[0], f.qd[0])[1] == pytest.approx(weight, rel=0.01)
+    with pytest.raises(ParameterError, match="hip_mode"):
+        Prosthesis3Reference(0.4, 0.5, hip_mode="nope")
+    with pytest.raises(ParameterError, match="depth_per_bw_m"):
+        Prosthesis3Reference(0.4, 0.5, hip_mode="grf")
+
+
+def test_tracking_budget_predicts_what_a_tracking_knee_costs() -> None:
+    """Inverse dynamics along the reference bounds every knee that tracks it (see the docs)."""
+    from exo_controllers.config import IMPEDANCE_PRESETS
+    from exo_tuner.sim.prosthesis_batch import simulate_many
+
+    m = make_model("prosthesis3")
+    assert isinstance(m, Prosthesis3Model)
+    grf = make_reference(m, 1, (), 0.0)
+    flat = Prosthesis3Reference(
+        m.params.l2_m,
+        m.params.l3_m,
+        hip_height_m=m.params.treadmill.standoff_m + m.static_foot_depth_m(),
+    )
+    on_grf = tracking_budget(m, grf, 0.0, 10.0, 100001)
+    on_flat = tracking_budget(m, flat, 0.0, 10.0, 100001)
+    # Winter's load: the stance costs less, the swing still absorbs.
+    assert on_grf.capacitor_j == pytest.approx(-84.6, abs=0.5)
+    assert on_flat.capacitor_j == pytest.approx(-338.3, abs=0.5)
+    assert on_grf.swing_work_j < 0.0 < on_grf.stance_work_j < on_flat.stance_work_j
+    assert on_grf.capacitor_j == pytest.approx(-(on_grf.knee_work_j + on_grf.copper_loss_j))
+    # P1 tracks to 0.3 mrad, and its simulated walk costs what the budget says.
+    config = PlantConfig(
+        model="prosthesis3",
+        control_period_s=5e-5,
+        duration_s=10.0,
+        initial_offset_std_rad=0.0,
+        sensor_noise_std_rad=0.0,
+    )
+    (p1,) = simulate_many(config, [IMPEDANCE_PRESETS["p1"]])
+    assert p1.f1_knee_rms_rad < 5e-4
+    assert p1.energy_change_j == pytest.approx(on_grf.capacitor_j, abs=1.0)
+    assert p1.knee_drive_work_j == pytest.approx(on_grf.knee_work_j, abs=1.0)
 
 
 def test_mass_scale_and_params_validation() -> None:
@@ -278,5 +337,5 @@ def test_a_damping_knee_regenerates() -> None:
         core.advance(np.array([-weight, 0.0, (drive.back_emf_damping - c) * qd3]))
         expected += c * qd3**2 * (1 - c / drive.back_emf_damping) * config.control_period_s
     gained = core.measure().extras["capacitor_j"] - start
-    assert gained > 0.5
+    assert gained > 0.1
     assert gained == pytest.approx(expected, rel=0.02)

@@ -332,10 +332,13 @@ SMC_DEFAULTS: Mapping[str, SmcGains] = MappingProxyType(
 
 # Impedance presets. ``p1`` .. ``p7``: Table V's Pareto points as printed (I, b, k, then
 # Lambda_IC and K_IC from its K_IC, Lambda_IC columns). ``high`` is P1 (W = (0.5, 0, 0.5), the
-# best knee tracking). ``low`` is ours: a compliant knee (I = 1 kg m^2, b = 50 N m s,
-# k = 2000 N m, natural frequency 45 rad/s, damping ratio 0.56) with gains the 20 kHz loop
-# realises cleanly. Table V's P7 (W = (0, 1, 0)) keeps P1's stiffness k and tracks the knee
-# almost as closely as P1 in this model (see the issue note), so it does not show the trade-off.
+# best knee tracking). ``low`` is ours: a compliant knee (I = 20 kg m^2, b = 40 N m s,
+# k = 1000 N m: natural frequency 7.1 rad/s, damping ratio 0.14) with the knee gains that
+# Table V's P2, P4 and P7 share (K_IC 1965.4, Lambda_IC 164.69). Table V's P7 (W = (0, 1, 0))
+# keeps P1's stiffness k and tracks the knee almost as closely as P1 in this model (0.0006 rad),
+# so it does not show the trade-off; ``low`` reaches P7's knee error (0.049 rad against 0.046)
+# and loses a third of P1's energy (-30 J against -84 J over 10 s, the same at 20, 40 and
+# 80 kHz), without hyperextension. It does not charge the capacitor (see the README).
 def _point(i: float, b: float, k: float, k_ic: float, lam_ic: float) -> ImpedanceParams:
     return ImpedanceParams((i,), (b,), (k,), lam_ic=lam_ic, k_ic=k_ic)
 
@@ -350,7 +353,7 @@ _TABLE_V = {
     "p7": _point(47.644, 68.463, 59644.0, 1965.4, 164.69),
 }
 IMPEDANCE_PRESETS: Mapping[str, ImpedanceParams] = MappingProxyType(
-    {"high": _TABLE_V["p1"], "low": _point(1.0, 50.0, 2000.0, 500.0, 50.0), **_TABLE_V}
+    {"high": _TABLE_V["p1"], "low": _point(20.0, 40.0, 1000.0, 1965.4, 164.69), **_TABLE_V}
 )
 
 

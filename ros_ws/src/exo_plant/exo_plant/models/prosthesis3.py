@@ -511,3 +511,65 @@ class Prosthesis3Model:
             "e_loss_j": float(x[8]),
             "e_backup_j": float(x[9]),
         }
+
+
+@dataclass(frozen=True)
+class TrackingBudget:
+    """What exact tracking of a reference costs the knee's capacitor (``tracking_budget``).
+
+    Attributes:
+        knee_work_j: Work of the knee drive on the link, ``int tau3 qd3 dt``, J.
+        stance_work_j: The part of it while the belt carries the foot, J.
+        swing_work_j: The rest, J.
+        copper_loss_j: ``int R i^2 dt`` with the current ``i = tau3 / a`` the torque needs, J.
+        capacitor_j: The capacitor's change, ``-(knee_work_j + copper_loss_j)`` (eq. 19), J.
+        peak_grf_n: Largest belt force on the foot, N.
+    """
+
+    knee_work_j: float
+    stance_work_j: float
+    swing_work_j: float
+    copper_loss_j: float
+    capacitor_j: float
+    peak_grf_n: float
+
+
+def tracking_budget(
+    model: Prosthesis3Model, reference: Any, t_start_s: float, duration_s: float, n: int = 4001
+) -> TrackingBudget:
+    """The knee's energy budget if it followed ``reference`` exactly over a time window.
+
+    Inverse dynamics along the reference (``inverse_dynamics_many``, rotor inertia and friction
+    included) plus the belt's ``T_e`` at the reference state give the knee torque ``tau3``;
+    the drive then needs the current ``tau3 / a`` (``a = alpha n``). It bounds what any
+    controller that tracks closely can do: ``capacitor_j < 0`` means no such setting charges
+    the capacitor, whatever its gains. Trapezoidal rule on ``n`` samples.
+
+    Args:
+        model: The robot (its treadmill and drive).
+        reference: Anything with ``sample_many(t)`` returning ``q, qd, qdd`` rows.
+        t_start_s: Start of the window, s.
+        duration_s: Its length, s.
+        n: Samples.
+    """
+    t = np.linspace(t_start_s, t_start_s + duration_s, n)
+    s = reference.sample_many(t)
+    tau = model.inverse_dynamics_many(s.q, s.qd, s.qdd)
+    _, _, t3, _, fz = model.treadmill.generalized_parts(
+        s.q[:, 0], s.q[:, 1], s.q[:, 2], s.qd[:, 1], s.qd[:, 2], np
+    )
+    knee = tau[:, 2] + t3
+    power = knee * s.qd[:, 2]
+    loss = model.drive.resistance_ohm * (knee / model.drive.torque_constant) ** 2
+    stance = np.asarray(fz) > 0.0
+    work = float(np.trapezoid(power, t))
+    stance_work = float(np.trapezoid(np.where(stance, power, 0.0), t))
+    copper = float(np.trapezoid(loss, t))
+    return TrackingBudget(
+        knee_work_j=work,
+        stance_work_j=stance_work,
+        swing_work_j=work - stance_work,
+        copper_loss_j=copper,
+        capacitor_j=-(work + copper),
+        peak_grf_n=float(np.max(fz)),
+    )

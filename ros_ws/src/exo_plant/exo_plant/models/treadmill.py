@@ -20,16 +20,14 @@ The belt's direction is a choice the extracted text does not settle (tested both
 forward, the walking direction: the knee's flexion ``q3 > 0`` moves the foot to smaller
 ``L_x = l2 c2 + l3 c23``. Eq. 32 writes the slip as ``v_r = v_w - v_t``, i.e. a belt surface
 moving at ``+v_t`` along x, and that is the default (``belt_direction = +1``): it makes eq. 31 a
-Coulomb friction opposing the slip. With it a stiff knee drains the capacitor and a compliant
-one drains less (Table V P1: -336.1 J over 10 s; the ``low`` preset: -243.5 J), but no setting that
-tracks the knee charges it: along this reference the knee does net positive work (+175 J for
-P1; +60 J even without belt friction), and holding the stance torque costs copper loss on top
-(measured; see the README's prosthesis section for the tuner's apparent gains, which come from
-the sampled control). A belt under a subject walking forward
-moves backward (``belt_direction = -1``, ``v_belt = -v_t``); with it the Winter reference's
-foot, slower than the belt through most of stance (~0.7 m/s against 1.25 m/s), is dragged back
-with the full ``gamma fz``, the knee must hold several hundred N m through stance and no
-impedance setting regenerates (measured; see the issue note).
+Coulomb friction opposing the slip. With it, and the reference's Winter-shaped ground reaction,
+a stiff knee drains the capacitor and a compliant one drains less (Table V P1: -84.3 J over
+10 s; the ``low`` preset: -30.1 J), but no setting we found that tracks the knee charges it
+(see the README's prosthesis section). A belt under a subject walking forward moves backward
+(``belt_direction = -1``, ``v_belt = -v_t``); the reference's stance foot moves back at
+0.55-1.83 m/s (mean 1.0), so the belt drags it back for part of stance and the knee must hold
+more: along the reference a tracking knee then costs -617 J over 10 s at the capacitor, against
+-76 J with the default direction (inverse dynamics; ``tests/test_model_prosthesis3.py``).
 """
 
 from __future__ import annotations

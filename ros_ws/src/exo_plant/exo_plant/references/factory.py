@@ -53,6 +53,9 @@ def make_reference(
                 period_s or DEFAULT_STRIDE_S,
                 phases,
                 hip_height_m=p.treadmill.standoff_m + model.static_foot_depth_m(),
+                standoff_m=p.treadmill.standoff_m,
+                depth_per_bw_m=model.static_foot_depth_m(),
+                hip_mode="grf",
             )
         except ParameterError as err:
             name = {"stride_s": "reference_period_s"}

@@ -156,7 +156,7 @@ def test_bad_parameters_are_refused_by_name_and_odd_ones_warned() -> None:
 
 
 def test_presets_trade_knee_tracking_against_energy() -> None:
-    """One stride: the stiff knee (Table V P1) tracks closer and drains more."""
+    """One stride: the stiff knee (Table V P1) tracks closer and drains; ``low`` charges."""
     scores = {}
     for preset in ("high", "low"):
         plant, ctrl = _configs(1.15, preset)
@@ -170,7 +170,7 @@ def test_presets_trade_knee_tracking_against_energy() -> None:
             -sc.energy_change_j, abs=2e-3 * gross
         )
     assert high.f1_knee_rms_rad < 0.2 * low.f1_knee_rms_rad
-    assert high.energy_change_j < low.energy_change_j < 0.0
+    assert high.energy_change_j < 0.0 < low.energy_change_j
     assert high.r3_max < 1.0 and high.r3_saturated_share == 0.0
 
 

@@ -244,6 +244,17 @@ def test_reference_is_winter_scaled_to_the_gait_frequency_and_smooth() -> None:
         make_reference(m, 1, (5.0,), 0.0)
 
 
+def _exact_walk(duration_s: float) -> PlantConfig:
+    """A prosthesis3 walk at the paper's 20 kHz from the reference, with exact sensors."""
+    return PlantConfig(
+        model="prosthesis3",
+        control_period_s=5e-5,
+        duration_s=duration_s,
+        initial_offset_std_rad=0.0,
+        sensor_noise_std_rad=0.0,
+    )
+
+
 def test_the_belt_carries_winters_ground_reaction_until_the_push_off() -> None:
     m = make_model("prosthesis3")
     assert isinstance(m, Prosthesis3Model)
@@ -292,14 +303,7 @@ def test_tracking_budget_predicts_what_a_tracking_knee_costs() -> None:
     assert on_grf.swing_work_j < 0.0 < on_grf.stance_work_j < on_flat.stance_work_j
     assert on_grf.capacitor_j == pytest.approx(-(on_grf.knee_work_j + on_grf.copper_loss_j))
     # P1 tracks to 0.3 mrad, and its simulated walk costs what the budget says.
-    config = PlantConfig(
-        model="prosthesis3",
-        control_period_s=5e-5,
-        duration_s=10.0,
-        initial_offset_std_rad=0.0,
-        sensor_noise_std_rad=0.0,
-    )
-    (p1,) = simulate_many(config, [IMPEDANCE_PRESETS["p1"]])
+    (p1,) = simulate_many(_exact_walk(10.0), [IMPEDANCE_PRESETS["p1"]])
     assert p1.f1_knee_rms_rad < 5e-4
     assert p1.energy_change_j == pytest.approx(on_grf.capacitor_j, abs=1.0)
     assert p1.knee_drive_work_j == pytest.approx(on_grf.knee_work_j, abs=1.0)
@@ -318,13 +322,7 @@ def test_mass_scale_and_params_validation() -> None:
 def test_a_damping_knee_regenerates() -> None:
     """A knee commanded as a damper c < a^2/R charges the capacitor by int c qd^2 (1 - c R/a^2)."""
     params = Prosthesis3Params(treadmill=TreadmillParams(standoff_m=10.0))  # off the belt
-    config = PlantConfig(
-        model="prosthesis3",
-        control_period_s=5e-5,
-        duration_s=0.5,
-        initial_offset_std_rad=0.0,
-        sensor_noise_std_rad=0.0,
-    )
+    config = _exact_walk(0.5)
     core = PlantCore(config, model=Prosthesis3Model(params))
     drive = core.model.drive  # type: ignore[attr-defined]
     c = 20.0  # N m s/rad

@@ -332,13 +332,18 @@ SMC_DEFAULTS: Mapping[str, SmcGains] = MappingProxyType(
 
 # Impedance presets. ``p1`` .. ``p7``: Table V's Pareto points as printed (I, b, k, then
 # Lambda_IC and K_IC from its K_IC, Lambda_IC columns). ``high`` is P1 (W = (0.5, 0, 0.5), the
-# best knee tracking). ``low`` is ours: a compliant knee (I = 20 kg m^2, b = 40 N m s,
-# k = 1000 N m: natural frequency 7.1 rad/s, damping ratio 0.14) with the knee gains that
-# Table V's P2, P4 and P7 share (K_IC 1965.4, Lambda_IC 164.69). Table V's P7 (W = (0, 1, 0))
-# keeps P1's stiffness k and tracks the knee almost as closely as P1 in this model (0.0006 rad),
-# so it does not show the trade-off; ``low`` reaches P7's knee error (0.049 rad against 0.046)
-# and loses a third of P1's energy (-30 J against -84 J over 10 s, the same at 20, 40 and
-# 80 kHz), without hyperextension. It does not charge the capacitor (see the README).
+# best knee tracking): 0.0003 rad, -84.3 J over 10 s. ``low`` is ours: the point that
+# ``exo tune impedance --kind spline --seed 1 --workers 2`` chose (the paper's budget, 50 x 700;
+# W = (0.88, 0.12, 0) over the front's eligible points), a time-varying impedance of 10 knots
+# per stride, lower than P1's throughout (b 25-690 N m s against 5146) and nearly free in mid
+# swing (k 2 N m at 70 % of the stride). It tracks the knee to 0.037 rad and charges the
+# capacitor: +41.5 J over 10 s, +4.8 J per stride over 30 s (``phases`` 3), without
+# hyperextension or a saturated r3, the same at 20, 40 and 80 kHz. ``compliant`` is a constant
+# one on the constant front's trade-off (I = 20 kg m^2, b = 40 N m s, k = 1000 N m with the
+# knee gains Table V's P2, P4 and P7 share): 0.049 rad and -30 J; no constant setting we found
+# that tracks charges the capacitor. Table V's P7 (W = (0, 1, 0)) keeps P1's stiffness k and
+# tracks the knee almost as closely as P1 in this model (0.0006 rad), so it does not show the
+# trade-off.
 def _point(i: float, b: float, k: float, k_ic: float, lam_ic: float) -> ImpedanceParams:
     return ImpedanceParams((i,), (b,), (k,), lam_ic=lam_ic, k_ic=k_ic)
 
@@ -353,7 +358,51 @@ _TABLE_V = {
     "p7": _point(47.644, 68.463, 59644.0, 1965.4, 164.69),
 }
 IMPEDANCE_PRESETS: Mapping[str, ImpedanceParams] = MappingProxyType(
-    {"high": _TABLE_V["p1"], "low": _point(20.0, 40.0, 1000.0, 1965.4, 164.69), **_TABLE_V}
+    {
+        "high": _TABLE_V["p1"],
+        "low": ImpedanceParams(
+            inertia=(
+                0.797633,
+                4.297409,
+                0.765587,
+                0.426211,
+                0.55484,
+                0.593353,
+                1.100913,
+                1.299973,
+                0.598712,
+                4.034679,
+            ),
+            damping=(
+                687.490883,
+                250.070877,
+                215.822806,
+                24.894732,
+                61.412582,
+                236.06507,
+                307.888718,
+                298.487109,
+                154.342783,
+                165.588727,
+            ),
+            stiffness=(
+                3759.22722,
+                9864.840269,
+                5994.50316,
+                21097.896883,
+                26441.429422,
+                16912.440085,
+                9667.968303,
+                2.006357,
+                12131.818669,
+                20877.636025,
+            ),
+            lam_ic=416.937256,
+            k_ic=390.811033,
+        ),
+        "compliant": _point(20.0, 40.0, 1000.0, 1965.4, 164.69),
+        **_TABLE_V,
+    }
 )
 
 

@@ -22,8 +22,9 @@ forward, the walking direction: the knee's flexion ``q3 > 0`` moves the foot to 
 moving at ``+v_t`` along x, and that is the default (``belt_direction = +1``): it makes eq. 31 a
 Coulomb friction opposing the slip. With it, and the reference's Winter-shaped ground reaction,
 a stiff knee drains the capacitor and a compliant one drains less (Table V P1: -84.3 J over
-10 s; the ``low`` preset: -30.1 J), but no setting we found that tracks the knee charges it
-(see the README's prosthesis section). A belt under a subject walking forward moves backward
+10 s; the ``compliant`` preset: -30.1 J); of the settings we found, only a time-varying
+impedance (the ``low`` preset: +41.5 J at 0.037 rad) charges it while it tracks (see the
+README's prosthesis section). A belt under a subject walking forward moves backward
 (``belt_direction = -1``, ``v_belt = -v_t``); the reference's stance foot moves back at
 0.55-1.83 m/s (mean 1.0), so the belt drags it back for part of stance and the knee must hold
 more: along the reference a tracking knee then costs -617 J over 10 s at the capacitor, against

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -20,8 +21,11 @@ from exo_plant.errors import ParameterError
 from exo_plant.scenario import PlantConfig
 from exo_tuner.bag.reader import read_messages
 from exo_tuner.cli import main
+from exo_tuner.errors import ScoringError
+from exo_tuner.scoring.metrics import RunData
 from exo_tuner.scoring.prosthesis import (
     ProsthesisSeries,
+    link_efforts,
     score_prosthesis,
     series_from_bag,
     series_from_trajectory,
@@ -257,3 +261,29 @@ def test_cli_sim_presets_files_and_errors(
     plot = tmp_path / "p.png"
     assert main(["sim", "--model", "prosthesis3", "--duration", "0.01", "--plot", str(plot)]) == 0
     assert plot.stat().st_size > 1000
+
+
+def test_the_knee_row_is_the_torque_on_the_link() -> None:
+    """The plant's knee effort is the drive input u3; the link feels u3 - (a^2/R) qd3."""
+    t = np.array([0.0, 0.1, 0.2])
+    qd = np.array([[0.0, 0.0, 2.0], [0.0, 0.0, -6.0], [0.0, 0.0, 1.0]])
+    effort = np.array([[0.0, 0.0, 0.0], [5.0, 1.0, -530.0], [5.0, 1.0, 100.0]])
+    run = RunData(
+        t_s=t,
+        joint_names=("hip_vertical", "thigh", "knee"),
+        q=np.zeros((3, 3)),
+        qd=qd,
+        effort=effort,
+        q_ref=np.zeros((3, 3)),
+        qd_ref=np.zeros((3, 3)),
+        steps_total=3,
+        steps_late=0,
+        steps_unanswered=0,
+    )
+    linked = link_efforts(run)
+    damping = 0.06 * 50 * 0.06 * 50 / 0.1  # a^2 / R of Table I: 90 N m s
+    assert linked.effort[:, 2].tolist() == pytest.approx([0.0, -530.0 + 6.0 * damping, 10.0])
+    assert np.array_equal(linked.effort[:, :2], effort[:, :2])  # driven directly: unchanged
+    assert run.effort[1, 2] == -530.0  # the input is not modified
+    with pytest.raises(ScoringError, match="knee"):
+        link_efforts(replace(run, joint_names=("a", "b", "c")))

@@ -309,6 +309,10 @@ def _report(
     from exo_tuner.scoring.metrics import score
     from exo_tuner.scoring.walker9 import is_walker9_run
 
+    if prosthesis is not None:  # the knee's row: the torque on the link, not the drive input
+        from exo_tuner.scoring.prosthesis import link_efforts
+
+        run = link_efforts(run)
     table = score(run)
     if not args.json:
         _print_scores(table, extra)

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 import pathlib
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
@@ -33,7 +33,7 @@ from exo_plant.references.prosthesis3 import DEFAULT_STRIDE_S
 from exo_tuner.bag.reader import read_messages
 from exo_tuner.errors import BagError, ScoringError
 from exo_tuner.optim.penalty import RHO_KNEE_RAD, static_penalty, voltage_penalty
-from exo_tuner.scoring.metrics import FloatArray
+from exo_tuner.scoring.metrics import FloatArray, RunData
 from exo_tuner.sim.headless import Trajectory
 
 DEFAULT_V_THRESHOLD_V = 15.0
@@ -144,6 +144,29 @@ def score_prosthesis(
         knee_drive_work_j=work,
         resistive_loss_j=loss,
     )
+
+
+def link_efforts(run: RunData, drive: KneeDrive | None = None) -> RunData:
+    """The run with the knee's effort turned into the torque its drive puts on the link.
+
+    The plant reports the knee's realised drive input ``u3`` as its effort (eq. 5: the virtual
+    control, back-emf cancellation included), which is what the controller commands. The link
+    feels ``tau_m = u3 - (a^2/R) qd3`` (eq. 4); at 6 rad/s the two differ by about 560 N m. The
+    per-joint table (peak torque, power, work) is about the mechanics, so for the knee it takes
+    ``tau_m`` at each sample after the first (the period's ``u3`` held, ``qd3`` at its end, as
+    ``_drive_energy`` does). The other joints are driven directly and are left as they are.
+
+    Raises:
+        ScoringError: The run has no ``knee`` joint.
+    """
+    if "knee" not in run.joint_names:
+        raise ScoringError(f"a prosthesis run has a knee joint, got {list(run.joint_names)}")
+    drive = drive if drive is not None else KneeDrive(KneeDriveParams())
+    j = run.joint_names.index("knee")
+    effort = np.array(run.effort, dtype=float, copy=True)
+    # Row 0 ends no period: nothing was applied before it (its effort is 0), back-emf neither.
+    effort[1:, j] = effort[1:, j] - drive.back_emf_damping * run.qd[1:, j]
+    return replace(run, effort=effort)
 
 
 def _drive_energy(series: ProsthesisSeries, drive: KneeDrive) -> tuple[float, float]:

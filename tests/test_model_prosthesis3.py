@@ -244,6 +244,15 @@ def test_reference_is_winter_scaled_to_the_gait_frequency_and_smooth() -> None:
         make_reference(m, 1, (5.0,), 0.0)
 
 
+def _flat_reference(m: Prosthesis3Model) -> Prosthesis3Reference:
+    """The older reference: the belt carries the robot's weight all through stance."""
+    return Prosthesis3Reference(
+        m.params.l2_m,
+        m.params.l3_m,
+        hip_height_m=m.params.treadmill.standoff_m + m.static_foot_depth_m(),
+    )
+
+
 def _exact_walk(duration_s: float) -> PlantConfig:
     """A prosthesis3 walk at the paper's 20 kHz from the reference, with exact sensors."""
     return PlantConfig(
@@ -269,11 +278,7 @@ def test_the_belt_carries_winters_ground_reaction_until_the_push_off() -> None:
     # From the push-off on the robot's foot unloads early: no ankle (documented).
     assert np.all(grf[winter.pct >= 50.0] == 0.0)
     # The older flat load: the robot's weight all through the stance.
-    flat = Prosthesis3Reference(
-        m.params.l2_m,
-        m.params.l3_m,
-        hip_height_m=m.params.treadmill.standoff_m + m.static_foot_depth_m(),
-    )
+    flat = _flat_reference(m)
     f = flat.sample_many(np.array([0.3 * DEFAULT_STRIDE_S]))
     assert m.treadmill.ground_reaction(f.q[0], f.qd[0])[1] == pytest.approx(weight, rel=0.01)
     with pytest.raises(ParameterError, match="hip_mode"):
@@ -290,11 +295,7 @@ def test_tracking_budget_predicts_what_a_tracking_knee_costs() -> None:
     m = make_model("prosthesis3")
     assert isinstance(m, Prosthesis3Model)
     grf = make_reference(m, 1, (), 0.0)
-    flat = Prosthesis3Reference(
-        m.params.l2_m,
-        m.params.l3_m,
-        hip_height_m=m.params.treadmill.standoff_m + m.static_foot_depth_m(),
-    )
+    flat = _flat_reference(m)
     on_grf = tracking_budget(m, grf, 0.0, 10.0, 100001)
     on_flat = tracking_budget(m, flat, 0.0, 10.0, 100001)
     # Winter's load: the stance costs less, the swing still absorbs.

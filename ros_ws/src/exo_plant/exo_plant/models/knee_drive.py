@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 from exo_plant.errors import ParameterError
 
@@ -93,6 +94,14 @@ class KneeDrive:
         if volts < self.params.backup_threshold_v:
             supply_v = volts = self.params.backup_supply_v
         return u3_n_m * self.resistance_ohm / (self.torque_constant * volts), supply_v
+
+    def link_torque(self, u3_n_m: Any, knee_rate_rad_s: Any) -> Any:
+        """Torque the drive puts on the link, ``u3 - (a^2/R) qd3`` (eq. 4), N m (floats or arrays).
+
+        ``u3`` is the realised drive input (eq. 5's virtual control, back-emf cancellation
+        included).
+        """
+        return u3_n_m - self.back_emf_damping * knee_rate_rad_s
 
     def current(self, r3: float, volts: float, knee_rate_rad_s: float) -> float:
         """Motor current ``(r V - a qd3) / R``, A."""

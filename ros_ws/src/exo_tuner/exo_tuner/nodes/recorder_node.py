@@ -272,26 +272,25 @@ class RecorderNode(Node):
             durability=DurabilityPolicy.VOLATILE,
         )
         classes = [_message_class(type_name) for _, type_name in config.topics]
+        offered = qos_profile_yaml(depth=QOS_DEPTH)
         try:
-            stamped = [starts_with_stamp(type_name) for _, type_name in config.topics]
+            topics = tuple(
+                TopicSpec(
+                    topic, type_name, offered, starts_with_stamp(type_name), type_name == CLOCK_TYPE
+                )
+                for topic, type_name in config.topics
+            )
         except BagError as exc:
             raise ParameterError(f"parameter types: {exc}") from None
-        spec = WriterSpec(
-            path=str(config.bag_path),
-            metadata=dict(config.metadata),
-            chunk_size=config.chunk_size,
-            flush_period_s=config.flush_period_s,
-            topics=tuple(
-                TopicSpec(topic, type_name, qos_profile_yaml(depth=QOS_DEPTH), st, clock)
-                for (topic, type_name), st, clock in zip(
-                    config.topics,
-                    stamped,
-                    (type_name == CLOCK_TYPE for _, type_name in config.topics),
-                    strict=True,
-                )
-            ),
+        self._bag = WriterProcess(
+            WriterSpec(
+                path=str(config.bag_path),
+                metadata=dict(config.metadata),
+                chunk_size=config.chunk_size,
+                flush_period_s=config.flush_period_s,
+                topics=topics,
+            )
         )
-        self._bag = WriterProcess(spec)
         # Spun by no executor: its queues are emptied by _drain, a batch at a time.
         self._taps = Node(
             f"{self.get_name()}_taps",
@@ -300,10 +299,10 @@ class RecorderNode(Node):
             enable_rosout=False,
             start_parameter_services=False,
         )
-        for index, ((topic, type_name), cls) in enumerate(zip(config.topics, classes, strict=True)):
-            self._received[topic] = 0
-            sub = self._taps.create_subscription(cls, topic, _never_called, qos, raw=True)
-            self._routes.append(_Route(topic, index, type_name == CLOCK_TYPE, sub))
+        for index, (spec, cls) in enumerate(zip(topics, classes, strict=True)):
+            self._received[spec.topic] = 0
+            sub = self._taps.create_subscription(cls, spec.topic, _never_called, qos, raw=True)
+            self._routes.append(_Route(spec.topic, index, spec.is_clock, sub))
         # The clock's queue is emptied last: then every /clock published before a message
         # taken in the same drain is taken too, which the stamping needs (SimTimeStamper).
         self._routes.sort(key=lambda r: r.is_clock)

@@ -165,7 +165,7 @@ def link_efforts(run: RunData, drive: KneeDrive | None = None) -> RunData:
     j = run.joint_names.index("knee")
     effort = np.array(run.effort, dtype=float, copy=True)
     # Row 0 ends no period: nothing was applied before it (its effort is 0), back-emf neither.
-    effort[1:, j] = effort[1:, j] - drive.back_emf_damping * run.qd[1:, j]
+    effort[1:, j] = drive.link_torque(effort[1:, j], run.qd[1:, j])
     return replace(run, effort=effort)
 
 
@@ -178,7 +178,7 @@ def _drive_energy(series: ProsthesisSeries, drive: KneeDrive) -> tuple[float, fl
     """
     u = series.knee_effort_n_m[1:]
     rate0, rate1 = series.knee_rate_rad_s[:-1], series.knee_rate_rad_s[1:]
-    tau0, tau1 = u - drive.back_emf_damping * rate0, u - drive.back_emf_damping * rate1
+    tau0, tau1 = drive.link_torque(u, rate0), drive.link_torque(u, rate1)
     dt = np.diff(series.t_s)
     work = 0.5 * np.sum((tau0 * rate0 + tau1 * rate1) * dt)
     scale = drive.resistance_ohm / drive.torque_constant**2

@@ -12,7 +12,7 @@ VENV := $(ROOT)/.venv
 PY := $(VENV)/bin/python
 WS := $(ROOT)/ros_ws
 SRC_FILES := $(shell find $(WS)/src -type f -not -name '*.pyc' -not -path '*/__pycache__/*' 2>/dev/null)
-PKGS := exo_plant exo_controllers exo_tuner
+PKGS := exo_plant exo_controllers exo_tuner exo_bringup
 
 .PHONY: all env build demo test lint unit bench clean
 

@@ -227,9 +227,9 @@ def test_score_bad_files_one_line_error(tmp_path: Path) -> None:
 
 def test_score_truncated_bag(tmp_path: Path) -> None:
     """A bag cut short still scores if its complete chunks hold data, else fails in one line."""
+    from exo_bringup.graph import run_graph
     from exo_controllers.config import ControllerConfig
     from exo_plant.scenario import PlantConfig
-    from exo_tuner.sim.graph import run_graph
 
     bag = tmp_path / "full.mcap"
     run_graph(PlantConfig(duration_s=0.3), ControllerConfig(), bag)
@@ -261,10 +261,10 @@ def test_a_crash_mid_run_keeps_the_recording(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """A controller that raises mid-run ends the run with the error, and the bag is complete."""
+    from exo_bringup.graph import run_graph
     from exo_controllers.config import ControllerConfig
     from exo_controllers.laws.lqr import GainScheduledLqr
     from exo_plant.scenario import PlantConfig
-    from exo_tuner.sim.graph import run_graph
 
     original = GainScheduledLqr.command
 
@@ -288,7 +288,7 @@ def test_a_crash_mid_run_keeps_the_recording(
 def test_cli_reference_outside_the_joint_limits(tmp_path: Path) -> None:
     params = tmp_path / "leg.yaml"
     params.write_text(
-        "plant:\n  ros__parameters:\n"
+        "/**:\n  ros__parameters:\n"
         "    reference_amplitudes_deg: [0.0, 140.0, 0.0, 0.0, 0.0, 0.0, 0.0]\n"
     )
     proc = _exo("sim", "--model", "leg7", "--params", str(params))

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import pytest
 
+from exo_bringup.bench import run_bench
 from exo_controllers.config import ControllerConfig
 from exo_plant.scenario import PlantConfig
-from exo_tuner.bench import run_bench
 
 COMPILED = "headless compiled (the tuners' kernels), one scenario"
 

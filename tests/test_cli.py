@@ -9,9 +9,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from exo_bringup.cli import main
 from exo_controllers.config import ControllerConfig
 from exo_plant.scenario import PlantConfig
-from exo_tuner.cli import main
 from exo_tuner.sim.headless import simulate
 
 ROOT = Path(__file__).resolve().parents[1]

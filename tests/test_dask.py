@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 from distributed import LocalCluster
 
+from exo_bringup.cli import main
 from exo_plant.scenario import PlantConfig
-from exo_tuner.cli import main
 from exo_tuner.errors import ExoTunerError
 from exo_tuner.optim import executors
 from exo_tuner.optim.impedance_tuning import ImpedanceTuningConfig, tune_impedance

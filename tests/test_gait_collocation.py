@@ -7,8 +7,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from exo_bringup.cli import main
 from exo_plant.references.walker9 import Walker9Reference, default_gait
-from exo_tuner.cli import main
 from exo_tuner.errors import ExoTunerError
 from exo_tuner.optim.gait import GaitProblem, GaitSettings, kkt_residual, read_gait
 

@@ -1,8 +1,10 @@
 """The papers' scenarios score as they did before the scenario/bringup restructuring (issue 12).
 
-``golden/scores.json`` holds the ``exo sim --json`` report of each scenario, recorded on the
-code before the change (commit edff150). Every later layout must reproduce each number to 1e-12
-(relative), so a move that changes a result is caught. Long runs (prosthesis3's whole 10 s at
+``golden/scores.json`` holds the ``exo sim --json`` report of each case, recorded with its
+flags on the code before the change (commit edff150); a case that a scenario file describes
+was recorded there with the flags equivalent to the file. Every later layout must reproduce
+each number to 1e-12 (relative), from the flags and from the file, so a move that changes a
+result is caught. Long runs (prosthesis3's whole 10 s at
 20 kHz) are recorded too but only checked with ``EXO_GOLDEN_FULL=1``; the default check runs
 their first 0.5 s.
 
@@ -17,37 +19,76 @@ import io
 import json
 import math
 import os
+from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
 
-from exo_tuner.cli import main
+from exo_bringup.cli import main
 
 GOLDEN = Path(__file__).parent / "golden" / "scores.json"
 RTOL = 1e-12
 
-# name -> (exo sim flags, long run)
-SCENARIOS: dict[str, tuple[list[str], bool]] = {
-    "ssp4_lqr": (["--model", "ssp4"], False),
+CYCLE = "1.1396"  # s, one walker9 gait cycle
+
+
+@dataclass(frozen=True)
+class Case:
+    """A golden run: the flags it was recorded with, and the scenario file that describes it."""
+
+    flags: list[str]
+    scenario: list[str] | None = None  # --scenario NAME and flags over it; None: flags only
+    long_run: bool = False
+
+
+CASES: dict[str, Case] = {
+    "ssp4_lqr": Case(["--model", "ssp4"], ["--scenario", "ssp4_lqr"]),
     **{
-        f"leg7_{c}": (
+        f"leg7_{c}": Case(
             ["--model", "leg7", "--controller", c, "--offset-std", "0", "--noise-std", "0"],
-            False,
+            ["--scenario", "leg7_compare", "--controller", c],
         )
         for c in ("fl_lqr", "pid", "ctc", "smc")
     },
-    "walker9_periodic_lqr": (["--model", "walker9"], False),
+    "walker9_periodic_lqr": Case(["--model", "walker9"]),
     **{
-        f"walker9_{kind}": (["--model", "walker9", "--perturbation", kind], False)
+        f"walker9_{kind}": Case(["--model", "walker9", "--perturbation", kind])
         for kind in ("type1", "type2", "step", "impulse")
     },
-    "prosthesis3_p1_0.5s": (["--model", "prosthesis3", "--duration", "0.5"], False),
-    "prosthesis3_low_0.5s": (
-        ["--model", "prosthesis3", "--impedance", "low", "--duration", "0.5"],
-        False,
+    # The walker9 scenario files (10 cycles, exact sensors): their first cycle, and all of it.
+    **{
+        f"walker9_{kind}_file_1_cycle": Case(
+            ["--model", "walker9", "--duration", CYCLE, "--offset-std", "0", "--noise-std", "0"]
+            + ([] if kind == "periodic_lqr" else ["--perturbation", kind]),
+            ["--scenario", f"walker9_{kind}", "--duration", CYCLE],
+        )
+        for kind in ("periodic_lqr", "type1", "type2", "step", "impulse")
+    },
+    **{
+        f"walker9_{kind}_file": Case(
+            ["--model", "walker9", "--duration", "11.396", "--offset-std", "0", "--noise-std", "0"]
+            + ([] if kind == "periodic_lqr" else ["--perturbation", kind]),
+            ["--scenario", f"walker9_{kind}"],
+            long_run=True,
+        )
+        for kind in ("periodic_lqr", "type1", "type2", "step", "impulse")
+    },
+    "prosthesis3_p1_0.5s": Case(
+        ["--model", "prosthesis3", "--duration", "0.5"],
+        ["--scenario", "prosthesis3_p1", "--duration", "0.5"],
     ),
-    "prosthesis3_p1": (["--model", "prosthesis3"], True),
-    "prosthesis3_low": (["--model", "prosthesis3", "--impedance", "low"], True),
+    "prosthesis3_low_0.5s": Case(
+        ["--model", "prosthesis3", "--impedance", "low", "--duration", "0.5"],
+        ["--scenario", "prosthesis3_low", "--duration", "0.5"],
+    ),
+    "prosthesis3_p1": Case(
+        ["--model", "prosthesis3"], ["--scenario", "prosthesis3_p1"], long_run=True
+    ),
+    "prosthesis3_low": Case(
+        ["--model", "prosthesis3", "--impedance", "low"],
+        ["--scenario", "prosthesis3_low"],
+        long_run=True,
+    ),
 }
 
 
@@ -83,20 +124,31 @@ def _golden() -> dict[str, object]:
     return json.loads(GOLDEN.read_text())  # type: ignore[no-any-return]
 
 
-def test_golden_file_covers_every_scenario() -> None:
+def test_golden_file_covers_every_case() -> None:
     if os.environ.get("EXO_RECORD_GOLDEN"):
         pytest.skip("recording")
-    assert set(_golden()) == set(SCENARIOS)
+    assert set(_golden()) == set(CASES)
 
 
-@pytest.mark.parametrize("name", sorted(SCENARIOS))
-def test_scenario_scores_are_the_golden_ones(name: str) -> None:
-    flags, long_run = SCENARIOS[name]
+def _check(name: str, args: list[str] | None) -> None:
+    case = CASES[name]
+    if args is None:
+        pytest.skip("no scenario file describes it")
+    if case.long_run and not os.environ.get("EXO_GOLDEN_FULL"):
+        pytest.skip("a long run: EXO_GOLDEN_FULL=1 checks it")
+    assert_same(sim_report(args), _golden()[name], name)
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_flags_give_the_golden_scores(name: str) -> None:
     if os.environ.get("EXO_RECORD_GOLDEN"):
         golden = _golden() if GOLDEN.exists() else {}
-        golden[name] = sim_report(flags)
+        golden[name] = sim_report(CASES[name].flags)
         GOLDEN.write_text(json.dumps(golden, indent=1, sort_keys=True) + "\n")
         return
-    if long_run and not os.environ.get("EXO_GOLDEN_FULL"):
-        pytest.skip("a long run: EXO_GOLDEN_FULL=1 checks it")
-    assert_same(sim_report(flags), _golden()[name], name)
+    _check(name, CASES[name].flags)
+
+
+@pytest.mark.parametrize("name", sorted(n for n, c in CASES.items() if c.scenario is not None))
+def test_scenario_files_give_the_golden_scores(name: str) -> None:
+    _check(name, CASES[name].scenario)

@@ -12,13 +12,13 @@ from rclpy.experimental import EventsExecutor
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 
+from exo_bringup.graph import run_graph
 from exo_controllers.config import ControllerConfig
 from exo_controllers.nodes.controller_node import ControllerNode
 from exo_plant.nodes.messages import LOCKSTEP_QOS, ns_from_stamp
 from exo_plant.scenario import PlantConfig
 from exo_tuner.bag.reader import read_messages
 from exo_tuner.nodes.replay_node import ReplayNode
-from exo_tuner.sim.graph import run_graph
 from exo_tuner.sim.headless import simulate
 
 PLANT = PlantConfig(duration_s=0.2, seed=5, sensor_noise_std_rad=0.001)
@@ -150,7 +150,7 @@ def test_hip_force_published_ahead_acts_from_its_stamp(tmp_path: Path) -> None:
     """A force published before its time is applied exactly from its stamp, as headless."""
     from geometry_msgs.msg import WrenchStamped
 
-    from exo_tuner.sim.graph import make_controller_node, make_plant_node
+    from exo_bringup.graph import make_controller_node, make_plant_node
 
     plant_cfg = PlantConfig(duration_s=0.05, seed=1)
     schedule = [(10_000_000, 40.0), (30_000_000, -15.0)]

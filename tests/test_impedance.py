@@ -10,6 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from exo_bringup.cli import main
+from exo_bringup.graph import run_graph
 from exo_controllers.config import IMPEDANCE_PRESETS, ControllerConfig, build_law
 from exo_controllers.laws.impedance import (
     ImpedanceLaw,
@@ -20,7 +22,6 @@ from exo_controllers.laws.impedance import (
 from exo_plant.errors import ParameterError
 from exo_plant.scenario import PlantConfig
 from exo_tuner.bag.reader import read_messages
-from exo_tuner.cli import main
 from exo_tuner.errors import ScoringError
 from exo_tuner.scoring.metrics import RunData
 from exo_tuner.scoring.prosthesis import (
@@ -30,7 +31,6 @@ from exo_tuner.scoring.prosthesis import (
     series_from_bag,
     series_from_trajectory,
 )
-from exo_tuner.sim.graph import run_graph
 from exo_tuner.sim.headless import simulate
 
 DT = 5e-5

@@ -293,7 +293,7 @@ def test_from_mapping_accepts_the_new_keys() -> None:
             "controller": "smc",
             "ki": [1, 2.5, 3, 4],
             "integral_limit": "inf",
-            "feedforward": "True",
+            "feedforward": True,
             "lam": [10, 10, 10, 10],
             "k_smc": [1.0, 1.0, 1.0, 1.0],
             "boundary_layer": [0.1, 0.1, 0.1, 0.1],

@@ -8,9 +8,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from exo_bringup.cli import main
 from exo_plant.errors import ParameterError
 from exo_plant.scenario import PlantConfig
-from exo_tuner.cli import main
 from exo_tuner.optim.lqr_weights import (
     paper_surrogates,
     r_matrix,

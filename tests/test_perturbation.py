@@ -7,12 +7,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from exo_bringup.graph import run_graph
 from exo_controllers.config import ControllerConfig
 from exo_plant.errors import ParameterError
 from exo_plant.perturbation import PerturbationConfig, schedule
 from exo_plant.scenario import PlantConfig
 from exo_tuner.bag.reader import read_messages
-from exo_tuner.sim.graph import run_graph
 from exo_tuner.sim.headless import simulate
 
 

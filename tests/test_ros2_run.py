@@ -37,7 +37,7 @@ def test_every_console_script_is_where_ros2_run_looks() -> None:
         ("exo_controllers", "periodic_lqr"),
         ("exo_tuner", "recorder"),
         ("exo_tuner", "replay"),
-        ("exo_tuner", "exo"),
+        ("exo_bringup", "exo"),
     ]:
         executable(package, name)
 

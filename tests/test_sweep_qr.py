@@ -7,8 +7,8 @@ from pathlib import Path
 
 import pytest
 
+from exo_bringup.cli import main
 from exo_tuner import sweep
-from exo_tuner.cli import main
 from exo_tuner.errors import ExoTunerError
 
 

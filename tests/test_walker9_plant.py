@@ -7,13 +7,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from exo_bringup.graph import run_graph
 from exo_controllers.config import ControllerConfig
 from exo_plant.models.walker9 import Walker9Model
 from exo_plant.perturbation import PerturbationConfig, schedule
 from exo_plant.plant_core import PlantCore
 from exo_plant.scenario import PlantConfig
 from exo_tuner.bag.reader import read_messages
-from exo_tuner.sim.graph import run_graph
 from exo_tuner.sim.headless import simulate
 
 PLANT = PlantConfig(model="walker9", duration_s=0.3, initial_offset_std_rad=0.0, seed=1)

@@ -23,7 +23,6 @@ setup(
         "console_scripts": [
             "recorder = exo_tuner.nodes.recorder_node:main",
             "replay = exo_tuner.nodes.replay_node:main",
-            "exo = exo_tuner.cli:main",
         ],
     },
 )

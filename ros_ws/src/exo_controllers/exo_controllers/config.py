@@ -5,7 +5,7 @@ from __future__ import annotations
 import functools
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from types import MappingProxyType
 from typing import NamedTuple
 
@@ -25,41 +25,9 @@ from exo_plant.models import make_model
 from exo_plant.models.base import actuated_indices
 from exo_plant.models.prosthesis3 import Prosthesis3Model
 from exo_plant.references.factory import make_reference
-from exo_plant.scenario import check_gait
+from exo_plant.scenario import check_gait, config_from_mapping
 
 CONTROLLER_NAMES = ("lqr", "pd", "fl_lqr", "pid", "ctc", "smc", "impedance", "periodic_lqr")
-
-_ARRAY_KEYS = (
-    "Q",
-    "R",
-    "kp",
-    "kd",
-    "ki",
-    "lam",
-    "k_smc",
-    "boundary_layer",
-    "reference_amplitudes_deg",
-    "inertia",
-    "damping",
-    "stiffness",
-    "lam_mc",
-    "k_mc",
-)
-_FLOAT_KEYS = (
-    "mass_scale",
-    "control_period_s",
-    "integral_limit",
-    "reference_period_s",
-    "subject_height_m",
-    "subject_mass_kg",
-    "lam_ic",
-    "k_ic",
-    "compensator_a",
-    "grf_cutoff_hz",
-    "qr_ratio",
-)
-_INT_KEYS = ("phases", "nodes", "cycle_nodes")
-_BOOL_KEYS = ("feedforward",)
 
 
 @dataclass(frozen=True)
@@ -180,37 +148,8 @@ class ControllerConfig:
 
     @classmethod
     def from_mapping(cls, values: Mapping[str, object]) -> ControllerConfig:
-        """Build from a mapping, rejecting unknown keys by name."""
-        known = {f.name for f in fields(cls)}
-        kwargs: dict[str, object] = {}
-        for key, value in values.items():
-            if key not in known:
-                raise ParameterError(
-                    key, value, f"unknown controller parameter; known: {', '.join(sorted(known))}"
-                )
-            if key in _ARRAY_KEYS:
-                try:
-                    kwargs[key] = tuple(float(v) for v in value)  # type: ignore[attr-defined]
-                except (TypeError, ValueError):
-                    raise ParameterError(key, value, "must be a list of numbers") from None
-            elif key in _FLOAT_KEYS:
-                kwargs[key] = float(value)  # type: ignore[arg-type]
-            elif key in _INT_KEYS:
-                kwargs[key] = int(value)  # type: ignore[call-overload]
-            elif key in _BOOL_KEYS:
-                kwargs[key] = _as_bool(key, value)
-            else:
-                kwargs[key] = str(value)
-        return cls(**kwargs)  # type: ignore[arg-type]
-
-
-def _as_bool(key: str, value: object) -> bool:
-    """A bool, or the strings ``true`` / ``false`` (any case) from a command line."""
-    if isinstance(value, bool):
-        return value
-    if isinstance(value, str) and value.lower() in ("true", "false"):
-        return value.lower() == "true"
-    raise ParameterError(key, value, "must be true or false")
+        """Build from a mapping (YAML, ROS parameters), rejecting unknown keys by name."""
+        return config_from_mapping(cls, values, "controller")
 
 
 class PdGains(NamedTuple):

@@ -75,6 +75,32 @@ class PerturbationConfig:
         return config_from_mapping(cls, values, "perturbation")
 
 
+@dataclass(frozen=True)
+class PerturbationNodeOptions:
+    """The perturbation node's own parameters, beside its ``PerturbationConfig``.
+
+    Attributes:
+        duration_s: how much schedule to make, s; 0 (the default): as far as ``/clock`` goes.
+            The schedule of a longer span begins with that of a shorter one, so a run's forces
+            do not depend on it.
+        lead_s: how far ahead of its stamp each force goes out, s.
+    """
+
+    duration_s: float = 0.0
+    lead_s: float = 0.5
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.duration_s) and self.duration_s >= 0.0):
+            raise ParameterError("duration_s", self.duration_s, "must be >= 0 (0: follow /clock)")
+        if not (math.isfinite(self.lead_s) and self.lead_s > 0.0):
+            raise ParameterError("lead_s", self.lead_s, "must be > 0")
+
+    @classmethod
+    def from_mapping(cls, values: Mapping[str, object]) -> PerturbationNodeOptions:
+        """Build from a mapping, rejecting unknown keys by name."""
+        return config_from_mapping(cls, values, "perturbation node")
+
+
 def schedule(config: PerturbationConfig, duration_s: float) -> list[tuple[int, float]]:
     """Every force change over ``[0, duration_s]`` as ``(stamp_ns, force_x_n)``, in time order."""
     if config.kind == "none":

@@ -101,6 +101,44 @@ class PlantConfig:
         return config_from_mapping(cls, values, "plant")
 
 
+@dataclass(frozen=True)
+class PlantNodeOptions:
+    """The plant node's own parameters, beside the ``PlantConfig`` of the run.
+
+    Attributes:
+        command_timeout_s: wall-clock s; a step with no valid command by then gets zero effort.
+        real_time_factor: 0 runs as fast as the controller answers; r > 0 paces the simulation
+            at r times wall-clock speed.
+        wait_for_subscribers: ``/joint_states`` subscribers to wait for before step 0.
+        exit_when_done: shut down after the last step.
+        autostart: start by itself once ``wait_for_subscribers`` are there (the in-process graph
+            sets it false and starts the plant when every topic is matched).
+        controller: the node name of the first active controller ("" addresses any).
+    """
+
+    command_timeout_s: float = 2.0
+    real_time_factor: float = 0.0
+    wait_for_subscribers: int = 1
+    exit_when_done: bool = True
+    autostart: bool = True
+    controller: str = ""
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.command_timeout_s) and self.command_timeout_s > 0.0):
+            raise ParameterError("command_timeout_s", self.command_timeout_s, "must be > 0")
+        if not (math.isfinite(self.real_time_factor) and self.real_time_factor >= 0.0):
+            raise ParameterError(
+                "real_time_factor", self.real_time_factor, "must be >= 0 (0: as fast as possible)"
+            )
+        if self.wait_for_subscribers < 0:
+            raise ParameterError("wait_for_subscribers", self.wait_for_subscribers, "must be >= 0")
+
+    @classmethod
+    def from_mapping(cls, values: Mapping[str, object]) -> PlantNodeOptions:
+        """Build from a mapping, rejecting unknown keys by name."""
+        return config_from_mapping(cls, values, "plant node")
+
+
 GAIT_NAMES = ("project", "original")
 
 
@@ -119,33 +157,49 @@ def config_from_mapping[T](cls: type[T], values: Mapping[str, object], what: str
     refused by name; the dataclass validates the rest.
     """
     defaults = cls()
-    known = {f.name for f in fields(cls)}  # type: ignore[arg-type]
+    known = [f.name for f in fields(cls)]  # type: ignore[arg-type]
     kwargs: dict[str, object] = {}
     for key, value in values.items():
         if key not in known:
-            raise ParameterError(key, value, f"unknown {what} parameter; known: {', '.join(known)}")
+            raise ParameterError(
+                key, value, f"unknown {what} parameter; known: {', '.join(sorted(known))}"
+            )
         kwargs[key] = _coerce(key, value, type(getattr(defaults, key)))
     return cls(**kwargs)
 
 
 def _coerce(key: str, value: object, kind: type) -> object:
-    """Convert a parameter to the field's type, or fail naming it."""
-    try:
-        if kind is tuple:
-            return tuple(float(v) for v in value)  # type: ignore[attr-defined]
-        if kind is bool:
-            if isinstance(value, bool):
-                return value
-            raise TypeError
-        if isinstance(value, bool) and kind is not str:
-            raise TypeError
-        if kind is int:
-            if isinstance(value, float) and not value.is_integer():
-                raise TypeError
+    """Convert a parameter to the field's type, or fail naming it.
+
+    Numbers are taken as numbers only (an integer where a float is expected is accepted, a
+    string or a bool is not, but for ``inf``, which YAML reads as a string), strings as
+    strings, lists as lists of numbers.
+    """
+    if kind is tuple:
+        if isinstance(value, (list, tuple)) and all(_is_number(v) for v in value):
+            return tuple(float(v) for v in value)
+        raise ParameterError(key, value, "must be a list of numbers")
+    if kind is bool:
+        if isinstance(value, bool):
+            return value
+        raise ParameterError(key, value, "must be true or false")
+    if kind is int:
+        if _is_number(value) and float(value).is_integer():  # type: ignore[arg-type]
             return int(value)  # type: ignore[call-overload]
-        if kind is float:
+        raise ParameterError(key, value, "must be an integer")
+    if kind is float:
+        if _is_number(value):
             return float(value)  # type: ignore[arg-type]
-        return kind(value)
-    except (TypeError, ValueError):
-        rule = "must be a list of numbers" if kind is tuple else f"must be a {kind.__name__}"
-        raise ParameterError(key, value, rule) from None
+        if isinstance(value, str) and value.strip().lower().lstrip("+-.") == "inf":
+            return -math.inf if value.strip().startswith("-") else math.inf  # YAML's plain inf
+        raise ParameterError(key, value, "must be a number")
+    if kind is str:
+        if isinstance(value, str):
+            return value
+        raise ParameterError(key, value, "must be a string")
+    raise TypeError(f"{key}: no conversion to {kind.__name__}")
+
+
+def _is_number(value: object) -> bool:
+    """An int or a float, not a bool."""
+    return isinstance(value, (int, float)) and not isinstance(value, bool)

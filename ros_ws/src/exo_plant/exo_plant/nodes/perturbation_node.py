@@ -3,8 +3,9 @@
 ``ros2 run exo_plant perturbation --ros-args -p kind:=type1 -p seed:=3 -p duration_s:=30.0``
 
 Parameters: the fields of ``exo_plant.perturbation.PerturbationConfig`` (``kind``, ``seed``,
-``interval_s``, ...), ``duration_s`` (how much schedule to make) and ``lead_s`` (default 0.5 s:
-how far ahead of its stamp each force goes out). Each ``geometry_msgs/WrenchStamped`` on
+``interval_s``, ...) and of ``PerturbationNodeOptions``: ``duration_s`` (how much schedule to
+make; 0, the default, as far as ``/clock`` goes) and ``lead_s`` (default 0.5 s: how far ahead
+of its stamp each force goes out). Each ``geometry_msgs/WrenchStamped`` on
 ``/hip_force`` carries the sim time from which it holds in ``header.stamp`` and the force in
 ``wrench.force.x`` (N, + forward). The first ``lead_s`` of the schedule goes out at ``start()``
 (or with the first ``/clock``), the rest as ``/clock`` advances.
@@ -16,11 +17,10 @@ from geometry_msgs.msg import WrenchStamped
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
-from exo_plant.errors import ParameterError
 from exo_plant.nodes.entry import run_node
 from exo_plant.nodes.messages import LOCKSTEP_QOS, ns_from_stamp, stamp_from_ns
 from exo_plant.nodes.params import declare_config
-from exo_plant.perturbation import PerturbationConfig, schedule
+from exo_plant.perturbation import PerturbationConfig, PerturbationNodeOptions, schedule
 from exo_plant.scenario import NS_PER_S
 
 
@@ -30,15 +30,13 @@ class PerturbationNode(Node):
     def __init__(self, **kwargs: object) -> None:
         super().__init__("perturbation", **kwargs)  # type: ignore[arg-type]
         self.config: PerturbationConfig = declare_config(self, PerturbationConfig)
-        duration = float(self.declare_parameter("duration_s", 10.0).value)
-        lead = float(self.declare_parameter("lead_s", 0.5).value)
-        if not duration > 0.0:
-            raise ParameterError("duration_s", duration, "must be > 0")
-        if not lead > 0.0:
-            raise ParameterError("lead_s", lead, "must be > 0")
-        self.entries = schedule(self.config, duration)
+        self.options: PerturbationNodeOptions = declare_config(self, PerturbationNodeOptions)
+        self.entries: list[tuple[int, float]] = []
+        self._made_ns = 0  # the schedule is made up to here
+        if self.options.duration_s > 0.0:
+            self.entries = schedule(self.config, self.options.duration_s)
         self.published = 0
-        self._lead_ns = round(lead * NS_PER_S)
+        self._lead_ns = round(self.options.lead_s * NS_PER_S)
         self._pub = self.create_publisher(WrenchStamped, "/hip_force", LOCKSTEP_QOS)
         self.create_subscription(Clock, "/clock", self._on_clock, LOCKSTEP_QOS)
 
@@ -50,6 +48,11 @@ class PerturbationNode(Node):
         self._publish_until(ns_from_stamp(msg.clock) + self._lead_ns)
 
     def _publish_until(self, horizon_ns: int) -> None:
+        if self.options.duration_s == 0.0 and horizon_ns > self._made_ns:
+            # Follow /clock: a longer schedule begins with the shorter one (same seed, same
+            # draws in the same order), so making more of it changes no force already out.
+            self._made_ns = max(horizon_ns, 2 * self._made_ns, 10 * NS_PER_S)
+            self.entries = schedule(self.config, self._made_ns / NS_PER_S)
         while self.published < len(self.entries) and self.entries[self.published][0] <= horizon_ns:
             stamp_ns, force = self.entries[self.published]
             msg = WrenchStamped()

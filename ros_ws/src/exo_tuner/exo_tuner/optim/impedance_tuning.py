@@ -58,6 +58,7 @@ from scipy.interpolate import CubicSpline
 
 from exo_controllers.config import ControllerConfig
 from exo_controllers.laws.impedance import SEARCH_DOMAIN, ImpedanceParams
+from exo_plant.policy import model_policy
 from exo_plant.scenario import PlantConfig
 from exo_tuner.errors import ExoTunerError, ParameterError
 from exo_tuner.optim.checkpoint import load_checkpoint, save_checkpoint
@@ -413,14 +414,18 @@ def evaluate_batch(
 
 
 def walk_config(walk_s: float, control_period_s: float) -> PlantConfig:
-    """The evaluation walk: ``prosthesis3`` from the reference with exact sensors."""
-    return PlantConfig(
-        model="prosthesis3",
-        control_period_s=control_period_s,
-        duration_s=walk_s,
-        initial_offset_std_rad=0.0,
-        sensor_noise_std_rad=0.0,
-    )
+    """The evaluation walk: ``prosthesis3`` under its policy (from the reference, exact sensors).
+
+    The model's policy (``exo_plant.policy``) is what every run of prosthesis3 starts from; the
+    search sets only the walk's length and its control period.
+    """
+    values = {
+        **model_policy("prosthesis3").plant_defaults(walk_s),
+        "model": "prosthesis3",
+        "control_period_s": control_period_s,
+        "duration_s": walk_s,
+    }
+    return PlantConfig.from_mapping(values)
 
 
 def score_row(s: ProsthesisScores) -> FloatArray:

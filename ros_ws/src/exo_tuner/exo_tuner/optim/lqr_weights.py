@@ -35,6 +35,7 @@ import numpy as np
 from numpy.typing import NDArray
 from pymoo.core.problem import Problem
 
+from exo_controllers.config import ControllerConfig
 from exo_controllers.laws.lqr import GainScheduledLqr, weight_matrix
 from exo_plant.errors import ParameterError
 from exo_plant.scenario import PlantConfig
@@ -122,17 +123,33 @@ def scaled_minor_constraints(x: FloatArray) -> FloatArray:
 
 
 @lru_cache(maxsize=4)
-def _template_law(phases: int) -> GainScheduledLqr:
-    """The ``lqr`` law of the scenario, made once per process; each R reweights it."""
-    from exo_controllers.config import ControllerConfig, build_law
+def _template_law(controller: ControllerConfig) -> GainScheduledLqr:
+    """The scenario's ``lqr`` law, made once per process; each R reweights it."""
+    from exo_controllers.config import build_law
 
-    law = build_law(ControllerConfig(phases=phases))
-    assert isinstance(law, GainScheduledLqr)
+    law = build_law(controller)
+    if not isinstance(law, GainScheduledLqr):
+        raise ParameterError("controller", controller.controller, "the weights are lqr's")
     return law
 
 
-def simulated_errors(x: FloatArray, plant_config: PlantConfig) -> FloatArray:
-    """NRMSE (%) of theta1, theta2, thetaA from ``ssp4`` runs with each row's R, batched."""
+def scenario_lqr(plant_config: PlantConfig) -> ControllerConfig:
+    """The ``lqr`` controller of a scenario that names none but the plant (the defaults)."""
+    return ControllerConfig(
+        model=plant_config.model,
+        phases=plant_config.phases,
+        control_period_s=plant_config.control_period_s,
+    )
+
+
+def simulated_errors(
+    x: FloatArray, plant_config: PlantConfig, controller: ControllerConfig | None = None
+) -> FloatArray:
+    """NRMSE (%) of theta1, theta2, thetaA from ``ssp4`` runs with each row's R, batched.
+
+    ``controller``: the scenario's ``lqr`` (its Q, nodes, mass scale); each row replaces its R.
+    None: ``scenario_lqr(plant_config)``.
+    """
     from exo_tuner.scoring.metrics import score
     from exo_tuner.sim.batch import run_batch
     from exo_tuner.sim.rundata import run_data_from_trajectory
@@ -142,7 +159,7 @@ def simulated_errors(x: FloatArray, plant_config: PlantConfig) -> FloatArray:
     feasible = np.flatnonzero((scaled_minor_constraints(rows) < 0.0).all(axis=1))
     if not len(feasible):
         return out  # no R to design with: NSGA-II ranks these by their constraint violation
-    template = _template_law(plant_config.phases)
+    template = _template_law(controller or scenario_lqr(plant_config))
     laws = [
         template.reweighted(
             template.q_weight, weight_matrix("R", tuple(float(v) for v in rows[i]), 4)
@@ -157,7 +174,11 @@ def simulated_errors(x: FloatArray, plant_config: PlantConfig) -> FloatArray:
 
 
 def simulated_errors_on(
-    x: FloatArray, plant_config: PlantConfig, executor: Executor | None, chunks: int = 1
+    x: FloatArray,
+    plant_config: PlantConfig,
+    executor: Executor | None,
+    chunks: int = 1,
+    controller: ControllerConfig | None = None,
 ) -> FloatArray:
     """``simulated_errors`` with the rows split into ``chunks`` batches mapped on ``executor``.
 
@@ -166,9 +187,9 @@ def simulated_errors_on(
     """
     rows = np.atleast_2d(x)
     if executor is None or chunks <= 1 or len(rows) < 2:
-        return simulated_errors(rows, plant_config)
+        return simulated_errors(rows, plant_config, controller)
     parts = np.array_split(rows, min(chunks, len(rows)))
-    fn = partial(simulated_errors, plant_config=plant_config)
+    fn = partial(simulated_errors, plant_config=plant_config, controller=controller)
     return np.vstack(list(executor.map(fn, parts)))
 
 
@@ -218,6 +239,7 @@ def fit_doe_surrogates(
     center_points: int = 6,
     executor: Executor | None = None,
     chunks: int = 1,
+    controller: ControllerConfig | None = None,
 ) -> DoeFit:
     """The paper's route 1: design, simulate, fit.
 
@@ -228,7 +250,7 @@ def fit_doe_surrogates(
     low, high = np.zeros(10), np.full(10, 2.0)
     low[list(DIAGONAL)], high[list(DIAGONAL)] = 5.0, 10.0
     x = decode(box_behnken(10, center_points), low, high)
-    y = simulated_errors_on(x, plant_config, executor, chunks)
+    y = simulated_errors_on(x, plant_config, executor, chunks, controller)
     surfaces = tuple(QuadraticSurface.fit(x, y[:, j]) for j in range(3))
     return DoeFit(
         len(x),
@@ -250,6 +272,7 @@ def tune_lqr_weights(
     resume: Path | None = None,
     workers: int = 1,
     scheduler: str | None = None,
+    controller: ControllerConfig | None = None,
 ) -> TuneResult:
     """NSGA-II (pymoo) on the paper's surrogates or on simulations; seeded, deterministic.
 
@@ -263,7 +286,7 @@ def tune_lqr_weights(
     with evaluation_pool(workers, scheduler) as executor:
         return _tune(
             route, seed, pop_size, generations, plant_config, progress, checkpoint, resume,
-            executor, worker_count(executor, workers),
+            executor, worker_count(executor, workers), controller,
         )  # fmt: skip
 
 
@@ -278,6 +301,7 @@ def _tune(
     resume: Path | None,
     executor: Executor | None,
     chunks: int,
+    controller: ControllerConfig | None = None,
 ) -> TuneResult:
     from pymoo.algorithms.moo.nsga2 import NSGA2
     from pymoo.termination import get_termination
@@ -287,9 +311,9 @@ def _tune(
     if route == "paper":
         objectives: Callable[[FloatArray], FloatArray] = paper_surrogates
     elif route == "simulation":
-        objectives = lambda x: simulated_errors_on(x, cfg, executor, chunks)  # noqa: E731
+        objectives = lambda x: simulated_errors_on(x, cfg, executor, chunks, controller)  # noqa: E731
     elif route == "doe":
-        doe = fit_doe_surrogates(cfg, executor=executor, chunks=chunks)
+        doe = fit_doe_surrogates(cfg, executor=executor, chunks=chunks, controller=controller)
         fitted = doe.surfaces
         objectives = lambda x: np.column_stack([s.predict(x) for s in fitted])  # noqa: E731
     else:
@@ -337,7 +361,9 @@ def _tune(
     span = np.ptp(f, axis=0)
     span[span == 0.0] = 1.0
     chosen = int(np.argmin(((f - f.min(axis=0)) / span).sum(axis=1)))
-    resimulated = simulated_errors_on(x, cfg, executor, chunks) if doe is not None else None
+    resimulated = (
+        simulated_errors_on(x, cfg, executor, chunks, controller) if doe is not None else None
+    )
     evaluations = int(algorithm.evaluator.n_eval)
     return TuneResult(f, x, chosen, route, seed, evaluations, doe, resimulated)
 

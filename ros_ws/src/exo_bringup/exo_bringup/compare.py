@@ -10,15 +10,13 @@ the paper's own numbers beside ours where it has them.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-from exo_controllers.config import ControllerConfig
-from exo_plant.scenario import PlantConfig
+from exo_bringup.graph import run_scenario
+from exo_bringup.scenario import Scenario
 from exo_tuner.scoring.from_bag import run_data_from_bag
 from exo_tuner.scoring.metrics import score
-from exo_tuner.sim.graph import run_graph
 
 # Hasan & Dhingra (2022) Table 5: per joint (max error deg, peak torque N m, peak power W), then
 # (combined peak power W, total energy J).
@@ -74,17 +72,14 @@ PAPER_TABLE5: Mapping[str, tuple[tuple[tuple[float, float, float], ...], tuple[f
 }
 
 
-def compare(
-    plant_config: PlantConfig,
-    controller_configs: Sequence[ControllerConfig],
-    bag_dir: Path,
-) -> dict[str, Any]:
-    """Run each controller, score its bag, and return ``{controller: scores}`` plus bag paths."""
+def compare(scenarios: Sequence[Scenario], bag_dir: Path) -> dict[str, Any]:
+    """Run each scenario (one a controller), score its bag: ``{controller: scores}`` and bags."""
     results: dict[str, Any] = {}
-    for config in controller_configs:
-        bag = bag_dir / f"{plant_config.model}_{config.controller}.mcap"
-        run_graph(plant_config, replace(config, model=plant_config.model), bag)
-        results[config.controller] = {"bag": str(bag), **score(run_data_from_bag(bag)).to_dict()}
+    for scenario in scenarios:
+        name = scenario.controller.controller
+        bag = bag_dir / f"{scenario.plant.model}_{name}.mcap"
+        run_scenario(scenario, bag)
+        results[name] = {"bag": str(bag), **score(run_data_from_bag(bag)).to_dict()}
     return results
 
 

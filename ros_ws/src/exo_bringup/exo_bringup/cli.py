@@ -13,7 +13,6 @@ import math
 import os
 import sys
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import replace
 from functools import partial
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -21,20 +20,27 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import yaml
 
+from exo_bringup.scenario import (
+    Scenario,
+    controller_names_in,
+    find_scenario,
+    load_scenario,
+    read_sections,
+)
 from exo_controllers.config import CONTROLLER_NAMES, ControllerConfig
 from exo_plant.errors import ExoPlantError
 from exo_plant.models import MODEL_NAMES
-from exo_plant.perturbation import KINDS, PerturbationConfig, schedule
+from exo_plant.perturbation import KINDS, schedule
 from exo_plant.plant_core import PlantCore
 from exo_plant.references.walker9 import CYCLE_S as WALKER9_CYCLE_S
-from exo_plant.scenario import PlantConfig
 from exo_tuner.errors import ExoTunerError
 
 if TYPE_CHECKING:
     from exo_tuner.scoring.metrics import RunData
 
 DEMO_BAG = "bags/demo.mcap"
-_PLANT_FLAGS = {
+# Flag -> the scenario parameter it sets (in every node that takes it).
+_FLAG_KEYS = {
     "model": "model",
     "duration": "duration_s",
     "seed": "seed",
@@ -48,14 +54,10 @@ _PLANT_FLAGS = {
     "subject_mass": "subject_mass_kg",
     "capacitor_v": "capacitor_initial_v",
     "gait": "gait",
+    "mass_scale": "mass_scale",
+    "perturbation": "kind",
+    "rate": "real_time_factor",
 }
-# prosthesis3 reproduces the paper's continuous-time controller at 20 kHz: Table V's knee gains
-# need K_IC dt / M33 <= 0.5 (exo_controllers.laws.impedance.SAMPLED_LOOP_LIMIT).
-MODEL_CONTROL_PERIOD_S = {"prosthesis3": 5e-5}
-MODEL_CONTROLLER = {"prosthesis3": "impedance", "walker9": "periodic_lqr"}
-# Models whose reference is one periodic cycle repeated: without --phases, enough cycles are
-# taken to cover --duration (the reference would otherwise hold its last state).
-CYCLE_S = {"walker9": WALKER9_CYCLE_S}
 
 
 def _ensure_local_dds() -> None:
@@ -100,8 +102,11 @@ def _add_scenario_flags(p: argparse.ArgumentParser) -> None:
     g.add_argument("--subject-height", type=float, help="leg7 subject height, m (Contini)")
     g.add_argument("--subject-mass", type=float, help="leg7 subject mass, kg (Contini)")
     g.add_argument(
-        "--params", type=Path, help="ROS 2 parameter YAML for the plant and controller nodes"
+        "--scenario",
+        help="a scenario: an installed one's name (exo_bringup's config/) or a ROS 2 parameter "
+        "file, one section per node; the flags go over it",
     )
+    g.add_argument("--params", type=Path, help="the same as --scenario FILE")
     g.add_argument(
         "--impedance",
         help="prosthesis3's impedance controller: a preset (high = Table V P1, low = a compliant "
@@ -119,107 +124,15 @@ def _add_scenario_flags(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="machine-readable output")
 
 
-def _node_params(path: Path | None, node_names: Sequence[str]) -> dict[str, Any]:
-    if path is None:
-        return {}
-    try:
-        doc = yaml.safe_load(path.read_text())
-    except (OSError, yaml.YAMLError) as err:
-        raise ExoTunerError(f"cannot read parameter file {path}: {err}") from None
-    if not isinstance(doc, dict):
-        raise ExoTunerError(f"parameter file {path}: expected a mapping of node names")
-    out: dict[str, Any] = {}
-    for name in ("/**", *node_names, *(f"/{n}" for n in node_names)):
-        section = doc.get(name)
-        if isinstance(section, dict):
-            out.update(section.get("ros__parameters", {}) or {})
-    return out
-
-
-def _impedance_values(spec: str) -> dict[str, Any]:
-    """``--impedance``: a preset name, or a YAML file (flat, or an ``impedance:`` node section)."""
-    from exo_controllers.config import IMPEDANCE_PRESETS
-
-    if spec in IMPEDANCE_PRESETS:
-        return {"impedance_preset": spec}
-    path = Path(spec)
-    if not path.is_file():
-        raise ExoTunerError(
-            f"--impedance {spec!r}: neither a preset ({', '.join(IMPEDANCE_PRESETS)}) nor a file"
-        )
-    nested = _node_params(path, ["impedance"])
-    if nested:
-        return nested
-    try:
-        doc = yaml.safe_load(path.read_text())
-    except (OSError, yaml.YAMLError) as err:
-        raise ExoTunerError(f"cannot read impedance file {path}: {err}") from None
-    if not isinstance(doc, dict):
-        raise ExoTunerError(f"impedance file {path}: expected a mapping of parameters")
-    return dict(doc)
-
-
-def perturbation_from_args(args: argparse.Namespace, plant: PlantConfig) -> PerturbationConfig:
-    """The perturbation of the flags and the ``perturbation:`` section; seeded from ``--seed``."""
-    values = dict(_node_params(args.params, ["perturbation"]))
-    values = {k: v for k, v in values.items() if k in PerturbationConfig.__dataclass_fields__}
-    values.setdefault("seed", plant.seed)
-    if args.perturbation is not None:
-        values["kind"] = args.perturbation
-    return PerturbationConfig.from_mapping(values)
-
-
-def scenario_from_args(args: argparse.Namespace) -> tuple[PlantConfig, ControllerConfig]:
-    """Both configs from defaults, the parameter file and the flags."""
-    plant_file = _node_params(args.params, ["plant"])
-    plant_keys = set(PlantConfig.__dataclass_fields__)
-    plant_values = {k: v for k, v in plant_file.items() if k in plant_keys}
-    for flag, key in _PLANT_FLAGS.items():
-        value = getattr(args, flag)
-        if value is not None:
-            plant_values[key] = value
-    model = str(plant_values.get("model", "ssp4"))
-    duration = float(plant_values.get("duration_s", 0.0))
-    if model in CYCLE_S and "phases" not in plant_values and duration > 0.0:
-        plant_values["phases"] = max(1, math.ceil(duration / CYCLE_S[model] - 1e-9))
-    if model in MODEL_CONTROL_PERIOD_S:
-        plant_values.setdefault("control_period_s", MODEL_CONTROL_PERIOD_S[model])
-        # The paper's simulation: exact sensors, starting on the reference (Table V's stiff
-        # knee turns 0.5 mrad of angle noise into kN m of knee torque).
-        plant_values.setdefault("initial_offset_std_rad", 0.0)
-        plant_values.setdefault("sensor_noise_std_rad", 0.0)
-    plant = PlantConfig.from_mapping(plant_values)
-    controller_name = args.controller or MODEL_CONTROLLER.get(plant.model, "lqr")
-    ctrl_file = _node_params(args.params, [controller_name])
-    impedance = getattr(args, "impedance", None)
-    if impedance is not None:
-        ctrl_file = {**ctrl_file, **_impedance_values(impedance)}
-    ctrl_keys = set(ControllerConfig.__dataclass_fields__) - {
-        "controller",
-        "model",
-        "phases",
-        "control_period_s",
-        "reference_amplitudes_deg",
-        "reference_period_s",
-        "gait",
+def scenario_from_args(args: argparse.Namespace) -> Scenario:
+    """The run of the flags: ``--scenario`` (or ``--params``), then each flag over it."""
+    overrides = {
+        key: getattr(args, flag)
+        for flag, key in _FLAG_KEYS.items()
+        if getattr(args, flag, None) is not None
     }
-    ctrl_values: dict[str, object] = {k: v for k, v in ctrl_file.items() if k in ctrl_keys}
-    if args.mass_scale is not None:
-        ctrl_values["mass_scale"] = args.mass_scale
-    controller = ControllerConfig.from_mapping(ctrl_values)
-    controller = replace(
-        controller,
-        controller=controller_name,
-        model=plant.model,
-        phases=plant.phases,
-        control_period_s=plant.control_period_s,
-        reference_amplitudes_deg=plant.reference_amplitudes_deg,
-        reference_period_s=plant.reference_period_s,
-        gait=plant.gait,
-        subject_height_m=controller.subject_height_m or plant.subject_height_m,
-        subject_mass_kg=controller.subject_mass_kg or plant.subject_mass_kg,
-    )
-    return plant, controller
+    source = getattr(args, "scenario", None) or args.params
+    return load_scenario(source, overrides, args.controller, getattr(args, "impedance", None))
 
 
 def _print_scores(table: Any, extra: Mapping[str, object]) -> None:
@@ -284,7 +197,7 @@ def _walker9_report(
         if controller.gait:
             from exo_plant.references.walker9 import Walker9Reference
 
-            cycles = max(1, math.ceil(float(run.t_s[-1]) / CYCLE_S["walker9"] - 1e-9))
+            cycles = max(1, math.ceil(float(run.t_s[-1]) / WALKER9_CYCLE_S - 1e-9))
             reference = Walker9Reference(cycles, gait=controller.gait)
     scores = score_walker9(run, gain, reference=reference)
     if not args.json:
@@ -331,9 +244,9 @@ def cmd_sim(args: argparse.Namespace) -> int:
     from exo_tuner.sim.headless import simulate
     from exo_tuner.sim.rundata import run_data_from_trajectory
 
-    plant, controller = scenario_from_args(args)
+    scenario = scenario_from_args(args)
+    plant, controller, pert = scenario.plant, scenario.controller, scenario.perturbation
     _warn_impedance(controller)
-    pert = perturbation_from_args(args, plant)
     duration = PlantCore(plant).n_steps * plant.control_period_s
     traj = simulate(plant, controller, hip_forces=schedule(pert, duration))
     extra: dict[str, object] = {
@@ -353,12 +266,12 @@ def cmd_sim(args: argparse.Namespace) -> int:
 def cmd_run(args: argparse.Namespace) -> int:
     """The in-process ROS graph, recorded to a bag, then scored from the bag alone."""
     _ensure_local_dds()
-    from exo_tuner.sim.graph import run_graph
+    from exo_bringup.graph import run_scenario
 
-    plant, controller = scenario_from_args(args)
-    bag = Path(args.bag)
-    pert = perturbation_from_args(args, plant)
-    result = run_graph(plant, controller, bag, real_time_factor=args.rate, perturbation=pert)
+    scenario = scenario_from_args(args)
+    plant, controller = scenario.plant, scenario.controller
+    bag = Path(args.bag or str(scenario.recorder.get("bag_path") or "") or DEMO_BAG)
+    result = run_scenario(scenario, bag)
     extra: dict[str, object] = {
         "bag": str(bag),
         "model": plant.model,
@@ -413,28 +326,28 @@ def cmd_replay(args: argparse.Namespace) -> int:
 def cmd_compare(args: argparse.Namespace) -> int:
     """Every listed controller on the same scenario, one bag each, Table 5 layout."""
     _ensure_local_dds()
-    from exo_tuner.compare import compare, format_table5, plot
+    from exo_bringup.compare import compare, format_table5, plot
 
-    names = [n.strip() for n in args.controllers.split(",") if n.strip()]
+    spec = args.controllers
+    if spec is None:  # the scenario's controller sections, else Table 5's four
+        source = args.scenario or args.params
+        present = controller_names_in(read_sections(find_scenario(source))) if source else []
+        spec = ",".join(present) or "fl_lqr,pid,ctc,smc"
+    names = [n.strip() for n in spec.split(",") if n.strip()]
     unknown = [n for n in names if n not in CONTROLLER_NAMES]
     if not names or unknown:
-        raise ExoTunerError(
-            f"--controllers {args.controllers!r}: choose from {', '.join(CONTROLLER_NAMES)}"
-        )
+        raise ExoTunerError(f"--controllers {spec!r}: choose from {', '.join(CONTROLLER_NAMES)}")
     # The paper's comparison starts on the trajectory with perfect sensors: so do we, unless
-    # the flags say otherwise.
-    if args.offset_std is None:
-        args.offset_std = 0.0
-    if args.noise_std is None:
-        args.noise_std = 0.0
-    configs = []
-    plant = None
+    # the scenario or the flags say otherwise.
+    if not (args.scenario or args.params):
+        args.offset_std = 0.0 if args.offset_std is None else args.offset_std
+        args.noise_std = 0.0 if args.noise_std is None else args.noise_std
+    scenarios = []
     for name in names:
         args.controller = name
-        plant, controller = scenario_from_args(args)
-        configs.append(controller)
-    assert plant is not None
-    results = compare(plant, configs, Path(args.bag_dir))
+        scenarios.append(scenario_from_args(args))
+    results = compare(scenarios, Path(args.bag_dir))
+    plant = scenarios[0].plant
     if args.plot:
         plot(results, Path(args.plot))
     if args.json:
@@ -450,7 +363,9 @@ def cmd_tune_lqr_weights(args: argparse.Namespace) -> int:
     from exo_tuner.optim.lqr_weights import tune_lqr_weights
     from exo_tuner.provenance import versions
 
-    plant, _ = scenario_from_args(args)
+    scenario = scenario_from_args(args)
+    if scenario.controller.controller != "lqr":
+        raise ExoTunerError(f"tune lqr-weights tunes lqr, not {scenario.controller.controller}")
 
     def progress(gen: int, evaluations: int, best: Any) -> None:
         done = int(30 * gen / args.gen)
@@ -468,12 +383,13 @@ def cmd_tune_lqr_weights(args: argparse.Namespace) -> int:
         args.seed or 0,
         args.pop,
         args.gen,
-        plant,
+        scenario.plant,
         progress=progress,
         checkpoint=Path(args.checkpoint) if args.checkpoint else None,
         resume=Path(args.resume) if args.resume else None,
         workers=args.workers,
         scheduler=args.scheduler,
+        controller=scenario.controller,
     )
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -667,9 +583,10 @@ def cmd_tune_impedance(args: argparse.Namespace) -> int:
 def cmd_bench(args: argparse.Namespace) -> int:
     """Real-time factors and the per-step cost split."""
     _ensure_local_dds()
-    from exo_tuner.bench import run_bench
+    from exo_bringup.bench import run_bench
 
-    plant, controller = scenario_from_args(args)
+    scenario = scenario_from_args(args)
+    plant, controller = scenario.plant, scenario.controller
     report = run_bench(plant, controller, repeats=args.repeats)
     if args.json:
         print(json.dumps(report, indent=2))
@@ -782,9 +699,12 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("run", help="run the in-process ROS graph and record a bag")
     _add_scenario_flags(p)
-    p.add_argument("--bag", default=DEMO_BAG, help=f"output MCAP bag (default {DEMO_BAG})")
     p.add_argument(
-        "--rate", type=float, default=0.0, help="real-time factor; 0 = as fast as possible"
+        "--bag",
+        help=f"output MCAP bag (default: the scenario's recorder bag_path, else {DEMO_BAG})",
+    )
+    p.add_argument(
+        "--rate", type=float, help="real-time factor; 0 = as fast as possible (the default)"
     )
     _add_prosthesis_output(p)
     p.set_defaults(func=cmd_run)
@@ -807,8 +727,8 @@ def build_parser() -> argparse.ArgumentParser:
     _add_scenario_flags(p)
     p.add_argument(
         "--controllers",
-        default="fl_lqr,pid,ctc,smc",
-        help="comma-separated controllers (default fl_lqr,pid,ctc,smc)",
+        help="comma-separated controllers (default: the scenario's controller sections, else "
+        "fl_lqr,pid,ctc,smc)",
     )
     p.add_argument("--bag-dir", default="bags/compare", help="where the bags go")
     p.add_argument("--plot", help="PNG of tracking error and torque per joint and controller")

@@ -13,11 +13,11 @@ from pathlib import Path
 
 import numpy as np
 
+from exo_bringup.graph import run_graph
 from exo_controllers.config import ControllerConfig, build_law
 from exo_plant.plant_core import PlantCore
 from exo_plant.scenario import PlantConfig
 from exo_tuner.sim.batch import BATCHED_MODELS, run_batch
-from exo_tuner.sim.graph import run_graph
 from exo_tuner.sim.headless import simulate
 
 
@@ -144,21 +144,22 @@ def run_bench(
         f"{int(steps)} steps",
         "integrator": f"RK4, {core.substeps} substep(s) per control period",
         **extra,
-        "headless real-time factor (incl. setup)": round(sim_s / min(headless), 1),
+        "headless real-time factor (incl. setup)": _sig(sim_s / min(headless)),
         "headless real-time factor (loop only)": round(
             plant_config.control_period_s / (dyn + law), 1
         ),
         "headless compiled (the tuners' kernels), one scenario": (
-            round(sim_s / min(compiled_one), 1) if compiled_one else "no compiled model"
+            _sig(sim_s / min(compiled_one)) if compiled_one else "no compiled model"
         ),
         f"headless batched, {batch_size} scenarios: aggregate real-time factor (loop)": (
-            round(batch_size * sim_s / min(batch_loop), 1) if batch_loop else "no batched model"
+            _sig(batch_size * sim_s / min(batch_loop)) if batch_loop else "no batched model"
         ),
         "controller design (gains + tables) per scenario (ms)": round(design_s * 1e3, 1),
-        "graph real-time factor, no recorder": round(sim_s / g, 1),
-        "graph real-time factor, with recorder": round(sim_s / gr, 1),
+        # Three significant digits: a slow machine's 0.03x is not 0.
+        "graph real-time factor, no recorder": _sig(sim_s / g),
+        "graph real-time factor, with recorder": _sig(sim_s / gr),
         "recorder overhead (% of graph wall time)": round(100.0 * (gr - g) / g, 1),
-        "graph real-time factor, recorder in its own process": round(sim_s / go, 1),
+        "graph real-time factor, recorder in its own process": _sig(sim_s / go),
         "recorder overhead, own process (% of graph wall time)": round(100.0 * (go - g) / g, 1),
         "per step: dynamics (us)": round(dyn * 1e6, 1),
         "per step: control law (us)": round(law * 1e6, 1),
@@ -167,3 +168,8 @@ def run_bench(
         "repeats": repeats,
         "numpy": np.__version__,
     }
+
+
+def _sig(value: float, digits: int = 3) -> float:
+    """``value`` to ``digits`` significant digits."""
+    return float(f"{value:.{digits}g}")

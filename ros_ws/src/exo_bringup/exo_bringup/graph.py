@@ -16,7 +16,7 @@ import sys
 import tempfile
 import time
 from collections.abc import Mapping
-from dataclasses import dataclass, fields
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import rclpy
@@ -27,12 +27,14 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.task import Future
 
+from exo_bringup.composition import NodeSpec, compose
+from exo_bringup.scenario import ControllerNodeOptions, Scenario
 from exo_controllers.config import ControllerConfig
 from exo_controllers.nodes.controller_node import ControllerNode
 from exo_plant.nodes.perturbation_node import PerturbationNode
 from exo_plant.nodes.plant_node import PlantNode
-from exo_plant.perturbation import PerturbationConfig
-from exo_plant.scenario import PlantConfig
+from exo_plant.perturbation import PerturbationConfig, PerturbationNodeOptions
+from exo_plant.scenario import PlantConfig, PlantNodeOptions
 from exo_tuner.errors import ExoTunerError
 from exo_tuner.nodes.recorder_node import STATUS_TOPIC
 from exo_tuner.provenance import run_metadata
@@ -54,38 +56,52 @@ class GraphResult:
 
 def config_parameters(config: object, skip: tuple[str, ...] = ()) -> list[Parameter]:
     """ROS parameters of a config dataclass (empty tuples are left unset)."""
+    return as_parameters(
+        {k: v for k, v in asdict(config).items() if k not in skip}  # type: ignore[call-overload]
+    )
+
+
+def as_parameters(values: Mapping[str, object]) -> list[Parameter]:
+    """ROS parameters of a mapping (tuples as lists; empty ones are left unset)."""
     out = []
-    for f in fields(config):  # type: ignore[arg-type]
-        value = getattr(config, f.name)
-        if f.name in skip or (isinstance(value, tuple) and not value):
-            continue
-        out.append(Parameter(f.name, value=list(value) if isinstance(value, tuple) else value))
+    for key, value in values.items():
+        if isinstance(value, (tuple, list)):
+            if not value:
+                continue
+            value = list(value)
+        out.append(Parameter(key, value=value))
     return out
+
+
+# What the in-process graph changes of a plant started alone: it starts the plant itself, once
+# every topic is matched, and it does not shut the context down at the end.
+IN_PROCESS_PLANT = {"autostart": False, "exit_when_done": False}
 
 
 def make_plant_node(context: rclpy.Context, config: PlantConfig, **extra: object) -> PlantNode:
     """A plant node of ``config`` on sim time that waits for ``start()`` (the graph's way)."""
-    return PlantNode(
-        context=context,
-        parameter_overrides=[
-            *config_parameters(config),
-            Parameter("use_sim_time", value=True),
-            Parameter("autostart", value=False),
-            Parameter("exit_when_done", value=False),
-            *(Parameter(k, value=v) for k, v in extra.items()),
-        ],
-    )
+    values = {**asdict(config), "use_sim_time": True, **IN_PROCESS_PLANT, **extra}
+    return PlantNode(context=context, parameter_overrides=as_parameters(values))
 
 
 def make_controller_node(context: rclpy.Context, config: ControllerConfig) -> ControllerNode:
     """The controller node of ``config`` on sim time."""
+    values = {**asdict(config), "use_sim_time": True}
+    del values["controller"]
     return ControllerNode(
-        config.controller,
-        context=context,
-        parameter_overrides=[
-            *config_parameters(config, skip=("controller",)),
-            Parameter("use_sim_time", value=True),
-        ],
+        config.controller, context=context, parameter_overrides=as_parameters(values)
+    )
+
+
+def _node_of(spec: NodeSpec, context: rclpy.Context) -> Node:
+    """The in-process node of ``spec`` (the recorder is made apart: it may be a process)."""
+    if spec.executable == "plant":
+        values = {**spec.parameters, **IN_PROCESS_PLANT}
+        return PlantNode(context=context, parameter_overrides=as_parameters(values))
+    if spec.executable == "perturbation":
+        return PerturbationNode(context=context, parameter_overrides=as_parameters(spec.parameters))
+    return ControllerNode(
+        spec.executable, context=context, parameter_overrides=as_parameters(spec.parameters)
     )
 
 
@@ -114,13 +130,9 @@ class _RecorderProcess:
     written. ``close`` asks it to finish the bag (SIGINT) and waits for it.
     """
 
-    def __init__(self, node: Node, bag_path: Path, metadata: Mapping[str, str], tmp: Path) -> None:
+    def __init__(self, node: Node, parameters: Mapping[str, object], tmp: Path) -> None:
         params = tmp / "recorder.yaml"
-        values = {
-            "bag_path": str(bag_path),
-            "metadata_json": json.dumps(metadata),
-            "status_period_s": 0.02,
-        }
+        values = {**parameters, "status_period_s": 0.02}
         params.write_text(yaml.safe_dump({"recorder": {"ros__parameters": values}}))
         self.counts: dict[str, int] = {}
         self.publishers: dict[str, int] = {}
@@ -178,12 +190,28 @@ def run_graph(
     perturbation: PerturbationConfig | None = None,
     recorder_process: bool = False,
 ) -> GraphResult:
+    """``run_scenario`` of the scenario these configurations make."""
+    scenario = Scenario(
+        plant_config,
+        controller_config,
+        perturbation or PerturbationConfig(),
+        PlantNodeOptions(command_timeout_s=command_timeout_s, real_time_factor=real_time_factor),
+        ControllerNodeOptions(duration_s=plant_config.duration_s),
+        PerturbationNodeOptions(duration_s=plant_config.duration_s),
+    )
+    return run_scenario(scenario, bag_path, recorder_process)
+
+
+def run_scenario(
+    scenario: Scenario, bag_path: Path | None = None, recorder_process: bool = False
+) -> GraphResult:
     """Run one scenario as a ROS graph in this process; record it if ``bag_path`` is given.
 
-    With ``perturbation`` a perturbation node joins the graph; the forces of its first lead
-    interval reach the plant before step 0, the rest go out ahead of time as ``/clock`` advances.
-    With ``recorder_process`` the recorder runs as a process of its own (on another core) and
-    the run ends once its status reports every message; the bag is the same.
+    The nodes are those of ``compose(scenario)``, with its parameters. With a perturbation,
+    the forces of its first lead interval reach the plant before step 0, the rest go out ahead
+    of time as ``/clock`` advances. With ``recorder_process`` the recorder runs as a process
+    of its own (on another core) and the run ends once its status reports every message; the
+    bag is the same.
     """
     from exo_tuner.nodes.recorder_node import RecorderNode
 
@@ -193,41 +221,24 @@ def run_graph(
     recorder: RecorderNode | _RecorderProcess | None = None
     executor = None
     tmp = tempfile.TemporaryDirectory()
+    plant_config, controller_config = scenario.plant, scenario.controller
     try:
-        plant = make_plant_node(
-            context,
-            plant_config,
-            real_time_factor=real_time_factor,
-            command_timeout_s=command_timeout_s,
-        )
-        nodes.append(plant)
-        controller = make_controller_node(context, controller_config)
-        nodes.append(controller)
-        perturber: PerturbationNode | None = None
-        if perturbation is not None and perturbation.kind != "none":
-            duration = plant.core.n_steps * plant_config.control_period_s
-            perturber = PerturbationNode(
-                context=context,
-                parameter_overrides=[
-                    *config_parameters(perturbation),
-                    Parameter("duration_s", value=duration),
-                    Parameter("use_sim_time", value=True),
-                ],
-            )
-            nodes.append(perturber)
+        specs = compose(scenario, bag_path)
+        made = {s.executable: _node_of(s, context) for s in specs if s.package != "exo_tuner"}
+        nodes.extend(made.values())
+        plant = made["plant"]
+        controller = made[controller_config.controller]
+        perturber = made.get("perturbation")
+        assert isinstance(plant, PlantNode) and isinstance(controller, ControllerNode)
+        assert perturber is None or isinstance(perturber, PerturbationNode)
         if bag_path is not None:
             bag_path.parent.mkdir(parents=True, exist_ok=True)
             meta = run_metadata(plant_config, controller_config)
+            values = {**specs[-1].parameters, "metadata_json": json.dumps(meta)}
             if recorder_process:
-                recorder = _RecorderProcess(plant, bag_path, meta, Path(tmp.name))
+                recorder = _RecorderProcess(plant, values, Path(tmp.name))
             else:
-                recorder = RecorderNode(
-                    context=context,
-                    parameter_overrides=[
-                        Parameter("bag_path", value=str(bag_path)),
-                        Parameter("metadata_json", value=json.dumps(meta)),
-                    ],
-                )
+                recorder = RecorderNode(context=context, parameter_overrides=as_parameters(values))
                 nodes.append(recorder)
         executor = EventsExecutor(context=context)
         for node in nodes:

@@ -1,0 +1,22 @@
+# Hasan & Dhingra (2022), Table 5: the 7-DOF leg with the paper's joint friction (eqs 44-46)
+# under FL-LQR, PID, CTC and SMC, each starting on the reference with exact sensors (as the
+# paper's comparison does). One section per controller: choose one with --controller, or run
+# them all with `./exo compare --scenario leg7_compare`.
+#   ./exo run --scenario leg7_compare --controller fl_lqr
+/**:
+  ros__parameters:
+    model: leg7
+    seed: 0
+plant:
+  ros__parameters:
+    friction: true
+    initial_offset_std_rad: 0.0
+    sensor_noise_std_rad: 0.0
+fl_lqr:
+  ros__parameters: {}
+pid:
+  ros__parameters: {}
+ctc:
+  ros__parameters: {}
+smc:
+  ros__parameters: {}

@@ -1,0 +1,1 @@
+"""exo_bringup: scenarios, their composition into a node graph, launch files and ``exo``."""

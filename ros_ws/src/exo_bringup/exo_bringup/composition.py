@@ -1,0 +1,81 @@
+"""The graph a scenario makes: which nodes run, from which package, with which parameters.
+
+One pure function, ``compose``, used by every way of starting a run: the launch file
+(``launch/exo.launch.py``), the in-process graph of ``exo run`` (``exo_bringup.graph``) and the
+tests that start the installed executables as separate processes. So a node gets the same
+parameters whichever way it is started.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import yaml
+
+from exo_bringup.scenario import PERTURBATION, PLANT, RECORDER, Scenario, load_scenario
+
+
+@dataclass(frozen=True)
+class NodeSpec:
+    """One node of the graph, as ``ros2 run PACKAGE EXECUTABLE`` with ``parameters`` starts it.
+
+    Attributes:
+        package, executable: what ``ros2 run`` runs (``lib/<package>/<executable>``).
+        name: the node's name, the section of a parameter file it reads.
+        parameters: its parameters, all explicit.
+    """
+
+    package: str
+    executable: str
+    name: str
+    parameters: Mapping[str, object] = field(default_factory=dict)
+
+    def argv(self, params_file: Path) -> list[str]:
+        """The command line of the installed executable reading ``params_file``."""
+        return [self.executable, "--ros-args", "--params-file", str(params_file)]
+
+
+def compose(scenario: Scenario, bag_path: str | Path | None = None) -> list[NodeSpec]:
+    """The nodes of ``scenario``: plant, its controller, the perturbation and the recorder.
+
+    Every node runs on simulated time but the recorder (its log times come from the messages
+    and its timers are steady; see ``exo_tuner.nodes.recorder_node``). ``bag_path`` (or the
+    scenario's ``recorder: bag_path``) adds the recorder; the plant then waits for it too
+    before step 0, so that the bag holds every step.
+    """
+    params = scenario.node_parameters()
+    recorder = dict(params.get(RECORDER, {}))
+    if bag_path is not None:
+        recorder["bag_path"] = str(bag_path)
+    recording = bool(recorder.get("bag_path"))
+    name = scenario.controller.controller
+    sim = {"use_sim_time": True}
+    waits = max(scenario.plant_options.wait_for_subscribers, 1 + int(recording))
+    plant = {**params[PLANT], **sim, "wait_for_subscribers": waits}
+    specs = [
+        NodeSpec("exo_plant", "plant", PLANT, plant),
+        NodeSpec("exo_controllers", name, name, {**params[name], **sim}),
+    ]
+    if PERTURBATION in params:
+        perturbation = {**params[PERTURBATION], **sim}
+        specs.append(NodeSpec("exo_plant", "perturbation", PERTURBATION, perturbation))
+    if recording:
+        specs.append(NodeSpec("exo_tuner", "recorder", RECORDER, recorder))
+    return specs
+
+
+def params_file_text(specs: list[NodeSpec]) -> str:
+    """One ROS 2 parameter file of every node's parameters (a section each)."""
+    doc = {s.name: {"ros__parameters": dict(s.parameters)} for s in specs}
+    return str(yaml.safe_dump(doc, sort_keys=False))
+
+
+def compose_from_arguments(
+    scenario: str = "", model: str = "", controller: str = "", bag: str = ""
+) -> list[NodeSpec]:
+    """``compose`` of the launch file's arguments (empty strings: not given)."""
+    overrides = {"model": model} if model else {}
+    loaded = load_scenario(scenario or None, overrides, controller or None)
+    return compose(loaded, bag or None)

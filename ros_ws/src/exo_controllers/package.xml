@@ -7,9 +7,12 @@
   <maintainer email="exostack@example.com">exostack developers</maintainer>
   <license>Apache-2.0</license>
 
+  <!-- ROS packages (keys: the package names released in jazzy/distribution.yaml) -->
   <exec_depend>rclpy</exec_depend>
   <exec_depend>exo_plant</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
+  <!-- Python libraries (keys: rosdep/python.yaml) -->
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
 

@@ -11,10 +11,13 @@ ROOT := $(abspath .)
 VENV := $(ROOT)/.venv
 PY := $(VENV)/bin/python
 WS := $(ROOT)/ros_ws
-SRC_FILES := $(shell find $(WS)/src -type f -not -name '*.pyc' -not -path '*/__pycache__/*' 2>/dev/null)
+# What the build installs: the packages' tests (src/<pkg>/test) are not installed, so editing
+# them rebuilds nothing.
+SRC_FILES := $(shell find $(WS)/src -type f -not -name '*.pyc' -not -path '*/__pycache__/*' \
+  -not -path '$(WS)/src/*/test/*' 2>/dev/null)
 PKGS := exo_plant exo_controllers exo_tuner
 
-.PHONY: all env build demo test lint unit bench clean
+.PHONY: all env build demo test lint unit integration bench clean
 
 all: demo
 
@@ -43,10 +46,20 @@ lint: env
 	$(VENV)/bin/ruff format --check ros_ws/src tests
 	$(VENV)/bin/mypy
 
+# Each package's unit tests (ros_ws/src/<pkg>/test) through colcon test, from fresh results only.
+# colcon test exits 0 when tests fail; colcon test-result exits 1 on any failure or error.
 unit: build
+	cd $(WS) && $(VENV)/bin/colcon test-result --test-result-base build --delete-yes >/dev/null
+	cd $(WS) && PATH=$(VENV)/bin:$$PATH $(VENV)/bin/colcon --log-base log test \
+	  --base-paths src --build-base build --install-base install \
+	  --event-handlers console_cohesion+ status- summary+
+	cd $(WS) && $(VENV)/bin/colcon test-result --test-result-base build --verbose
+
+# The tests that spin nodes, start the graph's processes or cross packages (tests/).
+integration: build
 	./exo pytest -q tests
 
-test: build lint unit
+test: build lint unit integration
 
 bench: build
 	./exo bench

@@ -15,8 +15,8 @@ ground at ``y = 0``) moving with world velocity ``(xd, yd)``:
   ``exp(-xd / v0)`` overflows for ``xd < -7`` m/s at ``v0 = 0.01`` m/s.
 
 The functions are vectorized over any number of points and have no state, so the law can be
-tested on its own (``tests/test_model_walker9.py``); ``contact_partials`` gives the analytic
-derivatives the model's linearization needs.
+tested on its own (``exo_plant/test/test_model_walker9.py``); ``contact_partials`` gives the
+analytic derivatives the model's linearization needs.
 """
 
 from __future__ import annotations

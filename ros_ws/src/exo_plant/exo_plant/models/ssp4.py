@@ -16,7 +16,7 @@ Inputs ``u`` are the generalized forces conjugate to these coordinates (eq. 13),
 fully actuated as in the paper (``B = [0; H^-1]``, eq. 16). Damping is the paper's linear form
 ``R_i = -c_i qdot_i`` on the generalized coordinates (eq. 13).
 
-Choices where the paper is silent (each tested in ``tests/test_model_ssp4.py``):
+Choices where the paper is silent (each tested in ``exo_plant/test/test_model_ssp4.py``):
 
 * Masses and lengths are Table I ("Casey"); the stance leg carries shank and thigh at their
   midpoints (eqs 2-3) and the upper body (43 kg) as a POINT MASS at the hip (eq. 4 places its

@@ -46,10 +46,11 @@ perturbation of the paper's section 2.5 is applied there, as in the original mod
 ``inverse_dynamics`` returns the 9 generalized forces; ``inverse_dynamics_joint`` splits them into
 the six joint torques and the base residual a consistent motion has to make zero.
 
-Conformance (``tests/test_model_walker9.py``): with ``passive=False`` the accelerations match the
-original model's to 3e-12 relative (max over the 40 states of ``max|err| / max|qdd_ref|``; 5e-12
-component-wise) with the YAML taken literally; no deviation from it was needed. ``R[:, 9:]``
-are the original model's ground-reaction outputs, identified from the data:
+Conformance (``exo_plant/test/test_model_walker9.py``): with ``passive=False`` the accelerations
+match the original model's to 3e-12 relative (max over the 40 states of
+``max|err| / max|qdd_ref|``; 5e-12 component-wise) with the YAML taken literally; no deviation
+from it was needed. ``R[:, 9:]`` are the original model's ground-reaction outputs, identified
+from the data:
 ``[Fx_r, Fy_r, Mz_r, Fx_l, Fy_l, Mz_l]``, the world-frame force summed over a foot's heel and toe
 and its moment about the GROUND ORIGIN (not the ankle; the ankle point's own contact force is not
 counted: its weak ``-y`` pull would show as a 0.07 N mismatch); ``ground_reaction`` reproduces

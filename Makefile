@@ -48,10 +48,12 @@ lint: env
 
 # Each package's unit tests (ros_ws/src/<pkg>/test) through colcon test, from fresh results only.
 # colcon test exits 0 when tests fail; colcon test-result exits 1 on any failure or error.
+# --python-testing pytest: a package without extras_require test (or without tests) is run by
+# pytest too, not by colcon's unittest fallback, which fails when it finds no tests.
 unit: build
 	cd $(WS) && $(VENV)/bin/colcon test-result --test-result-base build --delete-yes >/dev/null
 	cd $(WS) && PATH=$(VENV)/bin:$$PATH $(VENV)/bin/colcon --log-base log test \
-	  --base-paths src --build-base build --install-base install \
+	  --base-paths src --build-base build --install-base install --python-testing pytest \
 	  --event-handlers console_cohesion+ status- summary+
 	cd $(WS) && $(VENV)/bin/colcon test-result --test-result-base build --verbose
 

@@ -20,7 +20,7 @@ from exo_controllers.config import CONTROLLER_NAMES
 from exo_plant.errors import ExoPlantError, ParameterError
 from exo_plant.policy import MODEL_POLICIES
 
-LAUNCH = Path(__file__).resolve().parents[1] / "ros_ws/src/exo_bringup/launch/exo.launch.py"
+LAUNCH = Path(__file__).resolve().parents[1] / "launch" / "exo.launch.py"
 PAPERS = {
     "ssp4_lqr",
     "leg7_compare",

@@ -25,7 +25,7 @@ from exo_plant.models import make_model
 from exo_plant.models.base import actuated_indices
 from exo_plant.models.prosthesis3 import Prosthesis3Model
 from exo_plant.references.factory import make_reference
-from exo_plant.scenario import check_gait, config_from_mapping
+from exo_plant.scenario import bounded, check_gait, config_from_mapping
 
 CONTROLLER_NAMES = ("lqr", "pd", "fl_lqr", "pid", "ctc", "smc", "impedance", "periodic_lqr")
 
@@ -86,20 +86,20 @@ class ControllerConfig:
 
     controller: str = "lqr"
     model: str = "ssp4"
-    mass_scale: float = 1.0
-    phases: int = 1
+    mass_scale: float = bounded(1.0, low=0.0)
+    phases: int = bounded(1, low=1)
     reference_amplitudes_deg: tuple[float, ...] = ()
-    reference_period_s: float = 0.0
-    subject_height_m: float = 0.0
-    subject_mass_kg: float = 0.0
+    reference_period_s: float = bounded(0.0, low=0.0)
+    subject_height_m: float = bounded(0.0, low=0.0)
+    subject_mass_kg: float = bounded(0.0, low=0.0)
     Q: tuple[float, ...] = ()
     R: tuple[float, ...] = ()
-    nodes: int = 50
+    nodes: int = bounded(50, low=2)
     kp: tuple[float, ...] = ()
     kd: tuple[float, ...] = ()
-    control_period_s: float = 0.001
+    control_period_s: float = bounded(0.001, low=0.0)
     ki: tuple[float, ...] = ()
-    integral_limit: float = math.inf
+    integral_limit: float = bounded(math.inf, low=0.0)
     feedforward: bool = False
     lam: tuple[float, ...] = ()
     k_smc: tuple[float, ...] = ()
@@ -108,14 +108,14 @@ class ControllerConfig:
     inertia: tuple[float, ...] = ()
     damping: tuple[float, ...] = ()
     stiffness: tuple[float, ...] = ()
-    lam_ic: float = 0.0
-    k_ic: float = 0.0
+    lam_ic: float = bounded(0.0, low=0.0)
+    k_ic: float = bounded(0.0, low=0.0)
     lam_mc: tuple[float, ...] = ()
     k_mc: tuple[float, ...] = ()
-    compensator_a: float = -20.0
-    grf_cutoff_hz: float = 0.0
-    qr_ratio: float = 0.0
-    cycle_nodes: int = 100
+    compensator_a: float = bounded(-20.0, high=0.0)
+    grf_cutoff_hz: float = bounded(0.0, low=0.0)
+    qr_ratio: float = bounded(0.0, low=0.0)
+    cycle_nodes: int = bounded(100, low=2)
     gait: str = ""
 
     def __post_init__(self) -> None:

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from exo_plant.errors import ParameterError
-from exo_plant.scenario import NS_PER_S, config_from_mapping
+from exo_plant.scenario import NS_PER_S, bounded, config_from_mapping
 
 KINDS = ("none", "type1", "type2", "step", "impulse")
 
@@ -45,13 +45,13 @@ class PerturbationConfig:
     """
 
     kind: str = "none"
-    seed: int = 0
-    interval_s: float = 0.1
-    growth_n_per_s: float = 10.0
-    type2_max_n: float = 5.0
+    seed: int = bounded(0, low=0)
+    interval_s: float = bounded(0.1, low=0.0)
+    growth_n_per_s: float = bounded(10.0, low=0.0)
+    type2_max_n: float = bounded(5.0, low=0.0)
     force_n: float = 50.0
-    start_s: float = 0.1
-    impulse_duration_s: float = 0.05
+    start_s: float = bounded(0.1, low=0.0)
+    impulse_duration_s: float = bounded(0.05, low=0.0)
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
@@ -86,8 +86,8 @@ class PerturbationNodeOptions:
         lead_s: how far ahead of its stamp each force goes out, s.
     """
 
-    duration_s: float = 0.0
-    lead_s: float = 0.5
+    duration_s: float = bounded(0.0, low=0.0)
+    lead_s: float = bounded(0.5, low=0.0)
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.duration_s) and self.duration_s >= 0.0):

@@ -4,12 +4,23 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 
 from exo_plant.errors import ParameterError
 from exo_plant.models import MODEL_NAMES
 
 NS_PER_S = 1_000_000_000
+RANGE = "range"
+"""Field metadata key of a config field's inclusive ``(low, high)`` bounds (see ``bounded``)."""
+
+
+def bounded[T](default: T, low: float = -math.inf, high: float = math.inf) -> T:
+    """A config field of ``default`` whose valid values lie within ``[low, high]``.
+
+    The bounds are what a ROS parameter's range can say (inclusive); the dataclass's
+    ``__post_init__`` states the exact rule (``> 0`` is the range ``[0, inf]`` there).
+    """
+    return field(default=default, metadata={RANGE: (low, high)})
 
 
 @dataclass(frozen=True)
@@ -41,20 +52,20 @@ class PlantConfig:
     """
 
     model: str = "ssp4"
-    control_period_s: float = 0.001
-    substeps: int = 0
-    duration_s: float = 0.0
-    phases: int = 1
-    seed: int = 0
-    initial_offset_std_rad: float = 0.01
-    sensor_noise_std_rad: float = 0.0005
-    effort_limit_n_m: float = 500.0
+    control_period_s: float = bounded(0.001, low=0.0)
+    substeps: int = bounded(0, low=0)
+    duration_s: float = bounded(0.0, low=0.0)
+    phases: int = bounded(1, low=1)
+    seed: int = bounded(0, low=0)
+    initial_offset_std_rad: float = bounded(0.01, low=0.0)
+    sensor_noise_std_rad: float = bounded(0.0005, low=0.0)
+    effort_limit_n_m: float = bounded(500.0, low=0.0)
     friction: bool = True
     reference_amplitudes_deg: tuple[float, ...] = ()
-    reference_period_s: float = 0.0
-    subject_height_m: float = 0.0
-    subject_mass_kg: float = 0.0
-    capacitor_initial_v: float = 0.0
+    reference_period_s: float = bounded(0.0, low=0.0)
+    subject_height_m: float = bounded(0.0, low=0.0)
+    subject_mass_kg: float = bounded(0.0, low=0.0)
+    capacitor_initial_v: float = bounded(0.0, low=0.0)
     gait: str = ""
 
     def __post_init__(self) -> None:

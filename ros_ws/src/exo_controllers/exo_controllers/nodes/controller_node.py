@@ -2,8 +2,9 @@
 
 Every controller executable (``lqr``, ``pd``, ``fl_lqr``, ``pid``, ``ctc``, ``smc``) is this
 node with a different law, on the same topics, so controllers swap without touching the plant.
-Parameters are the fields of ``exo_controllers.config.ControllerConfig``; ``controller`` is fixed
-by the executable.
+Parameters are the fields of ``exo_controllers.config.ControllerConfig``, read-only (the law is
+built from them at start-up) and described from its docstring; ``controller`` is fixed by the
+executable.
 
   /joint_states   (sub)  sensor_msgs/JointState  measured q, qd at sim time t_k
   /joint_commands (pub)  sensor_msgs/JointState  name + effort (N m), stamp = t_k of the state

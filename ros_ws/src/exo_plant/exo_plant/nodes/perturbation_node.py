@@ -3,12 +3,11 @@
 ``ros2 run exo_plant perturbation --ros-args -p kind:=type1 -p seed:=3 -p duration_s:=30.0``
 
 Parameters: the fields of ``exo_plant.perturbation.PerturbationConfig`` (``kind``, ``seed``,
-``interval_s``, ...) and of ``PerturbationNodeOptions``: ``duration_s`` (how much schedule to
-make; 0, the default, as far as ``/clock`` goes) and ``lead_s`` (default 0.5 s: how far ahead
-of its stamp each force goes out). Each ``geometry_msgs/WrenchStamped`` on
-``/hip_force`` carries the sim time from which it holds in ``header.stamp`` and the force in
-``wrench.force.x`` (N, + forward). The first ``lead_s`` of the schedule goes out at ``start()``
-(or with the first ``/clock``), the rest as ``/clock`` advances.
+``interval_s``, ...) and of ``PerturbationNodeOptions`` (``duration_s``, ``lead_s``), all
+read-only; ``ros2 param describe`` gives each one's entry in those docstrings. Each
+``geometry_msgs/WrenchStamped`` on ``/hip_force`` carries the sim time from which it holds in
+``header.stamp`` and the force in ``wrench.force.x`` (N, + forward). The first ``lead_s`` of the
+schedule goes out at ``start()`` (or with the first ``/clock``), the rest as ``/clock`` advances.
 """
 
 from __future__ import annotations

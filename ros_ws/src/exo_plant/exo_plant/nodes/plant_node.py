@@ -25,20 +25,18 @@ no step goes unanswered or is answered twice; a name with no running controller 
 ``/diagnostics`` (``plant/controller``) and the active controller keeps control. The
 ``controller`` parameter names the first active controller ("" addresses any controller).
 
-Parameters: every field of ``exo_plant.scenario.PlantConfig``, plus
-  command_timeout_s (wall s, default 2.0): a step with no valid command by then gets zero effort;
-  real_time_factor (default 0.0): 0 runs as fast as the controller answers, r > 0 paces the
-      simulation at r times wall-clock speed;
-  wait_for_subscribers (default 1): /joint_states subscribers to wait for before step 0;
-  exit_when_done (default true): shut down after the last step;
-  autostart (default true): start by itself once ``wait_for_subscribers`` are there; the
-      in-process graph sets it false and calls ``start()`` when every topic is matched.
+Parameters: every field of ``exo_plant.scenario.PlantConfig`` (what is simulated; read-only)
+and of ``PlantNodeOptions`` below (how the node runs); ``ros2 param describe /plant NAME`` gives
+each one's description from those docstrings. ``command_timeout_s``, ``real_time_factor`` and
+``wait_for_subscribers`` are live: ``ros2 param set`` takes effect at once.
 """
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable, Mapping
+from dataclasses import dataclass
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
@@ -50,13 +48,13 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import BatteryState, JointState
 from std_msgs.msg import String
 
-from exo_plant.errors import CommandError, ExoPlantError
+from exo_plant.errors import CommandError, ParameterError
 from exo_plant.nodes.entry import run_node
 from exo_plant.nodes.joint_state_cdr import CdrError, JointStateEncoder, decode_joint_state
 from exo_plant.nodes.messages import LOCKSTEP_QOS, diagnostic, ns_from_stamp, stamp_from_ns
-from exo_plant.nodes.params import declare_config
+from exo_plant.nodes.params import declare_config, follow_config
 from exo_plant.plant_core import PlantCore
-from exo_plant.scenario import NS_PER_S, PlantConfig
+from exo_plant.scenario import NS_PER_S, PlantConfig, bounded, config_from_mapping
 
 ACK_TIMEOUT_S = 10.0  # s, at exit: how long subscribers get to acknowledge the last messages
 COMMAND_STATUS = "plant/command"
@@ -64,6 +62,50 @@ HIP_FORCE_STATUS = "plant/hip_force"
 CONTROLLER_STATUS = "plant/controller"
 FALL_STATUS = "plant/fall"
 BACKUP_STATUS = "plant/knee_backup"
+LIVE_OPTIONS = ("command_timeout_s", "real_time_factor", "wait_for_subscribers")
+"""The ``PlantNodeOptions`` that ``ros2 param set`` may change during a run."""
+
+
+@dataclass(frozen=True)
+class PlantNodeOptions:
+    """How the plant node runs (what it simulates is ``PlantConfig``).
+
+    Attributes:
+        command_timeout_s: wall s; a step with no valid command by then gets zero effort
+            (> 0; inf: never).
+        real_time_factor: 0 runs as fast as the controller answers; r > 0 paces the
+            simulation at r times wall-clock speed (set during a run: from the current step).
+        wait_for_subscribers: /joint_states subscribers to wait for before step 0.
+        exit_when_done: shut down after the last step.
+        autostart: start by itself once wait_for_subscribers are there; the in-process graph
+            sets it false and calls start() when every topic is matched.
+        controller: the first active controller (empty: any controller); later switches go
+            through /controller_switch.
+    """
+
+    command_timeout_s: float = bounded(2.0, low=0.0)
+    real_time_factor: float = bounded(0.0, low=0.0)
+    wait_for_subscribers: int = bounded(1, low=0)
+    exit_when_done: bool = True
+    autostart: bool = True
+    controller: str = ""
+
+    def __post_init__(self) -> None:
+        if not self.command_timeout_s > 0.0:  # NaN fails too
+            raise ParameterError(
+                "command_timeout_s", self.command_timeout_s, "must be > 0 (inf: never)"
+            )
+        if not (math.isfinite(self.real_time_factor) and self.real_time_factor >= 0.0):
+            raise ParameterError(
+                "real_time_factor", self.real_time_factor, "must be finite and >= 0 (0: unpaced)"
+            )
+        if self.wait_for_subscribers < 0:
+            raise ParameterError("wait_for_subscribers", self.wait_for_subscribers, "must be >= 0")
+
+    @classmethod
+    def from_mapping(cls, values: Mapping[str, object]) -> PlantNodeOptions:
+        """Build from a mapping (ROS parameters), rejecting unknown keys by name."""
+        return config_from_mapping(cls, values, "plant node")
 
 
 class PlantNode(Node):
@@ -72,19 +114,9 @@ class PlantNode(Node):
     def __init__(self, **kwargs: object) -> None:
         super().__init__("plant", **kwargs)  # type: ignore[arg-type]
         self.config: PlantConfig = declare_config(self, PlantConfig)
-        self.timeout_s = float(self.declare_parameter("command_timeout_s", 2.0).value)
-        self.rtf = float(self.declare_parameter("real_time_factor", 0.0).value)
-        self.wait_for = int(self.declare_parameter("wait_for_subscribers", 1).value)
-        self.exit_when_done = bool(self.declare_parameter("exit_when_done", True).value)
-        self.autostart = bool(self.declare_parameter("autostart", True).value)
-        self.active_controller = str(self.declare_parameter("controller", "").value)
+        self.options: PlantNodeOptions = declare_config(self, PlantNodeOptions, live=LIVE_OPTIONS)
+        self.active_controller = self.options.controller
         self._pending_switch: str | None = None
-        if not self.timeout_s > 0.0:
-            raise ExoPlantError(
-                f"invalid parameter 'command_timeout_s' = {self.timeout_s}: must be > 0"
-            )
-        if self.rtf < 0.0:
-            raise ExoPlantError(f"invalid parameter 'real_time_factor' = {self.rtf}: must be >= 0")
         self.core = PlantCore(self.config)
         self.finished = False
         self.on_finished: Callable[[], None] | None = None
@@ -128,13 +160,66 @@ class PlantNode(Node):
         self._pending: object | None = None  # effort accepted for the current step (paced mode)
         self._wall0 = 0.0
         self._watchdog = self.create_timer(
-            min(0.05, self.timeout_s / 4), self._on_watchdog, clock=steady
+            self._watchdog_period_s(), self._on_watchdog, clock=steady
         )
-        self._pacer = (
-            self.create_timer(self.config.control_period_s / self.rtf, self._on_pace, clock=steady)
-            if self.rtf > 0.0
-            else None
+        # Paced runs step on this timer; it is stopped while the run is unpaced (rtf 0).
+        self._pacer = self.create_timer(
+            self.config.control_period_s / (self.rtf or 1.0),
+            self._on_pace,
+            clock=steady,
+            autostart=self.rtf > 0.0,
         )
+        follow_config(self, lambda: self.options, self._apply_options)
+
+    # -- options ------------------------------------------------------------------------------
+    @property
+    def timeout_s(self) -> float:
+        """``command_timeout_s``, wall s."""
+        return self.options.command_timeout_s
+
+    @property
+    def rtf(self) -> float:
+        """``real_time_factor`` (0: unpaced)."""
+        return self.options.real_time_factor
+
+    @property
+    def wait_for(self) -> int:
+        """``wait_for_subscribers``."""
+        return self.options.wait_for_subscribers
+
+    @property
+    def autostart(self) -> bool:
+        """``autostart``."""
+        return self.options.autostart
+
+    @property
+    def exit_when_done(self) -> bool:
+        """``exit_when_done``."""
+        return self.options.exit_when_done
+
+    def _watchdog_period_s(self) -> float:
+        return min(0.05, self.timeout_s / 4)
+
+    def _apply_options(self, options: PlantNodeOptions) -> None:
+        """Make the live options take effect (after ``ros2 param set``)."""
+        old, self.options = self.options, options
+        if options.command_timeout_s != old.command_timeout_s:
+            self._watchdog.timer_period_ns = round(self._watchdog_period_s() * NS_PER_S)
+            self._watchdog.reset()
+        if options.real_time_factor != old.real_time_factor:
+            self._repace()
+
+    def _repace(self) -> None:
+        """Pace the run at the current ``real_time_factor`` from the current step on."""
+        if self.rtf > 0.0:
+            self._wall0 = time.monotonic() - self.core.t_ns * 1e-9 / self.rtf  # due now
+            self._pacer.timer_period_ns = round(self.config.control_period_ns / self.rtf)
+            self._pacer.reset()
+            return
+        self._pacer.cancel()
+        if self._pending is not None and not self.finished:  # answered, waiting for its tick
+            effort, self._pending = self._pending, None
+            self._step(None if effort is False else effort)
 
     # -- lockstep -----------------------------------------------------------------------------
     def start(self) -> None:
@@ -259,13 +344,13 @@ class PlantNode(Node):
         self._answer(effort)
 
     def _answer(self, effort: object | None) -> None:
-        if self._pacer is None:
+        if self.rtf == 0.0:
             self._step(effort)
         else:
             self._pending = effort if effort is not None else False
 
     def _on_pace(self) -> None:
-        if self._pending is None or self.finished:
+        if self._pending is None or self.finished or self.rtf == 0.0:
             return
         due = self._wall0 + self.core.t_ns * 1e-9 / self.rtf
         if time.monotonic() < due:

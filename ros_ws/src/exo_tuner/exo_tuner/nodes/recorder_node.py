@@ -24,8 +24,10 @@ The recorder takes no ``use_sim_time`` of its own in the graph: nothing it does 
 (log times come from the messages, its timers run on steady time so that flushing goes on when
 sim time stops), and a sim-time clock would cost one more ``/clock`` callback per step.
 
+The parameters are read-only (``ros2 param describe /recorder NAME`` shows each one's entry here).
+
 Parameters:
-    bag_path (string, required): The ``.mcap`` file to write; an existing file is replaced.
+    bag_path (string): The ``.mcap`` file to write (required); an existing file is replaced.
     topics (string[]): Topics to record.
     types (string[]): ``pkg/msg/Type`` of each topic, same length as ``topics``.
     metadata_json (string): A JSON object of strings, stored as the bag's metadata record.
@@ -45,23 +47,20 @@ from __future__ import annotations
 import contextlib
 import importlib
 import json
+import math
 import pathlib
 import signal
 import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
 from types import FrameType
-from typing import Final
+from typing import Any, Final
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.clock import Clock
 from rclpy.clock_type import ClockType
 from rclpy.context import Context
-from rclpy.exceptions import (
-    InvalidParameterTypeException,
-    ParameterUninitializedException,
-)
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
@@ -72,6 +71,8 @@ from rclpy.subscription import Subscription
 from rclpy.timer import Timer
 from rclpy.utilities import try_shutdown
 
+from exo_plant.errors import ExoPlantError
+from exo_plant.nodes.params import Kind, declare_parameter, docstring_entries
 from exo_tuner.bag.msgdefs import normalize_type_name, starts_with_stamp
 from exo_tuner.bag.writer import qos_profile_yaml
 from exo_tuner.bag.writer_process import TopicSpec, WriterProcess, WriterSpec
@@ -111,6 +112,8 @@ keeps at most 5000 samples per reader by default (its resource limits), whatever
 DEFAULT_DRAIN_PERIOD_S: Final = 0.01  # s
 DEFAULT_CHUNK_SIZE: Final = 64 * 1024  # bytes
 DEFAULT_FLUSH_PERIOD_S: Final = 0.5  # s
+DEFAULT_STATUS_PERIOD_S: Final = 0.1  # s
+_DOCS: Final = docstring_entries(__doc__, "Parameters")
 
 
 @dataclass(frozen=True)
@@ -308,7 +311,7 @@ class RecorderNode(Node):
         self._routes.sort(key=lambda r: r.is_clock)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._drain_timer = self.create_timer(config.drain_period_s, self._drain, clock=steady)
-        status_period = float(self.declare_parameter("status_period_s", 0.1).value)
+        status_period = self._declare("status_period_s", Kind.DOUBLE, DEFAULT_STATUS_PERIOD_S)
         if status_period > 0.0:
             self.create_timer(status_period, self._on_status, clock=steady)
         return config
@@ -337,26 +340,24 @@ class RecorderNode(Node):
         )
         self._status_pub.publish(DiagnosticArray(status=[status]))
 
+    def _declare(self, name: str, kind: Parameter.Type, default: object, low: float = 0.0) -> Any:
+        """Declare one read-only parameter, described by the module docstring."""
+        bounds = (low, math.inf) if kind in (Kind.DOUBLE, Kind.INTEGER) else None
+        try:
+            return declare_parameter(self, name, kind, default, _DOCS[name], bounds=bounds)
+        except ExoPlantError as exc:
+            raise ParameterError(str(exc)) from None
+
     def _read_parameters(self) -> RecorderConfig:
         """Declare the parameters and validate their values."""
-        try:
-            bag_path = self.declare_parameter("bag_path", "").value
-            topics = self.declare_parameter("topics", list(DEFAULT_TOPICS)).value
-            types = self.declare_parameter("types", list(DEFAULT_TYPES)).value
-            metadata_json = self.declare_parameter("metadata_json", "{}").value
-            chunk_size = self.declare_parameter("chunk_size", DEFAULT_CHUNK_SIZE).value
-            flush = self.declare_parameter("flush_period_s", DEFAULT_FLUSH_PERIOD_S).value
-            drain = self.declare_parameter("drain_period_s", DEFAULT_DRAIN_PERIOD_S).value
-        except (InvalidParameterTypeException, ParameterUninitializedException) as exc:
-            raise ParameterError(str(exc)) from None
         return RecorderConfig.from_values(
-            str(bag_path),
-            [str(topic) for topic in topics],
-            [str(type_name) for type_name in types],
-            str(metadata_json),
-            int(chunk_size),
-            float(flush),
-            float(drain),
+            self._declare("bag_path", Kind.STRING, ""),
+            self._declare("topics", Kind.STRING_ARRAY, DEFAULT_TOPICS),
+            self._declare("types", Kind.STRING_ARRAY, DEFAULT_TYPES),
+            self._declare("metadata_json", Kind.STRING, "{}"),
+            self._declare("chunk_size", Kind.INTEGER, DEFAULT_CHUNK_SIZE, low=1),
+            self._declare("flush_period_s", Kind.DOUBLE, DEFAULT_FLUSH_PERIOD_S),
+            self._declare("drain_period_s", Kind.DOUBLE, DEFAULT_DRAIN_PERIOD_S),
         )
 
     def _drain(self) -> None:

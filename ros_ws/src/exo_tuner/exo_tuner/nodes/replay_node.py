@@ -8,12 +8,24 @@ subscriber sees exactly what the graph saw.
 
 ``ros2 run exo_tuner replay --ros-args -p bag_path:=run.mcap [-p rate:=1.0] [-p topics:=[...]]
 [-p wait_for_subscribers:=N]``: with N > 0 it starts once its publishers have N subscriptions
-in total, so a subscriber that is still being discovered misses nothing.
+in total, so a subscriber that is still being discovered misses nothing. The parameters are
+read-only.
+
+Parameters:
+    bag_path (string): The bag to replay (required).
+    rate (double): 0 publishes as fast as the executor allows; r > 0 paces the frames at r
+        times the recorded speed.
+    topics (string[]): The topics to replay; empty: every topic of the bag.
+    autostart (bool): Start by itself once wait_for_subscribers are matched; false waits for
+        start().
+    wait_for_subscribers (int): Subscriptions (over all publishers) to wait for before the
+        first frame.
 """
 
 from __future__ import annotations
 
 import importlib
+import math
 import sys
 import time
 from collections.abc import Sequence
@@ -25,15 +37,19 @@ from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rclpy.serialization import serialize_message
 from rosgraph_msgs.msg import Clock as ClockMsg
 
+from exo_plant.errors import ExoPlantError
 from exo_plant.nodes.messages import LOCKSTEP_QOS, stamp_from_ns
+from exo_plant.nodes.params import Kind, declare_parameter, docstring_entries
 from exo_tuner.bag.reader import read_messages
 from exo_tuner.errors import BagError, ExoTunerError
 
 FRAME_PERIOD_S = 0.0002  # s, timer tick of the as-fast-as-possible mode
 SETTLE_S = 0.5  # s, wall time given to subscribers after the last frame
+_DOCS = docstring_entries(__doc__, "Parameters")
 
 
 def message_class(type_name: str) -> Any:
@@ -50,15 +66,14 @@ class ReplayNode(Node):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__("replay", **kwargs)
-        path = Path(str(self.declare_parameter("bag_path", "").value))
-        self.rate = float(self.declare_parameter("rate", 0.0).value)
-        topics = list(self.declare_parameter("topics", [""]).value)
-        only = {t for t in topics if t}
-        self.autostart = bool(self.declare_parameter("autostart", True).value)
-        self.wait_for = int(self.declare_parameter("wait_for_subscribers", 0).value)
+        path = Path(self._declare("bag_path", Kind.STRING, ""))
+        self.rate: float = self._declare("rate", Kind.DOUBLE, 0.0, (0.0, math.inf))
+        only = {t for t in self._declare("topics", Kind.STRING_ARRAY, ()) if t}
+        self.autostart: bool = self._declare("autostart", Kind.BOOL, True)
+        self.wait_for: int = self._declare("wait_for_subscribers", Kind.INTEGER, 0, (0, math.inf))
         self.started = False
-        if self.rate < 0.0:
-            raise ExoTunerError(f"invalid parameter 'rate' = {self.rate}: must be >= 0")
+        if not path.name:
+            raise ExoTunerError("parameter bag_path is required (the bag to replay)")
         self.frames: list[tuple[int, list[tuple[str, bytes]]]] = []
         types: dict[str, str] = {}
         for m in read_messages(path):
@@ -80,6 +95,19 @@ class ReplayNode(Node):
         self._wall0: float | None = None
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._timer = self.create_timer(FRAME_PERIOD_S, self._tick, clock=steady)
+
+    def _declare(
+        self,
+        name: str,
+        kind: Parameter.Type,
+        default: object,
+        bounds: tuple[float, float] | None = None,
+    ) -> Any:
+        """Declare one read-only parameter, described by the module docstring."""
+        try:
+            return declare_parameter(self, name, kind, default, _DOCS[name], bounds=bounds)
+        except ExoPlantError as exc:
+            raise ExoTunerError(str(exc)) from None
 
     def start(self) -> None:
         """Begin publishing (``autostart`` does it once ``wait_for_subscribers`` are matched)."""
@@ -122,14 +150,12 @@ def replay_bag(
     node = None
     executor = None
     try:
-        from rclpy.parameter import Parameter
-
         node = ReplayNode(
             context=context,
             parameter_overrides=[
                 Parameter("bag_path", value=str(path)),
                 Parameter("rate", value=float(rate)),
-                Parameter("topics", value=list(topics) if topics else [""]),
+                Parameter("topics", Parameter.Type.STRING_ARRAY, list(topics or ())),
             ],
         )
         executor = EventsExecutor(context=context)

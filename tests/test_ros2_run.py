@@ -125,6 +125,9 @@ def test_a_bad_parameter_stops_an_executable_with_one_line() -> None:
         ("exo_plant", "plant", "substeps:=-1"),
         ("exo_controllers", "smc", "boundary_layer:=[0.0, 0.0, 0.0, 0.0]"),
         ("exo_plant", "perturbation", "kind:=type9"),
+        ("exo_plant", "plant", "command_timeout_s:=soon"),
+        ("exo_controllers", "lqr", "Q:=[true]"),
+        ("exo_tuner", "recorder", "chunk_size:=big"),
     ]:
         proc = subprocess.run(
             [executable(package, name), "--ros-args", "-p", param],
@@ -137,3 +140,33 @@ def test_a_bad_parameter_stops_an_executable_with_one_line() -> None:
         assert "Traceback" not in proc.stderr
         assert len(proc.stderr.strip().splitlines()) == 1, proc.stderr
         assert param.split(":=")[0] in proc.stderr or "perturbation" in proc.stderr
+
+
+def test_a_wrong_type_names_the_type_and_a_malformed_params_file_is_one_line(
+    tmp_path: Path,
+) -> None:
+    proc = subprocess.run(
+        [executable("exo_plant", "plant"), "--ros-args", "-p", "command_timeout_s:=soon"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
+    assert proc.stderr.strip() == (
+        "plant: invalid parameter 'command_timeout_s' = 'soon': "
+        "must be a double (a number such as 2.0), not a string"
+    )
+    params = tmp_path / "mixed.yaml"
+    params.write_text("lqr:\n  ros__parameters:\n    Q: [1.0, 2]\n")
+    proc = subprocess.run(
+        [executable("exo_controllers", "lqr"), "--ros-args", "--params-file", str(params)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
+    assert proc.returncode == 2, proc.stderr
+    assert "Traceback" not in proc.stderr
+    last = proc.stderr.strip().splitlines()[-1]  # after rcl's own log line
+    assert last.startswith("lqr: failed to initialize rcl: Couldn't parse params file")
+    assert "Sequence should be of same type" in last

@@ -7,9 +7,24 @@ from collections.abc import Callable
 
 import rclpy
 from rclpy.executors import ExternalShutdownException
+from rclpy.impl.implementation_singleton import rclpy_implementation
 from rclpy.node import Node
 
 from exo_plant.errors import ExoPlantError
+
+
+def init_or_exit(label: str, args: list[str] | None, **kwargs: object) -> None:
+    """``rclpy.init``; a malformed command line or params file is one line and status 2.
+
+    rcl refuses, for instance, a list mixing integers and doubles (``Q: [1.0, 2]``) or an
+    override without a value (``-p Q:=``); its own log line comes before this one.
+    """
+    try:
+        rclpy.init(args=args, **kwargs)  # type: ignore[arg-type]
+    except rclpy_implementation.RCLError as err:
+        reason = str(err).splitlines()[0].split(", at /")[0]  # without rcl's source locations
+        print(f"{label}: {reason}", file=sys.stderr)
+        raise SystemExit(2) from None
 
 
 def run_node[N: Node](
@@ -21,11 +36,12 @@ def run_node[N: Node](
 ) -> None:
     """``rclpy.init``, build the node, spin it, and shut down cleanly.
 
-    A construction error of the kinds in ``errors`` (bad parameters) prints one line naming the
-    executable and exits with status 2, without a traceback. ``prepare`` runs once the node
+    A malformed command line (``init_or_exit``) or a construction error of the kinds in
+    ``errors`` (bad parameters) prints one line naming the executable and exits with status 2,
+    without a traceback. ``prepare`` runs once the node
     exists (for example to make it shut down by itself when done).
     """
-    rclpy.init(args=args)
+    init_or_exit(label, args)
     try:
         node = make()
     except errors as err:

@@ -206,12 +206,9 @@ def declare_config(
     for f in fields(cls):
         if f.name in skip:
             continue
-        if defaults is not None and f.name in defaults:
-            default = defaults[f.name]
-        elif f.default_factory is not MISSING:
-            default = f.default_factory()
-        else:
-            default = f.default
+        default = MISSING if defaults is None else defaults.get(f.name, MISSING)  # looked up once
+        if default is MISSING:
+            default = f.default if f.default_factory is MISSING else f.default_factory()
         values[f.name] = declare_parameter(
             node,
             f.name,

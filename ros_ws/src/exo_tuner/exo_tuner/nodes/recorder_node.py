@@ -72,6 +72,7 @@ from rclpy.timer import Timer
 from rclpy.utilities import try_shutdown
 
 from exo_plant.errors import ExoPlantError
+from exo_plant.nodes.entry import init_or_exit
 from exo_plant.nodes.params import Kind, declare_parameter, docstring_entries
 from exo_tuner.bag.msgdefs import normalize_type_name, starts_with_stamp
 from exo_tuner.bag.writer import qos_profile_yaml
@@ -476,7 +477,7 @@ def main(args: list[str] | None = None) -> None:
     """Run the recorder until SIGINT/SIGTERM or shutdown, then finish the bag."""
     signal.signal(signal.SIGINT, _request_shutdown)
     signal.signal(signal.SIGTERM, _request_shutdown)
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.ALL)
+    init_or_exit("recorder", args, signal_handler_options=SignalHandlerOptions.ALL)
     try:
         node = RecorderNode()
     except ExoTunerError as exc:

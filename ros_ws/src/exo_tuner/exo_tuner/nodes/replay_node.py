@@ -42,6 +42,7 @@ from rclpy.serialization import serialize_message
 from rosgraph_msgs.msg import Clock as ClockMsg
 
 from exo_plant.errors import ExoPlantError
+from exo_plant.nodes.entry import init_or_exit
 from exo_plant.nodes.messages import LOCKSTEP_QOS, stamp_from_ns
 from exo_plant.nodes.params import Kind, declare_parameter, docstring_entries
 from exo_tuner.bag.reader import read_messages
@@ -176,7 +177,7 @@ def replay_bag(
 
 def main(args: list[str] | None = None) -> None:
     """``ros2 run exo_tuner replay``."""
-    rclpy.init(args=args)
+    init_or_exit("replay", args)
     try:
         node = ReplayNode()
     except (ExoTunerError, OSError) as err:

@@ -123,8 +123,8 @@ def coerce(name: str, kind: Parameter.Type, value: object) -> object:
     """
     try:
         given = Kind.from_parameter_value(value)
-    except TypeError:  # a list mixing types
-        given = Kind.NOT_SET
+    except TypeError:  # a Python list mixing types
+        raise ParameterError(name, value, f"must be {_WHAT[kind]}, not of mixed types") from None
     if given == kind or _WIDENED.get(kind) == given:
         if kind == Kind.DOUBLE:
             return float(value)  # type: ignore[arg-type]
@@ -144,7 +144,7 @@ def _range_rule(low: float, high: float) -> str:
     return f"must be within [{low:g}, {high:g}]"
 
 
-def declare_parameter(
+def declare_typed(
     node: Node,
     name: str,
     kind: Parameter.Type,
@@ -209,7 +209,7 @@ def declare_config(
         default = MISSING if defaults is None else defaults.get(f.name, MISSING)  # looked up once
         if default is MISSING:
             default = f.default if f.default_factory is MISSING else f.default_factory()
-        values[f.name] = declare_parameter(
+        values[f.name] = declare_typed(
             node,
             f.name,
             parameter_kind(hints[f.name]),

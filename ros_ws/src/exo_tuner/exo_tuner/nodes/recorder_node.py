@@ -73,7 +73,7 @@ from rclpy.utilities import try_shutdown
 
 from exo_plant.errors import ExoPlantError
 from exo_plant.nodes.entry import init_or_exit
-from exo_plant.nodes.params import Kind, declare_parameter, docstring_entries
+from exo_plant.nodes.params import Kind, declare_typed, docstring_entries
 from exo_tuner.bag.msgdefs import normalize_type_name, starts_with_stamp
 from exo_tuner.bag.writer import qos_profile_yaml
 from exo_tuner.bag.writer_process import TopicSpec, WriterProcess, WriterSpec
@@ -345,7 +345,7 @@ class RecorderNode(Node):
         """Declare one read-only parameter, described by the module docstring."""
         bounds = (low, math.inf) if kind in (Kind.DOUBLE, Kind.INTEGER) else None
         try:
-            return declare_parameter(self, name, kind, default, _DOCS[name], bounds=bounds)
+            return declare_typed(self, name, kind, default, _DOCS[name], bounds=bounds)
         except ExoPlantError as exc:
             raise ParameterError(str(exc)) from None
 

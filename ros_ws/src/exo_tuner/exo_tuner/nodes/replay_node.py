@@ -44,7 +44,7 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from exo_plant.errors import ExoPlantError
 from exo_plant.nodes.entry import init_or_exit
 from exo_plant.nodes.messages import LOCKSTEP_QOS, stamp_from_ns
-from exo_plant.nodes.params import Kind, declare_parameter, docstring_entries
+from exo_plant.nodes.params import Kind, declare_typed, docstring_entries
 from exo_tuner.bag.reader import read_messages
 from exo_tuner.errors import BagError, ExoTunerError
 
@@ -106,7 +106,7 @@ class ReplayNode(Node):
     ) -> Any:
         """Declare one read-only parameter, described by the module docstring."""
         try:
-            return declare_parameter(self, name, kind, default, _DOCS[name], bounds=bounds)
+            return declare_typed(self, name, kind, default, _DOCS[name], bounds=bounds)
         except ExoPlantError as exc:
             raise ExoTunerError(str(exc)) from None
 

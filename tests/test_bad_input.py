@@ -172,7 +172,7 @@ def test_invalid_plant_parameters_fail_at_start_up(overrides: list[Parameter], n
         ("lqr", [Parameter("Q", value=[1.0] * 7 + [-1.0])], "'Q'.*principal minor"),
         ("lqr", [Parameter("mass_scale", value=-2.0)], "'mass_scale'"),
         ("pd", [Parameter("kd", value=[1.0, -1.0, 1.0, 1.0])], "'kd'"),
-        ("pd", [Parameter("kp", value=["1", "2", "3", "4"])], "'kp'.*list of doubles"),
+        ("pd", [Parameter("kp", value=["1", "2", "3", "4"])], "'kp'.*list of numbers"),
         (
             "smc",
             [

@@ -34,10 +34,10 @@ from exo_controllers.nodes.controller_node import ControllerNode
 from exo_plant.errors import ParameterError
 from exo_plant.nodes.params import declare_config, docstring_entries
 from exo_plant.nodes.perturbation_node import PerturbationNode
-from exo_plant.nodes.plant_node import LIVE_OPTIONS, PlantNode, PlantNodeOptions
-from exo_plant.perturbation import PerturbationConfig
+from exo_plant.nodes.plant_node import LIVE_OPTIONS, PlantNode
+from exo_plant.perturbation import PerturbationConfig, PerturbationNodeOptions
 from exo_plant.plant_core import PlantCore
-from exo_plant.scenario import RANGE, PlantConfig
+from exo_plant.scenario import RANGE, PlantConfig, PlantNodeOptions
 from exo_tuner.bag.writer import BagWriter
 from exo_tuner.nodes.recorder_node import RecorderNode
 from exo_tuner.nodes.replay_node import ReplayNode
@@ -298,7 +298,7 @@ def test_set_of_a_bad_command_timeout_is_refused_with_the_rule(plant: Remote) ->
     node: PlantNode = plant.node  # type: ignore[assignment]
     result = plant.set("command_timeout_s", 0.0)
     assert not result.successful
-    assert result.reason == "invalid parameter 'command_timeout_s' = 0.0: must be > 0 (inf: never)"
+    assert result.reason == "invalid parameter 'command_timeout_s' = 0.0: must be > 0"
     result = plant.set("command_timeout_s", -1.0)
     assert not result.successful and "out of range" in result.reason
     result = plant.set("command_timeout_s", "soon")
@@ -334,13 +334,17 @@ def test_set_of_wait_for_subscribers_takes_effect(plant: Remote) -> None:
 
 def test_an_integer_override_of_a_double_is_accepted(tmp_path: Path) -> None:
     params = tmp_path / "plant.yaml"
-    params.write_text("/plant:\n  ros__parameters:\n    command_timeout_s: 3\n    seed: 4\n")
+    params.write_text(
+        "/plant:\n  ros__parameters:\n"
+        "    command_timeout_s: 3\n    seed: 4.0\n    effort_limit_n_m: inf\n"
+    )
     args = ["--ros-args", "--params-file", str(params), "-p", "duration_s:=1"]
     node = _in_context(args, lambda ctx: PlantNode(context=ctx))
     try:
         assert node.timeout_s == 3.0 and isinstance(node.timeout_s, float)  # type: ignore[attr-defined]
         assert node.config.duration_s == 1.0  # type: ignore[attr-defined]
-        assert node.config.seed == 4  # type: ignore[attr-defined]
+        assert node.config.seed == 4  # type: ignore[attr-defined]  # an integral number
+        assert node.config.effort_limit_n_m == math.inf  # type: ignore[attr-defined]  # YAML's inf
         for name in ("command_timeout_s", "duration_s"):
             assert node.get_parameter(name).type_ == Parameter.Type.DOUBLE
             assert node.describe_parameter(name).type == ParameterType.PARAMETER_DOUBLE
@@ -362,11 +366,11 @@ def test_integers_for_a_double_array_are_accepted(context: rclpy.Context) -> Non
 @pytest.mark.parametrize(
     ("override", "expected"),
     [
-        (Parameter("command_timeout_s", value="soon"), "a double"),
-        (Parameter("control_period_s", value="1ms"), "a double"),
+        (Parameter("command_timeout_s", value="soon"), "a number"),
+        (Parameter("control_period_s", value="1ms"), "a number"),
         (Parameter("substeps", value=1.5), "an integer"),
-        (Parameter("friction", value="yes"), "a bool"),
-        (Parameter("reference_amplitudes_deg", value=["a"]), "a list of doubles"),
+        (Parameter("friction", value="yes"), "true or false"),
+        (Parameter("reference_amplitudes_deg", value=["a"]), "a list of numbers"),
         (Parameter("model", value=7), "a string"),
     ],
 )
@@ -378,7 +382,7 @@ def test_a_value_of_the_wrong_type_is_one_line_naming_key_and_type(
     message = str(info.value)
     assert "\n" not in message
     assert message.startswith(f"invalid parameter '{override.name}' = {override.value!r}: ")
-    assert f"must be {expected}" in message
+    assert message.endswith(f"must be {expected}")
 
 
 def test_a_string_for_a_double_in_a_params_file(tmp_path: Path) -> None:
@@ -401,6 +405,7 @@ def test_the_ranges_agree_with_the_rules() -> None:
         (PlantConfig, lambda kw: PlantCore(PlantConfig(model="leg7", **kw))),  # type: ignore[arg-type]
         (PerturbationConfig, lambda kw: PerturbationConfig(**kw)),  # type: ignore[arg-type]
         (PlantNodeOptions, lambda kw: PlantNodeOptions(**kw)),  # type: ignore[arg-type]
+        (PerturbationNodeOptions, lambda kw: PerturbationNodeOptions(**kw)),  # type: ignore[arg-type]
     ]
     for cls, build in checks:
         for f in fields(cls):

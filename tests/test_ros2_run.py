@@ -153,8 +153,7 @@ def test_a_wrong_type_names_the_type_and_a_malformed_params_file_is_one_line(
         check=False,
     )
     assert proc.stderr.strip() == (
-        "plant: invalid parameter 'command_timeout_s' = 'soon': "
-        "must be a double (a number such as 2.0), not a string"
+        "plant: invalid parameter 'command_timeout_s' = 'soon': must be a number"
     )
     params = tmp_path / "mixed.yaml"
     params.write_text("lqr:\n  ros__parameters:\n    Q: [1.0, 2]\n")

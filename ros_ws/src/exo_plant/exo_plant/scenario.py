@@ -119,7 +119,7 @@ class PlantNodeOptions:
     Attributes:
         command_timeout_s: wall-clock s; a step with no valid command by then gets zero effort.
         real_time_factor: 0 runs as fast as the controller answers; r > 0 paces the simulation
-            at r times wall-clock speed.
+            at r times wall-clock speed (a factor set during a run paces it from that step on).
         wait_for_subscribers: ``/joint_states`` subscribers to wait for before step 0.
         exit_when_done: shut down after the last step.
         autostart: start by itself once ``wait_for_subscribers`` are there (the in-process graph
@@ -127,9 +127,9 @@ class PlantNodeOptions:
         controller: the node name of the first active controller ("" addresses any).
     """
 
-    command_timeout_s: float = 2.0
-    real_time_factor: float = 0.0
-    wait_for_subscribers: int = 1
+    command_timeout_s: float = bounded(2.0, low=0.0)
+    real_time_factor: float = bounded(0.0, low=0.0)
+    wait_for_subscribers: int = bounded(1, low=0)
     exit_when_done: bool = True
     autostart: bool = True
     controller: str = ""
@@ -175,12 +175,12 @@ def config_from_mapping[T](cls: type[T], values: Mapping[str, object], what: str
             raise ParameterError(
                 key, value, f"unknown {what} parameter; known: {', '.join(sorted(known))}"
             )
-        kwargs[key] = _coerce(key, value, type(getattr(defaults, key)))
+        kwargs[key] = convert_value(key, value, type(getattr(defaults, key)))
     return cls(**kwargs)
 
 
-def _coerce(key: str, value: object, kind: type) -> object:
-    """Convert a parameter to the field's type, or fail naming it.
+def convert_value(key: str, value: object, kind: type) -> object:
+    """Convert a parameter to the field's type, or fail naming it (the nodes apply it too).
 
     Numbers are taken as numbers only (an integer where a float is expected is accepted, a
     string or a bool is not, but for ``inf``, which YAML reads as a string), strings as

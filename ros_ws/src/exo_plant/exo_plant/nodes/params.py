@@ -6,10 +6,11 @@ docstring that documents it, so the text lives in one place), ``read_only`` unle
 and the range of a bounded number (``exo_plant.scenario.bounded``). Values are checked here,
 at the boundary, and a bad one is a ``ParameterError`` naming the parameter and the rule.
 
-Numbers: an integer where a double is declared is taken as that double, from an override at
-start-up (``-p command_timeout_s:=2``, a params file, ``parameter_overrides``) and from
-``ros2 param set`` of a live parameter (``follow_config``); integers for a double array
-likewise. Nothing else is converted: a string for a double is refused.
+Types: a value is converted by the rules of ``config_from_mapping`` (``coerce``), from an
+override at start-up (``-p command_timeout_s:=2``, a params file, ``parameter_overrides``) and
+from ``ros2 param set`` of a live parameter (``follow_config``): an integer where a double is
+declared is taken as that double, integers for a double array likewise, and a string for a
+double is refused naming the parameter and the type.
 
 Empty arrays: rcl's YAML parser reads ``Q: []`` (in a params file, or ``-p Q:=[]``) as a
 parameter without a value, and rclpy types a Python ``[]`` as a byte array; both mean "not
@@ -19,6 +20,7 @@ given" here, that is the default. Every array field defaults to empty, so the ``
 
 from __future__ import annotations
 
+import array
 import inspect
 import math
 import re
@@ -36,7 +38,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from exo_plant.errors import ExoPlantError, ParameterError
-from exo_plant.scenario import RANGE
+from exo_plant.scenario import RANGE, convert_value
 
 Kind = Parameter.Type
 _SCALAR_KINDS: Mapping[type, Kind] = {
@@ -45,25 +47,10 @@ _SCALAR_KINDS: Mapping[type, Kind] = {
     float: Kind.DOUBLE,
     str: Kind.STRING,
 }
-_ARRAY_KINDS: Mapping[type, Kind] = {
-    bool: Kind.BOOL_ARRAY,
-    int: Kind.INTEGER_ARRAY,
-    float: Kind.DOUBLE_ARRAY,
-    str: Kind.STRING_ARRAY,
-}
-_ARRAYS = frozenset((*_ARRAY_KINDS.values(), Kind.BYTE_ARRAY))
-_WIDENED = {Kind.DOUBLE: Kind.INTEGER, Kind.DOUBLE_ARRAY: Kind.INTEGER_ARRAY}
-_WHAT = {
-    Kind.NOT_SET: "no value",
-    Kind.BOOL: "a bool (true or false)",
-    Kind.INTEGER: "an integer",
-    Kind.DOUBLE: "a double (a number such as 2.0)",
-    Kind.STRING: "a string",
-    Kind.BYTE_ARRAY: "a byte array",
-    Kind.BOOL_ARRAY: "a list of bools",
-    Kind.INTEGER_ARRAY: "a list of integers",
-    Kind.DOUBLE_ARRAY: "a list of doubles, such as [1.0, 2.0]",
-    Kind.STRING_ARRAY: "a list of strings",
+_ARRAY_KINDS: Mapping[type, Kind] = {float: Kind.DOUBLE_ARRAY, str: Kind.STRING_ARRAY}
+_FIELD_TYPES: Mapping[Kind, type] = {
+    **{kind: python for python, kind in _SCALAR_KINDS.items()},
+    Kind.DOUBLE_ARRAY: tuple,
 }
 _INT64 = (-(2**63), 2**63 - 1)
 # A docstring entry: "name: text", "name (type): text" or "a, b: text".
@@ -113,27 +100,21 @@ def docstring_entries(doc: str | None, section: str) -> dict[str, str]:
 
 
 def coerce(name: str, kind: Parameter.Type, value: object) -> object:
-    """``value`` as a value of the parameter type ``kind``, widening only what loses nothing.
+    """``value`` as a value of the parameter type ``kind``, or a ``ParameterError`` naming both.
 
-    An integer becomes a double, integers a double array, and an empty list of any type the
-    empty array of ``kind``.
-
-    Raises:
-        ParameterError: ``value`` is of another type; the message names both.
+    The rules are ``config_from_mapping``'s (``exo_plant.scenario.convert_value``), so a node
+    takes what a scenario file takes: an integer for a double, an integral number for an
+    integer, YAML's plain ``inf`` for a double, a list of numbers (empty: of any type) for a
+    double array; and a list of strings for a string array.
     """
-    try:
-        given = Kind.from_parameter_value(value)
-    except TypeError:  # a Python list mixing types
-        raise ParameterError(name, value, f"must be {_WHAT[kind]}, not of mixed types") from None
-    if given == kind or _WIDENED.get(kind) == given:
-        if kind == Kind.DOUBLE:
-            return float(value)  # type: ignore[arg-type]
-        if kind == Kind.DOUBLE_ARRAY:
-            return [float(v) for v in value]  # type: ignore[attr-defined]
-        return list(value) if kind in _ARRAYS else value  # type: ignore[call-overload]
-    if kind in _ARRAYS and given in _ARRAYS and len(value) == 0:  # type: ignore[arg-type]
-        return []
-    raise ParameterError(name, value, f"must be {_WHAT[kind]}, not {_WHAT[given]}")
+    if isinstance(value, array.array):  # arrays of a parameter message
+        value = value.tolist()
+    if kind == Kind.STRING_ARRAY:
+        if isinstance(value, (list, tuple)) and all(isinstance(v, str) for v in value):
+            return list(value)
+        raise ParameterError(name, value, "must be a list of strings")
+    converted = convert_value(name, value, _FIELD_TYPES[kind])
+    return list(converted) if kind == Kind.DOUBLE_ARRAY else converted  # type: ignore[call-overload]
 
 
 def _range_rule(low: float, high: float) -> str:

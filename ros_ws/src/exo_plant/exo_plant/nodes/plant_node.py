@@ -26,17 +26,16 @@ no step goes unanswered or is answered twice; a name with no running controller 
 ``controller`` parameter names the first active controller ("" addresses any controller).
 
 Parameters: every field of ``exo_plant.scenario.PlantConfig`` (what is simulated; read-only)
-and of ``PlantNodeOptions`` below (how the node runs); ``ros2 param describe /plant NAME`` gives
-each one's description from those docstrings. ``command_timeout_s``, ``real_time_factor`` and
-``wait_for_subscribers`` are live: ``ros2 param set`` takes effect at once.
+and of ``exo_plant.scenario.PlantNodeOptions`` (how the node runs); ``ros2 param describe
+/plant NAME`` gives each one's description from those docstrings. ``command_timeout_s``,
+``real_time_factor`` and ``wait_for_subscribers`` are live: ``ros2 param set`` takes effect at
+once.
 """
 
 from __future__ import annotations
 
-import math
 import time
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
@@ -48,13 +47,13 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import BatteryState, JointState
 from std_msgs.msg import String
 
-from exo_plant.errors import CommandError, ParameterError
+from exo_plant.errors import CommandError
 from exo_plant.nodes.entry import run_node
 from exo_plant.nodes.joint_state_cdr import CdrError, JointStateEncoder, decode_joint_state
 from exo_plant.nodes.messages import LOCKSTEP_QOS, diagnostic, ns_from_stamp, stamp_from_ns
 from exo_plant.nodes.params import declare_config, follow_config
 from exo_plant.plant_core import PlantCore
-from exo_plant.scenario import NS_PER_S, PlantConfig, bounded, config_from_mapping
+from exo_plant.scenario import NS_PER_S, PlantConfig, PlantNodeOptions
 
 ACK_TIMEOUT_S = 10.0  # s, at exit: how long subscribers get to acknowledge the last messages
 COMMAND_STATUS = "plant/command"
@@ -64,48 +63,6 @@ FALL_STATUS = "plant/fall"
 BACKUP_STATUS = "plant/knee_backup"
 LIVE_OPTIONS = ("command_timeout_s", "real_time_factor", "wait_for_subscribers")
 """The ``PlantNodeOptions`` that ``ros2 param set`` may change during a run."""
-
-
-@dataclass(frozen=True)
-class PlantNodeOptions:
-    """How the plant node runs (what it simulates is ``PlantConfig``).
-
-    Attributes:
-        command_timeout_s: wall s; a step with no valid command by then gets zero effort
-            (> 0; inf: never).
-        real_time_factor: 0 runs as fast as the controller answers; r > 0 paces the
-            simulation at r times wall-clock speed (set during a run: from the current step).
-        wait_for_subscribers: /joint_states subscribers to wait for before step 0.
-        exit_when_done: shut down after the last step.
-        autostart: start by itself once wait_for_subscribers are there; the in-process graph
-            sets it false and calls start() when every topic is matched.
-        controller: the first active controller (empty: any controller); later switches go
-            through /controller_switch.
-    """
-
-    command_timeout_s: float = bounded(2.0, low=0.0)
-    real_time_factor: float = bounded(0.0, low=0.0)
-    wait_for_subscribers: int = bounded(1, low=0)
-    exit_when_done: bool = True
-    autostart: bool = True
-    controller: str = ""
-
-    def __post_init__(self) -> None:
-        if not self.command_timeout_s > 0.0:  # NaN fails too
-            raise ParameterError(
-                "command_timeout_s", self.command_timeout_s, "must be > 0 (inf: never)"
-            )
-        if not (math.isfinite(self.real_time_factor) and self.real_time_factor >= 0.0):
-            raise ParameterError(
-                "real_time_factor", self.real_time_factor, "must be finite and >= 0 (0: unpaced)"
-            )
-        if self.wait_for_subscribers < 0:
-            raise ParameterError("wait_for_subscribers", self.wait_for_subscribers, "must be >= 0")
-
-    @classmethod
-    def from_mapping(cls, values: Mapping[str, object]) -> PlantNodeOptions:
-        """Build from a mapping (ROS parameters), rejecting unknown keys by name."""
-        return config_from_mapping(cls, values, "plant node")
 
 
 class PlantNode(Node):

@@ -29,7 +29,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter, parameter_value_to_python
 
-from exo_controllers.config import ControllerConfig
+from exo_controllers.config import ControllerConfig, ControllerNodeOptions
 from exo_controllers.nodes.controller_node import ControllerNode
 from exo_plant.errors import ParameterError
 from exo_plant.nodes.params import declare_config, docstring_entries
@@ -234,10 +234,11 @@ def test_list_gives_every_field(plant: Remote, lqr: Remote) -> None:
         *(f.name for f in fields(PlantNodeOptions)),
         *RCLPY_OWN,
     }
-    assert (
-        set(lqr.list())
-        == {f.name for f in fields(ControllerConfig) if f.name != "controller"} | RCLPY_OWN
-    )
+    assert set(lqr.list()) == {
+        *(f.name for f in fields(ControllerConfig) if f.name != "controller"),
+        *(f.name for f in fields(ControllerNodeOptions)),
+        *RCLPY_OWN,
+    }
 
 
 def test_get_gives_array_values_empty_or_not(plant: Remote, lqr: Remote) -> None:

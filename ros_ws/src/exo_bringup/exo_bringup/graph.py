@@ -28,8 +28,8 @@ from rclpy.parameter import Parameter
 from rclpy.task import Future
 
 from exo_bringup.composition import NodeSpec, compose
-from exo_bringup.scenario import ControllerNodeOptions, Scenario
-from exo_controllers.config import ControllerConfig
+from exo_bringup.scenario import Scenario
+from exo_controllers.config import ControllerConfig, ControllerNodeOptions
 from exo_controllers.nodes.controller_node import ControllerNode
 from exo_plant.nodes.perturbation_node import PerturbationNode
 from exo_plant.nodes.plant_node import PlantNode

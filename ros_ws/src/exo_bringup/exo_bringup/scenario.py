@@ -34,11 +34,16 @@ from pathlib import Path
 
 import yaml
 
-from exo_controllers.config import CONTROLLER_NAMES, IMPEDANCE_PRESETS, ControllerConfig
+from exo_controllers.config import (
+    CONTROLLER_NAMES,
+    IMPEDANCE_PRESETS,
+    ControllerConfig,
+    ControllerNodeOptions,
+)
 from exo_plant.errors import ExoPlantError, ParameterError
 from exo_plant.perturbation import PerturbationConfig, PerturbationNodeOptions
 from exo_plant.policy import model_policy
-from exo_plant.scenario import PlantConfig, PlantNodeOptions, config_from_mapping
+from exo_plant.scenario import PlantConfig, PlantNodeOptions
 
 SHARED = "/**"
 PLANT = "plant"
@@ -72,23 +77,6 @@ MATCHED_KEYS = (
 
 class ScenarioError(ExoPlantError):
     """A scenario file or its overrides cannot describe a run; the message says why."""
-
-
-@dataclass(frozen=True)
-class ControllerNodeOptions:
-    """A controller node's own parameters, beside its ``ControllerConfig``.
-
-    Attributes:
-        duration_s: the run's simulated time, s (shared with the plant, 0: the whole
-            reference); with the model's policy it sizes a repeated reference (walker9).
-    """
-
-    duration_s: float = 0.0
-
-    @classmethod
-    def from_mapping(cls, values: Mapping[str, object]) -> ControllerNodeOptions:
-        """Build from a mapping, rejecting unknown keys by name."""
-        return config_from_mapping(cls, values, "controller node")
 
 
 def _names(*classes: type) -> tuple[str, ...]:

@@ -152,6 +152,27 @@ class ControllerConfig:
         return config_from_mapping(cls, values, "controller")
 
 
+@dataclass(frozen=True)
+class ControllerNodeOptions:
+    """A controller node's own parameters, beside its ``ControllerConfig``.
+
+    Attributes:
+        duration_s: the run's simulated time, s (shared with the plant, 0: the whole
+            reference); with the model's policy it sizes a repeated reference (walker9).
+    """
+
+    duration_s: float = bounded(0.0, low=0.0)
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.duration_s) and self.duration_s >= 0.0):
+            raise ParameterError("duration_s", self.duration_s, "must be >= 0 (0: whole reference)")
+
+    @classmethod
+    def from_mapping(cls, values: Mapping[str, object]) -> ControllerNodeOptions:
+        """Build from a mapping, rejecting unknown keys by name."""
+        return config_from_mapping(cls, values, "controller node")
+
+
 class PdGains(NamedTuple):
     """``pd`` gains per joint."""
 

@@ -2,9 +2,11 @@
 
 Every controller executable (``lqr``, ``pd``, ``fl_lqr``, ``pid``, ``ctc``, ``smc``) is this
 node with a different law, on the same topics, so controllers swap without touching the plant.
-Parameters are the fields of ``exo_controllers.config.ControllerConfig``, read-only (the law is
-built from them at start-up) and described from its docstring; ``controller`` is fixed by the
-executable.
+Parameters are the fields of ``exo_controllers.config.ControllerNodeOptions`` (``duration_s``,
+the run's length) and ``ControllerConfig``, read-only (the law is built from them at start-up)
+and described from their docstrings; ``controller`` is fixed by the executable. Defaults are
+the model's policy (``exo_plant.policy``: prosthesis3's 20 kHz, walker9's cycles over
+``duration_s``), as for the plant, so both copies of a scenario agree.
 
   /joint_states   (sub)  sensor_msgs/JointState  measured q, qd at sim time t_k
   /joint_commands (pub)  sensor_msgs/JointState  name + effort (N m), stamp = t_k of the state
@@ -27,12 +29,13 @@ from geometry_msgs.msg import WrenchStamped
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
-from exo_controllers.config import ControllerConfig, build_law
+from exo_controllers.config import ControllerConfig, ControllerNodeOptions, build_law
 from exo_plant.models.base import actuated_indices
 from exo_plant.nodes.entry import run_node
 from exo_plant.nodes.joint_state_cdr import CdrError, JointStateEncoder, decode_joint_state
 from exo_plant.nodes.messages import LOCKSTEP_QOS, ns_from_stamp
-from exo_plant.nodes.params import declare_config
+from exo_plant.nodes.params import PolicyDefaults, declare_config
+from exo_plant.policy import ModelPolicy
 
 
 class ControllerNode(Node):
@@ -40,7 +43,11 @@ class ControllerNode(Node):
 
     def __init__(self, controller: str, node_name: str | None = None, **kwargs: object) -> None:
         super().__init__(node_name or controller, **kwargs)  # type: ignore[arg-type]
-        config: ControllerConfig = declare_config(self, ControllerConfig, skip=("controller",))
+        self.options: ControllerNodeOptions = declare_config(self, ControllerNodeOptions)
+        policy = PolicyDefaults(self, ModelPolicy.controller_defaults, self.options.duration_s)
+        config: ControllerConfig = declare_config(
+            self, ControllerConfig, skip=("controller",), defaults=policy
+        )
         self.config = replace(config, controller=controller)
         self.law = build_law(self.config)
         self._names = list(self.law.joint_names)

@@ -24,7 +24,7 @@ import array
 import inspect
 import math
 import re
-from collections.abc import Callable, Collection, Mapping, Sequence
+from collections.abc import Callable, Collection, Iterator, Mapping, Sequence
 from dataclasses import MISSING, fields
 from typing import Any, get_args, get_origin, get_type_hints
 
@@ -38,6 +38,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from exo_plant.errors import ExoPlantError, ParameterError
+from exo_plant.policy import ModelPolicy, model_policy
 from exo_plant.scenario import RANGE, convert_value
 
 Kind = Parameter.Type
@@ -253,3 +254,44 @@ def _widened(node: Node, parameter: Parameter) -> Parameter:
         return Parameter(parameter.name, kind, coerce(parameter.name, kind, parameter.value))
     except ParameterError:
         return parameter  # rclpy refuses it, naming both types
+
+
+class PolicyDefaults(Mapping[str, object]):
+    """The model's policy (``exo_plant.policy``) as the defaults of a node's declarations.
+
+    ``declare_config`` looks a field's default up just before declaring it, so this mapping
+    works the defaults out from the parameters already declared: ``model`` (the first field),
+    and ``duration_s`` when it is declared before the fields that depend on it (the plant's
+    ``phases``), else the ``duration_s`` given here (a controller's node option). A node
+    started from a scenario file thus gets the model's defaults under the file and ``-p``, as
+    the scenario loader gives them (``exo_bringup.scenario``).
+    """
+
+    def __init__(
+        self,
+        node: Node,
+        which: Callable[[ModelPolicy, float], Mapping[str, object]],
+        duration_s: float | None = None,
+    ) -> None:
+        self._node = node
+        self._which = which
+        self._duration_s = duration_s
+
+    def _resolved(self) -> Mapping[str, object]:
+        if not self._node.has_parameter("model"):
+            return {}  # ``model`` itself: the dataclass's default
+        policy = model_policy(str(self._node.get_parameter("model").value))
+        duration = self._duration_s
+        if duration is None:
+            declared = self._node.has_parameter("duration_s")
+            duration = float(self._node.get_parameter("duration_s").value) if declared else 0.0
+        return self._which(policy, duration)
+
+    def __getitem__(self, key: str) -> object:
+        return self._resolved()[key]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._resolved())
+
+    def __len__(self) -> int:
+        return len(self._resolved())

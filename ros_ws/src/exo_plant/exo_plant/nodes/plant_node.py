@@ -29,7 +29,9 @@ Parameters: every field of ``exo_plant.scenario.PlantConfig`` (what is simulated
 and of ``exo_plant.scenario.PlantNodeOptions`` (how the node runs); ``ros2 param describe
 /plant NAME`` gives each one's description from those docstrings. ``command_timeout_s``,
 ``real_time_factor`` and ``wait_for_subscribers`` are live: ``ros2 param set`` takes effect at
-once.
+once. The defaults of ``PlantConfig`` are the model's own policy (``exo_plant.policy``:
+prosthesis3 at 20 kHz with exact sensors, walker9's cycles over ``duration_s``), under the
+params file and ``-p``, as every other entry point has them.
 """
 
 from __future__ import annotations
@@ -51,8 +53,9 @@ from exo_plant.errors import CommandError
 from exo_plant.nodes.entry import run_node
 from exo_plant.nodes.joint_state_cdr import CdrError, JointStateEncoder, decode_joint_state
 from exo_plant.nodes.messages import LOCKSTEP_QOS, diagnostic, ns_from_stamp, stamp_from_ns
-from exo_plant.nodes.params import declare_config, follow_config
+from exo_plant.nodes.params import PolicyDefaults, declare_config, follow_config
 from exo_plant.plant_core import PlantCore
+from exo_plant.policy import ModelPolicy
 from exo_plant.scenario import NS_PER_S, PlantConfig, PlantNodeOptions
 
 ACK_TIMEOUT_S = 10.0  # s, at exit: how long subscribers get to acknowledge the last messages
@@ -70,7 +73,8 @@ class PlantNode(Node):
 
     def __init__(self, **kwargs: object) -> None:
         super().__init__("plant", **kwargs)  # type: ignore[arg-type]
-        self.config: PlantConfig = declare_config(self, PlantConfig)
+        policy = PolicyDefaults(self, ModelPolicy.plant_defaults)
+        self.config: PlantConfig = declare_config(self, PlantConfig, defaults=policy)
         self.options: PlantNodeOptions = declare_config(self, PlantNodeOptions, live=LIVE_OPTIONS)
         self.active_controller = self.options.controller
         self._pending_switch: str | None = None

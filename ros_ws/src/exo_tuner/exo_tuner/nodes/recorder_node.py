@@ -320,6 +320,12 @@ class RecorderNode(Node):
     def _on_status(self) -> None:
         """Report the message count of every recorded topic."""
         self._drain()
+        if not self.context.ok():
+            return  # shutting down (SIGINT): the graph can no longer be asked
+        try:
+            publishers = {t: self.count_publishers(t) for t in self._received}
+        except RuntimeError:  # rclpy's RCLError: the context went down since the check
+            return
         bad = self._failed or self._overflows > 0
         if self._failed:
             message = "failed"
@@ -333,13 +339,13 @@ class RecorderNode(Node):
             message=message,
             hardware_id="exostack",
             values=[KeyValue(key=t, value=str(n)) for t, n in self._received.items()]
-            + [
-                KeyValue(key=f"publishers {t}", value=str(self.count_publishers(t)))
-                for t in self._received
-            ]
+            + [KeyValue(key=f"publishers {t}", value=str(n)) for t, n in publishers.items()]
             + [KeyValue(key="overflows", value=str(self._overflows))],
         )
-        self._status_pub.publish(DiagnosticArray(status=[status]))
+        try:
+            self._status_pub.publish(DiagnosticArray(status=[status]))
+        except RuntimeError:  # the context went down in between: nobody is listening
+            return
 
     def _declare(self, name: str, kind: Parameter.Type, default: object, low: float = 0.0) -> Any:
         """Declare one read-only parameter, described by the module docstring."""

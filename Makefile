@@ -15,7 +15,7 @@ WS := $(ROOT)/ros_ws
 # them rebuilds nothing.
 SRC_FILES := $(shell find $(WS)/src -type f -not -name '*.pyc' -not -path '*/__pycache__/*' \
   -not -path '$(WS)/src/*/test/*' 2>/dev/null)
-PKGS := exo_plant exo_controllers exo_tuner exo_bringup
+PKGS := exo_core exo_plant exo_controllers exo_bag exo_scoring exo_sim exo_tuner exo_bringup
 
 .PHONY: all env build demo test lint unit integration bench clean
 

@@ -15,13 +15,13 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 
+from exo_bag.nodes.recorder_node import RecorderNode
+from exo_bag.reader import read_messages, read_metadata
 from exo_controllers.nodes.controller_node import ControllerNode
-from exo_plant.errors import ParameterError
-from exo_plant.nodes.messages import LOCKSTEP_QOS, ns_from_stamp, stamp_from_ns
+from exo_core.errors import ParameterError
+from exo_core.ros.messages import LOCKSTEP_QOS, ns_from_stamp, stamp_from_ns
 from exo_plant.nodes.plant_node import PlantNode
-from exo_tuner.bag.reader import read_messages, read_metadata
-from exo_tuner.nodes.recorder_node import RecorderNode
-from exo_tuner.scoring.from_bag import run_data_from_bag
+from exo_scoring.from_bag import run_data_from_bag
 
 ROOT = Path(__file__).resolve().parents[1]
 NAMES = ["phi_stance_leg", "theta1_swing_thigh", "theta2_swing_shank", "thetaA_swing_foot"]

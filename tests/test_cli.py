@@ -12,7 +12,7 @@ import pytest
 from exo_bringup.cli import main
 from exo_controllers.config import ControllerConfig
 from exo_plant.scenario import PlantConfig
-from exo_tuner.sim.headless import simulate
+from exo_sim.headless import simulate
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -93,7 +93,7 @@ def test_run_with_a_perturbation_records_the_forces(
     assert main(["sim", *flags]) == 0
     headless = json.loads(capfd.readouterr().out)["scores"]
     assert graph["joints"] == headless["joints"]  # same forces, same trajectory
-    from exo_tuner.bag.reader import topic_counts
+    from exo_bag.reader import topic_counts
 
     assert topic_counts(bag)["/hip_force"] == 1
 

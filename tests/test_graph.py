@@ -12,14 +12,14 @@ from rclpy.experimental import EventsExecutor
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 
+from exo_bag.nodes.replay_node import ReplayNode
+from exo_bag.reader import read_messages
 from exo_bringup.graph import run_graph
 from exo_controllers.config import ControllerConfig
 from exo_controllers.nodes.controller_node import ControllerNode
-from exo_plant.nodes.messages import LOCKSTEP_QOS, ns_from_stamp
+from exo_core.ros.messages import LOCKSTEP_QOS, ns_from_stamp
 from exo_plant.scenario import PlantConfig
-from exo_tuner.bag.reader import read_messages
-from exo_tuner.nodes.replay_node import ReplayNode
-from exo_tuner.sim.headless import simulate
+from exo_sim.headless import simulate
 
 PLANT = PlantConfig(duration_s=0.2, seed=5, sensor_noise_std_rad=0.001)
 CONTROLLER = ControllerConfig()

@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from exo_bag.reader import read_messages
 from exo_bringup.cli import main
 from exo_bringup.graph import run_graph
 from exo_controllers.config import IMPEDANCE_PRESETS, ControllerConfig, build_law
@@ -19,19 +20,17 @@ from exo_controllers.laws.impedance import (
     PeriodicProfile,
     compensator_gains,
 )
-from exo_plant.errors import ParameterError
+from exo_core.errors import ParameterError, ScoringError
+from exo_core.records import RunData
 from exo_plant.scenario import PlantConfig
-from exo_tuner.bag.reader import read_messages
-from exo_tuner.errors import ScoringError
-from exo_tuner.scoring.metrics import RunData
-from exo_tuner.scoring.prosthesis import (
+from exo_scoring.prosthesis import (
     ProsthesisSeries,
     link_efforts,
     score_prosthesis,
     series_from_bag,
     series_from_trajectory,
 )
-from exo_tuner.sim.headless import simulate
+from exo_sim.headless import simulate
 
 DT = 5e-5
 

@@ -19,7 +19,7 @@ import yaml
 from exo_bringup.cli import main
 from exo_controllers.config import IMPEDANCE_PRESETS, ControllerConfig, impedance_params
 from exo_controllers.laws.impedance import SEARCH_DOMAIN, PeriodicProfile
-from exo_tuner.errors import ParameterError
+from exo_core.errors import ParameterError
 from exo_tuner.optim.fronts import normalized_hypervolume
 from exo_tuner.optim.impedance_tuning import (
     FAILED_F,

@@ -34,11 +34,11 @@ from exo_controllers.laws.pd import PdLaw
 from exo_controllers.laws.periodic_lqr import PeriodicLqr
 from exo_controllers.laws.pid import PidLaw
 from exo_controllers.laws.smc import SlidingModeLaw, sat
-from exo_plant.errors import ParameterError
+from exo_core.errors import ParameterError
 from exo_plant.models import MODEL_NAMES, make_model
 from exo_plant.references.factory import make_reference
 from exo_plant.scenario import PlantConfig
-from exo_tuner.sim.headless import simulate
+from exo_sim.headless import simulate
 
 ROOT = Path(__file__).resolve().parents[1]
 MS = 1_000_000  # ns

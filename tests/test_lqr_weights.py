@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from exo_bringup.cli import main
-from exo_plant.errors import ParameterError
+from exo_core.errors import ParameterError
 from exo_plant.scenario import PlantConfig
 from exo_tuner.optim.lqr_weights import (
     paper_surrogates,

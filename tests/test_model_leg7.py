@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from exo_plant.errors import ParameterError
+from exo_core.errors import ParameterError
 from exo_plant.integrators import rk4_step
 from exo_plant.models import make_model
 from exo_plant.models.anthropometry import table4
@@ -157,7 +157,7 @@ def test_every_controller_tracks_the_leg_with_friction(controller: str) -> None:
     """The foundation's controllers and the paper's four all keep the leg on its reference
     (friction in the plant, none in their model copies)."""
     from exo_controllers.config import ControllerConfig
-    from exo_tuner.sim.headless import simulate
+    from exo_sim.headless import simulate
 
     traj = simulate(
         PlantConfig(model="leg7", duration_s=0.5, seed=2),

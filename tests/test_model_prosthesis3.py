@@ -9,7 +9,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from exo_plant.errors import ParameterError
+from exo_core.errors import ParameterError
 from exo_plant.integrators import rk4_step
 from exo_plant.models import make_model
 from exo_plant.models.knee_drive import KneeDrive, KneeDriveParams
@@ -290,7 +290,7 @@ def test_the_belt_carries_winters_ground_reaction_until_the_push_off() -> None:
 def test_tracking_budget_predicts_what_a_tracking_knee_costs() -> None:
     """Inverse dynamics along the reference bounds every knee that tracks it (see the docs)."""
     from exo_controllers.config import IMPEDANCE_PRESETS
-    from exo_tuner.sim.prosthesis_batch import simulate_many
+    from exo_sim.prosthesis_batch import simulate_many
 
     m = make_model("prosthesis3")
     assert isinstance(m, Prosthesis3Model)

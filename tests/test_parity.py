@@ -24,9 +24,9 @@ from ament_index_python.packages import get_package_prefix
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.experimental import EventsExecutor
 
+from exo_bag.reader import read_messages
 from exo_bringup.cli import main
 from exo_bringup.scenario import find_scenario
-from exo_tuner.bag.reader import read_messages
 
 # model: (installed scenario, controller to run, seconds of it)
 CASES = {
@@ -89,7 +89,7 @@ def _run_processes(scenario: Path, controller: str, bag: Path) -> None:
     procs: list[subprocess.Popen[bytes]] = []
     try:
         recorder = subprocess.Popen(
-            [executable("exo_tuner", "recorder"), *args, "-p", f"bag_path:={bag}"]
+            [executable("exo_bag", "recorder"), *args, "-p", f"bag_path:={bag}"]
         )
         procs.append(recorder)
         procs.append(subprocess.Popen([executable("exo_controllers", controller), *args, *sim]))

@@ -16,11 +16,11 @@ from exo_controllers.laws.periodic_lqr import (
     periodic_riccati,
     sd_weights,
 )
-from exo_plant.errors import ParameterError
+from exo_core.errors import ParameterError
 from exo_plant.perturbation import PerturbationConfig, schedule
 from exo_plant.scenario import PlantConfig
-from exo_tuner.scoring.walker9 import feedback_gain, score_walker9
-from exo_tuner.sim.headless import simulate
+from exo_scoring.walker9 import feedback_gain, score_walker9
+from exo_sim.headless import simulate
 
 CYCLE_S = 1.1396
 LQR = ControllerConfig(controller="periodic_lqr", model="walker9", qr_ratio=1.0)

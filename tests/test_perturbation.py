@@ -7,13 +7,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from exo_bag.reader import read_messages
 from exo_bringup.graph import run_graph
 from exo_controllers.config import ControllerConfig
-from exo_plant.errors import ParameterError
+from exo_core.errors import ParameterError
 from exo_plant.perturbation import PerturbationConfig, schedule
 from exo_plant.scenario import PlantConfig
-from exo_tuner.bag.reader import read_messages
-from exo_tuner.sim.headless import simulate
+from exo_sim.headless import simulate
 
 
 def test_type1_grows_forward_within_its_bound() -> None:

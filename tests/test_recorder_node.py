@@ -24,10 +24,10 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
-from exo_tuner.bag.msgdefs import stamp_from_cdr
-from exo_tuner.bag.reader import read_messages, read_metadata
-from exo_tuner.errors import BagError, ParameterError
-from exo_tuner.nodes.recorder_node import TAP_DEPTH, RecorderNode
+from exo_bag.msgdefs import stamp_from_cdr
+from exo_bag.nodes.recorder_node import TAP_DEPTH, RecorderNode
+from exo_bag.reader import read_messages, read_metadata
+from exo_core.errors import BagError, ParameterError
 
 QOS = QoSProfile(
     history=HistoryPolicy.KEEP_LAST,

@@ -28,9 +28,9 @@ from rclpy.serialization import serialize_message
 from rosbags.highlevel import AnyReader
 from sensor_msgs.msg import JointState
 
-import exo_tuner.bag
-from exo_tuner.bag.reader import read_messages, read_metadata, topic_counts
-from exo_tuner.errors import BagError
+import exo_bag
+from exo_bag.reader import read_messages, read_metadata, topic_counts
+from exo_core.errors import BagError
 
 N_MESSAGES = 400
 STEP_NS = 1_000_000
@@ -58,7 +58,7 @@ def _wait_for(condition: Callable[[], bool], what: str, proc: subprocess.Popen[b
 
 def _child_env() -> dict[str, str]:
     env = dict(os.environ)
-    package_root = Path(exo_tuner.bag.__file__).resolve().parents[2]
+    package_root = Path(exo_bag.__file__).resolve().parents[2]
     paths = [str(package_root), *filter(None, env.get("PYTHONPATH", "").split(os.pathsep))]
     env["PYTHONPATH"] = os.pathsep.join(paths)
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
@@ -78,7 +78,7 @@ class Rig:
         args = [
             sys.executable,
             "-m",
-            "exo_tuner.nodes.recorder_node",
+            "exo_bag.nodes.recorder_node",
             "--ros-args",
             "-p",
             f"bag_path:={self.bag}",
@@ -258,7 +258,7 @@ def test_invalid_metadata_json_fails_at_startup(tmp_path: Path) -> None:
     args = [
         sys.executable,
         "-m",
-        "exo_tuner.nodes.recorder_node",
+        "exo_bag.nodes.recorder_node",
         "--ros-args",
         "-p",
         f"bag_path:={tmp_path / 'never.mcap'}",

@@ -29,18 +29,19 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter, parameter_value_to_python
 
+from exo_bag.nodes.recorder_node import RecorderNode
+from exo_bag.nodes.replay_node import ReplayNode
+from exo_bag.writer import BagWriter
 from exo_controllers.config import ControllerConfig, ControllerNodeOptions
 from exo_controllers.nodes.controller_node import ControllerNode
-from exo_plant.errors import ParameterError
-from exo_plant.nodes.params import declare_config, docstring_entries
+from exo_core.config import RANGE
+from exo_core.errors import ParameterError
+from exo_core.ros.params import declare_config, docstring_entries
 from exo_plant.nodes.perturbation_node import PerturbationNode
 from exo_plant.nodes.plant_node import LIVE_OPTIONS, PlantNode
 from exo_plant.perturbation import PerturbationConfig, PerturbationNodeOptions
 from exo_plant.plant_core import PlantCore
-from exo_plant.scenario import RANGE, PlantConfig, PlantNodeOptions
-from exo_tuner.bag.writer import BagWriter
-from exo_tuner.nodes.recorder_node import RecorderNode
-from exo_tuner.nodes.replay_node import ReplayNode
+from exo_plant.scenario import PlantConfig, PlantNodeOptions
 
 PLANT_DOCS = docstring_entries(PlantConfig.__doc__, "Attributes")
 OPTION_DOCS = docstring_entries(PlantNodeOptions.__doc__, "Attributes")

@@ -13,7 +13,7 @@ from ament_index_python.packages import get_package_prefix
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.experimental import EventsExecutor
 
-from exo_tuner.bag.reader import read_messages
+from exo_bag.reader import read_messages
 
 
 def executable(package: str, name: str) -> str:
@@ -35,8 +35,8 @@ def test_every_console_script_is_where_ros2_run_looks() -> None:
         ("exo_controllers", "smc"),
         ("exo_controllers", "impedance"),
         ("exo_controllers", "periodic_lqr"),
-        ("exo_tuner", "recorder"),
-        ("exo_tuner", "replay"),
+        ("exo_bag", "recorder"),
+        ("exo_bag", "replay"),
         ("exo_bringup", "exo"),
     ]:
         executable(package, name)
@@ -77,7 +77,7 @@ def test_three_processes_in_lockstep(tmp_path: Path) -> None:
     procs: list[subprocess.Popen[bytes]] = []
     try:
         recorder = subprocess.Popen(
-            [executable("exo_tuner", "recorder"), "--ros-args", "-p", f"bag_path:={bag}", *sim]
+            [executable("exo_bag", "recorder"), "--ros-args", "-p", f"bag_path:={bag}", *sim]
         )
         procs.append(recorder)
         procs.append(subprocess.Popen([executable("exo_controllers", "pd"), "--ros-args", *sim]))
@@ -127,7 +127,7 @@ def test_a_bad_parameter_stops_an_executable_with_one_line() -> None:
         ("exo_plant", "perturbation", "kind:=type9"),
         ("exo_plant", "plant", "command_timeout_s:=soon"),
         ("exo_controllers", "lqr", "Q:=[true]"),
-        ("exo_tuner", "recorder", "chunk_size:=big"),
+        ("exo_bag", "recorder", "chunk_size:=big"),
     ]:
         proc = subprocess.run(
             [executable(package, name), "--ros-args", "-p", param],

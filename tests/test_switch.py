@@ -13,12 +13,12 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from std_msgs.msg import String
 
+from exo_bag.nodes.recorder_node import RecorderNode
+from exo_bag.reader import read_messages
 from exo_bringup.graph import make_controller_node, make_plant_node
 from exo_controllers.config import ControllerConfig
-from exo_plant.nodes.messages import LOCKSTEP_QOS
+from exo_core.ros.messages import LOCKSTEP_QOS
 from exo_plant.scenario import PlantConfig
-from exo_tuner.bag.reader import read_messages
-from exo_tuner.nodes.recorder_node import RecorderNode
 
 SWITCH_AT_NS = 300_000_000
 PLANT = PlantConfig(model="leg7", duration_s=0.6, sensor_noise_std_rad=0.0, seed=4)

@@ -7,14 +7,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from exo_bag.reader import read_messages
 from exo_bringup.graph import run_graph
 from exo_controllers.config import ControllerConfig
 from exo_plant.models.walker9 import Walker9Model
 from exo_plant.perturbation import PerturbationConfig, schedule
 from exo_plant.plant_core import PlantCore
 from exo_plant.scenario import PlantConfig
-from exo_tuner.bag.reader import read_messages
-from exo_tuner.sim.headless import simulate
+from exo_sim.headless import simulate
 
 PLANT = PlantConfig(model="walker9", duration_s=0.3, initial_offset_std_rad=0.0, seed=1)
 PD = ControllerConfig(controller="pd", model="walker9")
@@ -51,7 +51,7 @@ def test_graph_equals_headless_with_a_push(tmp_path: Path, controller: Controlle
 
 def test_a_fall_ends_the_run_cleanly(tmp_path: Path) -> None:
     """A hard shove topples the walker: the run stops at the hip's first sample below 0.6 m."""
-    from exo_tuner.scoring.from_bag import run_data_from_bag
+    from exo_scoring.from_bag import run_data_from_bag
 
     plant = PlantConfig(model="walker9", duration_s=2.0, seed=1)
     shove = PerturbationConfig(kind="step", force_n=600.0, start_s=0.05)
@@ -83,7 +83,7 @@ def test_the_original_gait_can_be_chosen_in_the_graph_and_headless(tmp_path: Pat
 
 
 def test_a_gait_is_walker9s_alone() -> None:
-    from exo_plant.errors import ParameterError
+    from exo_core.errors import ParameterError
 
     with pytest.raises(ParameterError, match="gait"):
         PlantConfig(model="ssp4", gait="original")

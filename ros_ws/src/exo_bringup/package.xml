@@ -9,10 +9,15 @@
 
   <exec_depend>exo_plant</exec_depend>
   <exec_depend>exo_controllers</exec_depend>
+  <exec_depend>exo_core</exec_depend>
+  <exec_depend>exo_bag</exec_depend>
+  <exec_depend>exo_scoring</exec_depend>
+  <exec_depend>exo_sim</exec_depend>
   <exec_depend>exo_tuner</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
   <!-- The launch files only; nothing else here needs them. -->
   <exec_depend>launch</exec_depend>
   <exec_depend>launch_ros</exec_depend>

@@ -9,6 +9,7 @@
 
   <!-- ROS packages (keys: the package names released in jazzy/distribution.yaml) -->
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>exo_core</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>

@@ -3,7 +3,7 @@
 <package format="3">
   <name>exo_tuner</name>
   <version>0.1.0</version>
-  <description>Recorder (rosbag2 MCAP), bag scoring and replay, simulation engines and tuners.</description>
+  <description>Tuners and studies of exostack: optimisers, tuning problems, parameter studies, gait collocation.</description>
   <maintainer email="exostack@example.com">exostack developers</maintainer>
   <license>Apache-2.0</license>
 
@@ -11,6 +11,9 @@
   <exec_depend>rclpy</exec_depend>
   <exec_depend>exo_plant</exec_depend>
   <exec_depend>exo_controllers</exec_depend>
+  <exec_depend>exo_core</exec_depend>
+  <exec_depend>exo_sim</exec_depend>
+  <exec_depend>exo_scoring</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
   <!-- the recorded types: imported, and their .msg files read (with Header and Time) -->
   <exec_depend>builtin_interfaces</exec_depend>

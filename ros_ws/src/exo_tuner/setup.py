@@ -12,19 +12,13 @@ setup(
         ("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
         ("share/" + PACKAGE, ["package.xml"]),
     ],
-    package_data={PACKAGE: ["py.typed", "data/*"]},
+    package_data={PACKAGE: ["py.typed"]},
     install_requires=["setuptools"],
     # colcon test picks its pytest step from this (the tests live in test/, not installed)
     extras_require={"test": ["pytest"]},
     zip_safe=False,
     maintainer="exostack developers",
     maintainer_email="exostack@example.com",
-    description="Recorder (rosbag2 MCAP), bag scoring and replay, simulation engines and tuners.",
+    description="Tuners and studies of exostack.",
     license="Apache-2.0",
-    entry_points={
-        "console_scripts": [
-            "recorder = exo_tuner.nodes.recorder_node:main",
-            "replay = exo_tuner.nodes.replay_node:main",
-        ],
-    },
 )

@@ -17,8 +17,8 @@ from exo_bringup.graph import run_graph
 from exo_controllers.config import ControllerConfig, build_law
 from exo_plant.plant_core import PlantCore
 from exo_plant.scenario import PlantConfig
-from exo_tuner.sim.batch import BATCHED_MODELS, run_batch
-from exo_tuner.sim.headless import simulate
+from exo_sim.batch import BATCHED_MODELS, run_batch
+from exo_sim.headless import simulate
 
 
 def _split(
@@ -75,7 +75,7 @@ def run_bench(
             batch_loop.append(time.perf_counter() - t0)
     elif plant_config.model == "prosthesis3" and controller_config.controller == "impedance":
         from exo_controllers.config import impedance_params
-        from exo_tuner.sim.prosthesis_batch import simulate_many
+        from exo_sim.prosthesis_batch import simulate_many
 
         batch_size = 25
         exact = replace(plant_config, initial_offset_std_rad=0.0, sensor_noise_std_rad=0.0)
@@ -89,7 +89,7 @@ def run_bench(
             simulate_many(exact, [params] * batch_size)
             batch_loop.append(time.perf_counter() - t0)
     elif plant_config.model == "walker9":
-        from exo_tuner.sim.walker9_batch import simulate_walkers
+        from exo_sim.walker9_batch import simulate_walkers
         from exo_tuner.sweep import DEFAULT_BATCH
 
         batch_size = DEFAULT_BATCH  # exact sensors: the batched path's scope

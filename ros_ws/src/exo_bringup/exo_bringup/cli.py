@@ -28,7 +28,7 @@ from exo_bringup.scenario import (
     read_sections,
 )
 from exo_controllers.config import CONTROLLER_NAMES, ControllerConfig
-from exo_plant.errors import ExoPlantError
+from exo_core.errors import ExoError
 from exo_plant.models import MODEL_NAMES
 from exo_plant.perturbation import KINDS, schedule
 from exo_plant.plant_core import PlantCore
@@ -36,7 +36,7 @@ from exo_plant.references.walker9 import CYCLE_S as WALKER9_CYCLE_S
 from exo_tuner.errors import ExoTunerError
 
 if TYPE_CHECKING:
-    from exo_tuner.scoring.metrics import RunData
+    from exo_core.records import RunData
 
 DEMO_BAG = "bags/demo.mcap"
 # Flag -> the scenario parameter it sets (in every node that takes it).
@@ -148,13 +148,13 @@ def _prosthesis_report(
     ground_reaction: Any = None,
 ) -> dict[str, float]:
     """Prosthesis scores (printed unless --json) and the --plot figure."""
-    from exo_tuner.scoring.prosthesis import DEFAULT_V_THRESHOLD_V, score_prosthesis
+    from exo_scoring.prosthesis import DEFAULT_V_THRESHOLD_V, score_prosthesis
 
     v_th = getattr(args, "v_threshold", None)
     scores = score_prosthesis(series, DEFAULT_V_THRESHOLD_V if v_th is None else v_th)
     plot = getattr(args, "plot", None)
     if plot:
-        from exo_tuner.plots import plot_prosthesis
+        from exo_scoring.plots import plot_prosthesis
 
         plot_prosthesis(series, Path(plot), ground_reaction, bag_plot)
     if not args.json:
@@ -189,7 +189,7 @@ def _walker9_report(
     Table 2 needs the law's full-state gain ``K`` (``feedback_gain``); ``None`` (no Table 2)
     when the controller is not known, as for a bag.
     """
-    from exo_tuner.scoring.walker9 import feedback_gain, score_walker9
+    from exo_scoring.walker9 import feedback_gain, score_walker9
 
     gain = reference = None
     if controller is not None:
@@ -219,11 +219,11 @@ def _report(
     ``prosthesis``: prints (unless --json) and returns prosthesis3's report, when the run is
     one; walker9 runs are recognised by their coordinates.
     """
-    from exo_tuner.scoring.metrics import score
-    from exo_tuner.scoring.walker9 import is_walker9_run
+    from exo_scoring.metrics import score
+    from exo_scoring.walker9 import is_walker9_run
 
     if prosthesis is not None:  # the knee's row: the torque on the link, not the drive input
-        from exo_tuner.scoring.prosthesis import link_efforts
+        from exo_scoring.prosthesis import link_efforts
 
         run = link_efforts(run)
     table = score(run)
@@ -241,8 +241,8 @@ def _report(
 
 def cmd_sim(args: argparse.Namespace) -> int:
     """Headless run (no ROS): the same cores in a plain loop."""
-    from exo_tuner.sim.headless import simulate
-    from exo_tuner.sim.rundata import run_data_from_trajectory
+    from exo_core.records import run_data_from_trajectory
+    from exo_sim.headless import simulate
 
     scenario = scenario_from_args(args)
     plant, controller, pert = scenario.plant, scenario.controller, scenario.perturbation
@@ -256,7 +256,7 @@ def cmd_sim(args: argparse.Namespace) -> int:
     }
     prosthesis = None
     if plant.model == "prosthesis3":
-        from exo_tuner.scoring.prosthesis import series_from_trajectory
+        from exo_scoring.prosthesis import series_from_trajectory
 
         grf = (traj.t_ns * 1e-9, traj.extras["grf_z_n"])
         prosthesis = partial(_prosthesis_report, series_from_trajectory(traj), args, None, grf)
@@ -293,12 +293,12 @@ def _report_bag(
     A capacitor (``/capacitor``) marks prosthesis3, the nine coordinates walker9; ``controller``
     is the one that ran, when known (``exo run``), for walker9's Table 2.
     """
-    from exo_tuner.bag.reader import topic_counts
-    from exo_tuner.scoring.from_bag import run_data_from_bag
+    from exo_bag.reader import topic_counts
+    from exo_scoring.from_bag import run_data_from_bag
 
     prosthesis = None
     if topic_counts(bag).get("/capacitor"):
-        from exo_tuner.scoring.prosthesis import series_from_bag
+        from exo_scoring.prosthesis import series_from_bag
 
         prosthesis = partial(_prosthesis_report, series_from_bag(bag), args, bag)
     return _report(run_data_from_bag(bag), args, extra, controller, prosthesis)
@@ -312,7 +312,7 @@ def cmd_score(args: argparse.Namespace) -> int:
 def cmd_replay(args: argparse.Namespace) -> int:
     """Publish a bag's messages on their topics in recorded order."""
     _ensure_local_dds()
-    from exo_tuner.nodes.replay_node import replay_bag
+    from exo_bag.nodes.replay_node import replay_bag
 
     counts = replay_bag(Path(args.bag), rate=args.rate, topics=args.topics)
     if args.json:
@@ -360,8 +360,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 def cmd_tune_lqr_weights(args: argparse.Namespace) -> int:
     """NSGA-II on the paper's surrogates or on simulations; writes the chosen R for ``lqr``."""
+    from exo_core.provenance import versions
     from exo_tuner.optim.lqr_weights import tune_lqr_weights
-    from exo_tuner.provenance import versions
 
     scenario = scenario_from_args(args)
     if scenario.controller.controller != "lqr":
@@ -881,7 +881,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return int(args.func(args))
-    except (ExoPlantError, ExoTunerError) as err:
+    except ExoError as err:
         print(f"exo {args.command}: {err}", file=sys.stderr)
         return 2
     except BrokenPipeError:  # output piped into `head` and the like

@@ -15,8 +15,8 @@ from typing import Any
 
 from exo_bringup.graph import run_scenario
 from exo_bringup.scenario import Scenario
-from exo_tuner.scoring.from_bag import run_data_from_bag
-from exo_tuner.scoring.metrics import score
+from exo_scoring.from_bag import run_data_from_bag
+from exo_scoring.metrics import score
 
 # Hasan & Dhingra (2022) Table 5: per joint (max error deg, peak torque N m, peak power W), then
 # (combined peak power W, total energy J).

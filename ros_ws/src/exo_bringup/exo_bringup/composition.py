@@ -41,7 +41,7 @@ def compose(scenario: Scenario, bag_path: str | Path | None = None) -> list[Node
     """The nodes of ``scenario``: plant, its controller, the perturbation and the recorder.
 
     Every node runs on simulated time but the recorder (its log times come from the messages
-    and its timers are steady; see ``exo_tuner.nodes.recorder_node``). ``bag_path`` (or the
+    and its timers are steady; see ``exo_bag.nodes.recorder_node``). ``bag_path`` (or the
     scenario's ``recorder: bag_path``) adds the recorder; the plant then waits for it too
     before step 0, so that the bag holds every step.
     """
@@ -62,7 +62,7 @@ def compose(scenario: Scenario, bag_path: str | Path | None = None) -> list[Node
         perturbation = {**params[PERTURBATION], **sim}
         specs.append(NodeSpec("exo_plant", "perturbation", PERTURBATION, perturbation))
     if recording:
-        specs.append(NodeSpec("exo_tuner", "recorder", RECORDER, recorder))
+        specs.append(NodeSpec("exo_bag", "recorder", RECORDER, recorder))
     return specs
 
 

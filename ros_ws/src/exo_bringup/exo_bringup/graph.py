@@ -27,17 +27,17 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.task import Future
 
+from exo_bag.nodes.recorder_node import STATUS_TOPIC
 from exo_bringup.composition import NodeSpec, compose
 from exo_bringup.scenario import Scenario
 from exo_controllers.config import ControllerConfig, ControllerNodeOptions
 from exo_controllers.nodes.controller_node import ControllerNode
+from exo_core.provenance import run_metadata
 from exo_plant.nodes.perturbation_node import PerturbationNode
 from exo_plant.nodes.plant_node import PlantNode
 from exo_plant.perturbation import PerturbationConfig, PerturbationNodeOptions
 from exo_plant.scenario import PlantConfig, PlantNodeOptions
 from exo_tuner.errors import ExoTunerError
-from exo_tuner.nodes.recorder_node import STATUS_TOPIC
-from exo_tuner.provenance import run_metadata
 
 MATCH_TIMEOUT_S = 30.0
 DRAIN_TIMEOUT_S = 30.0
@@ -141,7 +141,7 @@ class _RecorderProcess:
             [
                 sys.executable,
                 "-m",
-                "exo_tuner.nodes.recorder_node",
+                "exo_bag.nodes.recorder_node",
                 "--ros-args",
                 "--params-file",
                 str(params),
@@ -213,7 +213,7 @@ def run_scenario(
     of its own (on another core) and the run ends once its status reports every message; the
     bag is the same.
     """
-    from exo_tuner.nodes.recorder_node import RecorderNode
+    from exo_bag.nodes.recorder_node import RecorderNode
 
     context = rclpy.Context()
     rclpy.init(context=context)
@@ -224,7 +224,7 @@ def run_scenario(
     plant_config, controller_config = scenario.plant, scenario.controller
     try:
         specs = compose(scenario, bag_path)
-        made = {s.executable: _node_of(s, context) for s in specs if s.package != "exo_tuner"}
+        made = {s.executable: _node_of(s, context) for s in specs if s.package != "exo_bag"}
         nodes.extend(made.values())
         plant = made["plant"]
         controller = made[controller_config.controller]

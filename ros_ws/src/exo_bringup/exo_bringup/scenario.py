@@ -40,7 +40,7 @@ from exo_controllers.config import (
     ControllerConfig,
     ControllerNodeOptions,
 )
-from exo_plant.errors import ExoPlantError, ParameterError
+from exo_core.errors import ParameterError, ScenarioError
 from exo_plant.perturbation import PerturbationConfig, PerturbationNodeOptions
 from exo_plant.policy import model_policy
 from exo_plant.scenario import PlantConfig, PlantNodeOptions
@@ -50,7 +50,7 @@ PLANT = "plant"
 PERTURBATION = "perturbation"
 RECORDER = "recorder"
 PACKAGE = "exo_bringup"
-# The recorder's parameters (exo_tuner.nodes.recorder_node; a test checks the two agree).
+# The recorder's parameters (exo_bag.nodes.recorder_node; a test checks the two agree).
 RECORDER_KEYS = (
     "bag_path",
     "topics",
@@ -73,10 +73,6 @@ MATCHED_KEYS = (
     "reference_period_s",
     "gait",
 )
-
-
-class ScenarioError(ExoPlantError):
-    """A scenario file or its overrides cannot describe a run; the message says why."""
 
 
 def _names(*classes: type) -> tuple[str, ...]:

@@ -9,15 +9,9 @@ from pathlib import Path
 import pytest
 
 from exo_bringup.composition import compose, compose_from_arguments
-from exo_bringup.scenario import (
-    RECORDER_KEYS,
-    Scenario,
-    ScenarioError,
-    installed_scenarios,
-    load_scenario,
-)
+from exo_bringup.scenario import RECORDER_KEYS, Scenario, installed_scenarios, load_scenario
 from exo_controllers.config import CONTROLLER_NAMES
-from exo_plant.errors import ExoPlantError, ParameterError
+from exo_core.errors import ExoError, ParameterError, ScenarioError
 from exo_plant.policy import MODEL_POLICIES
 
 LAUNCH = Path(__file__).resolve().parents[1] / "launch" / "exo.launch.py"
@@ -115,7 +109,7 @@ def test_a_flag_reaches_every_node_that_takes_it() -> None:
 def test_a_bad_file_is_refused_in_one_line_naming_what(
     text: str, named: str, tmp_path: Path
 ) -> None:
-    with pytest.raises(ExoPlantError) as err:
+    with pytest.raises(ExoError) as err:
         load_scenario(_file(tmp_path, text))
     assert named in _one_line(err)
 

@@ -20,12 +20,13 @@ from exo_controllers.laws.pd import PdLaw
 from exo_controllers.laws.periodic_lqr import PeriodicLqr, PeriodicLqrDesign, pd_gains
 from exo_controllers.laws.pid import PidLaw
 from exo_controllers.laws.smc import SlidingModeLaw
-from exo_plant.errors import ParameterError
+from exo_core.config import bounded, config_from_mapping
+from exo_core.errors import ParameterError
 from exo_plant.models import make_model
 from exo_plant.models.base import actuated_indices
 from exo_plant.models.prosthesis3 import Prosthesis3Model
 from exo_plant.references.factory import make_reference
-from exo_plant.scenario import bounded, check_gait, config_from_mapping
+from exo_plant.scenario import check_gait
 
 CONTROLLER_NAMES = ("lqr", "pd", "fl_lqr", "pid", "ctc", "smc", "impedance", "periodic_lqr")
 

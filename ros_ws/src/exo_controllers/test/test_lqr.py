@@ -9,7 +9,7 @@ import pytest
 
 from exo_controllers.config import ControllerConfig, build_law
 from exo_controllers.laws.lqr import GainScheduledLqr, lqr_gain, validate_weights, weight_matrix
-from exo_plant.errors import ParameterError
+from exo_core.errors import ParameterError
 
 
 def test_scalar_lqr_closed_form() -> None:

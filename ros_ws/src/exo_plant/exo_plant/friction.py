@@ -20,8 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from exo_plant.errors import ParameterError
-from exo_plant.models.base import FloatArray
+from exo_core.errors import ParameterError
+from exo_core.units import FloatArray
 
 _SQRT_2E = math.sqrt(2.0 * math.e)
 

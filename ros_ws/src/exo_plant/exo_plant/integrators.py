@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-from exo_plant.models.base import FloatArray
+from exo_core.units import FloatArray
 
 
 def rk4_step(f: Callable[[FloatArray], FloatArray], x: FloatArray, h_s: float) -> FloatArray:

@@ -23,8 +23,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from exo_plant.errors import ParameterError
-from exo_plant.scenario import NS_PER_S, bounded, config_from_mapping
+from exo_core.config import bounded, config_from_mapping
+from exo_core.errors import ParameterError
+from exo_core.units import NS_PER_S
 
 KINDS = ("none", "type1", "type2", "step", "impulse")
 

@@ -27,15 +27,16 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from exo_plant.errors import CommandError
+from exo_core.errors import CommandError
+from exo_core.units import NS_PER_S, FloatArray
 from exo_plant.integrators import rk4_step
 from exo_plant.models import make_model
-from exo_plant.models.base import FloatArray, Model, actuated_indices, default_substeps
+from exo_plant.models.base import Model, actuated_indices, default_substeps
 from exo_plant.models.leg7 import Leg7Model, with_paper_friction
 from exo_plant.models.prosthesis3 import Prosthesis3Model
 from exo_plant.references.base import Reference
 from exo_plant.references.factory import make_reference
-from exo_plant.scenario import NS_PER_S, PlantConfig
+from exo_plant.scenario import PlantConfig
 
 # Why a step did not use its command as sent, as reported on /diagnostics (status
 # ``plant/command``, key ``reason``) and counted by the scoring.

@@ -14,7 +14,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
 
-from exo_plant.errors import ParameterError
+from exo_core.errors import ParameterError
 from exo_plant.models import MODEL_NAMES
 from exo_plant.references.walker9 import CYCLE_S as WALKER9_CYCLE_S
 from exo_plant.scenario import PlantConfig

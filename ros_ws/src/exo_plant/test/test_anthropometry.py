@@ -8,7 +8,7 @@ import math
 
 import pytest
 
-from exo_plant.errors import ParameterError
+from exo_core.errors import ParameterError
 from exo_plant.models.anthropometry import LegSegments, Segment, contini, table4
 
 LB = 0.45359237  # kg

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from exo_plant.errors import ParameterError
+from exo_core.errors import ParameterError
 from exo_plant.friction import StribeckFriction
 
 PEAKS = np.array([100.0, 40.0, 5.0])

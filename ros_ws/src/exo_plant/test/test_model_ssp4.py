@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from exo_plant.errors import ParameterError
+from exo_core.errors import ParameterError
 from exo_plant.integrators import rk4_step
 from exo_plant.models import make_model
 from exo_plant.models.ssp4 import Ssp4Model, Ssp4Params

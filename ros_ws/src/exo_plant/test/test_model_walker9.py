@@ -11,7 +11,7 @@ import pinocchio as pin
 import pytest
 from scipy.optimize import fsolve
 
-from exo_plant.errors import ParameterError
+from exo_core.errors import ParameterError
 from exo_plant.integrators import rk4_step
 from exo_plant.models.contact import ContactLaw, contact_force, contact_partials
 from exo_plant.models.walker9 import (

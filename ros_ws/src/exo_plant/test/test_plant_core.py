@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from exo_plant.errors import CommandError, ParameterError
+from exo_core.errors import CommandError, ParameterError
 from exo_plant.plant_core import PlantCore
 from exo_plant.scenario import PlantConfig
 

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from exo_plant.errors import ParameterError
+from exo_core.errors import ParameterError
 from exo_plant.references import Ssp4Reference, load_winter
 from exo_plant.references.winter import STRIDE_S, FourierSeries
 

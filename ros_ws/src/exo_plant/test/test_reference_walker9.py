@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from exo_plant.errors import ParameterError
+from exo_core.errors import ParameterError
 from exo_plant.models.walker9 import Walker9Model
 from exo_plant.references.walker9 import HALF_CYCLE_S, SPEED_M_S, Walker9Reference, _half_cycle
 

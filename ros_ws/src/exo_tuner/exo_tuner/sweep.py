@@ -6,7 +6,7 @@ Source: ``shared/papers/nataraj_vandenbogert_2017_lqr_walking.md``. For each rat
 joint) walk ``cycles`` gait cycles of walker9 under each perturbation type, one run per seed:
 
 * type 1 (growing forward pushes) gives the time-to-fall, by the paper's 20-SD hip-height rule
-  (``exo_tuner.scoring.walker9``);
+  (``exo_scoring.walker9``);
 * type 2 (+-5 N) gives the effort: RMS of the feedback and of the total torque, summed over the
   six joints, and whether the controller fell at all (Fig. 7's "successful" controllers are the
   ones with no type-2 fall).
@@ -21,7 +21,7 @@ Choices where the paper is silent (stated here and in the output):
 * Type 1's bound grows from t = 0 at 10 N/s, as ``exo_plant.perturbation`` implements it; the
   perturbation seed is the run's seed.
 
-Runs are independent headless simulations (``exo_tuner.sim.headless.simulate``, the same cores
+Runs are independent headless simulations (``exo_sim.headless.simulate``, the same cores
 as the graph), spread over ``workers`` processes; each process designs each ratio's gains once.
 """
 
@@ -37,11 +37,11 @@ from pathlib import Path
 import numpy as np
 
 from exo_controllers.config import ControllerConfig
+from exo_core.records import Trajectory
 from exo_plant.perturbation import PerturbationConfig
 from exo_plant.references.walker9 import CYCLE_S
 from exo_plant.scenario import PlantConfig
 from exo_tuner.errors import ExoTunerError
-from exo_tuner.sim.headless import Trajectory
 
 PAPER_RATIOS = (0.001, 0.01, 0.1, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0, 1000.0, 10000.0)
 CONTROLLERS = ("periodic_lqr", "pd")
@@ -103,7 +103,7 @@ def _configs(run: SweepRun) -> tuple[PlantConfig, ControllerConfig, Perturbation
 
 def _result(run: SweepRun, traj: Trajectory) -> RunResult:
     from exo_plant.references.walker9 import Walker9Reference
-    from exo_tuner.scoring.walker9 import score_walker9
+    from exo_scoring.walker9 import score_walker9
 
     # The fall rule's SD is the run's own gait's.
     reference = Walker9Reference(run.cycles, gait=run.gait) if run.gait else None
@@ -124,7 +124,7 @@ def _result(run: SweepRun, traj: Trajectory) -> RunResult:
 def run_one(run: SweepRun) -> RunResult:
     """Simulate (``simulate``, the graph's cores) and score one run."""
     from exo_plant.perturbation import schedule
-    from exo_tuner.sim.headless import simulate
+    from exo_sim.headless import simulate
 
     plant, controller, pert = _configs(run)
     traj = simulate(plant, controller, hip_forces=schedule(pert, run.cycles * CYCLE_S))
@@ -138,7 +138,7 @@ def run_chunk(runs: Sequence[SweepRun]) -> list[RunResult]:
     walk (``exo_tuner/test/test_walker9_batch.py``), not bit for bit.
     """
     from exo_plant.perturbation import schedule
-    from exo_tuner.sim.walker9_batch import simulate_walkers
+    from exo_sim.walker9_batch import simulate_walkers
 
     configs = [_configs(r) for r in runs]
     trajs = simulate_walkers(

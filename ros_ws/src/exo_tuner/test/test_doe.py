@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from exo_plant.errors import ParameterError
+from exo_core.errors import ParameterError
 from exo_plant.scenario import PlantConfig
 from exo_tuner.optim.doe import QuadraticSurface, box_behnken, decode
 from exo_tuner.optim.lqr_weights import tune_lqr_weights

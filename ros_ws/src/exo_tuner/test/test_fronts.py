@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from pymoo.mcdm.pseudo_weights import PseudoWeights
 
-from exo_tuner.errors import ParameterError
+from exo_core.errors import ParameterError
 from exo_tuner.optim.fronts import (
     hypervolume,
     non_dominated,

@@ -18,10 +18,8 @@ from pymoo.indicators.igd import IGD
 from pymoo.optimize import minimize
 from pymoo.problems import get_problem
 
-from exo_tuner.errors import ParameterError
-from exo_tuner.optim.fronts import non_dominated
-from exo_tuner.optim.nsbbo import NSBBO, migrate, rank_and_crowding_order
-from exo_tuner.optim.penalty import (
+from exo_core.errors import ParameterError
+from exo_scoring.penalty import (
     BETA,
     RHO_KNEE_RAD,
     THRESHOLDS,
@@ -32,6 +30,8 @@ from exo_tuner.optim.penalty import (
     static_penalty,
     voltage_penalty,
 )
+from exo_tuner.optim.fronts import non_dominated
+from exo_tuner.optim.nsbbo import NSBBO, migrate, rank_and_crowding_order
 
 ZDT1 = get_problem("zdt1", n_var=5)
 XL, XU = ZDT1.bounds()

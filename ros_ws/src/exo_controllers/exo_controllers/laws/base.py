@@ -8,10 +8,10 @@ from typing import Protocol
 
 import numpy as np
 
-from exo_plant.errors import ParameterError
-from exo_plant.models.base import FloatArray, Model, actuated_indices
+from exo_core.errors import ParameterError
+from exo_core.units import NS_PER_S, FloatArray
+from exo_plant.models.base import Model, actuated_indices
 from exo_plant.references.base import Reference, ReferenceSample
-from exo_plant.scenario import NS_PER_S
 
 
 class ControlLaw(Protocol):

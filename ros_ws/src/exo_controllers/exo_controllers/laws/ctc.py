@@ -23,8 +23,9 @@ from collections.abc import Sequence
 import numpy as np
 
 from exo_controllers.laws.base import TrackingLaw, joint_gains
-from exo_plant.errors import ParameterError
-from exo_plant.models.base import FloatArray, Model
+from exo_core.errors import ParameterError
+from exo_core.units import FloatArray
+from exo_plant.models.base import Model
 from exo_plant.references.base import Reference
 
 

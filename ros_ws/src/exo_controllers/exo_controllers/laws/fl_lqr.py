@@ -28,7 +28,8 @@ from __future__ import annotations
 
 from exo_controllers.laws.ctc import FeedbackLinearizedLaw, error_double_integrator
 from exo_controllers.laws.lqr import lqr_gain, validate_weights
-from exo_plant.models.base import FloatArray, Model
+from exo_core.units import FloatArray
+from exo_plant.models.base import Model
 from exo_plant.references.base import Reference
 
 # Eq. 77 for the 7-joint leg: position errors, then velocity errors; R per joint.

@@ -36,11 +36,10 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 from exo_controllers.laws.base import TrackingLaw
-from exo_plant.errors import ParameterError
-from exo_plant.models.base import FloatArray
+from exo_core.errors import ParameterError
+from exo_core.units import NS_PER_S, FloatArray
 from exo_plant.models.prosthesis3 import Prosthesis3Model
 from exo_plant.references.base import Reference
-from exo_plant.scenario import NS_PER_S
 
 # Table III: the search domain of the impedance parameters and knee gains.
 SEARCH_DOMAIN: dict[str, tuple[float, float]] = {

@@ -18,10 +18,10 @@ import numpy.typing as npt
 import scipy.linalg
 
 from exo_controllers.laws.base import TrackingLaw
-from exo_plant.errors import ParameterError
-from exo_plant.models.base import FloatArray, Model
+from exo_core.errors import ParameterError
+from exo_core.units import NS_PER_S, FloatArray
+from exo_plant.models.base import Model
 from exo_plant.references.base import Reference
-from exo_plant.scenario import NS_PER_S
 
 _TOL = 1e-12
 

@@ -5,7 +5,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from exo_controllers.laws.base import TrackingLaw, joint_gains
-from exo_plant.models.base import FloatArray, Model
+from exo_core.units import FloatArray
+from exo_plant.models.base import Model
 from exo_plant.references.base import Reference
 
 

@@ -43,8 +43,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from exo_controllers.laws.lqr import ScheduledGainLaw
-from exo_plant.errors import ParameterError
-from exo_plant.models.base import FloatArray, Model
+from exo_core.errors import ParameterError
+from exo_core.units import FloatArray
+from exo_plant.models.base import Model
 from exo_plant.references.base import Reference
 
 # The Riccati sweep: relative change of P_0 between sweeps that counts as converged, and the

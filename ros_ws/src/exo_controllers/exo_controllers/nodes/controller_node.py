@@ -30,11 +30,12 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from exo_controllers.config import ControllerConfig, ControllerNodeOptions, build_law
+from exo_core.joint_state_cdr import CdrError, JointStateEncoder, decode_joint_state
+from exo_core.ros.entry import run_node
+from exo_core.ros.messages import LOCKSTEP_QOS, ns_from_stamp
+from exo_core.ros.params import declare_config
 from exo_plant.models.base import actuated_indices
-from exo_plant.nodes.entry import run_node
-from exo_plant.nodes.joint_state_cdr import CdrError, JointStateEncoder, decode_joint_state
-from exo_plant.nodes.messages import LOCKSTEP_QOS, ns_from_stamp
-from exo_plant.nodes.params import PolicyDefaults, declare_config
+from exo_plant.nodes.policy_defaults import PolicyDefaults
 from exo_plant.policy import ModelPolicy
 
 

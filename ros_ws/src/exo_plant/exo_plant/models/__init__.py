@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 
-from exo_plant.errors import ParameterError
+from exo_core.errors import ParameterError
 from exo_plant.models.anthropometry import contini, table4
 from exo_plant.models.base import Model
 from exo_plant.models.leg7 import Leg7Model

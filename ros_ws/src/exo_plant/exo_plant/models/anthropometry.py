@@ -78,7 +78,7 @@ import numbers
 from dataclasses import dataclass
 from typing import Final, Literal
 
-from exo_plant.errors import ParameterError
+from exo_core.errors import ParameterError
 
 LB_KG: Final = 0.45359237
 """One pound (avoirdupois) in kilograms, exact."""

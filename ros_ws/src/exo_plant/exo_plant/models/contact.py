@@ -27,8 +27,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from exo_plant.errors import ParameterError
-from exo_plant.models.base import FloatArray
+from exo_core.errors import ParameterError
+from exo_core.units import FloatArray
 
 
 @dataclass(frozen=True)

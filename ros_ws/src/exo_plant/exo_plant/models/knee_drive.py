@@ -27,7 +27,7 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from exo_plant.errors import ParameterError
+from exo_core.errors import ParameterError
 
 
 @dataclass(frozen=True)

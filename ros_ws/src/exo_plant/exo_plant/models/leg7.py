@@ -45,9 +45,9 @@ from collections.abc import Callable
 import numpy as np
 import pinocchio as pin
 
+from exo_core.units import FloatArray
 from exo_plant.friction import StribeckFriction
 from exo_plant.models.anthropometry import LegSegments, Segment, table4
-from exo_plant.models.base import FloatArray
 
 GRAVITY_M_S2 = 9.81
 HALF_PI = math.pi / 2

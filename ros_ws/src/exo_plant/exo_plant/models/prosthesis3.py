@@ -47,8 +47,8 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from exo_plant.errors import ParameterError
-from exo_plant.models.base import FloatArray
+from exo_core.errors import ParameterError
+from exo_core.units import FloatArray
 from exo_plant.models.knee_drive import KneeDrive, KneeDriveParams
 from exo_plant.models.treadmill import Treadmill, TreadmillParams
 

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from exo_plant.models.base import FloatArray
+from exo_core.units import FloatArray
 from exo_plant.models.ssp4 import Ssp4Params
 
 

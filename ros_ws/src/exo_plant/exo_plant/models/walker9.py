@@ -78,8 +78,8 @@ import numpy as np
 import pinocchio as pin
 import yaml
 
-from exo_plant.errors import ParameterError
-from exo_plant.models.base import FloatArray
+from exo_core.errors import ParameterError
+from exo_core.units import FloatArray
 from exo_plant.models.contact import ContactLaw, contact_force, contact_partials
 
 GRAVITY_M_S2 = 9.81
@@ -363,7 +363,7 @@ class Walker9Model:
     # End of a run, m: the first time the hip is below it the plant stops cleanly. Set below
     # both fall rules so that the scores can report the first time of each: the paper's (hip
     # height off its optimal curve by more than 20 SD, a band whose lower edge is 0.63 to
-    # 0.67 m; section 2.5) and the hip below 0.75 m (exo_tuner.scoring.walker9).
+    # 0.67 m; section 2.5) and the hip below 0.75 m (exo_scoring.walker9).
     fall_height_m = 0.6
 
     def __init__(

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from exo_plant.models.base import FloatArray
+from exo_core.units import FloatArray
 from exo_plant.models.contact import contact_force
 from exo_plant.models.walker9 import CONTACT_POINT_NAMES, NQ, Walker9Params, passive_joint_moments
 

@@ -16,11 +16,11 @@ from geometry_msgs.msg import WrenchStamped
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
-from exo_plant.nodes.entry import run_node
-from exo_plant.nodes.messages import LOCKSTEP_QOS, ns_from_stamp, stamp_from_ns
-from exo_plant.nodes.params import declare_config
+from exo_core.ros.entry import run_node
+from exo_core.ros.messages import LOCKSTEP_QOS, ns_from_stamp, stamp_from_ns
+from exo_core.ros.params import declare_config
+from exo_core.units import NS_PER_S
 from exo_plant.perturbation import PerturbationConfig, PerturbationNodeOptions, schedule
-from exo_plant.scenario import NS_PER_S
 
 
 class PerturbationNode(Node):

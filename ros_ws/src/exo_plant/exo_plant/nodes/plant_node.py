@@ -49,14 +49,16 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import BatteryState, JointState
 from std_msgs.msg import String
 
-from exo_plant.errors import CommandError
-from exo_plant.nodes.entry import run_node
-from exo_plant.nodes.joint_state_cdr import CdrError, JointStateEncoder, decode_joint_state
-from exo_plant.nodes.messages import LOCKSTEP_QOS, diagnostic, ns_from_stamp, stamp_from_ns
-from exo_plant.nodes.params import PolicyDefaults, declare_config, follow_config
+from exo_core.errors import CommandError
+from exo_core.joint_state_cdr import CdrError, JointStateEncoder, decode_joint_state
+from exo_core.ros.entry import run_node
+from exo_core.ros.messages import LOCKSTEP_QOS, diagnostic, ns_from_stamp, stamp_from_ns
+from exo_core.ros.params import declare_config, follow_config
+from exo_core.units import NS_PER_S
+from exo_plant.nodes.policy_defaults import PolicyDefaults
 from exo_plant.plant_core import PlantCore
 from exo_plant.policy import ModelPolicy
-from exo_plant.scenario import NS_PER_S, PlantConfig, PlantNodeOptions
+from exo_plant.scenario import PlantConfig, PlantNodeOptions
 
 ACK_TIMEOUT_S = 10.0  # s, at exit: how long subscribers get to acknowledge the last messages
 COMMAND_STATUS = "plant/command"

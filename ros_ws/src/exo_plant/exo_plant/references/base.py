@@ -7,7 +7,7 @@ from typing import Protocol
 
 import numpy as np
 
-from exo_plant.models.base import FloatArray
+from exo_core.units import FloatArray
 
 
 @dataclass(frozen=True)

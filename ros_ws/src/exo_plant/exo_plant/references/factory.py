@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from exo_plant.errors import ParameterError
+from exo_core.errors import ParameterError
 from exo_plant.models.base import Model
 from exo_plant.models.leg7 import Leg7Model
 from exo_plant.models.prosthesis3 import Prosthesis3Model

@@ -24,8 +24,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from exo_plant.errors import ParameterError
-from exo_plant.models.base import FloatArray
+from exo_core.errors import ParameterError
+from exo_core.units import FloatArray
 from exo_plant.references.base import ReferenceSample, RepeatedMovement
 
 # Kurz (2015) ranges of motion (paper Table 2) in the model's signs, deg: (min, max).

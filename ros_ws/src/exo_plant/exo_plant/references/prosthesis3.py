@@ -40,8 +40,8 @@ import math
 
 import numpy as np
 
-from exo_plant.errors import ParameterError
-from exo_plant.models.base import FloatArray
+from exo_core.errors import ParameterError
+from exo_core.units import FloatArray
 from exo_plant.references.base import ReferenceSample
 from exo_plant.references.winter import DEFAULT_HARMONICS, STRIDE_S, load_winter
 

@@ -27,8 +27,8 @@ from importlib import resources
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-from exo_plant.errors import ParameterError
-from exo_plant.models.base import FloatArray
+from exo_core.errors import ParameterError
+from exo_core.units import FloatArray
 from exo_plant.references.base import ReferenceSample, RepeatedMovement
 
 HALF_CYCLE_S = 0.5698

@@ -18,7 +18,7 @@ from importlib import resources
 
 import numpy as np
 
-from exo_plant.models.base import FloatArray
+from exo_core.units import FloatArray
 
 STRIDE_S = 1.1396
 SPEED_M_S = 1.325

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from exo_plant.errors import ParameterError
+from exo_core.errors import ParameterError
 
 FloatArray = NDArray[np.float64]
 

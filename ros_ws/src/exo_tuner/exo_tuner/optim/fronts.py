@@ -20,7 +20,7 @@ from numpy.typing import ArrayLike, NDArray
 from pymoo.indicators.hv import HV
 from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 
-from exo_tuner.errors import ParameterError
+from exo_core.errors import ParameterError
 
 FloatArray = NDArray[np.float64]
 IndexArray = NDArray[np.intp]
@@ -85,8 +85,7 @@ def select_by_pseudo_weight(F: ArrayLike, target_w: Sequence[float] | FloatArray
     target = np.asarray(target_w, dtype=float)
     if target.shape != (w.shape[1],) or not np.all(np.isfinite(target)):
         raise ParameterError(
-            f"parameter target_w = {target.tolist()!r}: need {w.shape[1]} finite weights, one "
-            "per objective"
+            "target_w", target.tolist(), f"need {w.shape[1]} finite weights, one per objective"
         )
     return int(np.argmin(np.abs(w - target).sum(axis=1)))
 
@@ -135,8 +134,7 @@ def hypervolume(F: ArrayLike, ref_point: Sequence[float] | FloatArray) -> float:
     ref = np.asarray(ref_point, dtype=float)
     if ref.shape != (f.shape[1],) or not np.all(np.isfinite(ref)):
         raise ParameterError(
-            f"parameter ref_point = {ref.tolist()!r}: need {f.shape[1]} finite values, one per "
-            "objective"
+            "ref_point", ref.tolist(), f"need {f.shape[1]} finite values, one per objective"
         )
     return float(HV(ref_point=ref).do(f))
 
@@ -168,8 +166,7 @@ def normalized_hypervolume(
     a, b = _pair(F_a, F_b)
     if not (np.isfinite(reference) and reference > 1.0):
         raise ParameterError(
-            f"parameter reference = {reference!r}: must be > 1 so that the worst point of the "
-            "union still adds volume"
+            "reference", reference, "must be > 1 so that the worst point of the union adds volume"
         )
     union = np.vstack((a, b))
     ideal, worst = union.min(axis=0), union.max(axis=0)
@@ -246,8 +243,10 @@ def _front(name: str, F: ArrayLike) -> FloatArray:
     f = np.asarray(F, dtype=float)
     if f.ndim != 2 or f.shape[0] < 1 or f.shape[1] < 1 or not np.all(np.isfinite(f)):
         raise ParameterError(
-            f"parameter {name} of shape {f.shape}: need a finite 2-D array with one row per "
-            "point and one column per objective, at least one of each"
+            name,
+            f"an array of shape {f.shape}",
+            "need a finite 2-D array with one row per point and one column per objective, at "
+            "least one of each",
         )
     return f
 
@@ -258,7 +257,8 @@ def _pair(
     a, b = _front(names[0], A), _front(names[1], B)
     if a.shape[1] != b.shape[1]:
         raise ParameterError(
-            f"parameters {names[0]}, {names[1]}: {a.shape[1]} and {b.shape[1]} objectives; "
-            "fronts compare only on the same objectives"
+            f"{names[0]}, {names[1]}",
+            f"{a.shape[1]} and {b.shape[1]} objectives",
+            "fronts compare only on the same objectives",
         )
     return a, b

@@ -49,6 +49,7 @@ import numpy as np
 import scipy.optimize
 import scipy.sparse
 
+from exo_core.units import FloatArray
 from exo_plant.models.walker9 import CONTACT_POINT_NAMES, NQ, NU, Walker9Model
 from exo_plant.references.walker9 import (
     COORDINATE_COLUMNS,
@@ -61,7 +62,6 @@ from exo_plant.references.walker9 import (
 )
 from exo_plant.references.winter import STRIDE_S, load_winter
 from exo_tuner.errors import ExoTunerError
-from exo_tuner.scoring.metrics import FloatArray
 
 NX = 2 * NQ
 _MIRROR_X = np.concatenate((MIRROR_Q, NQ + np.array(MIRROR_Q)))

@@ -1,7 +1,7 @@
 """Knee impedance of ``prosthesis3`` by NSBBO (Khademi et al. 2018, sections V-VII).
 
-Each candidate is simulated headless (``exo_tuner.sim.headless``) for one walk with the
-``impedance`` law, and scored (``exo_tuner.scoring.prosthesis``); the objectives, all minimized,
+Each candidate is simulated headless (``exo_sim.headless``) for one walk with the
+``impedance`` law, and scored (``exo_scoring.prosthesis``); the objectives, all minimized,
 are eq. 28's
 
     F = [phi + f1, -f2, f3]
@@ -58,9 +58,11 @@ from scipy.interpolate import CubicSpline
 
 from exo_controllers.config import ControllerConfig
 from exo_controllers.laws.impedance import SEARCH_DOMAIN, ImpedanceParams
+from exo_core.errors import ExoError, ParameterError
 from exo_plant.policy import model_policy
 from exo_plant.scenario import PlantConfig
-from exo_tuner.errors import ExoTunerError, ParameterError
+from exo_scoring.prosthesis import ProsthesisScores
+from exo_tuner.errors import ExoTunerError
 from exo_tuner.optim.checkpoint import load_checkpoint, save_checkpoint
 from exo_tuner.optim.executors import evaluation_pool
 from exo_tuner.optim.fronts import (
@@ -71,7 +73,6 @@ from exo_tuner.optim.fronts import (
     weakly_dominated_count,
 )
 from exo_tuner.optim.nsbbo import MUTATION_RATE, N_ELITES, POP_SIZE
-from exo_tuner.scoring.prosthesis import ProsthesisScores
 
 FloatArray = NDArray[np.float64]
 
@@ -83,7 +84,7 @@ GENERATIONS = {"constant": 400, "spline": 700}  # Table IV; section VII-B
 WALK_S = 10.0  # the paper's walk, s
 CONTROL_PERIOD_S = 5e-5  # 20 kHz: Table V's knee gains need it (laws.impedance)
 TARGET_W = (0.36, 0.15, 0.49)  # Table V's P3, the paper's pick
-V_THRESHOLD_V = 15.0  # eq. 23's V_th (exo_tuner.scoring.prosthesis.DEFAULT_V_THRESHOLD_V)
+V_THRESHOLD_V = 15.0  # eq. 23's V_th (exo_scoring.prosthesis.DEFAULT_V_THRESHOLD_V)
 OBJECTIVES = ("phi_plus_f1_rad", "minus_f2_j", "f3_hyperextension")
 SCORE_FIELDS = (
     "f1_knee_rms_rad",
@@ -136,7 +137,7 @@ class ImpedanceTuningConfig:
         choose_max_hyperextension_deg: And its hyperextension at most this (default 10
             degrees; the paper calls more than 6 impractical).
         batch: Simulate the candidates in chunks of ``BATCH_SIZE`` in the compiled walk
-            (``exo_tuner.sim.prosthesis_batch``, the same scores to rounding, about 100 times
+            (``exo_sim.prosthesis_batch``, the same scores to rounding, about 100 times
             cheaper per walk); False runs one walk per candidate through ``simulate``.
     """
 
@@ -207,7 +208,7 @@ class ImpedanceTuningConfig:
 
 
 def _bad(name: str, value: object, rule: str) -> NoReturn:
-    raise ParameterError(f"parameter {name} = {value!r}: {rule}")
+    raise ParameterError(name, value, rule)
 
 
 def _require_int(name: str, value: object, minimum: int) -> None:
@@ -265,7 +266,7 @@ def profile_range(knots: Sequence[float] | FloatArray) -> tuple[float, float]:
         roots = np.asarray(spline.derivative().roots(extrapolate=False), dtype=float)
         values = np.concatenate((y, spline(roots[np.isfinite(roots)])))
         return float(values.min()), float(values.max())
-    from exo_tuner.sim.prosthesis_kernel import periodic_spline_range
+    from exo_sim.prosthesis_kernel import periodic_spline_range
 
     least, most = periodic_spline_range(y, _cyclic_inverse(n))
     return float(least), float(most)
@@ -370,8 +371,8 @@ def evaluate_candidate(
     A run is failed when its scores are not finite, a command was not finite (unanswered) or
     the robot fell; its other fields are then NaN.
     """
-    from exo_tuner.scoring.prosthesis import score_prosthesis, series_from_trajectory
-    from exo_tuner.sim.headless import simulate
+    from exo_scoring.prosthesis import score_prosthesis, series_from_trajectory
+    from exo_sim.headless import simulate
 
     plant = walk_config(walk_s, control_period_s)
     failed = np.full(len(SCORE_FIELDS), np.nan)
@@ -380,7 +381,7 @@ def evaluate_candidate(
         with np.errstate(all="ignore"):
             traj = simulate(plant, controller_config(params, control_period_s))
             s = score_prosthesis(series_from_trajectory(traj), v_threshold_v)
-    except (ArithmeticError, np.linalg.LinAlgError, ExoTunerError):
+    except (ArithmeticError, np.linalg.LinAlgError, ExoError):
         return failed
     row = score_row(s)
     if traj.unanswered or traj.fallen_ns is not None or not np.all(np.isfinite(row[:5])):
@@ -400,7 +401,7 @@ def evaluate_batch(
     params: Sequence[ImpedanceParams], walk_s: float, control_period_s: float, v_threshold_v: float
 ) -> FloatArray:
     """``evaluate_candidate`` of several candidates in one vectorized simulation."""
-    from exo_tuner.sim.prosthesis_batch import simulate_many
+    from exo_sim.prosthesis_batch import simulate_many
 
     with np.errstate(all="ignore"):
         scores = simulate_many(walk_config(walk_s, control_period_s), params, v_threshold_v)
@@ -740,7 +741,7 @@ def write_parameter_file(params: ImpedanceParams, path: Path) -> None:
 
 def report(result: TuneImpedanceResult, params_file: Path | None = None) -> dict[str, Any]:
     """The run as plain data (JSON): settings, front, choice, figures and versions."""
-    from exo_tuner.provenance import versions
+    from exo_core.provenance import versions
 
     cfg = result.config
     front = []

@@ -13,7 +13,7 @@ drops phi, which stayed under 1 %), from either
 * or response surfaces we fit ourselves (route ``doe``, the paper's route 1): a Box-Behnken design
   at the paper's levels, simulated, a full quadratic per objective; the front is re-simulated;
 * or simulations of the ``ssp4`` scenario with the candidate R (``simulated_errors``), all of a
-  generation in one batched run (``exo_tuner.sim.batch``); an R that is not positive definite is
+  generation in one batched run (``exo_sim.batch``); an R that is not positive definite is
   not simulated and scores ``INFEASIBLE_ERROR``.
 
 The surrogates are quadratics fitted inside the paper's design box (diagonal 5-10, off-diagonal
@@ -37,7 +37,7 @@ from pymoo.core.problem import Problem
 
 from exo_controllers.config import ControllerConfig
 from exo_controllers.laws.lqr import GainScheduledLqr, weight_matrix
-from exo_plant.errors import ParameterError
+from exo_core.errors import ParameterError
 from exo_plant.scenario import PlantConfig
 from exo_tuner.optim.checkpoint import load_checkpoint, save_checkpoint
 from exo_tuner.optim.doe import QuadraticSurface, box_behnken, decode
@@ -150,9 +150,9 @@ def simulated_errors(
     ``controller``: the scenario's ``lqr`` (its Q, nodes, mass scale); each row replaces its R.
     None: ``scenario_lqr(plant_config)``.
     """
-    from exo_tuner.scoring.metrics import score
-    from exo_tuner.sim.batch import run_batch
-    from exo_tuner.sim.rundata import run_data_from_trajectory
+    from exo_core.records import run_data_from_trajectory
+    from exo_scoring.metrics import score
+    from exo_sim.batch import run_batch
 
     rows = np.atleast_2d(x)
     out = np.full((len(rows), 3), INFEASIBLE_ERROR)

@@ -12,7 +12,7 @@ objectives. One generation here:
    constraints (``n_ieq_constr`` or ``n_eq_constr`` > 0) pymoo's feasibility-first rule applies:
    the feasible points, ranked as above, come before every infeasible one, and the infeasible
    ones are ordered by constraint violation CV. The paper itself turns its hyperextension
-   constraint into a third objective (static penalty, eqs 25-27, ``exo_tuner.optim.penalty``), so
+   constraint into a third objective (static penalty, eqs 25-27, ``exo_scoring.penalty``), so
    its problem is unconstrained and only the first rule acts.
 2. **Migration rates**, linear in the rank position ``k = 0 .. N-1`` (0 best): immigration
    ``lambda_k = k / N`` and emigration ``mu_k = 1 - lambda_k``. The best island never
@@ -57,7 +57,7 @@ from pymoo.operators.survival.rank_and_crowding.metrics import get_crowding_func
 from pymoo.util.display.multi import MultiObjectiveOutput
 from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 
-from exo_tuner.errors import ParameterError
+from exo_core.errors import ParameterError
 
 FloatArray = NDArray[np.float64]
 IndexArray = NDArray[np.intp]
@@ -205,8 +205,10 @@ class NSBBO(GeneticAlgorithm):  # type: ignore[misc]
             bounded = bool(np.all(np.isfinite(xl)) and np.all(np.isfinite(xu)) and np.all(xl <= xu))
         if not bounded:
             raise ParameterError(
-                f"parameter problem = {type(problem).__name__}: NSBBO mutates by a uniform redraw "
-                "within the bounds, so xl and xu must be finite with xl <= xu"
+                "problem",
+                type(problem).__name__,
+                "NSBBO mutates by a uniform redraw within the bounds, so xl and xu must be "
+                "finite with xl <= xu",
             )
         self._xl, self._xu = xl.copy(), xu.copy()
 
@@ -246,15 +248,15 @@ class NSBBO(GeneticAlgorithm):  # type: ignore[misc]
 
 def _check_parameters(pop_size: int, mutation_rate: float, n_elites: int) -> None:
     if isinstance(pop_size, bool) or not isinstance(pop_size, int | np.integer) or pop_size < 1:
-        raise ParameterError(f"parameter pop_size = {pop_size!r}: must be an integer >= 1")
+        raise ParameterError("pop_size", pop_size, "must be an integer >= 1")
     if not (isinstance(mutation_rate, int | float | np.floating) and 0.0 <= mutation_rate <= 1.0):
-        raise ParameterError(
-            f"parameter mutation_rate = {mutation_rate!r}: must be a probability in [0, 1]"
-        )
+        raise ParameterError("mutation_rate", mutation_rate, "must be a probability in [0, 1]")
     if isinstance(n_elites, bool) or not isinstance(n_elites, int | np.integer) or n_elites < 0:
-        raise ParameterError(f"parameter n_elites = {n_elites!r}: must be an integer >= 0")
+        raise ParameterError("n_elites", n_elites, "must be an integer >= 0")
     if n_elites >= pop_size:
         raise ParameterError(
-            f"parameter n_elites = {n_elites!r}: must be < pop_size = {pop_size} (with every "
-            "island an elite no new candidate could survive)"
+            "n_elites",
+            n_elites,
+            f"must be < pop_size = {pop_size} (with every island an elite no new candidate "
+            "could survive)",
         )

@@ -1,0 +1,505 @@
+"""Recorder node: writes the exostack topics into a rosbag2-compatible MCAP file.
+
+It does what ``ros2 bag record`` would, with two differences that the scoring needs. Messages
+are stamped with simulation time: the ``header.stamp`` of stamped messages (read straight from
+the CDR bytes, nothing is deserialized), else the ``/clock`` that was latest when the message was
+published (``SimTimeStamper``). And the recording survives a crash: the file is written by a
+process of its own (``exo_bag.writer_process``), which finishes it when the recorder
+closes its input and equally when the recorder dies, even by SIGKILL; its chunks are small,
+written to the OS as soon as they are full, and finished every ``flush_period_s``, so a kill of
+the writer itself loses at most that much. SIGINT and SIGTERM finish the file properly (summary
+and index included).
+
+Messages are taken in batches, not one callback each. The raw subscriptions belong to a helper
+node (``<name>_taps``) that no executor spins; a steady-clock timer of the recorder takes
+everything they hold every ``drain_period_s`` (the ``/clock`` queue last, which the stamping
+needs) and sends it to the writer. In the in-process graph (five messages a control step),
+one Python callback per message and the writing cost about half the graph's speed; see the
+README's measurements for what is left. The subscriptions keep ``TAP_DEPTH`` messages each, far
+more than arrive in one period; a take that finds a queue full means messages may have been
+overwritten, and the recorder says so (log error, ``/recorder/status`` level ERROR and
+``overflows``).
+
+The recorder takes no ``use_sim_time`` of its own in the graph: nothing it does reads its clock
+(log times come from the messages, its timers run on steady time so that flushing goes on when
+sim time stops), and a sim-time clock would cost one more ``/clock`` callback per step.
+
+The parameters are read-only (``ros2 param describe /recorder NAME`` shows each one's entry here).
+
+Parameters:
+    bag_path (string): The ``.mcap`` file to write (required); an existing file is replaced.
+    topics (string[]): Topics to record.
+    types (string[]): ``pkg/msg/Type`` of each topic, same length as ``topics``.
+    metadata_json (string): A JSON object of strings, stored as the bag's metadata record.
+    chunk_size (int): Bytes of messages per chunk, 64 KiB by default.
+    flush_period_s (double): Period of the crash-safety flush, s; 0 disables it.
+    drain_period_s (double): Period of taking the subscriptions' messages, s (0.01 by default;
+        must be > 0).
+    status_period_s (double): Period of the ``/recorder/status`` report, s (0.1 by default; 0
+        disables it): a ``diagnostic_msgs/DiagnosticArray`` whose values are the message count
+        of every recorded topic (key: the topic) and the publishers it has discovered on it
+        (key: ``publishers TOPIC``), so a supervisor in another process knows when the recorder
+        is connected, and when it has everything before it asks it to finish.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import importlib
+import json
+import math
+import pathlib
+import signal
+import sys
+from collections.abc import Sequence
+from dataclasses import dataclass
+from types import FrameType
+from typing import Any, Final
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.clock import Clock
+from rclpy.clock_type import ClockType
+from rclpy.context import Context
+from rclpy.executors import ExternalShutdownException
+from rclpy.experimental import EventsExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
+from rclpy.subscription import Subscription
+from rclpy.timer import Timer
+from rclpy.utilities import try_shutdown
+
+from exo_bag.msgdefs import normalize_type_name, starts_with_stamp
+from exo_bag.writer import qos_profile_yaml
+from exo_bag.writer_process import TopicSpec, WriterProcess, WriterSpec
+from exo_core.errors import BagError, ExoError, ParameterError
+from exo_core.ros.entry import init_or_exit
+from exo_core.ros.params import Kind, declare_typed, docstring_entries
+
+DEFAULT_TOPICS: Final = (
+    "/clock",
+    "/joint_states",
+    "/ground_truth/joint_states",
+    "/joint_commands",
+    "/reference",
+    "/hip_force",
+    "/diagnostics",
+    "/controller_switch",
+    "/ground_reaction",
+    "/capacitor",
+)
+DEFAULT_TYPES: Final = (
+    "rosgraph_msgs/msg/Clock",
+    "sensor_msgs/msg/JointState",
+    "sensor_msgs/msg/JointState",
+    "sensor_msgs/msg/JointState",
+    "sensor_msgs/msg/JointState",
+    "geometry_msgs/msg/WrenchStamped",
+    "diagnostic_msgs/msg/DiagnosticArray",
+    "std_msgs/msg/String",
+    "geometry_msgs/msg/WrenchStamped",
+    "sensor_msgs/msg/BatteryState",
+)
+CLOCK_TYPE: Final = "rosgraph_msgs/msg/Clock"
+STATUS_TOPIC: Final = "/recorder/status"
+QOS_DEPTH: Final = 1000
+"""History depth the exostack publishers offer (stored in the bag's ``offered_qos_profiles``)."""
+TAP_DEPTH: Final = 5000
+"""History depth of each recording subscription: what it holds between two drains. Fast DDS
+keeps at most 5000 samples per reader by default (its resource limits), whatever the depth."""
+DEFAULT_DRAIN_PERIOD_S: Final = 0.01  # s
+DEFAULT_CHUNK_SIZE: Final = 64 * 1024  # bytes
+DEFAULT_FLUSH_PERIOD_S: Final = 0.5  # s
+DEFAULT_STATUS_PERIOD_S: Final = 0.1  # s
+_DOCS: Final = docstring_entries(__doc__, "Parameters")
+
+
+@dataclass(frozen=True)
+class RecorderConfig:
+    """The recorder's validated parameters.
+
+    Attributes:
+        bag_path: The file to write.
+        topics: ``(topic, pkg/msg/Type)`` pairs to record.
+        metadata: Key/value pairs for the bag's metadata record.
+        chunk_size: Bytes of messages per chunk.
+        flush_period_s: Period of the crash-safety flush, s (0: never).
+        drain_period_s: Period of taking the subscriptions' messages, s.
+    """
+
+    bag_path: pathlib.Path
+    topics: tuple[tuple[str, str], ...]
+    metadata: tuple[tuple[str, str], ...]
+    chunk_size: int
+    flush_period_s: float
+    drain_period_s: float = DEFAULT_DRAIN_PERIOD_S
+
+    @staticmethod
+    def from_values(
+        bag_path: str,
+        topics: Sequence[str],
+        types: Sequence[str],
+        metadata_json: str,
+        chunk_size: int,
+        flush_period_s: float,
+        drain_period_s: float = DEFAULT_DRAIN_PERIOD_S,
+    ) -> RecorderConfig:
+        """Validate raw parameter values.
+
+        Raises:
+            ParameterError: A value is unusable; the message names the parameter and the rule.
+        """
+        if not bag_path:
+            raise ParameterError("bag_path", bag_path, "is required (the .mcap file to write)")
+        if len(topics) != len(types):
+            raise ParameterError(
+                "types", list(types), f"must have as many entries as topics ({len(topics)})"
+            )
+        if len(set(topics)) != len(topics):
+            raise ParameterError("topics", list(topics), "lists a topic twice")
+        for type_name in types:
+            try:
+                normalize_type_name(type_name)
+            except BagError as exc:
+                raise ParameterError("types", type_name, str(exc)) from None
+        try:
+            metadata = json.loads(metadata_json)
+        except json.JSONDecodeError as exc:
+            raise ParameterError(
+                "metadata_json", metadata_json, f"not valid JSON ({exc.msg} at column {exc.colno})"
+            ) from None
+        if not isinstance(metadata, dict) or not all(
+            isinstance(value, str) for value in metadata.values()
+        ):
+            raise ParameterError("metadata_json", metadata_json, "must be a JSON object of strings")
+        if chunk_size <= 0:
+            raise ParameterError("chunk_size", chunk_size, "must be positive")
+        if flush_period_s < 0.0:
+            raise ParameterError("flush_period_s", flush_period_s, "must be >= 0 (0 disables)")
+        if not drain_period_s > 0.0:
+            raise ParameterError("drain_period_s", drain_period_s, "must be > 0")
+        return RecorderConfig(
+            bag_path=pathlib.Path(bag_path),
+            topics=tuple(zip(topics, types, strict=True)),
+            metadata=tuple(sorted(metadata.items())),
+            chunk_size=chunk_size,
+            flush_period_s=flush_period_s,
+            drain_period_s=drain_period_s,
+        )
+
+
+def _message_class(type_name: str) -> type:
+    """Import the Python class of a message type (rclpy needs it even for raw subscriptions)."""
+    package, name = normalize_type_name(type_name)
+    try:
+        module = importlib.import_module(f"{package}.msg")
+        cls = getattr(module, name)
+    except (ImportError, AttributeError):
+        raise ParameterError("types", type_name, "is not an installed message type") from None
+    if not isinstance(cls, type):
+        raise ParameterError("types", type_name, "is not a message type")
+    return cls
+
+
+@dataclass(frozen=True)
+class _Route:
+    """One recorded topic: its index in the writer's list, and where it is taken from."""
+
+    topic: str
+    index: int
+    is_clock: bool
+    subscription: Subscription
+
+
+class RecorderNode(Node):
+    """Subscribe to the configured topics (raw CDR) and write their messages to the bag.
+
+    Args:
+        context: The rclpy context (tests use their own).
+        parameter_overrides: Parameter values, as for any node.
+        cli_args: Node-specific command-line arguments.
+
+    Raises:
+        ParameterError: A parameter is missing or invalid.
+        BagError: The bag cannot be created.
+    """
+
+    def __init__(
+        self,
+        *,
+        context: Context | None = None,
+        parameter_overrides: list[Parameter] | None = None,
+        cli_args: list[str] | None = None,
+    ) -> None:
+        super().__init__(
+            "recorder",
+            context=context,
+            parameter_overrides=parameter_overrides,
+            cli_args=cli_args,
+        )
+        self._bag: WriterProcess | None = None
+        self._drain_timer: Timer | None = None
+        self._taps: Node | None = None
+        self._routes: list[_Route] = []
+        self._received: dict[str, int] = {}
+        self._overflows = 0
+        self._failed = False
+        self._status_pub = self.create_publisher(DiagnosticArray, STATUS_TOPIC, 10)
+        try:
+            config = self._start()
+        except BaseException:
+            self.destroy_node()  # also closes a bag already created
+            raise
+        self.get_logger().info(
+            f"recording {len(config.topics)} topics to {config.bag_path} "
+            f"(chunks of {config.chunk_size} B, flushed every {config.flush_period_s} s)"
+        )
+
+    def _start(self) -> RecorderConfig:
+        """Read the parameters, create the bag, subscribe and start the flush timer."""
+        config = self._read_parameters()
+        qos = QoSProfile(
+            history=HistoryPolicy.KEEP_LAST,
+            depth=TAP_DEPTH,
+            reliability=ReliabilityPolicy.RELIABLE,
+            durability=DurabilityPolicy.VOLATILE,
+        )
+        classes = [_message_class(type_name) for _, type_name in config.topics]
+        offered = qos_profile_yaml(depth=QOS_DEPTH)
+        try:
+            topics = tuple(
+                TopicSpec(
+                    topic, type_name, offered, starts_with_stamp(type_name), type_name == CLOCK_TYPE
+                )
+                for topic, type_name in config.topics
+            )
+        except BagError as exc:
+            raise ParameterError("types", [t for _, t in config.topics], str(exc)) from None
+        self._bag = WriterProcess(
+            WriterSpec(
+                path=str(config.bag_path),
+                metadata=dict(config.metadata),
+                chunk_size=config.chunk_size,
+                flush_period_s=config.flush_period_s,
+                topics=topics,
+            )
+        )
+        # Spun by no executor: its queues are emptied by _drain, a batch at a time.
+        self._taps = Node(
+            f"{self.get_name()}_taps",
+            context=self.context,
+            namespace=self.get_namespace(),
+            enable_rosout=False,
+            start_parameter_services=False,
+        )
+        for index, (spec, cls) in enumerate(zip(topics, classes, strict=True)):
+            self._received[spec.topic] = 0
+            sub = self._taps.create_subscription(cls, spec.topic, _never_called, qos, raw=True)
+            self._routes.append(_Route(spec.topic, index, spec.is_clock, sub))
+        # The clock's queue is emptied last: then every /clock published before a message
+        # taken in the same drain is taken too, which the stamping needs (SimTimeStamper).
+        self._routes.sort(key=lambda r: r.is_clock)
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._drain_timer = self.create_timer(config.drain_period_s, self._drain, clock=steady)
+        status_period = self._declare("status_period_s", Kind.DOUBLE, DEFAULT_STATUS_PERIOD_S)
+        if status_period > 0.0:
+            self.create_timer(status_period, self._on_status, clock=steady)
+        return config
+
+    def _on_status(self) -> None:
+        """Report the message count of every recorded topic."""
+        self._drain()
+        if not self.context.ok():
+            return  # shutting down (SIGINT): the graph can no longer be asked
+        try:
+            publishers = {t: self.count_publishers(t) for t in self._received}
+        except RuntimeError:  # rclpy's RCLError: the context went down since the check
+            return
+        bad = self._failed or self._overflows > 0
+        if self._failed:
+            message = "failed"
+        elif self._overflows:
+            message = f"recording; {self._overflows} full queue(s): messages may be missing"
+        else:
+            message = "recording"
+        status = DiagnosticStatus(
+            level=DiagnosticStatus.ERROR if bad else DiagnosticStatus.OK,
+            name="recorder/status",
+            message=message,
+            hardware_id="exostack",
+            values=[KeyValue(key=t, value=str(n)) for t, n in self._received.items()]
+            + [KeyValue(key=f"publishers {t}", value=str(n)) for t, n in publishers.items()]
+            + [KeyValue(key="overflows", value=str(self._overflows))],
+        )
+        try:
+            self._status_pub.publish(DiagnosticArray(status=[status]))
+        except RuntimeError:  # the context went down in between: nobody is listening
+            return
+
+    def _declare(self, name: str, kind: Parameter.Type, default: object, low: float = 0.0) -> Any:
+        """Declare one read-only parameter, described by the module docstring."""
+        bounds = (low, math.inf) if kind in (Kind.DOUBLE, Kind.INTEGER) else None
+        try:
+            return declare_typed(self, name, kind, default, _DOCS[name], bounds=bounds)
+        except ExoError:
+            raise
+
+    def _read_parameters(self) -> RecorderConfig:
+        """Declare the parameters and validate their values."""
+        return RecorderConfig.from_values(
+            self._declare("bag_path", Kind.STRING, ""),
+            self._declare("topics", Kind.STRING_ARRAY, DEFAULT_TOPICS),
+            self._declare("types", Kind.STRING_ARRAY, DEFAULT_TYPES),
+            self._declare("metadata_json", Kind.STRING, "{}"),
+            self._declare("chunk_size", Kind.INTEGER, DEFAULT_CHUNK_SIZE, low=1),
+            self._declare("flush_period_s", Kind.DOUBLE, DEFAULT_FLUSH_PERIOD_S),
+            self._declare("drain_period_s", Kind.DOUBLE, DEFAULT_DRAIN_PERIOD_S),
+        )
+
+    def _drain(self) -> None:
+        """Take every message the subscriptions hold and send them to the writer in one batch."""
+        if self._bag is None or self._bag.closed or self._failed:
+            return
+        batch: list[tuple[int, bytes, int]] = []
+        for route in self._routes:
+            sub = route.subscription
+            take, cls, index = sub.handle.take_message, sub.msg_type, route.index
+            before = len(batch)
+            while (item := take(cls, True)) is not None:
+                batch.append((index, item[0], item[1]["source_timestamp"]))
+            n = len(batch) - before
+            self._received[route.topic] += n
+            if n >= TAP_DEPTH:
+                self._overflows += 1
+                self.get_logger().error(
+                    f"the queue of {route.topic} was full ({TAP_DEPTH} messages): older ones "
+                    "may have been lost; lower drain_period_s"
+                )
+        if batch:
+            try:
+                self._bag.send(batch)
+            except BagError as exc:
+                self._fail(exc)
+
+    def _fail(self, exc: BagError) -> None:
+        """Stop recording after a write error and end spinning; the bag is closed by main."""
+        self._failed = True
+        self.get_logger().error(f"recording stopped: {exc}")
+        self.context.try_shutdown()
+
+    @property
+    def failed(self) -> bool:
+        """Whether a write error stopped the recording."""
+        return self._failed
+
+    @property
+    def overflows(self) -> int:
+        """Takes that found a subscription's queue full (messages may be missing)."""
+        return self._overflows
+
+    @property
+    def bag_path(self) -> pathlib.Path | None:
+        """The file being written (None if the bag could not be created)."""
+        return None if self._bag is None else self._bag.path
+
+    def received(self, topic: str) -> int:
+        """Messages received and written on ``topic`` so far.
+
+        Raises:
+            BagError: ``topic`` is not recorded.
+        """
+        try:
+            return self._received[topic]
+        except KeyError:
+            raise BagError(f"topic {topic} is not recorded by this recorder") from None
+
+    def close(self) -> None:
+        """Take what is left, finish the bag (summary, index). Calling it again does nothing.
+
+        Raises:
+            BagError: The bag could not be finished.
+        """
+        if self._drain_timer is not None:
+            self._drain_timer.cancel()
+        if self._bag is None or self._bag.closed:
+            return
+        self._drain()  # what arrived since the last drain
+        self._bag.close()
+        counts = ", ".join(f"{topic}: {n}" for topic, n in self._bag.message_counts.items())
+        self.get_logger().info(f"bag {self._bag.path} finished ({counts})")
+
+    def destroy_node(self) -> None:
+        """Finish the bag, then destroy the node, so that no way of ending forgets the file.
+
+        Raises:
+            BagError: The bag could not be finished (the node is destroyed anyway).
+        """
+        try:
+            self.close()
+        finally:
+            if self._taps is not None:
+                self._taps.destroy_node()
+                self._taps = None
+            super().destroy_node()
+
+
+def _never_called(data: bytes) -> None:
+    """The callback of a subscription no executor spins (rclpy requires one)."""
+    raise AssertionError("the recorder's subscriptions are drained, never spun")
+
+
+def _request_shutdown(signum: int, frame: FrameType | None) -> None:
+    """End spinning on SIGINT/SIGTERM without raising into the middle of a bag write.
+
+    rclpy's own handlers, installed after this one, run first and chain to it; they shut the
+    context down, which wakes the executor so that spinning ends with
+    ``ExternalShutdownException``. This Python-level handler runs between two bytecodes of the
+    main thread and does the same, so the signals finish the bag even when rclpy's handlers
+    are absent, and SIGINT no longer raises ``KeyboardInterrupt`` inside a write.
+
+    It must never raise itself: it runs inside whatever the main thread was doing (a timer
+    callback publishing the status, a bag write). When rclpy's handler has just shut the
+    context down, ``try_shutdown`` can still raise "rcl_shutdown already called" (seen in
+    ``tests/test_ros2_run.py``: the exception surfaced in the status timer and the recorder
+    exited 1 with its bag finished); that only means the shutdown is done.
+    """
+    del signum, frame
+    with contextlib.suppress(Exception):  # already shut down: nothing left to do
+        try_shutdown()
+
+
+def main(args: list[str] | None = None) -> None:
+    """Run the recorder until SIGINT/SIGTERM or shutdown, then finish the bag."""
+    signal.signal(signal.SIGINT, _request_shutdown)
+    signal.signal(signal.SIGTERM, _request_shutdown)
+    init_or_exit("recorder", args, signal_handler_options=SignalHandlerOptions.ALL)
+    try:
+        node = RecorderNode()
+    except ExoError as exc:
+        print(f"recorder: {exc}", file=sys.stderr)
+        try_shutdown()
+        raise SystemExit(2) from None
+    # EventsExecutor (several times faster than the default executor); its spin() is not woken
+    # by a shutdown here, so spin in slices and look at the context between them.
+    executor = EventsExecutor()
+    executor.add_node(node)
+    try:
+        while rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        try:
+            node.close()
+        except BagError as exc:
+            print(f"recorder: {exc}", file=sys.stderr)
+        node.destroy_node()
+        try_shutdown()
+    if node.failed:
+        raise SystemExit(1)
+
+
+if __name__ == "__main__":
+    main()

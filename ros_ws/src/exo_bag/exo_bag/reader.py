@@ -1,0 +1,365 @@
+"""Read rosbag2 MCAP files, including files whose writer was killed before finishing them.
+
+A finished file is read through its summary (index), in log-time order. A file without a
+usable summary, typically because the recorder was killed, is read front to back, record by
+record, up to the last record that is complete and intact; its messages come in the order they
+were written. Every failure becomes a one-line ``BagError``: callers (the command line, the
+scoring code) report bags, not ``mcap`` internals.
+"""
+
+from __future__ import annotations
+
+import io
+import pathlib
+import struct
+from collections.abc import Callable, Collection, Iterator
+from dataclasses import dataclass, field
+from functools import cached_property
+from types import SimpleNamespace
+from typing import BinaryIO, Final
+
+from mcap.exceptions import EndOfFile, McapError
+from mcap.opcode import Opcode
+from mcap.reader import SeekingReader
+from mcap.records import Channel, Footer, McapRecord, Message, Metadata, Schema
+from mcap.stream_reader import StreamReader
+from mcap_ros2.decoder import DecoderFactory
+
+from exo_bag.writer import MESSAGE_ENCODING, METADATA_NAME, SCHEMA_ENCODING
+from exo_core.errors import BagError
+
+_MAGIC: Final = b"\x89MCAP0\r\n"
+_RECORD_HEADER: Final = struct.Struct("<BQ")
+_FOOTER_LENGTH: Final = 20  # summary_start, summary_offset_start (u64 each), summary_crc (u32)
+_TAIL_LENGTH: Final = _RECORD_HEADER.size + _FOOTER_LENGTH + len(_MAGIC)
+
+# What the mcap parsers raise on damaged input besides their own errors.
+_PARSE_ERRORS: Final = (
+    McapError,
+    struct.error,
+    ValueError,
+    KeyError,
+    IndexError,
+    EOFError,
+    OverflowError,
+    MemoryError,
+)
+# What mcap_ros2 raises on bytes that do not match the schema (or schema text it cannot parse).
+_DECODE_ERRORS: Final = (*_PARSE_ERRORS, TypeError, AttributeError, NotImplementedError)
+
+
+class _SchemaDecoder:
+    """Deserialize the messages of one schema, building the decoder on first use.
+
+    Most callers look at a few topics only; generating a decoder from the schema text costs
+    more than reading the bag, so it is deferred until a message's ``msg`` is asked for.
+    """
+
+    def __init__(self, factory: DecoderFactory, schema: Schema, topic: str) -> None:
+        self._factory = factory
+        self._schema = schema
+        self._topic = topic
+        self._decode: Callable[[bytes], SimpleNamespace] | None = None
+
+    def __call__(self, data: bytes) -> SimpleNamespace:
+        try:
+            if self._decode is None:
+                self._decode = self._factory.decoder_for(MESSAGE_ENCODING, self._schema)
+            if self._decode is None:
+                raise BagError(f"no CDR decoder for schema {self._schema.name}")
+            return self._decode(data)
+        except BagError:
+            raise
+        except _DECODE_ERRORS as exc:
+            raise BagError(
+                f"cannot decode a {self._schema.name} message on {self._topic}: {exc}"
+            ) from None
+
+
+@dataclass(frozen=True)
+class BagMessage:
+    """One message of a bag.
+
+    Attributes:
+        topic: Topic name.
+        type_name: ``pkg/msg/Type`` of the message (the schema name).
+        log_time_ns: The message's log time (the simulation time for exostack bags).
+        data: The serialized CDR bytes.
+        decoder: Turns ``data`` into ``msg``; one per topic, so a schema is compiled once.
+    """
+
+    topic: str
+    type_name: str
+    log_time_ns: int
+    data: bytes
+    decoder: Callable[[bytes], SimpleNamespace] = field(repr=False, compare=False)
+
+    @cached_property
+    def msg(self) -> SimpleNamespace:
+        """The deserialized message (attribute access like the ROS message, via mcap_ros2).
+
+        Raises:
+            BagError: The bytes do not decode with the message's schema.
+        """
+        return self.decoder(self.data)
+
+
+class _Scanner:
+    """Read a file without a usable summary front to back, stopping at the first damage.
+
+    Each top-level record is read whole before it is parsed; a record that runs past the end
+    of the file (the cut of a killed writer) or fails its CRC ends the scan, so only complete,
+    intact chunks contribute messages. The schemas, channels and metadata met on the way are
+    collected for the caller.
+    """
+
+    def __init__(self, stream: BinaryIO, path: pathlib.Path) -> None:
+        self._stream = stream
+        self.path = path
+        self.schemas: dict[int, Schema] = {}
+        self.channels: dict[int, Channel] = {}
+        self.metadata: list[Metadata] = []
+        self.complete = False
+        self.chunks = 0
+        self.end_offset = len(_MAGIC)
+
+    def messages(self) -> Iterator[Message]:
+        """Yield the message records, in file order, collecting everything else."""
+        size = self._stream.seek(0, io.SEEK_END)
+        self._stream.seek(self.end_offset)
+        while self.end_offset + _RECORD_HEADER.size <= size:
+            header = self._stream.read(_RECORD_HEADER.size)
+            opcode, length = _RECORD_HEADER.unpack(header)
+            if length > size - self.end_offset - _RECORD_HEADER.size:
+                return
+            body = self._stream.read(length)
+            try:
+                records = list(_parse_record(header + body))
+            except _PARSE_ERRORS:
+                return
+            self.end_offset += _RECORD_HEADER.size + length
+            if opcode == Opcode.CHUNK:
+                self.chunks += 1
+            for record in records:
+                if isinstance(record, Message):
+                    yield record
+                elif isinstance(record, Schema):
+                    self.schemas[record.id] = record
+                elif isinstance(record, Channel):
+                    self.channels[record.id] = record
+                elif isinstance(record, Metadata):
+                    self.metadata.append(record)
+                elif isinstance(record, Footer):
+                    self.complete = True
+                    return
+
+    def channel(self, message: Message) -> Channel:
+        """The channel of a message; a message before its channel means damage."""
+        channel = self.channels.get(message.channel_id)
+        if channel is None:
+            raise BagError(f"bag {self.path} is damaged: a message has no channel")
+        return channel
+
+    def check_readable(self) -> None:
+        """Refuse a cut-off file from which not even one chunk could be recovered."""
+        if not self.complete and self.chunks == 0:
+            raise BagError(
+                f"bag {self.path} is truncated or damaged at byte {self.end_offset} "
+                "and holds no complete chunk"
+            )
+
+
+def _open(path: pathlib.Path) -> BinaryIO:
+    """Open ``path`` and check the MCAP magic, so later failures are about damage, not format."""
+    try:
+        stream = open(path, "rb")  # noqa: SIM115 - returned to the caller, who closes it
+    except FileNotFoundError:
+        raise BagError(f"bag {path} does not exist") from None
+    except IsADirectoryError:
+        raise BagError(f"bag {path} is a directory, not an MCAP file") from None
+    except OSError as exc:
+        raise BagError(f"cannot open bag {path}: {exc.strerror or exc}") from None
+    if stream.read(len(_MAGIC)) != _MAGIC:
+        stream.close()
+        raise BagError(f"{path} is not an MCAP file")
+    return stream
+
+
+def _has_footer(stream: BinaryIO) -> bool:
+    """Tell whether the file ends with a footer record and the closing magic."""
+    size = stream.seek(0, io.SEEK_END)
+    if size < len(_MAGIC) + _TAIL_LENGTH:
+        return False
+    stream.seek(size - _TAIL_LENGTH)
+    tail = stream.read(_TAIL_LENGTH)
+    opcode, length = _RECORD_HEADER.unpack_from(tail)
+    return opcode == Opcode.FOOTER and length == _FOOTER_LENGTH and tail.endswith(_MAGIC)
+
+
+def _indexed_reader(stream: BinaryIO) -> SeekingReader | None:
+    """A reader over the file's summary, or None when there is no usable summary."""
+    if not _has_footer(stream):
+        return None
+    try:
+        stream.seek(0)
+        reader = SeekingReader(stream, validate_crcs=True)
+        summary = reader.get_summary()
+    except _PARSE_ERRORS:
+        return None
+    if summary is None or (summary.statistics is None and not summary.chunk_indexes):
+        return None
+    return reader
+
+
+def _parse_record(raw: bytes) -> Iterator[McapRecord]:
+    """Parse one complete top-level record (a chunk yields the records inside it, CRC checked)."""
+    reader = StreamReader(io.BytesIO(raw), skip_magic=True, validate_crcs=True)
+    try:
+        yield from reader.records
+    except EndOfFile:
+        # The reader looks for the next record (or, after a footer, the magic) and finds none.
+        return
+
+
+def _message(
+    path: pathlib.Path,
+    schemas: dict[int, Schema],
+    channel: Channel,
+    message: Message,
+    decoders: dict[int, _SchemaDecoder],
+    factory: DecoderFactory,
+) -> BagMessage:
+    """Wrap one record as a BagMessage after checking it is a ROS 2 CDR message."""
+    schema = schemas.get(channel.schema_id)
+    if schema is None:
+        raise BagError(f"bag {path}: topic {channel.topic} has no schema")
+    if schema.encoding != SCHEMA_ENCODING:
+        raise BagError(
+            f"bag {path}: topic {channel.topic} has a {schema.encoding or 'missing'!s} schema, "
+            f"not {SCHEMA_ENCODING}"
+        )
+    if channel.message_encoding != MESSAGE_ENCODING:
+        raise BagError(
+            f"bag {path}: topic {channel.topic} is encoded as {channel.message_encoding}, "
+            f"not {MESSAGE_ENCODING}"
+        )
+    decoder = decoders.get(channel.id)
+    if decoder is None:
+        decoder = decoders[channel.id] = _SchemaDecoder(factory, schema, channel.topic)
+    return BagMessage(channel.topic, schema.name, message.log_time, bytes(message.data), decoder)
+
+
+def read_messages(
+    path: pathlib.Path | str, topics: Collection[str] | None = None
+) -> Iterator[BagMessage]:
+    """Iterate over the messages of a bag.
+
+    Finished files are read in log-time order through their index. Files without a summary
+    (a killed recorder) are read in the order the messages were written, up to the last
+    complete chunk.
+
+    Args:
+        path: The ``.mcap`` file.
+        topics: Only these topics (None: all); other messages are skipped without parsing.
+
+    Yields:
+        The messages.
+
+    Raises:
+        BagError: The file is missing, not MCAP, damaged beyond recovery, or holds a topic
+            that is not a ROS 2 ``ros2msg``/``cdr`` one.
+    """
+    bag = pathlib.Path(path)
+    stream = _open(bag)
+    factory = DecoderFactory()
+    decoders: dict[int, _SchemaDecoder] = {}
+    with stream:
+        reader = _indexed_reader(stream)
+        if reader is not None:
+            summary = reader.get_summary()
+            assert summary is not None  # _indexed_reader checked it
+            stream.seek(0)
+            iterator = reader.iter_messages(
+                topics=None if topics is None else list(topics), log_time_order=True
+            )
+            while True:
+                try:
+                    item = next(iterator, None)
+                except _PARSE_ERRORS as exc:
+                    raise BagError(f"bag {bag} is damaged: {exc}") from None
+                if item is None:
+                    return
+                _schema, channel, message = item
+                yield _message(bag, summary.schemas, channel, message, decoders, factory)
+        scanner = _Scanner(stream, bag)
+        for record in scanner.messages():
+            channel = scanner.channel(record)
+            if topics is None or channel.topic in topics:
+                yield _message(bag, scanner.schemas, channel, record, decoders, factory)
+        scanner.check_readable()
+
+
+def read_metadata(path: pathlib.Path | str) -> dict[str, str]:
+    """Return the ``exostack`` metadata record of a bag.
+
+    Args:
+        path: The ``.mcap`` file.
+
+    Raises:
+        BagError: The file is unreadable or has no ``exostack`` metadata record.
+    """
+    bag = pathlib.Path(path)
+    with _open(bag) as stream:
+        reader = _indexed_reader(stream)
+        records: list[Metadata]
+        if reader is not None:
+            try:
+                records = list(reader.iter_metadata())
+            except _PARSE_ERRORS as exc:
+                raise BagError(f"bag {bag} is damaged: {exc}") from None
+        else:
+            scanner = _Scanner(stream, bag)
+            for _record in scanner.messages():
+                pass
+            records = scanner.metadata
+    for record in records:
+        if record.name == METADATA_NAME:
+            return dict(record.metadata)
+    raise BagError(f"bag {bag} has no {METADATA_NAME!r} metadata record")
+
+
+def topic_counts(path: pathlib.Path | str) -> dict[str, int]:
+    """Count the messages per topic (topics without messages included, with 0).
+
+    A finished file answers from its statistics; a cut-off one is counted up to its last
+    complete chunk.
+
+    Args:
+        path: The ``.mcap`` file.
+
+    Raises:
+        BagError: The file is missing, not MCAP or damaged beyond recovery.
+    """
+    bag = pathlib.Path(path)
+    with _open(bag) as stream:
+        reader = _indexed_reader(stream)
+        if reader is not None:
+            summary = reader.get_summary()
+            if summary is not None and summary.statistics is not None:
+                counts = dict.fromkeys((c.topic for c in summary.channels.values()), 0)
+                for channel_id, count in summary.statistics.channel_message_counts.items():
+                    channel = summary.channels.get(channel_id)
+                    if channel is None:
+                        raise BagError(f"bag {bag} is damaged: statistics name an unknown channel")
+                    counts[channel.topic] += count
+                return counts
+        scanner = _Scanner(stream, bag)
+        per_channel: dict[int, int] = {}
+        for record in scanner.messages():
+            channel = scanner.channel(record)
+            per_channel[channel.id] = per_channel.get(channel.id, 0) + 1
+        scanner.check_readable()
+    counts = dict.fromkeys((c.topic for c in scanner.channels.values()), 0)
+    for channel_id, count in per_channel.items():
+        counts[scanner.channels[channel_id].topic] += count
+    return counts

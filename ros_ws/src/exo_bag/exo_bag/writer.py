@@ -1,0 +1,296 @@
+"""Write rosbag2-compatible MCAP files from serialized (CDR) ROS 2 messages.
+
+The files follow what ``ros2 bag record -s mcap`` writes in Jazzy closely enough for
+``ros2 bag``, ``rosbags``, ``mcap_ros2`` and Foxglove to read them: profile ``ros2``, one
+``ros2msg`` schema per message type holding the complete definition, channels with message
+encoding ``cdr`` and an ``offered_qos_profiles`` entry in rosbag2's YAML.
+
+Crash safety is the reason for two choices here. Chunks are not compressed: the ``zstandard``
+module that ``mcap`` needs for zstd is not part of this environment, and uncompressed chunks keep
+a killed file readable by any tool. And every record goes to the operating system as soon as
+``mcap`` emits it (messages are emitted a whole chunk at a time), so a process killed with
+SIGKILL leaves a file that can be read up to its last complete chunk.
+"""
+
+from __future__ import annotations
+
+import io
+import os
+import pathlib
+from collections.abc import Mapping
+from types import TracebackType
+from typing import BinaryIO, Final, Self, cast
+
+from mcap.writer import CompressionType, Writer
+
+from exo_bag.msgdefs import message_definition
+from exo_core.errors import BagError
+
+METADATA_NAME: Final = "exostack"
+"""Name of the metadata record that holds the run's key/value description."""
+
+PROFILE: Final = "ros2"
+SCHEMA_ENCODING: Final = "ros2msg"
+MESSAGE_ENCODING: Final = "cdr"
+LIBRARY: Final = "exostack exo_bag.writer 0.1.0 (mcap-python)"
+
+_INFINITE_SEC: Final = 9223372036
+_INFINITE_NSEC: Final = 854775807
+
+
+def qos_profile_yaml(
+    *, depth: int = 1000, reliability: str = "reliable", durability: str = "volatile"
+) -> str:
+    """Render one offered QoS profile as rosbag2 (Jazzy, metadata version 9) stores it.
+
+    rosbag2 replays a topic with the QoS recorded here, so the profile states what the
+    recorder's publishers offer. Durations are the "infinite" value the Jazzy RMWs report for
+    unset deadline, lifespan and lease duration.
+
+    Args:
+        depth: History depth of the keep_last policy.
+        reliability: ``reliable`` or ``best_effort``.
+        durability: ``volatile`` or ``transient_local``.
+
+    Returns:
+        The YAML text (a one-element sequence, no trailing newline, like yaml-cpp's dump).
+    """
+    infinite = f"\n    sec: {_INFINITE_SEC}\n    nsec: {_INFINITE_NSEC}"
+    return (
+        "- history: keep_last\n"
+        f"  depth: {depth}\n"
+        f"  reliability: {reliability}\n"
+        f"  durability: {durability}\n"
+        f"  deadline:{infinite}\n"
+        f"  lifespan:{infinite}\n"
+        "  liveliness: automatic\n"
+        f"  liveliness_lease_duration:{infinite}\n"
+        "  avoid_ros_namespace_conventions: false"
+    )
+
+
+DEFAULT_QOS: Final = qos_profile_yaml()
+"""Reliable, volatile, keep_last(1000): the profile the exostack nodes publish with."""
+
+
+class _PassThroughFile:
+    """A write-only file that hands every write straight to the operating system.
+
+    ``mcap.writer.Writer`` wraps raw files in a ``BufferedWriter``; passing this object (which
+    is not an ``io.RawIOBase``) instead keeps the data out of user-space buffers, so nothing
+    the writer emitted is lost when the process dies. ``mcap`` emits whole records, so this
+    costs one system call per chunk, not per message.
+    """
+
+    def __init__(self, raw: io.FileIO) -> None:
+        self._raw = raw
+
+    def write(self, data: bytes | bytearray | memoryview) -> int:
+        view = memoryview(data)
+        total = len(view)
+        while view:
+            written = self._raw.write(view)
+            if written is None:  # only for non-blocking files, which regular files are not
+                continue
+            view = view[written:]
+        return total
+
+    def tell(self) -> int:
+        return self._raw.tell()
+
+    def flush(self) -> None:
+        """Nothing is buffered in user space; kept because ``Writer.flush`` calls it."""
+
+    def fsync(self) -> None:
+        os.fsync(self._raw.fileno())
+
+    def close(self) -> None:
+        self._raw.close()
+
+
+class BagWriter:
+    """Record serialized ROS 2 messages into one MCAP file.
+
+    Usable as a context manager; leaving the ``with`` block closes the file. An existing file at
+    ``path`` is replaced.
+
+    Args:
+        path: The ``.mcap`` file to create.
+        metadata: Key/value pairs describing the run, stored as the ``exostack`` metadata record.
+        chunk_size: Uncompressed size in bytes above which a chunk is finished and written. It
+            bounds what a killed process can lose.
+
+    Raises:
+        BagError: The file cannot be created, or the arguments are invalid.
+    """
+
+    def __init__(
+        self,
+        path: pathlib.Path,
+        metadata: Mapping[str, str],
+        chunk_size: int = 256 * 1024,
+    ) -> None:
+        if chunk_size <= 0:
+            raise BagError(f"chunk_size must be positive, got {chunk_size}")
+        bad = [
+            repr(key)
+            for key, value in metadata.items()
+            if not isinstance(key, str) or not isinstance(value, str)
+        ]
+        if bad:
+            raise BagError(f"bag metadata must map str to str; bad entries: {', '.join(bad)}")
+        self._path = pathlib.Path(path)
+        try:
+            raw = open(self._path, "wb", buffering=0)  # noqa: SIM115 - closed by close()
+        except OSError as exc:
+            raise BagError(f"cannot create bag {self._path}: {exc.strerror or exc}") from None
+        self._file = _PassThroughFile(raw)
+        self._writer = Writer(
+            cast(BinaryIO, self._file), chunk_size=chunk_size, compression=CompressionType.NONE
+        )
+        self._schemas: dict[str, int] = {}
+        self._channels: dict[str, int] = {}
+        self._types: dict[str, str] = {}
+        self._counts: dict[str, int] = {}
+        self._closed = False
+        try:
+            self._writer.start(profile=PROFILE, library=LIBRARY)
+            self._writer.add_metadata(METADATA_NAME, dict(metadata))
+        except OSError as exc:
+            self._file.close()
+            self._closed = True
+            raise BagError(f"cannot write bag {self._path}: {exc.strerror or exc}") from None
+
+    @property
+    def path(self) -> pathlib.Path:
+        """The file being written."""
+        return self._path
+
+    @property
+    def closed(self) -> bool:
+        """Whether ``close`` has finished the file."""
+        return self._closed
+
+    @property
+    def message_counts(self) -> dict[str, int]:
+        """Messages written so far, per registered topic (a copy)."""
+        return dict(self._counts)
+
+    def add_topic(self, topic: str, type_name: str, qos: str = DEFAULT_QOS) -> None:
+        """Register a topic (an MCAP channel) and, once per type, its schema.
+
+        Args:
+            topic: The topic name, e.g. ``/joint_states``.
+            type_name: ``pkg/msg/Type`` of the messages.
+            qos: The ``offered_qos_profiles`` YAML stored with the channel.
+
+        Raises:
+            BagError: The bag is closed, the topic is already registered, or the type is unknown.
+        """
+        self._check_open()
+        if topic in self._channels:
+            raise BagError(f"topic {topic} is already registered in {self._path}")
+        schema_id = self._schemas.get(type_name)
+        try:
+            if schema_id is None:
+                definition = message_definition(type_name)
+                schema_id = self._writer.register_schema(
+                    name=type_name, encoding=SCHEMA_ENCODING, data=definition.encode("utf-8")
+                )
+                self._schemas[type_name] = schema_id
+            channel_id = self._writer.register_channel(
+                topic=topic,
+                message_encoding=MESSAGE_ENCODING,
+                schema_id=schema_id,
+                metadata={"offered_qos_profiles": qos},
+            )
+        except OSError as exc:
+            raise BagError(f"cannot write bag {self._path}: {exc.strerror or exc}") from None
+        self._channels[topic] = channel_id
+        self._types[topic] = type_name
+        self._counts[topic] = 0
+
+    def write(
+        self,
+        topic: str,
+        data: bytes,
+        log_time_ns: int,
+        publish_time_ns: int | None = None,
+    ) -> None:
+        """Append one serialized message.
+
+        Args:
+            topic: A topic registered with ``add_topic``.
+            data: The CDR bytes, encapsulation header included (as rclpy serializes them).
+            log_time_ns: The message's time in the bag (the simulation time it belongs to).
+            publish_time_ns: When it was published; defaults to ``log_time_ns``.
+
+        Raises:
+            BagError: The bag is closed, the topic is not registered, a time is negative, or the
+                file cannot be written.
+        """
+        self._check_open()
+        channel_id = self._channels.get(topic)
+        if channel_id is None:
+            raise BagError(f"topic {topic} is not registered in {self._path}")
+        publish = log_time_ns if publish_time_ns is None else publish_time_ns
+        if log_time_ns < 0 or publish < 0:
+            raise BagError(f"negative time for a message on {topic}: {log_time_ns} ns")
+        sequence = self._counts[topic] + 1
+        try:
+            self._writer.add_message(
+                channel_id=channel_id,
+                log_time=log_time_ns,
+                data=bytes(data),
+                publish_time=publish,
+                sequence=sequence,
+            )
+        except OSError as exc:
+            raise BagError(f"cannot write bag {self._path}: {exc.strerror or exc}") from None
+        self._counts[topic] = sequence
+
+    def flush(self) -> None:
+        """Finish the chunk in progress so that everything written so far survives a crash.
+
+        Raises:
+            BagError: The bag is closed or the file cannot be written.
+        """
+        self._check_open()
+        try:
+            self._writer.flush()
+        except OSError as exc:
+            raise BagError(f"cannot write bag {self._path}: {exc.strerror or exc}") from None
+
+    def close(self) -> None:
+        """Write the last chunk, the summary and the footer, and close the file.
+
+        Calling it again does nothing.
+
+        Raises:
+            BagError: The file cannot be written (it is closed anyway).
+        """
+        if self._closed:
+            return
+        self._closed = True
+        try:
+            self._writer.finish()
+            self._file.fsync()
+        except OSError as exc:
+            raise BagError(f"cannot finish bag {self._path}: {exc.strerror or exc}") from None
+        finally:
+            self._file.close()
+
+    def _check_open(self) -> None:
+        if self._closed:
+            raise BagError(f"bag {self._path} is already closed")
+
+    def __enter__(self) -> Self:
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        traceback: TracebackType | None,
+    ) -> None:
+        self.close()

@@ -1,0 +1,356 @@
+"""The bag writer in a process of its own, fed batches of raw messages through a pipe.
+
+Why a process: writing a message with ``mcap`` (pure Python) costs about 7 us, five messages a
+control step. In the recorder's process that work holds the GIL, so in the in-process graph it
+came straight out of the graph's speed (a writer thread would not help). In a child process it
+runs on another core, and the recorder only takes the messages and sends them on, a batch at a
+time. It is also safer: the child finishes the bag when its input ends, which happens when the
+recorder closes it and equally when the recorder dies, even by SIGKILL.
+
+The child is started with its own session, so a Ctrl-C in a terminal (SIGINT to the foreground
+process group) reaches the recorder, which finishes properly, and not the writer in the middle
+of a record. SIGTERM sent to the writer itself finishes the bag too.
+
+Protocol. Parent to child, on the child's stdin: frames of a 4-byte little-endian length and a
+pickle. The first frame is the ``WriterSpec``; every later one a batch: a list of ``(topic
+index, CDR bytes, source timestamp ns)``. The end of input finishes the bag. Child to parent, on
+its stdout, one line each: ``ready`` once the bag is created (or ``error: ...``), and at the end
+``done`` and the JSON message counts per topic (or ``error: ...``). The pipe's buffer gives back
+pressure: if the child falls behind, the recorder waits; nothing is dropped.
+"""
+
+from __future__ import annotations
+
+import bisect
+import contextlib
+import json
+import os
+import pathlib
+import pickle
+import select
+import signal
+import struct
+import subprocess
+import sys
+import time
+from collections import deque
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from types import FrameType
+from typing import IO, Final
+
+from exo_bag.msgdefs import stamp_from_cdr
+from exo_bag.writer import BagWriter
+from exo_core.errors import BagError
+
+CLOCK_HISTORY: Final = 4096
+"""``/clock`` samples kept to stamp unstamped messages that come in a later batch."""
+_FRAME: Final = struct.Struct("<I")
+
+Batch = list[tuple[int, bytes, int]]
+"""Messages taken from the subscriptions: ``(topic index, CDR bytes, source timestamp ns)``."""
+
+
+@dataclass(frozen=True)
+class TopicSpec:
+    """One recorded topic, as the writer needs it.
+
+    Attributes:
+        topic: The topic name.
+        type_name: ``pkg/msg/Type``.
+        qos: The ``offered_qos_profiles`` YAML of its channel.
+        stamped: Whether the type starts with a ``builtin_interfaces/Time`` (``starts_with_stamp``).
+        is_clock: Whether it is a ``rosgraph_msgs/msg/Clock`` topic (the sim time of the others).
+    """
+
+    topic: str
+    type_name: str
+    qos: str
+    stamped: bool
+    is_clock: bool
+
+
+@dataclass(frozen=True)
+class WriterSpec:
+    """What the writer process writes.
+
+    Attributes:
+        path: The ``.mcap`` file (replaced if it exists).
+        metadata: The bag's metadata record.
+        chunk_size: Bytes of messages per chunk.
+        flush_period_s: The longest a written message stays in memory, s (0: until its chunk
+            is full); bounds what a kill of the writer itself loses.
+        topics: The topics, in the order of the batches' topic indices.
+    """
+
+    path: str
+    metadata: dict[str, str]
+    chunk_size: int
+    flush_period_s: float
+    topics: tuple[TopicSpec, ...]
+
+
+class SimTimeStamper:
+    """Give each message its log time: its header stamp, else the sim time of its ``/clock``.
+
+    Unstamped types, and an unset (zero) or negative header stamp (which says nothing about
+    time), get the sim time of the latest ``/clock`` sample whose source timestamp is not later
+    than the message's: the clock that was current when it was published. A message published
+    before any clock gets 0. The source timestamp is the wall time DDS records at publication,
+    on this machine's clock for every process here, so the answer does not depend on when the
+    recorder took the message. It needs every clock published before a message to be known
+    when the message is stamped; the recorder guarantees that by taking the clock's queue last.
+    """
+
+    def __init__(self, topics: Sequence[TopicSpec]) -> None:
+        self._topics = tuple(topics)
+        self._sources: deque[int] = deque(maxlen=CLOCK_HISTORY)
+        self._times: deque[int] = deque(maxlen=CLOCK_HISTORY)
+
+    def stamp(self, batch: Iterable[tuple[int, bytes, int]]) -> list[tuple[int, int, bytes]]:
+        """``(log time, topic index, data)`` of each message, sorted by log time then topic.
+
+        Equal log times keep the order of the topic list (the recorder's lists ``/clock``,
+        then states, commands, references), so a file reads in causal order.
+        """
+        items = list(batch)
+        stamps: list[int | None] = []
+        for index, data, source in items:
+            spec = self._topics[index]
+            stamp = stamp_from_cdr(data) if spec.stamped else None
+            if spec.is_clock and stamp is not None and stamp >= 0:
+                at = bisect.bisect_right(self._sources, source)
+                if at == len(self._sources):
+                    self._sources.append(source)
+                    self._times.append(stamp)
+                else:  # out of source order (several clock publishers): keep the list sorted
+                    self._sources.insert(at, source)
+                    self._times.insert(at, stamp)
+            stamps.append(stamp)
+        out = []
+        for (index, data, source), stamp in zip(items, stamps, strict=True):
+            if stamp is None or stamp <= 0:
+                at = bisect.bisect_right(self._sources, source)
+                stamp = self._times[at - 1] if at > 0 else 0
+            out.append((stamp, index, data))
+        out.sort(key=lambda m: (m[0], m[1]))
+        return out
+
+
+class _Sink:
+    """The child's side: a ``BagWriter`` fed stamped batches, flushed on time."""
+
+    def __init__(self, spec: WriterSpec) -> None:
+        self._spec = spec
+        self._bag = BagWriter(pathlib.Path(spec.path), spec.metadata, spec.chunk_size)
+        try:
+            for topic in spec.topics:
+                self._bag.add_topic(topic.topic, topic.type_name, topic.qos)
+        except BagError:
+            self._bag.close()
+            raise
+        self._names = [t.topic for t in spec.topics]
+        self._stamper = SimTimeStamper(spec.topics)
+        self._dirty = False
+
+    def write(self, batch: Batch) -> None:
+        for log_time, index, data in self._stamper.stamp(batch):
+            self._bag.write(self._names[index], data, log_time)
+        self._dirty = self._dirty or bool(batch)
+
+    def flush(self) -> None:
+        if self._dirty:
+            self._bag.flush()
+            self._dirty = False
+
+    def close(self) -> dict[str, int]:
+        self._bag.close()
+        return self._bag.message_counts
+
+
+def _read_exact(fd: int, n: int) -> bytes | None:
+    """``n`` bytes from ``fd``, or None at the end of input (a partial frame counts as the end)."""
+    parts = []
+    while n > 0:
+        part = os.read(fd, n)
+        if not part:
+            return None
+        parts.append(part)
+        n -= len(part)
+    return b"".join(parts)
+
+
+def _read_frame(fd: int) -> object | None:
+    header = _read_exact(fd, _FRAME.size)
+    if header is None:
+        return None
+    payload = _read_exact(fd, _FRAME.unpack(header)[0])
+    return None if payload is None else pickle.loads(payload)
+
+
+_stop_requested = False
+
+
+def _on_sigterm(signum: int, frame: FrameType | None) -> None:
+    """Finish the bag at the next frame or flush tick (never in the middle of a record)."""
+    del signum, frame
+    global _stop_requested
+    _stop_requested = True
+
+
+def _serve(fd: int, out: IO[str]) -> int:
+    """Run the writer: read the spec, then batches until the input ends. Returns the exit code."""
+    spec = _read_frame(fd)
+    if not isinstance(spec, WriterSpec):
+        print("error: the first frame is not a WriterSpec", file=out, flush=True)
+        return 2
+    try:
+        sink = _Sink(spec)
+    except BagError as exc:
+        print(f"error: {exc}", file=out, flush=True)
+        return 1
+    print("ready", file=out, flush=True)
+    period = spec.flush_period_s
+    next_flush = time.monotonic() + period
+    try:
+        while not _stop_requested:
+            timeout = max(0.0, next_flush - time.monotonic()) if period > 0.0 else 0.5
+            readable, _, _ = select.select([fd], [], [], timeout)
+            if readable:
+                batch = _read_frame(fd)
+                if batch is None:
+                    break
+                sink.write(batch)  # type: ignore[arg-type]
+            if period > 0.0 and time.monotonic() >= next_flush:
+                sink.flush()
+                next_flush = time.monotonic() + period
+        counts = sink.close()
+    except BagError as exc:
+        print(f"error: {exc}", file=out, flush=True)
+        return 1
+    print(f"done {json.dumps(counts)}", file=out, flush=True)
+    return 0
+
+
+def main() -> None:
+    """The child's entry point (``python -m exo_bag.writer_process``)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the recorder decides when to finish
+    signal.signal(signal.SIGTERM, _on_sigterm)
+    raise SystemExit(_serve(sys.stdin.fileno(), sys.stdout))
+
+
+class WriterProcess:
+    """The parent's handle on a writer process.
+
+    Args:
+        spec: What to write.
+
+    Raises:
+        BagError: The process could not start, or could not create the bag (its message).
+    """
+
+    def __init__(self, spec: WriterSpec) -> None:
+        self._spec = spec
+        self._counts: dict[str, int] = {t.topic: 0 for t in spec.topics}
+        self._closed = False
+        env = dict(os.environ)
+        package_root = str(pathlib.Path(__file__).resolve().parents[2])
+        env["PYTHONPATH"] = os.pathsep.join(
+            [package_root, *filter(None, env.get("PYTHONPATH", "").split(os.pathsep))]
+        )
+        try:
+            self._proc = subprocess.Popen(
+                [sys.executable, "-m", "exo_bag.writer_process"],
+                stdin=subprocess.PIPE,
+                stdout=subprocess.PIPE,
+                env=env,
+                start_new_session=True,
+            )
+        except OSError as exc:
+            raise BagError(f"cannot start the bag writer process: {exc}") from None
+        self._send(spec)
+        line = self._reply()
+        if line != "ready":
+            self._closed = True
+            self._proc.wait()
+            raise BagError(self._error_text(line))
+
+    @property
+    def path(self) -> pathlib.Path:
+        """The file being written."""
+        return pathlib.Path(self._spec.path)
+
+    @property
+    def closed(self) -> bool:
+        """Whether ``close`` has been called."""
+        return self._closed
+
+    @property
+    def pid(self) -> int:
+        """The writer process's id."""
+        return self._proc.pid
+
+    @property
+    def message_counts(self) -> dict[str, int]:
+        """Messages written per topic, as the writer reported when it finished (a copy)."""
+        return dict(self._counts)
+
+    def send(self, batch: Batch) -> None:
+        """Hand a batch to the writer; waits while the writer is a full pipe behind.
+
+        Raises:
+            BagError: The writer has stopped (its error, when it gave one).
+        """
+        if self._closed:
+            raise BagError(f"bag {self._spec.path} is already closed")
+        self._send(batch)
+
+    def close(self) -> None:
+        """End the input, so that the writer finishes the bag, and wait for it.
+
+        Calling it again does nothing.
+
+        Raises:
+            BagError: The writer failed or died; the message says why.
+        """
+        if self._closed:
+            return
+        self._closed = True
+        assert self._proc.stdin is not None
+        with contextlib.suppress(OSError):  # a writer that died is reported below
+            self._proc.stdin.close()
+        line = self._reply()
+        code = self._proc.wait()
+        if not line.startswith("done "):
+            raise BagError(self._error_text(line, code))
+        self._counts = {str(k): int(v) for k, v in json.loads(line[5:]).items()}
+
+    def _send(self, obj: object) -> None:
+        assert self._proc.stdin is not None
+        payload = pickle.dumps(obj, protocol=pickle.HIGHEST_PROTOCOL)
+        try:
+            self._proc.stdin.write(_FRAME.pack(len(payload)))
+            self._proc.stdin.write(payload)
+            self._proc.stdin.flush()
+        except (BrokenPipeError, ValueError):
+            self._closed = True
+            line = self._reply()
+            raise BagError(self._error_text(line, self._proc.wait())) from None
+
+    def _reply(self) -> str:
+        assert self._proc.stdout is not None
+        return self._proc.stdout.readline().decode("utf-8", errors="replace").strip()
+
+    def _error_text(self, line: str, code: int | None = None) -> str:
+        if line.startswith("error: "):
+            return line[len("error: ") :]
+        code = self._proc.poll() if code is None else code
+        return f"the bag writer process for {self._spec.path} stopped (exit status {code})"
+
+
+if __name__ == "__main__":
+    # Run the imported module's main, not this __main__ copy: the spec is unpickled as
+    # exo_bag.writer_process.WriterSpec, which is a different class from __main__'s.
+    from exo_bag import writer_process
+
+    writer_process.main()

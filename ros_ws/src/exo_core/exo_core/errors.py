@@ -1,0 +1,49 @@
+"""exostack's one error hierarchy: every error raised on purpose is an ``ExoError``.
+
+Each carries a message a user can act on, so that an entry point (a node's ``main``, ``exo``)
+turns any of them into one line and a non-zero status, never a traceback. The packages raise
+these classes, or subclasses of their own (``exo_tuner.errors``), at their boundaries.
+"""
+
+from __future__ import annotations
+
+
+class ExoError(Exception):
+    """Base class of every error exostack raises on purpose."""
+
+
+class ParameterError(ExoError, ValueError):
+    """A parameter broke a rule; the message names the parameter, its value and the rule."""
+
+    def __init__(self, name: str, value: object, rule: str) -> None:
+        self.name = name
+        self.value = value
+        self.rule = rule
+        super().__init__(f"invalid parameter '{name}' = {value!r}: {rule}")
+
+
+class ScenarioError(ExoError):
+    """A scenario file or its overrides cannot describe a run; the message says why."""
+
+
+class CommandError(ExoError):
+    """A joint command was rejected whole; ``reason`` is a short machine-readable word."""
+
+    def __init__(self, reason: str, detail: str) -> None:
+        self.reason = reason
+        super().__init__(f"{reason}: {detail}")
+
+
+class EngineError(ExoError):
+    """A simulation engine cannot run what it was given (a model or law it has no form of)."""
+
+
+class BagError(ExoError):
+    """A bag could not be written, read or interpreted; the message says which and why."""
+
+
+class ScoringError(ExoError, ValueError):
+    """Run data handed to the scoring functions is inconsistent (shapes, lengths, emptiness).
+
+    It is also a ``ValueError`` because it reports a bad argument value of a pure function.
+    """

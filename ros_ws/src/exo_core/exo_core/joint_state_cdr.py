@@ -1,0 +1,142 @@
+"""``sensor_msgs/msg/JointState`` to and from CDR bytes, for the lockstep hot path.
+
+Why this exists (a library should do it, and does, slowly): rclpy turns a JointState into bytes
+in about 10-13 us and back in about 30 us (measured on this machine; rosbags' pure-Python codec
+takes 15 and 22 us), while the lockstep loop moves four JointStates a step. The nodes therefore
+publish and take the serialized form themselves. The layout is plain XCDR1 (ROS 2's encoding):
+a 4-byte encapsulation header, then each field aligned to its size, counted from the end of the
+header; sequences and strings are a uint32 length first (strings include their NUL).
+``exo_plant/test/test_joint_state_cdr.py`` checks both directions against rclpy's own serializer.
+
+Padding bytes are written as zeros, so equal messages give equal bytes (rclpy leaves them
+uninitialised).
+"""
+
+from __future__ import annotations
+
+import struct
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from exo_core.units import NS_PER_S, FloatArray
+
+_HEADER_LE = b"\x00\x01\x00\x00"  # CDR little endian, no options
+_U32 = struct.Struct("<I")
+_STAMP = struct.Struct("<iI")
+
+
+class CdrError(ValueError):
+    """Bytes that are not a JointState in CDR."""
+
+
+@dataclass(frozen=True)
+class JointStateData:
+    """The fields of one JointState the nodes use."""
+
+    t_ns: int
+    frame_id: str
+    names: tuple[str, ...]
+    position: FloatArray
+    velocity: FloatArray
+    effort: FloatArray
+
+
+def _pad(offset: int, size: int) -> int:
+    return (-offset) % size
+
+
+class JointStateEncoder:
+    """Serializes JointStates with a fixed ``names`` list.
+
+    The bytes from ``frame_id`` to the end of ``name`` depend only on the frame and the names, so
+    they are built once per ``frame_id`` (the graph uses a handful: who is addressed or answers).
+    """
+
+    def __init__(self, names: Sequence[str]) -> None:
+        self._names = tuple(names)
+        self._middles: dict[str, tuple[bytes, int]] = {}
+
+    def _middle(self, frame_id: str) -> tuple[bytes, int]:
+        hit = self._middles.get(frame_id)
+        if hit is not None:
+            return hit
+        body = bytearray()
+
+        def put(raw: bytes, align: int) -> None:
+            body.extend(b"\x00" * _pad(8 + len(body), align))  # the stamp's 8 bytes come first
+            body.extend(raw)
+
+        frame = frame_id.encode() + b"\x00"
+        put(_U32.pack(len(frame)) + frame, 4)
+        put(_U32.pack(len(self._names)), 4)
+        for name in self._names:
+            raw = name.encode() + b"\x00"
+            put(_U32.pack(len(raw)) + raw, 4)
+        hit = (bytes(body), 8 + len(body))
+        if len(self._middles) < 64:
+            self._middles[frame_id] = hit
+        return hit
+
+    def encode(
+        self,
+        t_ns: int,
+        position: Sequence[float],
+        velocity: Sequence[float],
+        effort: Sequence[float],
+        frame_id: str = "",
+    ) -> bytes:
+        """The CDR bytes of the message (payload offsets count from after the 4-byte header)."""
+        sec, nanosec = divmod(t_ns, NS_PER_S)
+        middle, offset = self._middle(frame_id)
+        parts = [_HEADER_LE, _STAMP.pack(sec, nanosec), middle]
+        for values in (position, velocity, effort):
+            n = len(values)
+            pad = _pad(offset, 4)
+            parts.append(b"\x00" * pad + _U32.pack(n))
+            offset += pad + 4
+            if n:
+                pad = _pad(offset, 8)
+                parts.append(b"\x00" * pad + struct.pack(f"<{n}d", *values))
+                offset += pad + 8 * n
+        return b"".join(parts)
+
+
+def decode_joint_state(data: bytes) -> JointStateData:
+    """Parse a JointState (either endianness); ``CdrError`` if the bytes do not fit."""
+    if len(data) < 12 or data[0] != 0 or data[1] not in (0, 1):
+        raise CdrError("not a CDR-encapsulated message")
+    end = "<" if data[1] == 1 else ">"
+    u32 = struct.Struct(end + "I")
+    try:
+        sec, nanosec = struct.unpack_from(end + "iI", data, 4)
+        pos = 8
+        (n,) = u32.unpack_from(data, 4 + pos)
+        frame_id = data[4 + pos + 4 : 4 + pos + 3 + n].decode()
+        pos += 4 + n
+        pos += _pad(pos, 4)
+        (count,) = u32.unpack_from(data, 4 + pos)
+        pos += 4
+        names = []
+        for _ in range(count):
+            pos += _pad(pos, 4)
+            (n,) = u32.unpack_from(data, 4 + pos)
+            names.append(data[4 + pos + 4 : 4 + pos + 3 + n].decode())
+            pos += 4 + n
+        arrays = []
+        for _ in range(3):
+            pos += _pad(pos, 4)
+            (n,) = u32.unpack_from(data, 4 + pos)
+            pos += 4
+            if n:
+                pos += _pad(pos, 8)
+                arrays.append(np.array(struct.unpack_from(f"{end}{n}d", data, 4 + pos)))
+                pos += 8 * n
+            else:
+                arrays.append(np.zeros(0))
+    except (struct.error, UnicodeDecodeError) as err:
+        raise CdrError(f"not a JointState: {err}") from None
+    return JointStateData(
+        sec * NS_PER_S + nanosec, frame_id, tuple(names), arrays[0], arrays[1], arrays[2]
+    )

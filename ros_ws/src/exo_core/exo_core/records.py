@@ -1,0 +1,107 @@
+"""The records of a run, shared by their producers and their consumers.
+
+``Trajectory`` is one row per control step of a headless run (the engines make it); ``RunData``
+is the aligned series the metrics need, from a trajectory or from a bag (scoring reads it).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from exo_core.errors import ScoringError
+from exo_core.units import FloatArray
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """One run, one row per control step ``k = 0 .. n`` (the last row has no command)."""
+
+    joint_names: tuple[str, ...]
+    t_ns: np.ndarray
+    q: FloatArray  # true positions, rad
+    q_measured: FloatArray
+    qd: FloatArray
+    effort_applied: FloatArray  # held over the period ending at t_k
+    command: FloatArray  # the law's answer at t_k (NaN on the last row)
+    q_ref: FloatArray
+    qd_ref: FloatArray
+    u_ff: FloatArray
+    unanswered: int
+    fallen_ns: int | None = None  # sim time of a fall (the run ended there), if any
+    # The model's own sensors per row (prosthesis3: ground reaction, capacitor, r3; see
+    # ``Prosthesis3Model.sensors``); empty for the other models.
+    extras: Mapping[str, FloatArray] = field(default_factory=dict)
+    stats: Mapping[str, int] = field(default_factory=dict)  # the plant's step counts
+
+
+@dataclass(frozen=True)
+class RunData:
+    """The time series of one run that the metrics need, already aligned on common stamps.
+
+    Attributes:
+        t_s: Sample times, s, shape (N,), non-decreasing.
+        joint_names: Names of the n joints, the column order of the arrays.
+        q: True joint positions, rad, shape (N, n).
+        qd: True joint velocities, rad/s, shape (N, n).
+        effort: Effort the plant applied, N m, shape (N, n).
+        q_ref: Reference positions, rad, shape (N, n).
+        qd_ref: Reference velocities, rad/s, shape (N, n) (NaN where none was given).
+        steps_total: Plant steps in the run.
+        steps_late: Steps whose command arrived late.
+        steps_unanswered: Steps with no usable command (timeout or rejected).
+
+    Raises:
+        ScoringError: Shapes disagree, there are no samples, or a counter is negative.
+    """
+
+    t_s: FloatArray
+    joint_names: tuple[str, ...]
+    q: FloatArray
+    qd: FloatArray
+    effort: FloatArray
+    q_ref: FloatArray
+    qd_ref: FloatArray
+    steps_total: int
+    steps_late: int
+    steps_unanswered: int
+    time_to_fall_s: float | None = None
+
+    def __post_init__(self) -> None:
+        n_samples = self.t_s.shape[0] if self.t_s.ndim == 1 else -1
+        if n_samples < 1:
+            raise ScoringError(f"t_s must be a non-empty 1-D array, got shape {self.t_s.shape}")
+        expected = (n_samples, len(self.joint_names))
+        if not self.joint_names:
+            raise ScoringError("a run needs at least one joint")
+        for name in ("q", "qd", "effort", "q_ref", "qd_ref"):
+            shape = getattr(self, name).shape
+            if shape != expected:
+                raise ScoringError(f"{name} has shape {shape}, expected {expected}")
+        if np.any(np.diff(self.t_s) < 0.0):
+            raise ScoringError("t_s must be non-decreasing")
+        if min(self.steps_total, self.steps_late, self.steps_unanswered) < 0:
+            raise ScoringError("step counters must be non-negative")
+
+
+def run_data_from_trajectory(traj: Trajectory) -> RunData:
+    """The scoring input of a headless run.
+
+    Same fields and conventions as ``run_data_from_bag``: effort held over the period ending at
+    each state, reference at each state's stamp.
+    """
+    return RunData(
+        t_s=traj.t_ns * 1e-9,
+        joint_names=traj.joint_names,
+        q=traj.q,
+        qd=traj.qd,
+        effort=traj.effort_applied,
+        q_ref=traj.q_ref,
+        qd_ref=traj.qd_ref,
+        steps_total=len(traj.t_ns),
+        steps_late=0,
+        steps_unanswered=traj.unanswered,
+        time_to_fall_s=None if traj.fallen_ns is None else traj.fallen_ns * 1e-9,
+    )

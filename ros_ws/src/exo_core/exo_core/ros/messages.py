@@ -1,0 +1,42 @@
+"""Conversions between the cores' numbers and standard messages, shared by every node."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from exo_core.units import NS_PER_S
+
+# Lockstep traffic must not be dropped: reliable, deep enough for a recorder that lags.
+LOCKSTEP_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST, depth=1000, reliability=ReliabilityPolicy.RELIABLE
+)
+
+
+def stamp_from_ns(t_ns: int) -> Time:
+    """``builtin_interfaces/Time`` of an integer sim time."""
+    return Time(sec=t_ns // NS_PER_S, nanosec=t_ns % NS_PER_S)
+
+
+def ns_from_stamp(stamp: Time) -> int:
+    """Integer nanoseconds of a stamp (exact, no float round trip)."""
+    return int(stamp.sec) * NS_PER_S + int(stamp.nanosec)
+
+
+def diagnostic(
+    name: str, level: bytes, message: str, t_ns: int, values: Sequence[tuple[str, str]]
+) -> DiagnosticArray:
+    """A one-status ``/diagnostics`` message stamped with sim time."""
+    status = DiagnosticStatus(
+        level=level,
+        name=name,
+        message=message,
+        hardware_id="exostack",
+        values=[KeyValue(key=k, value=v) for k, v in values],
+    )
+    out = DiagnosticArray(status=[status])
+    out.header.stamp = stamp_from_ns(t_ns)
+    return out

@@ -1,0 +1,255 @@
+"""Configuration as ROS parameters that ``ros2 param`` can get, describe, dump and set.
+
+Every parameter is declared statically typed (``describe`` shows its real type) with its real
+default (``get`` and ``dump`` show it) and a descriptor of its own: the description (from the
+docstring that documents it, so the text lives in one place), ``read_only`` unless it is live,
+and the range of a bounded number (``exo_plant.scenario.bounded``). Values are checked here,
+at the boundary, and a bad one is a ``ParameterError`` naming the parameter and the rule.
+
+Types: a value is converted by the rules of ``config_from_mapping`` (``coerce``), from an
+override at start-up (``-p command_timeout_s:=2``, a params file, ``parameter_overrides``) and
+from ``ros2 param set`` of a live parameter (``follow_config``): an integer where a double is
+declared is taken as that double, integers for a double array likewise, and a string for a
+double is refused naming the parameter and the type.
+
+Empty arrays: rcl's YAML parser reads ``Q: []`` (in a params file, or ``-p Q:=[]``) as a
+parameter without a value, and rclpy types a Python ``[]`` as a byte array; both mean "not
+given" here, that is the default. Every array field defaults to empty, so the ``Q: []`` that
+``ros2 param dump`` writes for an empty double array loads back as the same empty double array.
+"""
+
+from __future__ import annotations
+
+import array
+import inspect
+import math
+import re
+from collections.abc import Callable, Collection, Mapping, Sequence
+from dataclasses import MISSING, fields
+from typing import Any, get_args, get_origin, get_type_hints
+
+from rcl_interfaces.msg import (
+    FloatingPointRange,
+    IntegerRange,
+    ParameterDescriptor,
+    SetParametersResult,
+)
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+from exo_core.config import RANGE, convert_value
+from exo_core.errors import ExoError, ParameterError
+
+Kind = Parameter.Type
+_SCALAR_KINDS: Mapping[type, Kind] = {
+    bool: Kind.BOOL,
+    int: Kind.INTEGER,
+    float: Kind.DOUBLE,
+    str: Kind.STRING,
+}
+_ARRAY_KINDS: Mapping[type, Kind] = {float: Kind.DOUBLE_ARRAY, str: Kind.STRING_ARRAY}
+_FIELD_TYPES: Mapping[Kind, type] = {
+    **{kind: python for python, kind in _SCALAR_KINDS.items()},
+    Kind.DOUBLE_ARRAY: tuple,
+}
+_INT64 = (-(2**63), 2**63 - 1)
+# A docstring entry: "name: text", "name (type): text" or "a, b: text".
+_ENTRY = re.compile(r"(?P<names>\w+(?:, \w+)*)(?: \([^)]*\))?: (?P<text>.*)")
+
+
+def parameter_kind(annotation: object) -> Parameter.Type:
+    """The ROS parameter type of a config field's annotation (``tuple[float, ...]``: doubles)."""
+    if isinstance(annotation, type) and annotation in _SCALAR_KINDS:
+        return _SCALAR_KINDS[annotation]
+    args = get_args(annotation)
+    if get_origin(annotation) is tuple and args[1:] == (Ellipsis,) and args[0] in _ARRAY_KINDS:
+        return _ARRAY_KINDS[args[0]]
+    raise TypeError(f"no ROS parameter type for a field of type {annotation!r}")
+
+
+def docstring_entries(doc: str | None, section: str) -> dict[str, str]:
+    """The entries of a Google-style docstring section (``Attributes``, ``Parameters``).
+
+    ``name: text`` or ``name (type): text``, continued on more indented lines; an entry
+    ``a, b: text`` documents both. The text comes back on one line, without RST double
+    backquotes and without the ``(type)``, which the parameter's type says.
+    """
+    lines = inspect.cleandoc(doc or "").splitlines()
+    entries: dict[str, str] = {}
+    try:
+        start = lines.index(f"{section}:") + 1
+    except ValueError:
+        return entries
+    names: list[str] = []
+    indent = None
+    for line in lines[start:]:
+        if not line.strip():
+            continue
+        depth = len(line) - len(line.lstrip())
+        if depth == 0:
+            break  # the next section
+        if indent is None:
+            indent = depth
+        match = _ENTRY.fullmatch(line.strip()) if depth == indent else None
+        if match is not None:
+            names = match["names"].split(", ")
+            entries.update(dict.fromkeys(names, match["text"]))
+        elif names:
+            entries.update((n, f"{entries[n]} {line.strip()}") for n in names)
+    return {n: text.replace("``", "") for n, text in entries.items()}
+
+
+def coerce(name: str, kind: Parameter.Type, value: object) -> object:
+    """``value`` as a value of the parameter type ``kind``, or a ``ParameterError`` naming both.
+
+    The rules are ``config_from_mapping``'s (``exo_plant.scenario.convert_value``), so a node
+    takes what a scenario file takes: an integer for a double, an integral number for an
+    integer, YAML's plain ``inf`` for a double, a list of numbers (empty: of any type) for a
+    double array; and a list of strings for a string array.
+    """
+    if isinstance(value, array.array):  # arrays of a parameter message
+        value = value.tolist()
+    if kind == Kind.STRING_ARRAY:
+        if isinstance(value, (list, tuple)) and all(isinstance(v, str) for v in value):
+            return list(value)
+        raise ParameterError(name, value, "must be a list of strings")
+    converted = convert_value(name, value, _FIELD_TYPES[kind])
+    return list(converted) if kind == Kind.DOUBLE_ARRAY else converted  # type: ignore[call-overload]
+
+
+def _range_rule(low: float, high: float) -> str:
+    if high == math.inf:
+        return f"must be >= {low:g}"
+    if low == -math.inf:
+        return f"must be <= {high:g}"
+    return f"must be within [{low:g}, {high:g}]"
+
+
+def declare_typed(
+    node: Node,
+    name: str,
+    kind: Parameter.Type,
+    default: object,
+    description: str,
+    *,
+    read_only: bool = True,
+    bounds: tuple[float, float] | None = None,
+) -> Any:
+    """Declare ``name`` statically typed ``kind``, of ``default`` unless overridden; its value.
+
+    The override is read through a dynamically typed declaration, converted (``coerce``) and
+    checked against ``bounds``; then the parameter gets its own descriptor and the value, so
+    that an integer override of a double and an empty array both end up as typed values.
+
+    Raises:
+        ParameterError: The override has the wrong type or is out of bounds.
+    """
+    given = node.declare_parameter(name, None, ParameterDescriptor(dynamic_typing=True)).value
+    value = coerce(name, kind, default if given is None else given)
+    descriptor = ParameterDescriptor(
+        name=name, type=kind.value, description=description, read_only=read_only
+    )
+    if bounds is not None:
+        low, high = bounds
+        if not low <= value <= high:  # type: ignore[operator]  # NaN fails too
+            raise ParameterError(name, value, _range_rule(low, high))
+        if kind == Kind.DOUBLE:
+            descriptor.floating_point_range = [FloatingPointRange(from_value=low, to_value=high)]
+        elif kind == Kind.INTEGER:
+            first = _INT64[0] if low == -math.inf else int(low)
+            last = _INT64[1] if high == math.inf else int(high)
+            descriptor.integer_range = [IntegerRange(from_value=first, to_value=last, step=1)]
+    node.set_descriptor(name, descriptor, Parameter(name, kind, value).get_parameter_value())
+    return value
+
+
+def declare_config(
+    node: Node,
+    cls: Any,
+    skip: Collection[str] = (),
+    defaults: Mapping[str, object] | None = None,
+    live: Collection[str] = (),
+) -> Any:
+    """Declare every field of the config dataclass ``cls`` as a parameter and build it.
+
+    Fields are declared in dataclass order, each described by its entry in the class
+    docstring's ``Attributes``, read-only unless named in ``live`` (see ``follow_config``),
+    with the range of its ``bounded`` metadata. ``defaults`` replaces the dataclass's defaults
+    of the fields it has; it is looked up field by field in that order, so a mapping may work
+    a default out from parameters declared before it (``model`` comes first).
+
+    Returns:
+        ``cls.from_mapping`` of the values, which validates them (``ParameterError``).
+    """
+    hints = get_type_hints(cls)
+    docs = docstring_entries(cls.__doc__, "Attributes")
+    values: dict[str, object] = {}
+    for f in fields(cls):
+        if f.name in skip:
+            continue
+        default = MISSING if defaults is None else defaults.get(f.name, MISSING)  # looked up once
+        if default is MISSING:
+            default = f.default if f.default_factory is MISSING else f.default_factory()
+        values[f.name] = declare_typed(
+            node,
+            f.name,
+            parameter_kind(hints[f.name]),
+            default,
+            docs.get(f.name, ""),
+            read_only=f.name not in live,
+            bounds=f.metadata.get(RANGE),
+        )
+    return cls.from_mapping(values)
+
+
+def follow_config[C](node: Node, current: Callable[[], C], apply: Callable[[C], None]) -> None:
+    """Let ``ros2 param set`` change the live fields of the config ``current()`` during a run.
+
+    Call it once per node, once its parameters are declared. Before a set, an integer for a
+    double parameter becomes a double (so ``ros2 param set /plant command_timeout_s 3``
+    works). On set, changes to the config's fields are validated by building the config with
+    them, and refused with the rule they break as the reason. After a set, ``apply`` gets the
+    new config. rclpy itself refuses read-only parameters ("Trying to set a read-only
+    parameter: NAME.") and other types ("Wrong parameter type, expected ...").
+    """
+
+    def widen(parameters: list[Parameter]) -> list[Parameter]:
+        return [_widened(node, p) for p in parameters]
+
+    def rebuilt(parameters: Sequence[Parameter]) -> C | None:
+        config = current()
+        values = {f.name: getattr(config, f.name) for f in fields(config)}  # type: ignore[arg-type]
+        changes = {p.name: p.value for p in parameters if p.name in values}
+        if not changes:
+            return None
+        return type(config).from_mapping({**values, **changes})  # type: ignore[attr-defined, no-any-return]
+
+    def validate(parameters: list[Parameter]) -> SetParametersResult:
+        try:
+            rebuilt(parameters)
+        except ExoError as err:
+            return SetParametersResult(successful=False, reason=str(err))
+        return SetParametersResult(successful=True)
+
+    def after(parameters: list[Parameter]) -> None:
+        config = rebuilt(parameters)
+        if config is not None:
+            apply(config)
+
+    node.add_pre_set_parameters_callback(widen)
+    node.add_on_set_parameters_callback(validate)
+    node.add_post_set_parameters_callback(after)
+
+
+def _widened(node: Node, parameter: Parameter) -> Parameter:
+    """``parameter`` converted to its declared type where ``coerce`` may, else unchanged."""
+    if not node.has_parameter(parameter.name):
+        return parameter
+    descriptor = node.describe_parameter(parameter.name)
+    if descriptor.dynamic_typing:
+        return parameter
+    kind = Kind(descriptor.type)
+    try:
+        return Parameter(parameter.name, kind, coerce(parameter.name, kind, parameter.value))
+    except ParameterError:
+        return parameter  # rclpy refuses it, naming both types

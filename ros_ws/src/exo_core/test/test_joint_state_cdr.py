@@ -1,0 +1,71 @@
+"""The lockstep JointState codec against rclpy's own serializer, both directions."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from rclpy.serialization import deserialize_message, serialize_message
+from sensor_msgs.msg import JointState
+
+from exo_core.joint_state_cdr import CdrError, JointStateEncoder, decode_joint_state
+
+CASES = [
+    (["a"], [1.0], [], []),
+    (["phi_stance_leg", "theta1_swing_thigh", "x", "longer_name_here"], [0.1] * 4, [2.0] * 4, []),
+    (["j1", "j22", "j333"], [], [], [-3.5, 1e-300, 7.0]),
+    ([], [], [], []),
+    (["ab", "abc", "abcd", "abcde", "abcdef"], [1.0, 2, 3, 4, 5], [5.0, 4, 3, 2, 1], [0.5] * 5),
+]
+
+
+@pytest.mark.parametrize("names, pos, vel, eff", CASES)
+@pytest.mark.parametrize("t_ns", [0, 1_234_567_891, 7_000_000_001])
+def test_encoder_matches_rclpy(
+    names: list[str], pos: list[float], vel: list[float], eff: list[float], t_ns: int
+) -> None:
+    ours = JointStateEncoder(names).encode(t_ns, pos, vel, eff)
+    msg = deserialize_message(ours, JointState)
+    assert list(msg.name) == names
+    assert list(msg.position) == pos and list(msg.velocity) == vel and list(msg.effort) == eff
+    assert msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec == t_ns
+    # (rclpy's own bytes for it carry trailing slack and uninitialised padding, so they are not
+    # compared byte for byte; what a subscriber reads is.)
+
+
+@pytest.mark.parametrize("names, pos, vel, eff", CASES)
+def test_decoder_reads_rclpy_bytes(
+    names: list[str], pos: list[float], vel: list[float], eff: list[float]
+) -> None:
+    msg = JointState(name=names, position=pos, velocity=vel, effort=eff)
+    msg.header.stamp.sec, msg.header.stamp.nanosec = 12, 345
+    msg.header.frame_id = "odd_frame"
+    out = decode_joint_state(serialize_message(msg))
+    assert out.t_ns == 12_000_000_345 and list(out.names) == names
+    assert out.frame_id == "odd_frame"
+    assert out.position.tolist() == pos and out.velocity.tolist() == vel
+    assert out.effort.tolist() == eff
+
+
+def test_equal_messages_give_equal_bytes() -> None:
+    enc = JointStateEncoder(["a", "b"])
+    assert enc.encode(5, [1.0, 2.0], [], []) == enc.encode(5, [1.0, 2.0], [], [])
+
+
+@pytest.mark.parametrize("junk", [b"", b"\x01\x02", b"\x00\x01\x00\x00\x01", bytes(range(40))])
+def test_garbage_is_a_clear_error(junk: bytes) -> None:
+    with pytest.raises(CdrError):
+        decode_joint_state(junk)
+
+
+def test_nan_survives_the_round_trip() -> None:
+    data = JointStateEncoder(["a"]).encode(0, [], [], [float("nan")])
+    assert np.isnan(decode_joint_state(data).effort[0])
+
+
+@pytest.mark.parametrize("frame_id", ["", "pd", "fl_lqr", "a_longer_controller_name"])
+def test_frame_id_round_trip(frame_id: str) -> None:
+    enc = JointStateEncoder(["a", "bb"])
+    data = enc.encode(3, [1.0, 2.0], [], [0.5, 0.25], frame_id=frame_id)
+    msg = deserialize_message(data, JointState)
+    assert msg.header.frame_id == frame_id and list(msg.effort) == [0.5, 0.25]
+    assert decode_joint_state(data).frame_id == frame_id

@@ -1,0 +1,223 @@
+"""Extract the ``RunData`` of a recorded run from its bag.
+
+Topics used (all ``sensor_msgs/msg/JointState`` except the diagnostics):
+
+* ``/ground_truth/joint_states``: the true q and qd (``/joint_states`` when the bag has no
+  ground truth, i.e. the measured state is then taken as true).
+* ``/joint_states``: the effort the plant applied. The plant publishes state k together with
+  the effort applied over the interval ending at k, so it is used at the same stamp, unshifted.
+  Its message count is the number of plant steps.
+* ``/reference``: position = desired q, velocity = desired qd (effort, the feedforward, unused).
+* ``/diagnostics`` (``diagnostic_msgs/msg/DiagnosticArray``): each status named
+  ``plant/command`` reports one step whose command was not used as is; its ``reason`` value
+  ``late`` counts as late, ``timeout`` or a rejection (``nan``, ``joint_count``,
+  ``unknown_joint``, ``stale``) as unanswered.
+
+Samples are matched by ``header.stamp``; only stamps present in the state, effort and reference
+topics alike are kept. A bag without any ``/reference`` (a controller that tracks nothing) still
+yields its effort, power and step figures: q_ref and qd_ref are then NaN, and so are the
+tracking metrics computed from them. The joint order is that of the first state message's
+``name`` list.
+"""
+
+from __future__ import annotations
+
+import pathlib
+from dataclasses import dataclass
+from types import SimpleNamespace
+from typing import Final
+
+import numpy as np
+
+from exo_bag.reader import BagMessage, read_messages
+from exo_core.errors import BagError, ScoringError
+from exo_core.joint_state_cdr import CdrError, decode_joint_state
+from exo_core.records import RunData
+from exo_core.units import FloatArray
+from exo_plant.plant_core import LATE_REASON, UNANSWERED_REASONS
+
+STATE_TOPIC: Final = "/joint_states"
+TRUTH_TOPIC: Final = "/ground_truth/joint_states"
+REFERENCE_TOPIC: Final = "/reference"
+DIAGNOSTICS_TOPIC: Final = "/diagnostics"
+JOINT_STATE_TYPE: Final = "sensor_msgs/msg/JointState"
+DIAGNOSTIC_ARRAY_TYPE: Final = "diagnostic_msgs/msg/DiagnosticArray"
+COMMAND_STATUS: Final = "plant/command"
+FALL_STATUS: Final = "plant/fall"
+LATE_REASONS: Final = frozenset({LATE_REASON})
+UNANSWERED: Final = frozenset(UNANSWERED_REASONS)
+
+
+@dataclass(frozen=True)
+class _Sample:
+    """One JointState reduced to named float columns."""
+
+    names: tuple[str, ...]
+    position: tuple[float, ...]
+    velocity: tuple[float, ...]
+    effort: tuple[float, ...]
+
+
+def _stamp_ns(msg: SimpleNamespace) -> int:
+    """``header.stamp`` in nanoseconds."""
+    stamp = msg.header.stamp
+    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+
+
+def _sample(message: BagMessage) -> tuple[int, _Sample]:
+    """Decode a JointState message into its stamp and columns."""
+    if message.type_name != JOINT_STATE_TYPE:
+        raise BagError(
+            f"topic {message.topic} holds {message.type_name}, expected {JOINT_STATE_TYPE}"
+        )
+    # The JointState codec of the nodes: several times faster than the general decoder.
+    try:
+        js = decode_joint_state(message.data)
+    except CdrError as err:
+        raise BagError(f"topic {message.topic}: a message does not decode: {err}") from None
+    sample = _Sample(
+        names=js.names,
+        position=tuple(js.position.tolist()),
+        velocity=tuple(js.velocity.tolist()),
+        effort=tuple(js.effort.tolist()),
+    )
+    return js.t_ns, sample
+
+
+def _columns(
+    samples: dict[int, _Sample],
+    stamps: list[int],
+    order: tuple[str, ...],
+    field: str,
+    topic: str,
+    *,
+    required: bool,
+) -> FloatArray:
+    """Stack one field of the samples at ``stamps`` into an (N, n) array in joint ``order``.
+
+    Args:
+        samples: Samples by stamp.
+        stamps: The stamps to take, in order.
+        order: Joint names, the column order.
+        field: ``position``, ``velocity`` or ``effort``.
+        topic: For error messages.
+        required: Whether an empty field is an error; otherwise it becomes NaN.
+
+    Raises:
+        BagError: A sample lacks a joint or has a field of the wrong length.
+    """
+    out = np.full((len(stamps), len(order)), np.nan)
+    for row, stamp in enumerate(stamps):
+        sample = samples[stamp]
+        values: tuple[float, ...] = getattr(sample, field)
+        when = f"{topic} at {stamp * 1e-9:.9f} s"
+        if not values:
+            if required:
+                raise BagError(f"{when} has no {field} values")
+            continue
+        if len(values) != len(sample.names):
+            raise BagError(
+                f"{when} has {len(values)} {field} values for {len(sample.names)} joints"
+            )
+        index = {name: i for i, name in enumerate(sample.names)}
+        missing = [name for name in order if name not in index]
+        if missing:
+            raise BagError(f"{when} lacks joints {missing}")
+        out[row] = [values[index[name]] for name in order]
+    return out
+
+
+def _reference(
+    references: dict[int, _Sample], stamps: list[int], order: tuple[str, ...], field: str
+) -> FloatArray:
+    """Reference columns: positions are required when there is a reference, velocities not."""
+    if not references:
+        return np.full((len(stamps), len(order)), np.nan)
+    required = field == "position"
+    return _columns(references, stamps, order, field, REFERENCE_TOPIC, required=required)
+
+
+def _reason(status: SimpleNamespace) -> str | None:
+    """The ``reason`` value of a diagnostic status, if it has one."""
+    for pair in status.values:
+        if pair.key == "reason":
+            return str(pair.value)
+    return None
+
+
+def run_data_from_bag(path: pathlib.Path | str) -> RunData:
+    """Build the run data of a recorded run.
+
+    Args:
+        path: The bag (``.mcap``); a bag cut off by a killed recorder is read up to its last
+            complete chunk.
+
+    Returns:
+        The aligned time series and step counters.
+
+    Raises:
+        BagError: The bag is unreadable, lacks a required topic, or its messages are
+            inconsistent (joint sets, field lengths, no common stamps).
+    """
+    states: dict[int, _Sample] = {}
+    truth: dict[int, _Sample] = {}
+    references: dict[int, _Sample] = {}
+    steps_total = steps_late = steps_unanswered = 0
+    fall_s: float | None = None
+    wanted = (STATE_TOPIC, TRUTH_TOPIC, REFERENCE_TOPIC, DIAGNOSTICS_TOPIC)
+    for message in read_messages(path, wanted):
+        if message.topic == STATE_TOPIC:
+            stamp, sample = _sample(message)
+            states[stamp] = sample
+            steps_total += 1
+        elif message.topic == TRUTH_TOPIC:
+            stamp, sample = _sample(message)
+            truth[stamp] = sample
+        elif message.topic == REFERENCE_TOPIC:
+            stamp, sample = _sample(message)
+            references[stamp] = sample
+        elif message.topic == DIAGNOSTICS_TOPIC:
+            if message.type_name != DIAGNOSTIC_ARRAY_TYPE:
+                raise BagError(
+                    f"topic {DIAGNOSTICS_TOPIC} holds {message.type_name}, "
+                    f"expected {DIAGNOSTIC_ARRAY_TYPE}"
+                )
+            for status in message.msg.status:
+                if status.name == FALL_STATUS:
+                    fall_s = _stamp_ns(message.msg) * 1e-9
+                if status.name != COMMAND_STATUS:
+                    continue
+                reason = _reason(status)
+                if reason in LATE_REASONS:
+                    steps_late += 1
+                elif reason in UNANSWERED:
+                    steps_unanswered += 1
+    if not states:
+        raise BagError(f"bag {path} has no {STATE_TOPIC} messages")
+    true_states, true_topic = (truth, TRUTH_TOPIC) if truth else (states, STATE_TOPIC)
+    common = set(true_states) & set(states)
+    if references:
+        common &= set(references)
+    stamps = sorted(common)
+    if not stamps:
+        topics = {true_topic, STATE_TOPIC} | ({REFERENCE_TOPIC} if references else set())
+        raise BagError(f"bag {path}: no header stamp is common to {', '.join(sorted(topics))}")
+    order = true_states[stamps[0]].names
+    if len(set(order)) != len(order) or not order:
+        raise BagError(f"{true_topic} names its joints ambiguously: {list(order)}")
+    try:
+        return RunData(
+            t_s=np.asarray(stamps, dtype=np.float64) * 1e-9,
+            joint_names=order,
+            q=_columns(true_states, stamps, order, "position", true_topic, required=True),
+            qd=_columns(true_states, stamps, order, "velocity", true_topic, required=True),
+            effort=_columns(states, stamps, order, "effort", STATE_TOPIC, required=True),
+            q_ref=_reference(references, stamps, order, "position"),
+            qd_ref=_reference(references, stamps, order, "velocity"),
+            steps_total=steps_total,
+            steps_late=steps_late,
+            steps_unanswered=steps_unanswered,
+            time_to_fall_s=fall_s,
+        )
+    except ScoringError as exc:
+        raise BagError(f"bag {path}: {exc}") from None

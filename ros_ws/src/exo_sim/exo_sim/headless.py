@@ -1,0 +1,81 @@
+"""The headless loop: the same plant core and control law as the graph, without ROS.
+
+It reproduces the graph's lockstep exactly: at each step the law sees the plant's measurement
+(float64 values pass through CDR unchanged) and the step's integer sim time, so a headless run and
+a graph run of the same scenario give the same trajectory.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from exo_controllers.config import ControllerConfig, build_law
+from exo_core.errors import CommandError
+from exo_core.records import Trajectory
+from exo_core.units import FloatArray
+from exo_plant.plant_core import PlantCore
+from exo_plant.scenario import PlantConfig
+
+
+def simulate(
+    plant_config: PlantConfig,
+    controller_config: ControllerConfig,
+    hip_forces: Sequence[tuple[int, float]] = (),
+) -> Trajectory:
+    """Run one scenario to the end and return every step.
+
+    ``hip_forces`` are ``(stamp_ns, force_x_n)`` pairs, applied as the plant applies
+    ``/hip_force`` messages: each from its stamp on (zero-order hold).
+    """
+    plant = PlantCore(plant_config)
+    for stamp_ns, force_x_n in hip_forces:
+        plant.set_hip_force(stamp_ns, force_x_n)
+    law = build_law(controller_config)
+    n, nq = plant.n_steps, plant.model.nq
+    rows = n + 1
+    t_ns = np.zeros(rows, dtype=np.int64)
+    nu = len(plant.command_names)
+    q, qm, qd, eff = (np.zeros((rows, nq)) for _ in range(4))
+    cmd, uff = np.zeros((rows, nu)), np.zeros((rows, nu))
+    qr, qdr = np.zeros((rows, nq)), np.zeros((rows, nq))
+    names = list(plant.command_names)
+    extras: dict[str, list[float]] = {}
+    ground = getattr(law, "set_ground_reaction", None)
+    for k in range(rows):
+        m = plant.measure()
+        for key, value in m.extras.items():
+            extras.setdefault(key, []).append(value)
+        if ground is not None:
+            ground(m.extras["grf_x_n"], m.extras["grf_z_n"])
+        t_ns[k], q[k], qm[k], qd[k], eff[k] = m.t_ns, m.q_true, m.q_measured, m.qd, m.effort_applied
+        qr[k], qdr[k], uff[k] = law.reference_at(m.t_ns)
+        if plant.done:
+            cmd[k] = np.nan
+            rows = k + 1  # a fall ends the run early
+            break
+        u = law.command(m.t_ns, m.q_measured, m.qd)
+        cmd[k] = u
+        try:
+            effort: FloatArray | None = plant.check_command(names, u.tolist())
+        except CommandError:
+            effort = None
+        plant.advance(effort)
+    cut = slice(0, rows)
+    return Trajectory(
+        plant.joint_names,
+        t_ns[cut],
+        q[cut],
+        qm[cut],
+        qd[cut],
+        eff[cut],
+        cmd[cut],
+        qr[cut],
+        qdr[cut],
+        uff[cut],
+        plant.stats["unanswered"],
+        plant.fallen_ns,
+        {key: np.array(values) for key, values in extras.items()},
+        dict(plant.stats),
+    )

@@ -1,1 +1,0 @@
-"""Rosbag2-compatible MCAP bags: message definitions, writing and crash-tolerant reading."""

@@ -1,1 +1,0 @@
-"""Scoring of exostack runs: pure metrics, and the extraction of run data from a bag."""

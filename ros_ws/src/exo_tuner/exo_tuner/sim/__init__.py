@@ -1,1 +1,0 @@
-"""Running scenarios: headless (no ROS) and as an in-process ROS graph."""

@@ -1,0 +1,103 @@
+"""Every engine against the reference (the headless loop) on every model it takes.
+
+Short runs with two seeds each (initial offsets differ), the model's own controller and one
+more, with a perturbation where the engine takes hip forces. An engine either refuses a model's
+runs, saying why, or reproduces the reference: the same steps and falls, positions to 1e-9 rad
+over the first 50 steps (round-off; a contact model then amplifies it, see
+``test_walker9_batch``), 1e-3 over the run.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from exo_controllers.config import ControllerConfig
+from exo_core.errors import EngineError
+from exo_plant.models import MODEL_NAMES
+from exo_plant.perturbation import PerturbationConfig, schedule
+from exo_plant.policy import model_policy
+from exo_plant.scenario import PlantConfig
+from exo_sim.engine import ENGINES, REFERENCE, Engine, Run, engine_for
+
+DURATION_S = {"ssp4": 0.1, "leg7": 0.05, "walker9": 0.1, "prosthesis3": 0.005}
+SECOND_LAW = {"ssp4": "pd", "leg7": "pd", "walker9": "pd", "prosthesis3": "impedance"}
+
+
+def _runs(model: str, perturbed: bool) -> list[Run]:
+    policy = model_policy(model)
+    duration = DURATION_S[model]
+    defaults = policy.plant_defaults(duration)
+    runs = []
+    for seed, law in enumerate((policy.controller, SECOND_LAW[model])):
+        plant = PlantConfig.from_mapping(
+            {
+                **defaults,
+                "model": model,
+                "duration_s": duration,
+                "seed": seed,
+                "initial_offset_std_rad": 0.01 if model != "prosthesis3" else 0.0,
+                "sensor_noise_std_rad": 0.0,
+            }
+        )
+        ctrl = ControllerConfig.from_mapping(
+            {
+                **policy.controller_defaults(duration),
+                "controller": law,
+                "model": model,
+            }
+        )
+        forces = ()
+        if perturbed:
+            pert = PerturbationConfig(kind="type2", seed=seed, interval_s=0.02, type2_max_n=20.0)
+            forces = tuple(schedule(pert, duration))
+        runs.append(Run(plant, ctrl, forces))
+    return runs
+
+
+CASES = [
+    (engine, model, perturbed)
+    for engine in ENGINES
+    for model in MODEL_NAMES
+    for perturbed in (False, True)
+]
+
+
+@pytest.mark.parametrize(
+    "engine, model, perturbed",
+    CASES,
+    ids=[f"{e.name}-{m}-{'pushed' if p else 'plain'}" for e, m, p in CASES],
+)
+def test_an_engine_refuses_or_reproduces_the_reference(
+    engine: Engine, model: str, perturbed: bool
+) -> None:
+    runs = _runs(model, perturbed)
+    why = engine.refusal(runs)
+    if why is not None:
+        assert engine is not REFERENCE
+        with pytest.raises(EngineError, match=engine.name):
+            engine.run(runs)
+        return
+    got, want = engine.run(runs), REFERENCE.run(runs)
+    assert len(got) == len(want) == len(runs)
+    for a, b in zip(got, want, strict=True):
+        assert a.joint_names == b.joint_names
+        assert a.t_ns.tolist() == b.t_ns.tolist()
+        assert a.fallen_ns == b.fallen_ns
+        assert np.abs(a.q[:50] - b.q[:50]).max() <= 1e-9
+        assert np.abs(a.q - b.q).max() <= 1e-3
+        assert np.array_equal(np.isnan(a.command), np.isnan(b.command))
+
+
+def test_every_engine_takes_some_model_and_the_reference_takes_all() -> None:
+    for model in MODEL_NAMES:
+        assert REFERENCE.refusal(_runs(model, True)) is None
+    for engine in ENGINES:
+        assert any(engine.refusal(_runs(m, False)) is None for m in MODEL_NAMES), engine.name
+
+
+def test_engine_for_picks_a_fast_engine_when_one_takes_the_runs() -> None:
+    assert engine_for(_runs("ssp4", False)).name == "ssp4_batch"
+    assert engine_for(_runs("ssp4", True)).name == "headless"  # ssp4's batch takes no forces
+    assert engine_for(_runs("walker9", True)).name == "walker9_batch"
+    assert engine_for(_runs("leg7", False)) is REFERENCE

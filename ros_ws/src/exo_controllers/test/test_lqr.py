@@ -141,7 +141,7 @@ def test_a_reweighted_law_equals_one_built_with_those_weights() -> None:
     assert isinstance(built, GainScheduledLqr) and isinstance(template, GainScheduledLqr)
     law = template.reweighted(template.q_weight, weight_matrix("R", r, 4))
     np.testing.assert_array_equal(law.gains, built.gains)
-    np.testing.assert_array_equal(law._gain_table, built._gain_table)
+    np.testing.assert_array_equal(law.gain_table, built.gain_table)
     q, qd = np.array([0.1, -0.2, 0.3, 0.0]), np.array([0.5, 0.0, -0.1, 0.2])
     np.testing.assert_array_equal(law.command(1_000_000, q, qd), built.command(1_000_000, q, qd))
     assert not np.array_equal(template.gains, law.gains)  # the template keeps its own weights

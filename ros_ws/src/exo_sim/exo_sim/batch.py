@@ -16,7 +16,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from exo_controllers.config import ControllerConfig, build_law
-from exo_controllers.laws.base import ControlLaw
+from exo_controllers.laws.base import ControlLaw, TrackingLaw
 from exo_controllers.laws.lqr import GainScheduledLqr
 from exo_controllers.laws.pd import PdLaw
 from exo_core.errors import EngineError
@@ -54,13 +54,16 @@ def run_batch(plant_configs: Sequence[PlantConfig], laws: Sequence[ControlLaw]) 
         raise EngineError(f"no batched dynamics for model {first.model!r}")
     batch = len(plants)
     n, nq, dt_ns = plants[0].n_steps, model.nq, plants[0].dt_ns
-    if any(law.grid_ns != dt_ns or law.grid_steps < n + 1 for law in laws):  # type: ignore[attr-defined]
+    tables = [law for law in laws if isinstance(law, TrackingLaw)]
+    if len(tables) != len(laws):
+        raise EngineError("the batched ssp4 engine runs tabulated laws (TrackingLaw) only")
+    if any(law.grid_ns != dt_ns or law.grid_steps < n + 1 for law in tables):
         raise EngineError("controller control_period_s must equal the plant's")
     dyn = Ssp4Batch(model.params)
     # Per-scenario tables: reference, feedforward, and gains as one (K_q, K_qd) pair for PD too.
-    q_ref = np.stack([law._table[0][: n + 1] for law in laws])  # type: ignore[attr-defined]
-    qd_ref = np.stack([law._table[1][: n + 1] for law in laws])  # type: ignore[attr-defined]
-    u_ff = np.stack([law._table[2][: n + 1] for law in laws])  # type: ignore[attr-defined]
+    q_ref = np.stack([law.reference_table[0][: n + 1] for law in tables])
+    qd_ref = np.stack([law.reference_table[1][: n + 1] for law in tables])
+    u_ff = np.stack([law.reference_table[2][: n + 1] for law in tables])
     gains = np.stack([_gain_table(law, n + 1, nq) for law in laws])  # (B, n+1, nq, 2nq)
     noise = np.stack([_noise(p, n + 1) for p in plants])  # (B, n+1, nq)
     limit = np.array([cfg.effort_limit_n_m for cfg in plant_configs], dtype=float)
@@ -113,7 +116,7 @@ def run_batch(plant_configs: Sequence[PlantConfig], laws: Sequence[ControlLaw]) 
 def _gain_table(law: object, rows: int, nq: int) -> FloatArray:
     """The law's feedback as a gain on ``[q - q0, qd - qd0]`` at every step."""
     if isinstance(law, GainScheduledLqr):
-        return np.asarray(law._gain_table[:rows])
+        return np.asarray(law.gain_table[:rows])
     if isinstance(law, PdLaw):
         gain = np.concatenate((np.diag(law.kp), np.diag(law.kd)), axis=1)
         return np.broadcast_to(gain, (rows, nq, 2 * nq))

@@ -48,7 +48,7 @@ def _tables(law: PdLaw | ScheduledGainLaw, rows: int, dt_ns: int) -> list[np.nda
     duration), ``reference_at``.
     """
     have = min(rows, law.grid_steps)
-    out = [np.asarray(law._table[i][:have]) for i in range(3)]
+    out = [np.asarray(law.reference_table[i][:have]) for i in range(3)]
     extra = [law.reference_at(k * dt_ns) for k in range(have, rows)]
     return [np.vstack([out[i], *[e[i][None] for e in extra]]) for i in range(3)]
 

@@ -61,6 +61,18 @@ class TrackingLaw:
             self._table = (s.q, s.qd, self._feedforward_many(t, s))
             self._acc_table = s.qdd
 
+    @property
+    def reference_table(self) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """``(q0, qd0, u0)`` at the control grid's steps, rows per step (the start-up table).
+
+        What the batched engines tabulate from (``exo_sim``); empty without a grid.
+        """
+        if not self.grid_steps:
+            n = self.model.nq
+            empty = np.zeros((0, n))
+            return empty, empty, np.zeros((0, len(self.actuated)))
+        return self._table
+
     def _feedforward_many(self, t_s: FloatArray, s: ReferenceSample) -> FloatArray:
         """``u0`` at each time.
 

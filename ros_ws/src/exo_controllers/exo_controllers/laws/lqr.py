@@ -141,7 +141,8 @@ class ScheduledGainLaw(TrackingLaw):
         self._table_of_gains: FloatArray | None = None  # on the control grid, made on first use
 
     @property
-    def _gain_table(self) -> FloatArray:
+    def gain_table(self) -> FloatArray:
+        """The feedback gain on ``[q - q0, qd - qd0]`` at each control step, made on first use."""
         if self._table_of_gains is None:
             n = self.model.nq
             self._table_of_gains = (
@@ -169,7 +170,7 @@ class ScheduledGainLaw(TrackingLaw):
     def gain_at(self, t_ns: int) -> FloatArray:
         """``K(t)``: a table row on the control grid, interpolated off it."""
         k = self.grid_index(t_ns)
-        return self._gain_table[k] if k >= 0 else self._interpolate(t_ns)
+        return self.gain_table[k] if k >= 0 else self._interpolate(t_ns)
 
     def gains_many(self, t_ns: Sequence[int] | npt.NDArray[np.int64]) -> FloatArray:
         """``K(t)`` at many stamps (ns), (n, n_inputs, 2n): for scoring a run."""
@@ -180,7 +181,7 @@ class ScheduledGainLaw(TrackingLaw):
         k = self.grid_index(t_ns)
         if k >= 0:
             q_t, qd_t, u_t = self._table
-            gain = self._gain_table[k]
+            gain = self.gain_table[k]
             u: FloatArray = (
                 u_t[k] - gain[:, : q.size] @ (q - q_t[k]) - gain[:, q.size :] @ (qd - qd_t[k])
             )

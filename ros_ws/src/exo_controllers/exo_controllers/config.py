@@ -26,7 +26,7 @@ from exo_plant.models import make_model
 from exo_plant.models.base import actuated_indices
 from exo_plant.models.prosthesis3 import Prosthesis3Model
 from exo_plant.references.factory import make_reference
-from exo_plant.scenario import check_gait
+from exo_plant.scenario import PlantConfig, check_gait
 
 CONTROLLER_NAMES = ("lqr", "pd", "fl_lqr", "pid", "ctc", "smc", "impedance", "periodic_lqr")
 
@@ -98,7 +98,7 @@ class ControllerConfig:
     nodes: int = bounded(50, low=2)
     kp: tuple[float, ...] = ()
     kd: tuple[float, ...] = ()
-    control_period_s: float = bounded(0.001, low=0.0)
+    control_period_s: float = bounded(PlantConfig().control_period_s, low=0.0)  # the plant's
     ki: tuple[float, ...] = ()
     integral_limit: float = bounded(math.inf, low=0.0)
     feedforward: bool = False

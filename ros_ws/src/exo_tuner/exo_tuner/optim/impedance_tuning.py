@@ -82,7 +82,8 @@ GAINS = ("lam_ic", "k_ic")  # Lambda_IC (1/s), K_IC (N m s)
 KNOTS = 10  # section VII-B, l
 GENERATIONS = {"constant": 400, "spline": 700}  # Table IV; section VII-B
 WALK_S = 10.0  # the paper's walk, s
-CONTROL_PERIOD_S = 5e-5  # 20 kHz: Table V's knee gains need it (laws.impedance)
+# 20 kHz: Table V's knee gains need it (laws.impedance); the model's own policy.
+CONTROL_PERIOD_S = model_policy("prosthesis3").control_period_s
 TARGET_W = (0.36, 0.15, 0.49)  # Table V's P3, the paper's pick
 V_THRESHOLD_V = 15.0  # eq. 23's V_th (exo_scoring.prosthesis.DEFAULT_V_THRESHOLD_V)
 OBJECTIVES = ("phi_plus_f1_rad", "minus_f2_j", "f3_hyperextension")

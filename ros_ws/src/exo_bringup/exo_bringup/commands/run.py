@@ -1,0 +1,43 @@
+"""``exo run``: the in-process ROS graph of a scenario, recorded, then scored from the bag alone."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+from exo_bringup.commands import common
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    """The in-process ROS graph, recorded to a bag, then scored from the bag alone."""
+    common.ensure_local_dds()
+    from exo_bringup.graph import run_scenario
+
+    scenario = common.scenario_from_args(args)
+    plant, controller = scenario.plant, scenario.controller
+    bag = Path(args.bag or str(scenario.recorder.get("bag_path") or "") or common.DEMO_BAG)
+    result = run_scenario(scenario, bag)
+    extra: dict[str, object] = {
+        "bag": str(bag),
+        "model": plant.model,
+        "controller": controller.controller,
+        "seed": plant.seed,
+        "steps": result.steps,
+    }
+    return common.report_bag(bag, args, extra, controller)
+
+
+def add_parser(sub: Any) -> None:
+    """Register ``run`` on the ``exo`` subparsers ``sub``."""
+    p = sub.add_parser("run", help="run the in-process ROS graph and record a bag")
+    common.add_scenario_flags(p)
+    p.add_argument(
+        "--bag",
+        help=f"output MCAP bag (default: the scenario's recorder bag_path, else {common.DEMO_BAG})",
+    )
+    p.add_argument(
+        "--rate", type=float, help="real-time factor; 0 = as fast as possible (the default)"
+    )
+    common.add_prosthesis_output(p)
+    p.set_defaults(func=cmd_run)

@@ -1,0 +1,45 @@
+"""``exo sim``: a scenario headless, no ROS (the same cores, the same trajectory)."""
+
+from __future__ import annotations
+
+import argparse
+from functools import partial
+from typing import Any
+
+from exo_bringup.commands import common
+from exo_plant.perturbation import schedule
+from exo_plant.plant_core import PlantCore
+
+
+def cmd_sim(args: argparse.Namespace) -> int:
+    """Headless run (no ROS): the same cores in a plain loop."""
+    from exo_core.records import run_data_from_trajectory
+    from exo_sim.headless import simulate
+
+    scenario = common.scenario_from_args(args)
+    plant, controller, pert = scenario.plant, scenario.controller, scenario.perturbation
+    common.warn_impedance(controller)
+    duration = PlantCore(plant).n_steps * plant.control_period_s
+    traj = simulate(plant, controller, hip_forces=schedule(pert, duration))
+    extra: dict[str, object] = {
+        "model": plant.model,
+        "controller": controller.controller,
+        "seed": plant.seed,
+    }
+    prosthesis = None
+    if plant.model == "prosthesis3":
+        from exo_scoring.prosthesis import series_from_trajectory
+
+        grf = (traj.t_ns * 1e-9, traj.extras["grf_z_n"])
+        prosthesis = partial(
+            common.prosthesis_report, series_from_trajectory(traj), args, None, grf
+        )
+    return common.report(run_data_from_trajectory(traj), args, extra, controller, prosthesis)
+
+
+def add_parser(sub: Any) -> None:
+    """Register ``sim`` on the ``exo`` subparsers ``sub``."""
+    p = sub.add_parser("sim", help="headless run, no ROS (same cores, same trajectory)")
+    common.add_scenario_flags(p)
+    common.add_prosthesis_output(p)
+    p.set_defaults(func=cmd_sim)

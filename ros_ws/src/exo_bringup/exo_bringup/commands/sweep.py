@@ -1,0 +1,79 @@
+"""``exo sweep qr``: Nataraj & van den Bogert's Q/R study."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from pathlib import Path
+from typing import Any
+
+
+def cmd_sweep_qr(args: argparse.Namespace) -> int:
+    """Nataraj & van den Bogert's Q/R study: periodic LQR against its PD, Fig. 7."""
+    import time
+
+    from exo_tuner import sweep
+
+    ratios = tuple(args.ratios) if args.ratios else sweep.PAPER_RATIOS
+    runs = sweep.plan(ratios, args.seeds, args.cycles, gait=args.gait or "")
+    workers = args.workers or (os.cpu_count() or 1)
+    if not args.json:
+        print(
+            f"Q/R sweep: {len(ratios)} ratios x LQR, PD x type1, type2 x {args.seeds} seeds = "
+            f"{len(runs)} runs of {args.cycles} cycles on {workers} worker(s)",
+            file=sys.stderr,
+        )
+
+    def progress(done: int, total: int) -> None:
+        if not args.json:
+            print(f"  {done}/{total} runs, {time.perf_counter() - start:.0f} s", file=sys.stderr)
+
+    start = time.perf_counter()
+    results = sweep.run_sweep(runs, workers, progress, 1 if args.single else args.batch)
+    wall = time.perf_counter() - start
+    rows = sweep.summarize(results)
+    if args.plot:
+        sweep.plot_fig7(rows, Path(args.plot))
+    if args.json:
+        print(json.dumps({**sweep.to_dict(results, rows), "wall_s": wall, "workers": workers}))
+    else:
+        print(sweep.format_table(rows))
+        print(
+            f"time-to-fall: type 1, 20-SD hip-height rule; a run that did not fall counts with "
+            f"its length ({args.cycles} cycles). Effort: type 2. Wall time {wall:.1f} s."
+        )
+        if args.plot:
+            print(f"Fig. 7 written to {args.plot}")
+    return 0
+
+
+def add_parser(sub: Any) -> None:
+    """Register ``sweep`` on the ``exo`` subparsers ``sub``."""
+    p = sub.add_parser("sweep", help="parameter studies")
+    sweeps = p.add_subparsers(dest="what", required=True)
+    t = sweeps.add_parser(
+        "qr", help="walker9: periodic LQR and its PD over Q/R ratios (Nataraj 2017, Fig. 7)"
+    )
+    t.add_argument(
+        "--model", choices=("walker9",), default="walker9", help="the study's model (walker9)"
+    )
+    t.add_argument(
+        "--ratios", type=float, nargs="+", help="Q/R ratios (default: the paper's twelve)"
+    )
+    t.add_argument("--seeds", type=int, default=20, help="runs per perturbation type (20)")
+    t.add_argument("--cycles", type=int, default=10, help="gait cycles per run (10)")
+    t.add_argument(
+        "--gait", choices=("project", "original"), help="the reference gait (default: project)"
+    )
+    t.add_argument("--workers", type=int, default=0, help="processes (default: all cores)")
+    t.add_argument(
+        "--batch", type=int, default=24, help="runs per lockstep chunk (closed-form dynamics)"
+    )
+    t.add_argument(
+        "--single", action="store_true", help="one Pinocchio simulation per run, no batching"
+    )
+    t.add_argument("--plot", help="PNG of Fig. 7")
+    t.add_argument("--json", action="store_true", help="machine-readable output")
+    t.set_defaults(func=cmd_sweep_qr)

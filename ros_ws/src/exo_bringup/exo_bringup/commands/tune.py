@@ -1,0 +1,336 @@
+"""``exo tune``: LQR weights (NSGA-II), the prosthesis impedance (NSBBO), fronts compared."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from exo_bringup.commands import common
+from exo_plant.policy import model_policy
+from exo_tuner.errors import ExoTunerError
+
+
+def cmd_tune_lqr_weights(args: argparse.Namespace) -> int:
+    """NSGA-II on the paper's surrogates or on simulations; writes the chosen R for ``lqr``."""
+    from exo_core.provenance import versions
+    from exo_tuner.optim.lqr_weights import tune_lqr_weights
+
+    scenario = common.scenario_from_args(args)
+    if scenario.controller.controller != "lqr":
+        raise ExoTunerError(f"tune lqr-weights tunes lqr, not {scenario.controller.controller}")
+
+    def progress(gen: int, evaluations: int, best: Any) -> None:
+        done = int(30 * gen / args.gen)
+        bar = "#" * done + "." * (30 - done)
+        best_text = " ".join(f"{v:.3f}" for v in best)
+        print(
+            f"\r[{bar}] gen {gen}/{args.gen}  evals {evaluations}  best R1 R2 R3 [%] {best_text}",
+            end="" if gen < args.gen else "\n",
+            file=sys.stderr,
+            flush=True,
+        )
+
+    result = tune_lqr_weights(
+        args.route,
+        args.seed or 0,
+        args.pop,
+        args.gen,
+        scenario.plant,
+        progress=progress,
+        checkpoint=Path(args.checkpoint) if args.checkpoint else None,
+        resume=Path(args.resume) if args.resume else None,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        controller=scenario.controller,
+    )
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    chosen = [round(float(v), 6) for v in result.x[result.chosen]]
+    out.write_text(yaml.safe_dump({"lqr": {"ros__parameters": {"R": chosen}}}))
+    report = {
+        "route": result.route,
+        "seed": result.seed,
+        "pop_size": args.pop,
+        "generations": args.gen,
+        "evaluations": result.evaluations,
+        "objectives": ["nrmse_theta1_percent", "nrmse_theta2_percent", "nrmse_thetaA_percent"],
+        "front": [
+            {"f": [float(v) for v in f], "x": [float(v) for v in x]}
+            for f, x in zip(result.f, result.x, strict=True)
+        ],
+        "chosen": result.chosen,
+        "params_file": str(out),
+        "doe": None
+        if result.doe is None
+        else {
+            "runs": result.doe.runs,
+            "center_points": result.doe.center_points,
+            "r2": result.doe.r2,
+            "adjusted_r2": result.doe.adjusted_r2,
+        },
+        "resimulated": None if result.resimulated is None else result.resimulated.tolist(),
+        "versions": versions(),
+    }
+    out.with_suffix(".json").write_text(json.dumps(report, indent=2))
+    if args.plot:
+        from exo_tuner.optim.lqr_weights import plot_front
+
+        plot_front(result, args.plot)
+    if args.json:
+        print(json.dumps(report, indent=2))
+        return 0
+    print(f"route: {result.route}   seed: {result.seed}   evaluations: {result.evaluations}")
+    head = (
+        "  ".join(f"{h:>7}" for h in ("R1 [%]", "R2 [%]", "R3 [%]"))
+        + "  "
+        + "  ".join(f"{'x' + str(i):>6}" for i in range(1, 11))
+    )
+    print(head)
+    for i, (f, x) in enumerate(zip(result.f, result.x, strict=True)):
+        mark = "  <- chosen" if i == result.chosen else ""
+        cells = "  ".join(f"{v:7.3f}" for v in f) + "  " + "  ".join(f"{v:6.3f}" for v in x)
+        print(cells + mark)
+    if result.doe is not None and result.resimulated is not None:
+        print(
+            f"design: {result.doe.runs} runs ({result.doe.center_points} centre points); "
+            f"R^2 {', '.join(f'{v:.4f}' for v in result.doe.r2)}; adjusted "
+            f"{', '.join(f'{v:.4f}' for v in result.doe.adjusted_r2)}"
+        )
+        gap = np.abs(result.resimulated - result.f).max(axis=0)
+        print(f"surrogate vs re-simulated, max |difference| [%]: {np.round(gap, 3).tolist()}")
+    print(f"chosen R written to {out} (use: ./exo run --params {out})")
+    return 0
+
+
+def cmd_tune_impedance(args: argparse.Namespace) -> int:
+    """NSBBO over prosthesis3's knee impedance (Khademi eq. 28); writes the chosen point."""
+    from exo_tuner.optim.impedance_tuning import (
+        GENERATIONS,
+        ImpedanceTuningConfig,
+        TuneProgress,
+        plot_front,
+        report,
+        tune_impedance,
+        write_parameter_file,
+    )
+
+    try:
+        target_w = tuple(float(v) for v in args.target_w.split(","))
+    except ValueError:
+        raise ExoTunerError(
+            f"--target-w {args.target_w!r}: need 3 comma-separated numbers"
+        ) from None
+    config = ImpedanceTuningConfig(
+        kind=args.kind,
+        knots=args.knots,
+        pop_size=args.pop,
+        generations=args.gen if args.gen is not None else GENERATIONS.get(args.kind, 1),
+        walk_s=args.walk,
+        control_period_s=args.control_period,
+        seed=args.seed,
+        workers=args.workers,
+        scheduler=args.scheduler or "",
+        target_w=target_w,  # type: ignore[arg-type]  # the config checks the length
+        batch=not args.single,
+        v_threshold_v=args.v_threshold,
+        rate_check=args.rate_check,
+        choose_max_f1_rad=args.choose_max_f1,
+        choose_max_hyperextension_deg=args.choose_max_hyperextension,
+    )
+
+    def progress(p: TuneProgress) -> None:
+        done = int(30 * p.generation / p.generations)
+        bar = "#" * done + "." * (30 - done)
+        print(
+            f"\r[{bar}] gen {p.generation}/{p.generations}  evals {p.evaluations}  "
+            f"best f1 {p.best_f1_rad:.5f} rad  best energy change {p.best_energy_change_j:+.2f} J"
+            f"  {p.wall_time_s:.0f} s",
+            end="" if p.generation < p.generations else "\n",
+            file=sys.stderr,
+            flush=True,
+        )
+
+    result = tune_impedance(
+        config,
+        progress=progress,
+        checkpoint=Path(args.checkpoint) if args.checkpoint else None,
+        resume=Path(args.resume) if args.resume else None,
+    )
+    out = Path(args.out)
+    write_parameter_file(result.chosen_params, out)
+    summary = report(result, out)
+    out.with_suffix(".json").write_text(json.dumps(summary, indent=2))
+    if args.plot:
+        plot_front(result, Path(args.plot))
+    if args.json:
+        print(json.dumps(summary, indent=2))
+        return 0
+    print(
+        f"kind: {config.kind}   seed: {config.seed}   generations: {result.generations}   "
+        f"evaluations: {result.evaluations}   {result.wall_time_s:.1f} s "
+        f"({result.evaluations_per_s:.3g} evaluations/s)"
+    )
+    mean = "geometric mean of the knots" if config.kind == "spline" else ""
+    print(
+        f"{'f1 [rad]':>9} {'phi':>5} {'dE [J]':>9} {'f3':>9} {'I':>8} {'b':>8} {'k':>8} "
+        f"{'Lam_IC':>8} {'K_IC':>8}  pseudo-weight {('(I, b, k: ' + mean + ')') if mean else ''}"
+    )
+    for i, (s, params) in enumerate(zip(result.scores, result.params, strict=True)):
+        ibk = [
+            np.exp(np.mean(np.log(getattr(params, n)))) for n in ("inertia", "damping", "stiffness")
+        ]
+        w = ", ".join(f"{v:.2f}" for v in result.pseudo_weights[i])
+        mark = "  <- chosen" if i == result.chosen else ""
+        failed = "  (walk failed)" if s[-1] else ""
+        if config.rate_check and not result.rate_converged[i]:
+            r = result.rate_scores[i]
+            failed += f"  (at {config.rate_check}x the rate: dE {r[3]:+.1f} J, f1 {r[0]:.4f})"
+        print(
+            f"{s[0]:9.5f} {s[1]:5.2f} {s[3]:+9.2f} {s[4]:9.2e} "
+            + " ".join(f"{v:8.4g}" for v in (*ibk, params.lam_ic, params.k_ic))
+            + f"  ({w}){mark}{failed}"
+        )
+    if config.rate_check:
+        held = int(result.rate_converged.sum())
+        others = (
+            "; the others' figures belong to the sampling (marked above)"
+            if held < len(result.f)
+            else ""
+        )
+        print(
+            f"control-rate check: {held} of {len(result.f)} points keep their scores at "
+            f"{config.rate_check}x the control rate{others}"
+        )
+    n_ok = int(np.isfinite(result.pseudo_weights[:, 0]).sum())
+    print(
+        f"eligible for the choice: {n_ok} of {len(result.f)} points (held at the faster rate, "
+        f"f1 <= {config.choose_max_f1_rad:g} rad, hyperextension <= "
+        f"{config.choose_max_hyperextension_deg:g} deg); pseudo-weights are over those"
+    )
+    print(
+        f"chosen point (pseudo-weight closest to {config.target_w}) written to {out} "
+        f"(use: ./exo sim --model prosthesis3 --impedance {out})"
+    )
+    return 0
+
+
+def cmd_tune_compare(args: argparse.Namespace) -> int:
+    """Table VII for two ``tune impedance`` runs (their JSON summaries)."""
+    from exo_tuner.optim.fronts import HV_REFERENCE
+    from exo_tuner.optim.impedance_tuning import compare_fronts, load_front, plot_fronts
+
+    a, b = load_front(Path(args.first)), load_front(Path(args.second))
+    names = (a.kind, b.kind) if a.kind != b.kind else (f"{a.kind}-1", f"{b.kind}-2")
+    reference = HV_REFERENCE if args.reference is None else args.reference
+    result = compare_fronts(a.f, b.f, reference=reference, names=names)
+    if args.plot:
+        plot_fronts((a, b), names, Path(args.plot))
+    if args.json:
+        print(json.dumps(result.to_dict(), indent=2))
+    else:
+        print(result.format_table())
+    return 0
+
+
+def add_parser(sub: Any) -> None:
+    """Register ``tune`` on the ``exo`` subparsers ``sub``."""
+    p = sub.add_parser("tune", help="tune controllers")
+    tune = p.add_subparsers(dest="what", required=True)
+    t = tune.add_parser("lqr-weights", help="NSGA-II over the 10 entries of the LQR's R (ssp4)")
+    common.add_scenario_flags(t)
+    t.add_argument(
+        "--route",
+        choices=("paper", "doe", "simulation"),
+        default="paper",
+        help="objectives: the paper's surfaces (eqs 24-26), surfaces fitted to a Box-Behnken "
+        "design of simulations (re-simulated at the end), or simulations directly",
+    )
+    t.add_argument("--pop", type=int, default=40, help="population size (default 40)")
+    t.add_argument("--gen", type=int, default=30, help="generations (default 30)")
+    t.add_argument("--out", default="bags/lqr_weights.yaml", help="parameter file for the chosen R")
+    t.add_argument("--plot", help="PNG of the front, pairwise, with the paper's Table II points")
+    t.add_argument("--checkpoint", help="save the search after every generation to this file")
+    t.add_argument("--resume", help="continue a search from a --checkpoint file")
+    common.add_where(t)
+    t.set_defaults(func=cmd_tune_lqr_weights)
+    t = tune.add_parser(
+        "impedance", help="NSBBO over prosthesis3's knee impedance and gains (Khademi eq. 28)"
+    )
+    t.add_argument(
+        "--kind",
+        default="constant",
+        metavar="{constant,spline}",
+        help="constant I, b, k (5 variables) or periodic splines of --knots knots each "
+        "(3 knots + 2 variables); default constant",
+    )
+    t.add_argument("--knots", type=int, default=10, help="spline knots per parameter (default 10)")
+    t.add_argument("--pop", type=int, default=50, help="population size (default 50, Table IV)")
+    t.add_argument(
+        "--gen", type=int, help="generations (default: the paper's, 400 constant, 700 spline)"
+    )
+    t.add_argument("--walk", type=float, default=10.0, help="walk per evaluation, s (default 10)")
+    t.add_argument(
+        "--control-period",
+        type=float,
+        default=model_policy("prosthesis3").control_period_s,
+        help="control period, s (default: prosthesis3's policy, 5e-5)",
+    )
+    t.add_argument("--seed", type=int, default=0, help="seed of the search (default 0)")
+    common.add_where(t)
+    t.add_argument(
+        "--target-w",
+        default="0.36,0.15,0.49",
+        help="pseudo-weights of the chosen point (eq. 34; default Table V's P3)",
+    )
+    t.add_argument("--v-threshold", type=float, default=15.0, help="eq. 23's V_th, V (default 15)")
+    t.add_argument(
+        "--rate-check",
+        type=int,
+        default=2,
+        help="walk the front again at this many times the control rate and mark the points "
+        "whose scores do not hold; 0: no check (default 2)",
+    )
+    t.add_argument(
+        "--choose-max-f1",
+        type=float,
+        default=0.1,
+        help="the chosen point's knee RMS error at most this, rad (default 0.1)",
+    )
+    t.add_argument(
+        "--choose-max-hyperextension",
+        type=float,
+        default=10.0,
+        help="and its hyperextension at most this, degrees (default 10)",
+    )
+    t.add_argument(
+        "--single",
+        action="store_true",
+        help="simulate each candidate with the general headless loop, not the compiled walk",
+    )
+    t.add_argument(
+        "--out", default="bags/impedance.yaml", help="parameter file of the chosen point"
+    )
+    t.add_argument("--plot", help="PNG of the front's pairwise projections (Fig. 3)")
+    t.add_argument("--checkpoint", help="save the search after every generation to this file")
+    t.add_argument("--resume", help="continue a search from a --checkpoint file")
+    t.add_argument("--json", action="store_true", help="machine-readable output")
+    t.set_defaults(func=cmd_tune_impedance)
+    t = tune.add_parser(
+        "compare", help="Table VII: two 'tune impedance' fronts (e.g. constant, spline) compared"
+    )
+    t.add_argument("first", help="JSON summary of a run (written next to its --out)")
+    t.add_argument("second", help="JSON summary of the other run")
+    t.add_argument(
+        "--reference",
+        type=float,
+        help="hypervolume reference on the normalized axes, > 1 (default 1.1)",
+    )
+    t.add_argument("--plot", help="PNG: both fronts, energy lost against knee error (Fig. 9)")
+    t.add_argument("--json", action="store_true", help="machine-readable output")
+    t.set_defaults(func=cmd_tune_compare)

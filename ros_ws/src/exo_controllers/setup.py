@@ -34,6 +34,13 @@ setup(
             "smc = exo_controllers.nodes.smc_node:main",
             "impedance = exo_controllers.nodes.impedance_node:main",
             "periodic_lqr = exo_controllers.nodes.periodic_lqr_node:main",
+            # any law, the one the node's name names (ros2 run ... -r __node:=NAME)
+            "controller = exo_controllers.nodes.controller_node:main",
+        ],
+        # The project's own laws, found as any other package's are (exo_controllers.registry).
+        "exostack.laws": [
+            f"{law} = exo_controllers.config:build_law"
+            for law in ("lqr", "pd", "fl_lqr", "pid", "ctc", "smc", "impedance", "periodic_lqr")
         ],
     },
 )

@@ -15,6 +15,7 @@ from pathlib import Path
 import yaml
 
 from exo_bringup.scenario import PERTURBATION, PLANT, RECORDER, Scenario, load_scenario
+from exo_controllers.config import CONTROLLER_NAMES
 
 
 @dataclass(frozen=True)
@@ -56,7 +57,13 @@ def compose(scenario: Scenario, bag_path: str | Path | None = None) -> list[Node
     plant = {**params[PLANT], **sim, "wait_for_subscribers": waits}
     specs = [
         NodeSpec("exo_plant", "plant", PLANT, plant),
-        NodeSpec("exo_controllers", name, name, {**params[name], **sim}),
+        # The project's laws have an executable each; another package's runs in the generic one.
+        NodeSpec(
+            "exo_controllers",
+            name if name in CONTROLLER_NAMES else "controller",
+            name,
+            {**params[name], **sim},
+        ),
     ]
     if PERTURBATION in params:
         perturbation = {**params[PERTURBATION], **sim}

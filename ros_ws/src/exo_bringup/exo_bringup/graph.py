@@ -101,7 +101,7 @@ def _node_of(spec: NodeSpec, context: rclpy.Context) -> Node:
     if spec.executable == "perturbation":
         return PerturbationNode(context=context, parameter_overrides=as_parameters(spec.parameters))
     return ControllerNode(
-        spec.executable, context=context, parameter_overrides=as_parameters(spec.parameters)
+        spec.name, context=context, parameter_overrides=as_parameters(spec.parameters)
     )
 
 
@@ -224,7 +224,7 @@ def run_scenario(
     plant_config, controller_config = scenario.plant, scenario.controller
     try:
         specs = compose(scenario, bag_path)
-        made = {s.executable: _node_of(s, context) for s in specs if s.package != "exo_bag"}
+        made = {s.name: _node_of(s, context) for s in specs if s.package != "exo_bag"}
         nodes.extend(made.values())
         plant = made["plant"]
         controller = made[controller_config.controller]

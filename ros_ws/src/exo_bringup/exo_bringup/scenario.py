@@ -35,11 +35,11 @@ from pathlib import Path
 import yaml
 
 from exo_controllers.config import (
-    CONTROLLER_NAMES,
     IMPEDANCE_PRESETS,
     ControllerConfig,
     ControllerNodeOptions,
 )
+from exo_controllers.registry import law_names
 from exo_core.errors import ParameterError, ScenarioError
 from exo_plant.perturbation import PerturbationConfig, PerturbationNodeOptions
 from exo_plant.policy import model_policy
@@ -94,14 +94,14 @@ def node_keys(node: str) -> tuple[str, ...]:
         return PERTURBATION_KEYS
     if node == RECORDER:
         return RECORDER_KEYS
-    if node in CONTROLLER_NAMES:
+    if node in law_names():
         return CONTROLLER_KEYS
     raise ScenarioError(f"unknown section {node!r}; sections: {', '.join(section_names())}")
 
 
 def section_names() -> tuple[str, ...]:
     """Every section a scenario file may have."""
-    return (SHARED, PLANT, *CONTROLLER_NAMES, PERTURBATION, RECORDER)
+    return (SHARED, PLANT, *law_names(), PERTURBATION, RECORDER)
 
 
 @dataclass(frozen=True)
@@ -353,7 +353,7 @@ def _controller_name(
     controller: str | None,
     plant: tuple[PlantConfig, PlantNodeOptions],
 ) -> str:
-    present = [n for n in sections if n in CONTROLLER_NAMES]
+    present = [n for n in sections if n in law_names()]
     name = controller or plant[1].controller
     if not name:
         if len(present) > 1:
@@ -361,8 +361,8 @@ def _controller_name(
                 f"the scenario has sections for {', '.join(present)}: choose one (--controller)"
             )
         name = present[0] if present else model_policy(plant[0].model).controller
-    if name not in CONTROLLER_NAMES:
-        raise ParameterError("controller", name, f"must be one of {', '.join(CONTROLLER_NAMES)}")
+    if name not in law_names():
+        raise ParameterError("controller", name, f"must be one of {', '.join(law_names())}")
     return name
 
 
@@ -433,4 +433,4 @@ def impedance_values(spec: str) -> dict[str, object]:
 
 def controller_names_in(sections: Iterable[str]) -> list[str]:
     """The controller sections among ``sections``, in order."""
-    return [n for n in sections if n in CONTROLLER_NAMES]
+    return [n for n in sections if n in law_names()]

@@ -20,6 +20,7 @@ from exo_controllers.laws.pd import PdLaw
 from exo_controllers.laws.periodic_lqr import PeriodicLqr, PeriodicLqrDesign, pd_gains
 from exo_controllers.laws.pid import PidLaw
 from exo_controllers.laws.smc import SlidingModeLaw
+from exo_controllers.registry import BUILTIN_LAWS, law_builder, law_names
 from exo_core.config import bounded, config_from_mapping
 from exo_core.errors import ParameterError
 from exo_plant.models import make_model
@@ -28,7 +29,7 @@ from exo_plant.models.prosthesis3 import Prosthesis3Model
 from exo_plant.references.factory import make_reference
 from exo_plant.scenario import PlantConfig, check_gait
 
-CONTROLLER_NAMES = ("lqr", "pd", "fl_lqr", "pid", "ctc", "smc", "impedance", "periodic_lqr")
+CONTROLLER_NAMES = BUILTIN_LAWS  # the project's own; law_names() adds the installed others
 
 
 @dataclass(frozen=True)
@@ -39,7 +40,7 @@ class ControllerConfig:
     mappings below).
 
     Attributes:
-        controller: one of ``CONTROLLER_NAMES``.
+        controller: a law's name (``exo_controllers.registry.law_names``).
         model: model name; the controller builds its own copy of it.
         mass_scale: the copy's masses relative to the plant's (model mismatch), > 0.
         phases: single support phases of the reference (must match the plant's).
@@ -120,9 +121,9 @@ class ControllerConfig:
     gait: str = ""
 
     def __post_init__(self) -> None:
-        if self.controller not in CONTROLLER_NAMES:
+        if self.controller not in CONTROLLER_NAMES and self.controller not in law_names():
             raise ParameterError(
-                "controller", self.controller, f"must be one of {', '.join(CONTROLLER_NAMES)}"
+                "controller", self.controller, f"must be one of {', '.join(law_names())}"
             )
         if not self.integral_limit > 0.0:  # NaN fails too
             raise ParameterError(
@@ -436,7 +437,13 @@ def periodic_design(config: ControllerConfig) -> PeriodicLqrDesign:
 
 
 def build_law(config: ControllerConfig) -> ControlLaw:
-    """The control law of ``config`` on the controller's own model copy."""
+    """The control law of ``config`` on the controller's own model copy.
+
+    A law of another package is built by the builder its entry point names
+    (``exo_controllers.registry``).
+    """
+    if config.controller not in CONTROLLER_NAMES:
+        return law_builder(config.controller)(config)
     model = make_model(
         config.model, config.mass_scale, config.subject_height_m, config.subject_mass_kg
     )

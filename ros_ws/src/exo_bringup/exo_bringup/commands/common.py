@@ -16,7 +16,8 @@ from exo_bringup.scenario import (
     Scenario,
     load_scenario,
 )
-from exo_controllers.config import CONTROLLER_NAMES, ControllerConfig
+from exo_controllers.config import ControllerConfig
+from exo_controllers.registry import law_names
 from exo_plant.models import MODEL_NAMES
 from exo_plant.perturbation import KINDS
 from exo_plant.references.walker9 import CYCLE_S as WALKER9_CYCLE_S
@@ -56,7 +57,11 @@ def add_scenario_flags(p: argparse.ArgumentParser) -> None:
     """The scenario flags every running command takes (each over the --scenario file)."""
     g = p.add_argument_group("scenario")
     g.add_argument("--model", choices=MODEL_NAMES, help="plant model (default ssp4)")
-    g.add_argument("--controller", choices=CONTROLLER_NAMES, help="controller (default lqr)")
+    g.add_argument(
+        "--controller",
+        choices=law_names(),
+        help="controller (default: the model's; any installed law, exo_controllers.registry)",
+    )
     g.add_argument(
         "--duration", type=float, help="simulated seconds (default: the whole reference)"
     )

@@ -13,7 +13,7 @@ from exo_bringup.scenario import (
     find_scenario,
     read_sections,
 )
-from exo_controllers.config import CONTROLLER_NAMES
+from exo_controllers.registry import law_names
 from exo_tuner.errors import ExoTunerError
 
 
@@ -28,9 +28,9 @@ def cmd_compare(args: argparse.Namespace) -> int:
         present = controller_names_in(read_sections(find_scenario(source))) if source else []
         spec = ",".join(present) or "fl_lqr,pid,ctc,smc"
     names = [n.strip() for n in spec.split(",") if n.strip()]
-    unknown = [n for n in names if n not in CONTROLLER_NAMES]
+    unknown = [n for n in names if n not in law_names()]
     if not names or unknown:
-        raise ExoTunerError(f"--controllers {spec!r}: choose from {', '.join(CONTROLLER_NAMES)}")
+        raise ExoTunerError(f"--controllers {spec!r}: choose from {', '.join(law_names())}")
     # The paper's comparison starts on the trajectory with perfect sensors: so do we, unless
     # the scenario or the flags say otherwise.
     if not (args.scenario or args.params):

@@ -42,8 +42,12 @@ from exo_plant.policy import ModelPolicy
 class ControllerNode(Node):
     """Thin adapter around a ``ControlLaw``."""
 
-    def __init__(self, controller: str, node_name: str | None = None, **kwargs: object) -> None:
-        super().__init__(node_name or controller, **kwargs)  # type: ignore[arg-type]
+    def __init__(
+        self, controller: str | None, node_name: str | None = None, **kwargs: object
+    ) -> None:
+        super().__init__(node_name or controller or "controller", **kwargs)  # type: ignore[arg-type]
+        # The generic executable runs the law its node's name names (-r __node:=NAME).
+        controller = controller or self.get_name()
         self.options: ControllerNodeOptions = declare_config(self, ControllerNodeOptions)
         policy = PolicyDefaults(self, ModelPolicy.controller_defaults, self.options.duration_s)
         config: ControllerConfig = declare_config(
@@ -141,3 +145,8 @@ class ControllerNode(Node):
 def run(controller: str, args: list[str] | None = None) -> None:
     """Entry point shared by the controller executables."""
     run_node(controller, lambda: ControllerNode(controller), args)
+
+
+def main(args: list[str] | None = None) -> None:
+    """``ros2 run exo_controllers controller --ros-args -r __node:=LAW``: any registered law."""
+    run_node("controller", lambda: ControllerNode(None), args)

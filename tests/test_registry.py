@@ -1,0 +1,143 @@
+"""A law from another package joins through its entry point (``exostack.laws``).
+
+``fixtures/exo_test_law`` is such a package (``soft_pd``, a PD with soft gains). It is installed
+for the test only, with pip into a temporary folder, never into the project's environment; the
+test then finds it by name everywhere a project law is found: the registry, a scenario, ``exo
+sim`` and ``exo run``, and the generic controller executable started as ``ros2 run`` would.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+from ament_index_python.packages import get_package_prefix
+
+from exo_bag.reader import read_messages
+from exo_bringup.cli import main
+from exo_bringup.composition import compose
+from exo_bringup.scenario import load_scenario
+from exo_controllers.registry import law_names, refresh
+
+FIXTURE = Path(__file__).parent / "fixtures" / "exo_test_law"
+LAW = "soft_pd"
+
+
+@pytest.fixture(scope="module")
+def outside_law(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
+    """``exo_test_law`` installed into a folder of its own, on ``sys.path`` for this module."""
+    root = tmp_path_factory.mktemp("outside")
+    source = root / "src"
+    shutil.copytree(FIXTURE, source)  # pip builds in place: not in the repository
+    target = root / "site"
+    pip = [sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--no-build-isolation"]
+    subprocess.run([*pip, "--no-index", "--target", str(target), str(source)], check=True)
+    sys.path.insert(0, str(target))
+    refresh()
+    try:
+        yield target
+    finally:
+        sys.path.remove(str(target))
+        sys.modules.pop("exo_test_law", None)
+        refresh()
+
+
+def test_the_law_is_found_by_name(outside_law: Path) -> None:
+    assert LAW in law_names()
+    assert law_names()[:8] == (
+        "lqr",
+        "pd",
+        "fl_lqr",
+        "pid",
+        "ctc",
+        "smc",
+        "impedance",
+        "periodic_lqr",
+    )
+    scenario = load_scenario(None, {"duration_s": 0.05}, controller=LAW)
+    assert scenario.controller.controller == LAW
+    specs = compose(scenario)
+    assert (specs[1].package, specs[1].executable, specs[1].name) == (
+        "exo_controllers",
+        "controller",
+        LAW,
+    )
+
+
+def test_a_scenario_section_names_it(outside_law: Path, tmp_path: Path) -> None:
+    path = tmp_path / "soft.yaml"
+    path.write_text(f"{LAW}:\n  ros__parameters: {{kp: [150.0, 40.0, 10.0, 2.0]}}\n")
+    scenario = load_scenario(path)
+    assert scenario.controller.controller == LAW and scenario.controller.kp[1] == 40.0
+
+
+def _exo(*argv: str) -> dict[str, object]:
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        assert main([*argv, "--json"]) == 0
+    return json.loads(out.getvalue())  # type: ignore[no-any-return]
+
+
+def test_exo_sim_and_exo_run_take_it(outside_law: Path, tmp_path: Path) -> None:
+    flags = ["--controller", LAW, "--duration", "0.05"]
+    sim = _exo("sim", *flags)
+    run = _exo("run", *flags, "--bag", str(tmp_path / "soft.mcap"))
+    assert sim["controller"] == run["controller"] == LAW
+    assert sim["scores"] == run["scores"]
+    answers = {
+        m.msg.header.frame_id
+        for m in read_messages(tmp_path / "soft.mcap")
+        if m.topic == "/joint_commands"
+    }
+    assert answers == {LAW}
+
+
+def _executable(package: str, name: str) -> str:
+    return str(Path(get_package_prefix(package)) / "lib" / package / name)
+
+
+def test_the_generic_executable_runs_it_beside_the_plant(outside_law: Path, tmp_path: Path) -> None:
+    """``ros2 run exo_controllers controller --ros-args -r __node:=soft_pd`` answers the plant."""
+    env = {**os.environ, "PYTHONPATH": f"{outside_law}{os.pathsep}{os.environ['PYTHONPATH']}"}
+    sim = ["-p", "use_sim_time:=true"]
+    controller = subprocess.Popen(
+        [_executable("exo_controllers", "controller"), "--ros-args", "-r", f"__node:={LAW}", *sim],
+        env=env,
+    )
+    try:
+        plant = subprocess.run(
+            [
+                _executable("exo_plant", "plant"),
+                "--ros-args",
+                *sim,
+                "-p",
+                "duration_s:=0.05",
+                "-p",
+                "command_timeout_s:=30.0",
+                "-p",
+                f"controller:={LAW}",
+            ],
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=300,
+            check=False,
+        )
+        assert plant.returncode == 0, plant.stderr
+        assert "timeout" not in plant.stderr  # every step answered by soft_pd
+    finally:
+        controller.send_signal(signal.SIGINT)
+        try:
+            controller.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            controller.kill()
+            controller.wait()

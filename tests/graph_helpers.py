@@ -2,9 +2,16 @@
 
 from __future__ import annotations
 
+import os
 import time
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
+
+import rclpy
+from ament_index_python.packages import get_package_prefix
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.experimental import EventsExecutor
 
 
 def spin_until(executor: Any, condition: Callable[[], bool], timeout_s: float = 60.0) -> None:
@@ -14,3 +21,40 @@ def spin_until(executor: Any, condition: Callable[[], bool], timeout_s: float = 
         if time.monotonic() > deadline:
             raise AssertionError("condition not reached while spinning")
         executor.spin_once(timeout_sec=0.01)
+
+
+def executable(package: str, name: str) -> str:
+    """What ``ros2 run PACKAGE NAME`` executes: ``<prefix>/lib/<package>/<name>``."""
+    path = Path(get_package_prefix(package)) / "lib" / package / name
+    assert os.access(path, os.X_OK), f"{path} is not an executable"
+    return str(path)
+
+
+def wait_for_recorder(topics: list[str], joint_state_subscribers: int = 0) -> None:
+    """Until the recorder reports a publisher on each of ``topics`` (and ``/joint_states`` has
+    that many subscribers), as a user starts ``ros2 run exo_plant plant`` once the others are up.
+    """
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    seen: dict[str, str] = {}
+    try:
+        probe = rclpy.create_node("recorder_probe", context=context)
+        probe.create_subscription(
+            DiagnosticArray,
+            "/recorder/status",
+            lambda m: seen.update({kv.key: kv.value for s in m.status for kv in s.values}),
+            10,
+        )
+        executor = EventsExecutor(context=context)
+        executor.add_node(probe)
+        deadline = time.monotonic() + 120.0
+        while not (
+            all(int(seen.get(f"publishers {t}", "0")) >= 1 for t in topics)
+            and probe.count_subscribers("/joint_states") >= joint_state_subscribers
+        ):
+            assert time.monotonic() < deadline, f"the recorder never met {topics}: {seen}"
+            executor.spin_once(timeout_sec=0.05)
+        executor.shutdown()
+        probe.destroy_node()
+    finally:
+        context.try_shutdown()

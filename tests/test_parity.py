@@ -20,9 +20,7 @@ from pathlib import Path
 import pytest
 import rclpy
 import yaml
-from ament_index_python.packages import get_package_prefix
-from diagnostic_msgs.msg import DiagnosticArray
-from rclpy.experimental import EventsExecutor
+from graph_helpers import executable, wait_for_recorder
 
 from exo_bag.reader import read_messages
 from exo_bringup.cli import main
@@ -35,11 +33,6 @@ CASES = {
     "walker9": ("walker9_periodic_lqr", "periodic_lqr", 0.1),
     "prosthesis3": ("prosthesis3_low", "impedance", 0.01),
 }
-
-
-def executable(package: str, name: str) -> str:
-    """What ``ros2 run PACKAGE NAME`` executes."""
-    return str(Path(get_package_prefix(package)) / "lib" / package / name)
 
 
 def _shortened(name: str, duration_s: float, tmp_path: Path) -> Path:
@@ -57,31 +50,6 @@ def _exo(*argv: str) -> dict[str, object]:
     return json.loads(out.getvalue())  # type: ignore[no-any-return]
 
 
-def _wait_for_recorder(topics: list[str]) -> None:
-    """Until the recorder reports a publisher on each of ``topics`` (as a user would wait)."""
-    context = rclpy.Context()
-    rclpy.init(context=context)
-    seen: dict[str, str] = {}
-    try:
-        probe = rclpy.create_node("parity_probe", context=context)
-        probe.create_subscription(
-            DiagnosticArray,
-            "/recorder/status",
-            lambda m: seen.update({kv.key: kv.value for s in m.status for kv in s.values}),
-            10,
-        )
-        executor = EventsExecutor(context=context)
-        executor.add_node(probe)
-        deadline = time.monotonic() + 120.0
-        while not all(int(seen.get(f"publishers {t}", "0")) >= 1 for t in topics):
-            assert time.monotonic() < deadline, f"the recorder never met {topics}: {seen}"
-            executor.spin_once(timeout_sec=0.05)
-        executor.shutdown()
-        probe.destroy_node()
-    finally:
-        context.try_shutdown()
-
-
 def _run_processes(scenario: Path, controller: str, bag: Path) -> None:
     """The graph as separate processes, each reading the scenario file."""
     args = ["--ros-args", "--params-file", str(scenario)]
@@ -93,7 +61,7 @@ def _run_processes(scenario: Path, controller: str, bag: Path) -> None:
         )
         procs.append(recorder)
         procs.append(subprocess.Popen([executable("exo_controllers", controller), *args, *sim]))
-        _wait_for_recorder(["/joint_commands", "/reference"])
+        wait_for_recorder(["/joint_commands", "/reference"])
         plant = subprocess.Popen(
             [executable("exo_plant", "plant"), *args, *sim, "-p", "wait_for_subscribers:=2"]
         )

@@ -20,7 +20,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
-from ament_index_python.packages import get_package_prefix
+from graph_helpers import executable
 
 from exo_bag.reader import read_messages
 from exo_bringup.cli import main
@@ -101,22 +101,18 @@ def test_exo_sim_and_exo_run_take_it(outside_law: Path, tmp_path: Path) -> None:
     assert answers == {LAW}
 
 
-def _executable(package: str, name: str) -> str:
-    return str(Path(get_package_prefix(package)) / "lib" / package / name)
-
-
 def test_the_generic_executable_runs_it_beside_the_plant(outside_law: Path, tmp_path: Path) -> None:
     """``ros2 run exo_controllers controller --ros-args -r __node:=soft_pd`` answers the plant."""
     env = {**os.environ, "PYTHONPATH": f"{outside_law}{os.pathsep}{os.environ['PYTHONPATH']}"}
     sim = ["-p", "use_sim_time:=true"]
     controller = subprocess.Popen(
-        [_executable("exo_controllers", "controller"), "--ros-args", "-r", f"__node:={LAW}", *sim],
+        [executable("exo_controllers", "controller"), "--ros-args", "-r", f"__node:={LAW}", *sim],
         env=env,
     )
     try:
         plant = subprocess.run(
             [
-                _executable("exo_plant", "plant"),
+                executable("exo_plant", "plant"),
                 "--ros-args",
                 *sim,
                 "-p",

@@ -2,25 +2,14 @@
 
 from __future__ import annotations
 
-import os
 import signal
 import subprocess
 import time
 from pathlib import Path
 
-import rclpy
-from ament_index_python.packages import get_package_prefix
-from diagnostic_msgs.msg import DiagnosticArray
-from rclpy.experimental import EventsExecutor
+from graph_helpers import executable, wait_for_recorder
 
 from exo_bag.reader import read_messages
-
-
-def executable(package: str, name: str) -> str:
-    """What ``ros2 run PACKAGE NAME`` executes: ``<prefix>/lib/<package>/<name>``."""
-    path = Path(get_package_prefix(package)) / "lib" / package / name
-    assert os.access(path, os.X_OK), f"{path} is not an executable"
-    return str(path)
 
 
 def test_every_console_script_is_where_ros2_run_looks() -> None:
@@ -42,35 +31,6 @@ def test_every_console_script_is_where_ros2_run_looks() -> None:
         executable(package, name)
 
 
-def _wait_for_recorder_to_meet_the_controller() -> None:
-    """Until the recorder reports the controller's /joint_commands publisher (as a user starts
-    `ros2 run exo_plant plant` once the others are up)."""
-    context = rclpy.Context()
-    rclpy.init(context=context)
-    seen: dict[str, str] = {}
-    try:
-        probe = rclpy.create_node("probe", context=context)
-        probe.create_subscription(
-            DiagnosticArray,
-            "/recorder/status",
-            lambda m: seen.update({kv.key: kv.value for s in m.status for kv in s.values}),
-            10,
-        )
-        executor = EventsExecutor(context=context)
-        executor.add_node(probe)
-        deadline = time.monotonic() + 120.0
-        while not (
-            int(seen.get("publishers /joint_commands", "0")) >= 1
-            and probe.count_subscribers("/joint_states") >= 2
-        ):
-            assert time.monotonic() < deadline, "controller and recorder never met"
-            executor.spin_once(timeout_sec=0.05)
-        executor.shutdown()
-        probe.destroy_node()
-    finally:
-        context.try_shutdown()
-
-
 def test_three_processes_in_lockstep(tmp_path: Path) -> None:
     bag = tmp_path / "multi.mcap"
     sim = ["-p", "use_sim_time:=true"]
@@ -81,7 +41,7 @@ def test_three_processes_in_lockstep(tmp_path: Path) -> None:
         )
         procs.append(recorder)
         procs.append(subprocess.Popen([executable("exo_controllers", "pd"), "--ros-args", *sim]))
-        _wait_for_recorder_to_meet_the_controller()
+        wait_for_recorder(["/joint_commands"], joint_state_subscribers=2)
         plant = subprocess.Popen(
             [
                 executable("exo_plant", "plant"),

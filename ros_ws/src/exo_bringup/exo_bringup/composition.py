@@ -16,6 +16,7 @@ import yaml
 
 from exo_bringup.scenario import PERTURBATION, PLANT, RECORDER, Scenario, load_scenario
 from exo_controllers.config import CONTROLLER_NAMES
+from exo_core.errors import ParameterError
 
 
 @dataclass(frozen=True)
@@ -80,9 +81,17 @@ def params_file_text(specs: list[NodeSpec]) -> str:
 
 
 def compose_from_arguments(
-    scenario: str = "", model: str = "", controller: str = "", bag: str = ""
+    scenario: str = "", model: str = "", controller: str = "", bag: str = "", duration: str = ""
 ) -> list[NodeSpec]:
-    """``compose`` of the launch file's arguments (empty strings: not given)."""
-    overrides = {"model": model} if model else {}
+    """``compose`` of the launch file's arguments (empty strings: not given).
+
+    ``duration`` (s) is set in every node that takes ``duration_s``, as ``exo --duration``.
+    """
+    overrides: dict[str, object] = {"model": model} if model else {}
+    if duration:
+        try:
+            overrides["duration_s"] = float(duration)
+        except ValueError:
+            raise ParameterError("duration", duration, "must be a number of seconds") from None
     loaded = load_scenario(scenario or None, overrides, controller or None)
     return compose(loaded, bag or None)

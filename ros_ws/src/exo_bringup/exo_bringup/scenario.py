@@ -64,6 +64,19 @@ RECORDER_KEYS = (
 # Parameters every rclpy node has.
 ROS_KEYS = ("use_sim_time",)
 # What the plant's and the controller's copies must share: the reference and its grid.
+# What an --impedance file may set: the impedance law's own parameters.
+IMPEDANCE_KEYS = (
+    "impedance_preset",
+    "inertia",
+    "damping",
+    "stiffness",
+    "lam_ic",
+    "k_ic",
+    "lam_mc",
+    "k_mc",
+    "compensator_a",
+    "grf_cutoff_hz",
+)
 MATCHED_KEYS = (
     "model",
     "duration_s",
@@ -174,8 +187,9 @@ def find_scenario(spec: str | Path) -> Path:
     if path.is_file():
         return path
     installed = installed_scenarios()
-    if str(spec) in installed:
-        return installed[str(spec)]
+    name = str(spec).removesuffix(".yaml")
+    if name in installed:
+        return installed[name]
     known = ", ".join(sorted(installed)) or "none installed"
     raise ScenarioError(f"scenario {str(spec)!r}: neither a file nor an installed one ({known})")
 
@@ -358,7 +372,8 @@ def _controller_name(
     if not name:
         if len(present) > 1:
             raise ScenarioError(
-                f"the scenario has sections for {', '.join(present)}: choose one (--controller)"
+                f"the scenario has sections for {', '.join(present)}: choose one "
+                "(--controller, or controller:= in the launch file)"
             )
         name = present[0] if present else model_policy(plant[0].model).controller
     if name not in law_names():
@@ -418,7 +433,7 @@ def impedance_values(spec: str) -> dict[str, object]:
         values = {str(k): v for k, v in doc.items()}
     else:
         raise ScenarioError(f"--impedance {path}: expected a mapping of parameters")
-    known = set(CONTROLLER_KEYS)
+    known = set(IMPEDANCE_KEYS)
     for key, value in values.items():
         if key not in known:
             raise ParameterError(

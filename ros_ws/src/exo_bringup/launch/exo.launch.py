@@ -4,11 +4,11 @@
     ros2 launch exo_bringup exo.launch.py model:=leg7 controller:=pid
 
 Arguments: ``scenario`` (an installed scenario's name or a parameter file; empty: the
-defaults), ``model`` and ``controller`` (over the scenario), ``bag`` (record to this MCAP file;
-empty: the scenario's ``recorder: bag_path``, else no recording). The nodes and their
-parameters are ``exo_bringup.composition.compose`` of the scenario, the function ``exo run``
-uses in-process. The run ends when the plant is done: its exit shuts the launch down, and the
-recorder, on SIGINT, finishes the bag.
+defaults), ``model``, ``controller`` and ``duration`` (s; over the scenario), ``bag`` (record
+to this MCAP file; empty: the scenario's ``recorder: bag_path``, else no recording). The nodes
+and their parameters are ``exo_bringup.composition.compose`` of the scenario, the function
+``exo run`` uses in-process. The run ends when the plant is done: its exit shuts the launch
+down, and the recorder, on SIGINT, finishes the bag.
 """
 
 from __future__ import annotations
@@ -27,6 +27,7 @@ ARGUMENTS = {
     "model": "the plant model, over the scenario's (empty: the scenario's)",
     "controller": "the controller, over the scenario's (empty: the scenario's)",
     "bag": "record to this MCAP file (empty: the scenario's recorder bag_path, else none)",
+    "duration": "simulated seconds, over the scenario's (empty: the scenario's)",
 }
 
 

@@ -230,3 +230,32 @@ def test_scenarios_are_values() -> None:
     s = load_scenario("ssp4_lqr")
     assert isinstance(s, Scenario) and s == load_scenario("ssp4_lqr")
     assert math.isinf(s.controller.integral_limit)
+
+
+def test_a_scenario_name_may_carry_its_suffix() -> None:
+    assert load_scenario("ssp4_lqr.yaml").plant == load_scenario("ssp4_lqr").plant
+
+
+def test_an_impedance_file_takes_only_impedance_parameters(tmp_path: Path) -> None:
+    other = tmp_path / "other.yaml"
+    other.write_text("Q: [1.0, 1.0, 1.0]\nnodes: 10\n")
+    with pytest.raises(ParameterError) as err:
+        load_scenario(None, {"model": "prosthesis3"}, impedance=str(other))
+    assert "unknown impedance parameter" in str(err.value) and "stiffness" in str(err.value)
+
+
+def test_the_launch_duration_reaches_every_node_that_takes_it() -> None:
+    specs = compose_from_arguments(scenario="walker9_type1", duration="0.5")
+    plant, ctrl, pert = (s.parameters for s in specs[:3])
+    assert plant["duration_s"] == ctrl["duration_s"] == pert["duration_s"] == 0.5
+    assert plant["phases"] == 1
+    with pytest.raises(ParameterError):
+        compose_from_arguments(duration="soon")
+
+
+def test_scenario_and_params_together_are_refused(capsys: pytest.CaptureFixture[str]) -> None:
+    from exo_bringup.cli import main
+
+    assert main(["sim", "--scenario", "ssp4_lqr", "--params", "walker9_type1"]) == 2
+    err = capsys.readouterr().err
+    assert "give one" in err and len(err.strip().splitlines()) == 1

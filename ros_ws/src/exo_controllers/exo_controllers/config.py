@@ -23,9 +23,10 @@ from exo_controllers.laws.smc import SlidingModeLaw
 from exo_controllers.registry import BUILTIN_LAWS, law_builder, law_names
 from exo_core.config import bounded, config_from_mapping
 from exo_core.errors import ParameterError
-from exo_plant.models import make_model
+from exo_plant.models import Model, make_model
 from exo_plant.models.base import actuated_indices
 from exo_plant.models.prosthesis3 import Prosthesis3Model
+from exo_plant.references.base import Reference
 from exo_plant.references.factory import make_reference
 from exo_plant.scenario import PlantConfig, check_gait
 
@@ -436,14 +437,11 @@ def periodic_design(config: ControllerConfig) -> PeriodicLqrDesign:
     )
 
 
-def build_law(config: ControllerConfig) -> ControlLaw:
-    """The control law of ``config`` on the controller's own model copy.
+def model_and_reference(config: ControllerConfig) -> tuple[Model, Reference]:
+    """The controller's own model copy (its mass scale, its subject) and the reference on it.
 
-    A law of another package is built by the builder its entry point names
-    (``exo_controllers.registry``).
+    What every law of ``config`` tracks; a law of another package builds on it too.
     """
-    if config.controller not in CONTROLLER_NAMES:
-        return law_builder(config.controller)(config)
     model = make_model(
         config.model, config.mass_scale, config.subject_height_m, config.subject_mass_kg
     )
@@ -454,6 +452,18 @@ def build_law(config: ControllerConfig) -> ControlLaw:
         config.reference_period_s,
         config.gait,
     )
+    return model, reference
+
+
+def build_law(config: ControllerConfig) -> ControlLaw:
+    """The control law of ``config`` on the controller's own model copy.
+
+    A law of another package is built by the builder its entry point names
+    (``exo_controllers.registry``).
+    """
+    if config.controller not in CONTROLLER_NAMES:
+        return law_builder(config.controller)(config)
+    model, reference = model_and_reference(config)
     n = model.nq
     period = config.control_period_s
     name = config.controller

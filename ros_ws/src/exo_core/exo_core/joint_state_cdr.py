@@ -6,7 +6,7 @@ takes 15 and 22 us), while the lockstep loop moves four JointStates a step. The 
 publish and take the serialized form themselves. The layout is plain XCDR1 (ROS 2's encoding):
 a 4-byte encapsulation header, then each field aligned to its size, counted from the end of the
 header; sequences and strings are a uint32 length first (strings include their NUL).
-``exo_plant/test/test_joint_state_cdr.py`` checks both directions against rclpy's own serializer.
+``exo_core/test/test_joint_state_cdr.py`` checks both directions against rclpy's own serializer.
 
 Padding bytes are written as zeros, so equal messages give equal bytes (rclpy leaves them
 uninitialised).

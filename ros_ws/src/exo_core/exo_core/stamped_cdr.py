@@ -4,7 +4,7 @@ Why this exists (as ``joint_state_cdr``): a 10 s prosthesis run at 20 kHz record
 and the general decoder (``mcap_ros2``) takes tens of microseconds a message. Both messages start
 with a ``std_msgs/Header`` (stamp, then ``frame_id`` as a uint32 length and its bytes with NUL);
 what follows is aligned to its size counted from the end of the 4-byte encapsulation header.
-``exo_plant/test/test_stamped_cdr.py`` checks both against rclpy's serializer.
+``exo_core/test/test_stamped_cdr.py`` checks both against rclpy's serializer.
 """
 
 from __future__ import annotations

@@ -6,7 +6,7 @@ period, the substeps and the number of steps. The plant side uses the closed-for
 dynamics of ``exo_plant.models.ssp4_batch`` (checked against Pinocchio), the control side the
 same start-up tables as each scenario's ``ControlLaw``, and the steps run in the compiled loop
 of ``ssp4_kernel``, so a batched run reproduces ``simulate`` of each scenario to integration
-round-off (``exo_tuner/test/test_batch.py``), and one scenario alone runs as fast per step.
+round-off (``exo_sim/test/test_batch.py``), and one scenario alone runs as fast per step.
 """
 
 from __future__ import annotations

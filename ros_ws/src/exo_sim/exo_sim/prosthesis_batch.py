@@ -8,7 +8,7 @@ scores are kept (accumulated step by step), not the trajectories.
 
 Scope: exact sensors and a start on the reference (the prosthesis default), no hip force, no
 ground-reaction filter, constant or spline impedance per candidate, the Table II gains and ``A``
-shared. ``exo_tuner/test/test_prosthesis_batch.py`` checks the scores against ``simulate`` + the
+shared. ``exo_sim/test/test_prosthesis_batch.py`` checks the scores against ``simulate`` + the
 scoring.
 """
 

@@ -11,7 +11,7 @@ The formulas are those of ``ClosedForm.terms``/``solve``/``passivity_parts`` (th
 ``Treadmill.generalized_parts`` (eqs 29-32), ``KneeDrive`` (eqs 3-6, 19) and
 ``ImpedanceLaw.command`` (eqs 5, 7-17), written out for one state in scalars, with the same
 order of operations so that the result equals the single-walk path to rounding
-(``exo_tuner/test/test_prosthesis_batch.py`` compares every score with ``simulate`` + the scoring).
+(``exo_sim/test/test_prosthesis_batch.py`` compares every score with ``simulate`` + the scoring).
 
 A candidate whose state stops being finite stops there: its accumulators are set to NaN and
 the tuner counts it as failed, as it would count the NaN the full walk ends with.

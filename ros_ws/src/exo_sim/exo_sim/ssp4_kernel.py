@@ -8,7 +8,7 @@ Python's per-call cost at every step, so a single headless run is as fast as the
 The dynamics are ``exo_plant.models.ssp4_batch.Ssp4Batch.acceleration`` for one state, written
 out in scalars (the same lever matrix ``A``, weights ``Y``, inertias, damping and gravity), with
 the Cholesky solve of ``solve_spd``; the step is ``exo_plant.integrators.rk4_step``'s scheme.
-``exo_tuner/test/test_batch.py`` checks the result against ``simulate`` of each scenario
+``exo_sim/test/test_batch.py`` checks the result against ``simulate`` of each scenario
 (Pinocchio).
 """
 

@@ -6,7 +6,7 @@ substeps and the number of steps. The plant side is ``Walker9Batch`` (the closed
 equal to the Pinocchio model to rounding) under the same RK4 substeps as ``PlantCore``; the
 control side uses each law's own start-up tables and the same element-wise formulas (the PD law
 exactly, the scheduled gain with the law's interpolation weights), so a batched run reproduces
-``simulate`` of each run to integration round-off (``exo_tuner/test/test_walker9_batch.py``). A
+``simulate`` of each run to integration round-off (``exo_sim/test/test_walker9_batch.py``). A
 run that falls (hip below ``Walker9Model.fall_height_m``) stops there, as the plant stops it; the
 others go on.
 

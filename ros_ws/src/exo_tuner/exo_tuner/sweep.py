@@ -135,7 +135,7 @@ def run_chunk(runs: Sequence[SweepRun]) -> list[RunResult]:
     """Simulate ``runs`` together (``simulate_walkers``: lockstep, vectorized) and score each.
 
     The runs must share ``cycles``. Batched and single runs agree to round-off amplified by the
-    walk (``exo_tuner/test/test_walker9_batch.py``), not bit for bit.
+    walk (``exo_sim/test/test_walker9_batch.py``), not bit for bit.
     """
     from exo_plant.perturbation import schedule
     from exo_sim.walker9_batch import simulate_walkers

@@ -18,6 +18,7 @@ from exo_bringup.scenario import (
 )
 from exo_controllers.config import ControllerConfig
 from exo_controllers.registry import law_names
+from exo_core.errors import ScenarioError
 from exo_plant.models import MODEL_NAMES
 from exo_plant.perturbation import KINDS
 from exo_plant.references.walker9 import CYCLE_S as WALKER9_CYCLE_S
@@ -123,7 +124,10 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
         for flag, key in _FLAG_KEYS.items()
         if getattr(args, flag, None) is not None
     }
-    source = getattr(args, "scenario", None) or args.params
+    scenario, params = getattr(args, "scenario", None), args.params
+    if scenario and params:
+        raise ScenarioError("--scenario and --params name the same thing: give one")
+    source = scenario or params
     return load_scenario(source, overrides, args.controller, getattr(args, "impedance", None))
 
 

@@ -14,7 +14,7 @@ hang below segment ``j``). With ``R' = R J`` and ``J^T R J = R``, Lagrange's equ
 with ``A_kj = sum_i m_i w_ik . w_ij``, ``B_kj = sum_i m_i w_ik^T J w_ij``, ``G_k = sum_i m_i w_ik``
 and ``I_k`` the rotational inertia turning with ``q_k``. For ``ssp4`` every lever is vertical in its
 segment frame, so ``B = 0`` and the gravity term is ``-g Y_k sin(q_k)`` with ``G_k = (0, Y_k)``.
-``exo_tuner/test/test_batch.py`` checks M, h and the accelerations against Pinocchio.
+``exo_sim/test/test_batch.py`` checks M, h and the accelerations against Pinocchio.
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """walker9's forward dynamics in closed form, vectorized over a batch of states (numpy only).
 
 The same multibody system as ``Walker9Model`` (whose Pinocchio build is the reference; the two
-agree to rounding, ``exo_tuner/test/test_walker9_batch.py``), written for many states at once so
+agree to rounding, ``exo_sim/test/test_walker9_batch.py``), written for many states at once so
 that a study (``exo sweep qr``) can integrate tens of walkers in one loop. Planar chain: the hip
 point ``o_h = (q0, q1)``; absolute segment angles are sums of the relative coordinates along the
 chain (trunk ``q2``; thigh ``q2 + q3``, shank ``+ q4``, foot ``+ q5`` on the right, ``q6 .. q8``

@@ -207,3 +207,13 @@ def test_a_full_queue_is_reported_not_silent(ctx: Context, tmp_path: Path) -> No
         recorder.destroy_node()
     kept = [m.msg.data for m in read_messages(tmp_path / "full.mcap")]
     assert kept == [str(k) for k in range(5, TAP_DEPTH + 5)]  # the oldest were overwritten
+
+
+def test_the_scenario_knows_the_recorders_parameters() -> None:
+    """``exo_bringup.scenario.RECORDER_KEYS`` (what a scenario's ``recorder:`` may set) are the
+    parameters the recorder documents and declares (each is declared from its docstring entry)."""
+    from exo_bag.nodes import recorder_node
+    from exo_bringup.scenario import RECORDER_KEYS
+    from exo_core.ros.params import docstring_entries
+
+    assert set(docstring_entries(recorder_node.__doc__, "Parameters")) == set(RECORDER_KEYS)

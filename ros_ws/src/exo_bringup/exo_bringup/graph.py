@@ -16,7 +16,7 @@ import sys
 import tempfile
 import time
 from collections.abc import Mapping
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 
 import rclpy
@@ -29,7 +29,7 @@ from rclpy.task import Future
 
 from exo_bag.nodes.recorder_node import STATUS_TOPIC
 from exo_bringup.composition import NodeSpec, compose
-from exo_bringup.scenario import Scenario
+from exo_bringup.scenario import Scenario, flat_parameters
 from exo_controllers.config import ControllerConfig, ControllerNodeOptions
 from exo_controllers.nodes.controller_node import ControllerNode
 from exo_core.provenance import run_metadata
@@ -54,23 +54,9 @@ class GraphResult:
     wall_s: float
 
 
-def config_parameters(config: object, skip: tuple[str, ...] = ()) -> list[Parameter]:
-    """ROS parameters of a config dataclass (empty tuples are left unset)."""
-    return as_parameters(
-        {k: v for k, v in asdict(config).items() if k not in skip}  # type: ignore[call-overload]
-    )
-
-
 def as_parameters(values: Mapping[str, object]) -> list[Parameter]:
-    """ROS parameters of a mapping (tuples as lists; empty ones are left unset)."""
-    out = []
-    for key, value in values.items():
-        if isinstance(value, (tuple, list)):
-            if not value:
-                continue
-            value = list(value)
-        out.append(Parameter(key, value=value))
-    return out
+    """ROS parameters of a mapping of flat values (``flat_parameters``, ``compose``)."""
+    return [Parameter(key, value=value) for key, value in values.items()]
 
 
 # What the in-process graph changes of a plant started alone: it starts the plant itself, once
@@ -80,13 +66,13 @@ IN_PROCESS_PLANT = {"autostart": False, "exit_when_done": False}
 
 def make_plant_node(context: rclpy.Context, config: PlantConfig, **extra: object) -> PlantNode:
     """A plant node of ``config`` on sim time that waits for ``start()`` (the graph's way)."""
-    values = {**asdict(config), "use_sim_time": True, **IN_PROCESS_PLANT, **extra}
+    values = {**flat_parameters(config), "use_sim_time": True, **IN_PROCESS_PLANT, **extra}
     return PlantNode(context=context, parameter_overrides=as_parameters(values))
 
 
 def make_controller_node(context: rclpy.Context, config: ControllerConfig) -> ControllerNode:
     """The controller node of ``config`` on sim time."""
-    values = {**asdict(config), "use_sim_time": True}
+    values = {**flat_parameters(config), "use_sim_time": True}
     del values["controller"]
     return ControllerNode(
         config.controller, context=context, parameter_overrides=as_parameters(values)

@@ -39,6 +39,7 @@ from exo_controllers.config import (
     ControllerConfig,
     ControllerNodeOptions,
 )
+from exo_controllers.laws.impedance import ImpedanceParams
 from exo_controllers.registry import law_names
 from exo_core.errors import ParameterError, ScenarioError
 from exo_plant.perturbation import PerturbationConfig, PerturbationNodeOptions
@@ -50,7 +51,8 @@ PLANT = "plant"
 PERTURBATION = "perturbation"
 RECORDER = "recorder"
 PACKAGE = "exo_bringup"
-# The recorder's parameters (exo_bag.nodes.recorder_node; a test checks the two agree).
+# The recorder's parameters (exo_bag.nodes.recorder_node; tests/test_recorder_node.py checks
+# that they are the ones it declares).
 RECORDER_KEYS = (
     "bag_path",
     "topics",
@@ -65,18 +67,7 @@ RECORDER_KEYS = (
 ROS_KEYS = ("use_sim_time",)
 # What the plant's and the controller's copies must share: the reference and its grid.
 # What an --impedance file may set: the impedance law's own parameters.
-IMPEDANCE_KEYS = (
-    "impedance_preset",
-    "inertia",
-    "damping",
-    "stiffness",
-    "lam_ic",
-    "k_ic",
-    "lam_mc",
-    "k_mc",
-    "compensator_a",
-    "grf_cutoff_hz",
-)
+IMPEDANCE_KEYS = ("impedance_preset", *(f.name for f in fields(ImpedanceParams)))
 MATCHED_KEYS = (
     "model",
     "duration_s",
@@ -150,15 +141,15 @@ class Scenario:
         (the nodes' own default is the same empty list).
         """
         out = {
-            PLANT: _flat(self.plant, self.plant_options),
+            PLANT: flat_parameters(self.plant, self.plant_options),
             self.controller.controller: {
                 k: v
-                for k, v in _flat(self.controller, self.controller_options).items()
+                for k, v in flat_parameters(self.controller, self.controller_options).items()
                 if k != "controller"
             },
         }
         if self.perturbed:
-            out[PERTURBATION] = _flat(self.perturbation, self.perturbation_options)
+            out[PERTURBATION] = flat_parameters(self.perturbation, self.perturbation_options)
         if self.recorder:
             out[RECORDER] = dict(self.recorder)
         return out
@@ -169,7 +160,12 @@ class Scenario:
         return str(yaml.safe_dump(doc, sort_keys=False))
 
 
-def _flat(*configs: object) -> dict[str, object]:
+def flat_parameters(*configs: object) -> dict[str, object]:
+    """The fields of config dataclasses as ROS parameter values.
+
+    Tuples become lists; empty ones are left out (rcl has no typed empty array, and the node's
+    own default is the same empty one).
+    """
     out: dict[str, object] = {}
     for config in configs:
         for key, value in asdict(config).items():  # type: ignore[call-overload]
@@ -257,7 +253,7 @@ def sections_from_document(doc: object, where: str) -> dict[str, dict[str, objec
 def _check_keys(sections: Mapping[str, Mapping[str, object]], where: str) -> None:
     """Unknown keys, and keys given both in ``/**`` and a node's own section, are refused."""
     shared = sections.get(SHARED, {})
-    every = set(ROS_KEYS).union(*(node_keys(n) for n in section_names() if n != SHARED))
+    every = _all_keys()
     for key in shared:
         if key not in every:
             raise ParameterError(
@@ -278,6 +274,11 @@ def _check_keys(sections: Mapping[str, Mapping[str, object]], where: str) -> Non
                 raise ParameterError(
                     key, value, f"{where}: given in both '/**' and '{name}'; give it once"
                 )
+
+
+def _all_keys() -> set[str]:
+    """Every key some node of a scenario takes."""
+    return set(ROS_KEYS).union(*(node_keys(n) for n in section_names() if n != SHARED))
 
 
 def _node_values(
@@ -316,8 +317,7 @@ def load_scenario(
         impedance: ``impedance``'s parameters: a preset name or a parameter file of them.
     """
     overrides = dict(overrides or {})
-    every = set(ROS_KEYS).union(*(node_keys(n) for n in section_names() if n != SHARED))
-    unknown = sorted(set(overrides) - every)
+    unknown = sorted(set(overrides) - _all_keys())
     if unknown:
         raise ScenarioError(f"unknown scenario parameter(s): {', '.join(unknown)}")
     where = "flags"

@@ -29,7 +29,8 @@ from exo_plant.scenario import PlantConfig
 from exo_sim.ssp4_kernel import run_many
 
 BATCHED_MODELS = ("ssp4",)
-_SHARED = ("model", "control_period_s", "substeps", "duration_s", "phases")
+# What batched runs share (one grid, one reference span); the rest may differ per run.
+SHARED_FIELDS = ("model", "control_period_s", "substeps", "duration_s", "phases")
 
 
 def simulate_batch(
@@ -45,7 +46,7 @@ def run_batch(plant_configs: Sequence[PlantConfig], laws: Sequence[ControlLaw]) 
     """The loop of ``simulate_batch`` with the control laws already designed."""
     first = plant_configs[0]
     for cfg in plant_configs:
-        for name in _SHARED:
+        for name in SHARED_FIELDS:
             if getattr(cfg, name) != getattr(first, name):
                 raise EngineError(f"batched scenarios must share {name!r}")
     plants = [PlantCore(cfg) for cfg in plant_configs]

@@ -21,6 +21,7 @@ from exo_controllers.config import ControllerConfig
 from exo_core.errors import EngineError
 from exo_core.records import Trajectory
 from exo_plant.scenario import PlantConfig
+from exo_sim.batch import SHARED_FIELDS
 
 
 @dataclass(frozen=True)
@@ -78,9 +79,6 @@ class HeadlessEngine:
         return [simulate(r.plant, r.controller, r.hip_forces) for r in runs]
 
 
-_SHARED = ("model", "control_period_s", "substeps", "duration_s", "phases")
-
-
 def _shared_refusal(runs: Sequence[Run], model: str) -> str | None:
     if not runs:
         return "no runs"
@@ -88,7 +86,7 @@ def _shared_refusal(runs: Sequence[Run], model: str) -> str | None:
     for r in runs:
         if r.plant.model != model:
             return f"runs {model} only, not {r.plant.model}"
-        for key in _SHARED:
+        for key in SHARED_FIELDS:
             if getattr(r.plant, key) != getattr(first, key):
                 return f"batched runs must share {key!r}"
         if r.controller.control_period_s != r.plant.control_period_s:

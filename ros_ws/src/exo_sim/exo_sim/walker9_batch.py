@@ -28,8 +28,7 @@ from exo_plant.models.walker9 import NQ, Walker9Model
 from exo_plant.models.walker9_batch import Walker9Batch
 from exo_plant.plant_core import PlantCore
 from exo_plant.scenario import PlantConfig
-
-_SHARED = ("control_period_s", "substeps", "duration_s", "phases")
+from exo_sim.batch import SHARED_FIELDS
 
 
 def _hip_force_table(schedule: Sequence[tuple[int, float]], n: int, dt_ns: int) -> np.ndarray:
@@ -68,7 +67,7 @@ def simulate_walkers(
             raise EngineError(f"simulate_walkers runs walker9, not {cfg.model}")
         if cfg.sensor_noise_std_rad:
             raise EngineError("simulate_walkers needs exact sensors (sensor_noise_std_rad 0)")
-        for name in _SHARED:
+        for name in SHARED_FIELDS:
             if getattr(cfg, name) != getattr(first, name):
                 raise EngineError(f"batched walker9 runs must share {name!r}")
     cores = [PlantCore(cfg) for cfg in plant_configs]

@@ -232,7 +232,7 @@ def test_score_truncated_bag(tmp_path: Path) -> None:
     from exo_plant.scenario import PlantConfig
 
     bag = tmp_path / "full.mcap"
-    run_graph(PlantConfig(duration_s=0.3), ControllerConfig(), bag)
+    run_graph(PlantConfig(duration_s=0.3), ControllerConfig.of(), bag)
     data = bag.read_bytes()
     head = tmp_path / "head.mcap"
     head.write_bytes(data[:40])
@@ -276,7 +276,7 @@ def test_a_crash_mid_run_keeps_the_recording(
     monkeypatch.setattr(GainScheduledLqr, "command", crashing)
     bag = tmp_path / "crash.mcap"
     with pytest.raises(RuntimeError, match="controller bug"):
-        run_graph(PlantConfig(duration_s=0.1), ControllerConfig(), bag)
+        run_graph(PlantConfig(duration_s=0.1), ControllerConfig.of(), bag)
     counts: dict[str, int] = {}
     for m in read_messages(bag):
         counts[m.topic] = counts.get(m.topic, 0) + 1

@@ -14,10 +14,10 @@ COMPILED = "headless compiled (the tuners' kernels), one scenario"
 @pytest.mark.parametrize(
     ("plant", "controller"),
     [
-        (PlantConfig(duration_s=0.02), ControllerConfig()),
+        (PlantConfig(duration_s=0.02), ControllerConfig.of()),
         (
             PlantConfig(model="prosthesis3", control_period_s=5e-5, duration_s=0.005),
-            ControllerConfig(controller="impedance", model="prosthesis3", control_period_s=5e-5),
+            ControllerConfig.of(controller="impedance", model="prosthesis3", control_period_s=5e-5),
         ),
     ],
 )

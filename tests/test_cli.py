@@ -34,10 +34,10 @@ def test_sim_json_reports_every_joint(capsys: pytest.CaptureFixture[str]) -> Non
 
 def test_headless_same_seed_same_trajectory() -> None:
     cfg = PlantConfig(duration_s=0.1, seed=11, sensor_noise_std_rad=0.002)
-    a, b = simulate(cfg, ControllerConfig()), simulate(cfg, ControllerConfig())
+    a, b = simulate(cfg, ControllerConfig.of()), simulate(cfg, ControllerConfig.of())
     assert np.array_equal(a.q, b.q) and np.array_equal(a.command[:-1], b.command[:-1])
     c = simulate(
-        PlantConfig(duration_s=0.1, seed=12, sensor_noise_std_rad=0.002), ControllerConfig()
+        PlantConfig(duration_s=0.1, seed=12, sensor_noise_std_rad=0.002), ControllerConfig.of()
     )
     assert not np.array_equal(a.q, c.q)
 
@@ -45,7 +45,7 @@ def test_headless_same_seed_same_trajectory() -> None:
 def test_lqr_tracks_and_recovers_from_an_offset() -> None:
     """Exact model, no noise: the tracking error ends far below the initial offset."""
     cfg = PlantConfig(initial_offset_std_rad=0.02, sensor_noise_std_rad=0.0, seed=2)
-    traj = simulate(cfg, ControllerConfig(controller="pd"))
+    traj = simulate(cfg, ControllerConfig.of(controller="pd"))
     err = np.abs(traj.q - traj.q_ref)
     assert err[-1].max() < 0.5 * err[0].max()
 

@@ -22,7 +22,7 @@ from exo_plant.scenario import PlantConfig
 from exo_sim.headless import simulate
 
 PLANT = PlantConfig(duration_s=0.2, seed=5, sensor_noise_std_rad=0.001)
-CONTROLLER = ControllerConfig()
+CONTROLLER = ControllerConfig.of()
 
 
 def _topic(bag: Path, topic: str) -> list[object]:

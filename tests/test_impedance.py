@@ -13,13 +13,14 @@ import pytest
 from exo_bag.reader import read_messages
 from exo_bringup.cli import main
 from exo_bringup.graph import run_graph
-from exo_controllers.config import IMPEDANCE_PRESETS, ControllerConfig, build_law
+from exo_controllers.config import ControllerConfig, build_law
 from exo_controllers.laws.impedance import (
     ImpedanceLaw,
     ImpedanceParams,
     PeriodicProfile,
     compensator_gains,
 )
+from exo_controllers.settings import IMPEDANCE_PRESETS
 from exo_core.errors import ParameterError, ScoringError
 from exo_core.records import RunData
 from exo_plant.scenario import PlantConfig
@@ -47,7 +48,7 @@ def _configs(
             sensor_noise_std_rad=0.0,
             **plant,  # type: ignore[arg-type]
         ),
-        ControllerConfig(
+        ControllerConfig.of(
             controller="impedance",
             model="prosthesis3",
             control_period_s=DT,
@@ -58,7 +59,7 @@ def _configs(
 
 def _law(preset: str = "high", period: float = DT) -> ImpedanceLaw:
     law = build_law(
-        ControllerConfig(
+        ControllerConfig.of(
             controller="impedance",
             model="prosthesis3",
             control_period_s=period,
@@ -148,9 +149,9 @@ def test_bad_parameters_are_refused_by_name_and_odd_ones_warned() -> None:
     with pytest.raises(ParameterError, match="k_ic"):
         ImpedanceParams((1.0,), (1.0,), (1.0,), lam_ic=1.0, k_ic=0.0)
     with pytest.raises(ParameterError, match="impedance_preset"):
-        ControllerConfig(controller="impedance", model="prosthesis3", impedance_preset="medium")
+        ControllerConfig.of(controller="impedance", model="prosthesis3", impedance_preset="medium")
     with pytest.raises(ParameterError, match="controller"):
-        build_law(ControllerConfig(controller="impedance", model="ssp4"))
+        build_law(ControllerConfig.of(controller="impedance", model="ssp4"))
     odd = ImpedanceParams((100.0,), (1.0,), (1.0,), lam_ic=1.0, k_ic=1.0)
     assert any("inertia" in w and "Table III" in w for w in odd.outside_search_domain())
     assert IMPEDANCE_PRESETS["p1"].outside_search_domain() == []

@@ -17,8 +17,9 @@ import pytest
 import yaml
 
 from exo_bringup.cli import main
-from exo_controllers.config import IMPEDANCE_PRESETS, ControllerConfig, impedance_params
+from exo_controllers.config import ControllerConfig
 from exo_controllers.laws.impedance import SEARCH_DOMAIN, PeriodicProfile
+from exo_controllers.settings import IMPEDANCE_PRESETS
 from exo_core.errors import ParameterError
 from exo_tuner.optim.fronts import normalized_hypervolume
 from exo_tuner.optim.impedance_tuning import (
@@ -192,7 +193,7 @@ def test_the_parameter_file_loads_into_the_controller(
     config = ControllerConfig.from_mapping(
         {"controller": "impedance", "model": "prosthesis3", **values}
     )
-    assert impedance_params(config) == small_run.chosen_params  # exact: full float precision
+    assert config.settings.params() == small_run.chosen_params  # exact: full float precision
 
 
 def test_cli_tunes_writes_and_the_file_reproduces_the_chosen_scores(

@@ -10,16 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from exo_controllers.config import (
-    CONTROLLER_NAMES,
-    CTC_DEFAULTS,
-    FL_LQR_DEFAULTS,
-    PD_DEFAULTS,
-    PID_DEFAULTS,
-    SMC_DEFAULTS,
-    ControllerConfig,
-    build_law,
-)
+from exo_controllers.config import CONTROLLER_NAMES, ControllerConfig, build_law
 from exo_controllers.laws.base import TrackingLaw
 from exo_controllers.laws.ctc import (
     ComputedTorqueLaw,
@@ -34,9 +25,17 @@ from exo_controllers.laws.pd import PdLaw
 from exo_controllers.laws.periodic_lqr import PeriodicLqr
 from exo_controllers.laws.pid import PidLaw
 from exo_controllers.laws.smc import SlidingModeLaw, sat
+from exo_controllers.settings import (
+    CTC_DEFAULTS,
+    FL_LQR_DEFAULTS,
+    PD_DEFAULTS,
+    PID_DEFAULTS,
+    SMC_DEFAULTS,
+)
 from exo_core.errors import ParameterError
-from exo_plant.models import MODEL_NAMES, make_model
+from exo_plant.models import make_model
 from exo_plant.references.factory import make_reference
+from exo_plant.registry import BUILTIN_MODELS as MODEL_NAMES
 from exo_plant.scenario import PlantConfig
 from exo_sim.headless import simulate
 
@@ -68,7 +67,7 @@ def test_fl_lqr_gains_match_the_double_integrator_closed_form(ssp4: tuple) -> No
 
 def test_fl_lqr_sign_convention_pushes_toward_the_reference() -> None:
     """e = q_d - q (eq. 64): a joint below its reference gets more acceleration than qdd_d."""
-    law = build_law(ControllerConfig(controller="fl_lqr"))
+    law = build_law(ControllerConfig.of(controller="fl_lqr"))
     assert isinstance(law, FeedbackLinearizedLqr)
     q0, qd0, _ = law.reference_at(20 * MS)
     qdd0 = law.reference_acc_at(20 * MS)
@@ -122,7 +121,7 @@ def test_reference_acceleration_on_and_off_the_grid(ssp4: tuple) -> None:
 @pytest.mark.parametrize("controller", ["ctc", "fl_lqr", "smc"])
 def test_model_based_laws_command_the_feedforward_on_the_reference(controller: str) -> None:
     """On the reference state the feedback vanishes and ``ID(q0, qd0, qdd0)`` is exact."""
-    law = build_law(ControllerConfig(controller=controller))
+    law = build_law(ControllerConfig.of(controller=controller))
     assert isinstance(law, TrackingLaw)
     for t_ns in (0, 123 * MS, 123 * MS + 1):  # on the grid and off it
         q0, qd0, u0 = law.reference_at(t_ns)
@@ -136,7 +135,7 @@ def test_ctc_exact_model_error_is_the_zero_order_hold() -> None:
         plant = PlantConfig(
             duration_s=0.3, control_period_s=dt, initial_offset_std_rad=0.0, sensor_noise_std_rad=0
         )
-        traj = simulate(plant, ControllerConfig(controller="ctc", control_period_s=dt))
+        traj = simulate(plant, ControllerConfig.of(controller="ctc", control_period_s=dt))
         peaks.append(np.abs(traj.q - traj.q_ref).max(axis=0))
     assert peaks[0].max() < 5e-3  # the light swing foot; the other joints < 3e-4
     assert peaks[0][:3].max() < 3e-4
@@ -148,7 +147,7 @@ def test_feedback_linearization_returns_a_perturbed_state_to_the_reference(
     controller: str,
 ) -> None:
     plant = PlantConfig(duration_s=0.3, initial_offset_std_rad=0.02, sensor_noise_std_rad=0.0)
-    traj = simulate(plant, ControllerConfig(controller=controller))
+    traj = simulate(plant, ControllerConfig.of(controller=controller))
     err = np.abs(traj.q - traj.q_ref)
     start, end = float(np.linalg.norm(err[0])), float(np.linalg.norm(err[-1]))
     assert start > 0.02
@@ -261,7 +260,7 @@ def test_build_law_dispatches_every_controller() -> None:
     for name, kind in kinds.items():
         model = models.get(name, "ssp4")
         if kind is not None:
-            law = build_law(ControllerConfig(controller=name, model=model, nodes=3))
+            law = build_law(ControllerConfig.of(controller=name, model=model))
             assert type(law) is kind
 
 
@@ -276,33 +275,34 @@ def test_defaults_cover_ssp4_and_leg7_with_one_value_per_joint() -> None:
         for model in MODEL_NAMES:
             if model == "prosthesis3":
                 with pytest.raises(ParameterError, match="impedance"):
-                    build_law(ControllerConfig(controller=name, model=model))
+                    build_law(ControllerConfig.of(controller=name, model=model))
                 continue
             if model == "walker9" and name != "pd":
                 with pytest.raises(ParameterError, match="fully actuated"):
-                    build_law(ControllerConfig(controller=name, model=model))
+                    build_law(ControllerConfig.of(controller=name, model=model))
                 continue
-            law = build_law(ControllerConfig(controller=name, model=model))
+            law = build_law(ControllerConfig.of(controller=name, model=model))
             q0, qd0, _ = law.reference_at(0)
             assert np.all(np.isfinite(law.command(0, q0, qd0)))
 
 
 def test_from_mapping_accepts_the_new_keys() -> None:
-    cfg = ControllerConfig.from_mapping(
+    pid = ControllerConfig.from_mapping(
+        {"controller": "pid", "ki": [1, 2.5, 3, 4], "integral_limit": "inf", "feedforward": True}
+    ).settings
+    smc = ControllerConfig.from_mapping(
         {
             "controller": "smc",
-            "ki": [1, 2.5, 3, 4],
-            "integral_limit": "inf",
-            "feedforward": True,
             "lam": [10, 10, 10, 10],
             "k_smc": [1.0, 1.0, 1.0, 1.0],
             "boundary_layer": [0.1, 0.1, 0.1, 0.1],
         }
-    )
-    assert cfg.ki == (1.0, 2.5, 3.0, 4.0) and cfg.lam == (10.0,) * 4
-    assert cfg.integral_limit == math.inf and cfg.feedforward is True
-    assert ControllerConfig.from_mapping({"feedforward": False}).feedforward is False
-    assert ControllerConfig.from_mapping({"integral_limit": 2}).integral_limit == 2.0
+    ).settings
+    assert pid.ki == (1.0, 2.5, 3.0, 4.0) and smc.lam == (10.0,) * 4
+    assert pid.integral_limit == math.inf and pid.feedforward is True
+    pid_only = {"controller": "pid", "feedforward": False}
+    assert ControllerConfig.from_mapping(pid_only).settings.feedforward is False
+    assert ControllerConfig.of("pid", integral_limit=2).settings.integral_limit == 2.0
 
 
 @pytest.mark.parametrize(

@@ -161,7 +161,7 @@ def test_every_controller_tracks_the_leg_with_friction(controller: str) -> None:
 
     traj = simulate(
         PlantConfig(model="leg7", duration_s=0.5, seed=2),
-        ControllerConfig(controller=controller, model="leg7"),
+        ControllerConfig.of(controller=controller, model="leg7"),
     )
     err = np.degrees(np.abs(traj.q - traj.q_ref))
     assert np.all(np.isfinite(err)) and traj.unanswered == 0
@@ -178,7 +178,9 @@ def test_a_subject_of_ones_own() -> None:
     assert tall.thigh.length_m > default.model.segments.thigh.length_m  # type: ignore[attr-defined]
     assert tall.thigh.mass_kg > default.model.segments.thigh.mass_kg  # type: ignore[attr-defined]
     law = build_law(
-        ControllerConfig(model="leg7", controller="pd", subject_height_m=1.85, subject_mass_kg=90.0)
+        ControllerConfig.of(
+            model="leg7", controller="pd", subject_height_m=1.85, subject_mass_kg=90.0
+        )
     )
     assert law.model.segments == tall.scaled(1.0)  # type: ignore[attr-defined]
     with pytest.raises(ParameterError, match="height_m"):

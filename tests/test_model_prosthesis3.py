@@ -289,7 +289,7 @@ def test_the_belt_carries_winters_ground_reaction_until_the_push_off() -> None:
 
 def test_tracking_budget_predicts_what_a_tracking_knee_costs() -> None:
     """Inverse dynamics along the reference bounds every knee that tracks it (see the docs)."""
-    from exo_controllers.config import IMPEDANCE_PRESETS
+    from exo_controllers.settings import IMPEDANCE_PRESETS
     from exo_sim.prosthesis_batch import simulate_many
 
     m = make_model("prosthesis3")

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from exo_controllers.config import ControllerConfig, build_law, periodic_design
+from exo_controllers.builtin import periodic_design
+from exo_controllers.config import ControllerConfig, build_law
 from exo_controllers.laws.pd import PdLaw
 from exo_controllers.laws.periodic_lqr import (
     DesignError,
@@ -23,7 +24,7 @@ from exo_scoring.walker9 import feedback_gain, score_walker9
 from exo_sim.headless import simulate
 
 CYCLE_S = 1.1396
-LQR = ControllerConfig(controller="periodic_lqr", model="walker9", qr_ratio=1.0)
+LQR = ControllerConfig.of(controller="periodic_lqr", model="walker9", qr_ratio=1.0)
 
 
 def _unstable_pair() -> tuple[np.ndarray, np.ndarray]:
@@ -108,7 +109,7 @@ def test_walker9_design_converges_and_stabilizes() -> None:
 
 def test_higher_ratio_gives_higher_gains() -> None:
     low = periodic_design(
-        ControllerConfig(controller="periodic_lqr", model="walker9", qr_ratio=0.01)
+        ControllerConfig.of(controller="periodic_lqr", model="walker9", qr_ratio=0.01)
     )
     high = periodic_design(LQR)
     assert np.abs(high.gains).max() > np.abs(low.gains).max()
@@ -121,12 +122,12 @@ def test_the_law_uses_the_gains_at_their_nodes() -> None:
     k10 = law.gain_at(round(d.node_times_s[10] * 1e9))
     assert np.abs(k10 - d.gains[10]).max() < 1e-6 * np.abs(d.gains[10]).max() + 1e-9
     # periodic: the next cycle starts on node 0's gain
-    two = build_law(ControllerConfig(controller="periodic_lqr", model="walker9", phases=2))
+    two = build_law(ControllerConfig.of(controller="periodic_lqr", model="walker9", phases=2))
     assert np.allclose(two.gain_at(round(CYCLE_S * 1e9)), d.gains[0])
 
 
 def test_pd_built_from_the_lqr_gains() -> None:
-    cfg = ControllerConfig(controller="pd", model="walker9", qr_ratio=1.0)
+    cfg = ControllerConfig.of(controller="pd", model="walker9", qr_ratio=1.0)
     law = build_law(cfg)
     assert isinstance(law, PdLaw)
     kp, kd = pd_gains(periodic_design(LQR).gains, list(range(3, 9)), 9)
@@ -155,8 +156,8 @@ def test_periodic_lqr_walks_a_cycle_under_type2_and_scores_table2() -> None:
 
 def test_bad_parameters_are_refused() -> None:
     with pytest.raises(ParameterError, match="qr_ratio"):
-        ControllerConfig(controller="periodic_lqr", model="walker9", qr_ratio=float("nan"))
+        ControllerConfig.of(controller="periodic_lqr", model="walker9", qr_ratio=float("nan"))
     with pytest.raises(ParameterError, match="cycle_nodes"):
-        ControllerConfig(controller="periodic_lqr", model="walker9", cycle_nodes=1)
+        ControllerConfig.of(controller="periodic_lqr", model="walker9", cycle_nodes=1)
     with pytest.raises(ParameterError, match="prosthesis3 takes"):
-        build_law(ControllerConfig(controller="periodic_lqr", model="prosthesis3"))
+        build_law(ControllerConfig.of(controller="periodic_lqr", model="prosthesis3"))

@@ -62,10 +62,10 @@ def test_the_graph_applies_exactly_the_headless_forces(tmp_path: Path) -> None:
     plant = PlantConfig(duration_s=0.35, seed=2)
     pert = PerturbationConfig(kind="type2", seed=2, interval_s=0.05, type2_max_n=40.0)
     entries = schedule(pert, 0.35)
-    expected = simulate(plant, ControllerConfig(), hip_forces=entries)
-    assert not np.array_equal(expected.q, simulate(plant, ControllerConfig()).q)
+    expected = simulate(plant, ControllerConfig.of(), hip_forces=entries)
+    assert not np.array_equal(expected.q, simulate(plant, ControllerConfig.of()).q)
     bag = tmp_path / "pushed.mcap"
-    run_graph(plant, ControllerConfig(), bag, perturbation=pert)
+    run_graph(plant, ControllerConfig.of(), bag, perturbation=pert)
     truth = [m.msg for m in read_messages(bag) if m.topic == "/ground_truth/joint_states"]
     q = np.array([m.position for m in truth])
     assert np.abs(q - expected.q).max() <= 1e-9

@@ -1,6 +1,7 @@
-"""A law from another package joins through its entry point (``exostack.laws``).
+"""Laws and models from another package join through entry points (``exostack.laws|models``).
 
-``fixtures/exo_test_law`` is such a package (``soft_pd``, a PD with soft gains). It is installed
+``fixtures/exo_test_law`` is such a package (``soft_pd``, a PD with soft gains and settings of
+its own; ``bare_pd``, a bare builder; ``ssp4_heavy``, a model). It is installed
 for the test only, with pip into a temporary folder, never into the project's environment; the
 test then finds it by name everywhere a project law is found: the registry, a scenario, ``exo
 sim`` and ``exo run``, and the generic controller executable started as ``ros2 run`` would.
@@ -26,7 +27,12 @@ from exo_bag.reader import read_messages
 from exo_bringup.cli import main
 from exo_bringup.composition import compose
 from exo_bringup.scenario import load_scenario
-from exo_controllers.registry import law_names, refresh
+from exo_controllers.config import ControllerConfig, build_law
+from exo_controllers.laws.pd import PdLaw
+from exo_controllers.registry import law_names, law_spec, refresh
+from exo_core.errors import ExoError
+from exo_plant.registry import model_names
+from exo_plant.registry import refresh as refresh_models
 
 FIXTURE = Path(__file__).parent / "fixtures" / "exo_test_law"
 LAW = "soft_pd"
@@ -43,12 +49,15 @@ def outside_law(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
     subprocess.run([*pip, "--no-index", "--target", str(target), str(source)], check=True)
     sys.path.insert(0, str(target))
     refresh()
+    refresh_models()
     try:
         yield target
     finally:
         sys.path.remove(str(target))
         sys.modules.pop("exo_test_law", None)
+        sys.modules.pop("exo_test_law.model", None)
         refresh()
+        refresh_models()
 
 
 def test_the_law_is_found_by_name(outside_law: Path) -> None:
@@ -77,7 +86,21 @@ def test_a_scenario_section_names_it(outside_law: Path, tmp_path: Path) -> None:
     path = tmp_path / "soft.yaml"
     path.write_text(f"{LAW}:\n  ros__parameters: {{kp: [150.0, 40.0, 10.0, 2.0]}}\n")
     scenario = load_scenario(path)
-    assert scenario.controller.controller == LAW and scenario.controller.kp[1] == 40.0
+    assert scenario.controller.controller == LAW and scenario.controller.settings.kp[1] == 40.0
+    # Its own parameter type: its keys, not another law's, and the shared ones.
+    path.write_text(f"{LAW}:\n  ros__parameters: {{softness: 0.2}}\n")
+    assert load_scenario(path).controller.settings.softness == 0.2
+    path.write_text(f"{LAW}:\n  ros__parameters: {{nodes: 20}}\n")
+    with pytest.raises(ExoError, match=r"nodes.*unknown soft_pd parameter; known: .*softness"):
+        load_scenario(path)
+
+
+def test_a_bare_builder_is_a_law_without_settings(outside_law: Path) -> None:
+    assert "bare_pd" in law_names() and law_spec("bare_pd").keys() == ()
+    config = ControllerConfig.of("bare_pd")
+    assert isinstance(build_law(config), PdLaw)
+    with pytest.raises(ExoError, match="unknown bare_pd parameter"):
+        ControllerConfig.of("bare_pd", kp=(1.0,) * 4)
 
 
 def _exo(*argv: str) -> dict[str, object]:
@@ -137,3 +160,21 @@ def test_the_generic_executable_runs_it_beside_the_plant(outside_law: Path, tmp_
         except subprocess.TimeoutExpired:
             controller.kill()
             controller.wait()
+
+
+def test_a_model_from_another_package_runs_like_the_others(
+    outside_law: Path, tmp_path: Path
+) -> None:
+    """``ssp4_heavy``: in the registry, a scenario (its policy's controller), exo sim = exo run."""
+    assert model_names()[:4] == ("ssp4", "leg7", "walker9", "prosthesis3")
+    assert "ssp4_heavy" in model_names()
+    scenario = load_scenario(None, {"model": "ssp4_heavy", "duration_s": 0.05})
+    assert scenario.controller.controller == "lqr" and scenario.controller.model == "ssp4_heavy"
+    flags = ["--model", "ssp4_heavy", "--duration", "0.05"]
+    sim = _exo("sim", *flags)
+    run = _exo("run", *flags, "--bag", str(tmp_path / "heavy.mcap"))
+    assert sim["model"] == run["model"] == "ssp4_heavy"
+    assert sim["scores"] == run["scores"]
+    known = "must be one of ssp4, leg7, walker9, prosthesis3, ssp4_heavy"
+    with pytest.raises(ExoError, match=rf"'model'.*{known}"):
+        load_scenario(None, {"model": "ssp5"})

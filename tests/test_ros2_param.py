@@ -32,8 +32,9 @@ from rclpy.parameter import Parameter, parameter_value_to_python
 from exo_bag.nodes.recorder_node import RecorderNode
 from exo_bag.nodes.replay_node import ReplayNode
 from exo_bag.writer import BagWriter
-from exo_controllers.config import ControllerConfig, ControllerNodeOptions
+from exo_controllers.config import ControllerConfig, ControllerNodeOptions, shared_keys
 from exo_controllers.nodes.controller_node import ControllerNode
+from exo_controllers.settings import LqrSettings
 from exo_core.config import RANGE
 from exo_core.errors import ParameterError
 from exo_core.ros.params import declare_config, docstring_entries
@@ -46,6 +47,7 @@ from exo_plant.scenario import PlantConfig, PlantNodeOptions
 PLANT_DOCS = docstring_entries(PlantConfig.__doc__, "Attributes")
 OPTION_DOCS = docstring_entries(PlantNodeOptions.__doc__, "Attributes")
 CONTROLLER_DOCS = docstring_entries(ControllerConfig.__doc__, "Attributes")
+LQR_DOCS = docstring_entries(LqrSettings.__doc__, "Attributes")
 READ_ONLY = "Trying to set a read-only parameter: {}."
 RCLPY_OWN = {"use_sim_time", "start_type_description_service"}  # declared by rclpy itself
 
@@ -235,11 +237,14 @@ def test_list_gives_every_field(plant: Remote, lqr: Remote) -> None:
         *(f.name for f in fields(PlantNodeOptions)),
         *RCLPY_OWN,
     }
+    # The shared fields and lqr's own settings: no other law's (issue 12: each law its type).
     assert set(lqr.list()) == {
-        *(f.name for f in fields(ControllerConfig) if f.name != "controller"),
+        *shared_keys(),
+        *(f.name for f in fields(LqrSettings)),
         *(f.name for f in fields(ControllerNodeOptions)),
         *RCLPY_OWN,
     }
+    assert not {"kp", "ki", "impedance_preset", "qr_ratio"} & set(lqr.list())
 
 
 def test_get_gives_array_values_empty_or_not(plant: Remote, lqr: Remote) -> None:
@@ -256,8 +261,9 @@ def test_get_gives_array_values_empty_or_not(plant: Remote, lqr: Remote) -> None
 def test_describe_the_controller(lqr: Remote) -> None:
     q, nodes, mass = lqr.describe("Q", "nodes", "mass_scale")
     assert (q.name, q.type, q.read_only) == ("Q", ParameterType.PARAMETER_DOUBLE_ARRAY, True)
-    assert q.description == CONTROLLER_DOCS["Q"]
-    assert q.description.startswith("state weight, 2n (diagonal) or (2n)^2 (full) entries.")
+    assert q.description == LQR_DOCS["Q"]
+    assert q.description.startswith("state weight on x - x0, 2n (diagonal) or (2n)^2 (full)")
+    assert mass.description == CONTROLLER_DOCS["mass_scale"]
     assert (nodes.type, nodes.integer_range[0].from_value) == (
         ParameterType.PARAMETER_INTEGER,
         2,
@@ -359,7 +365,7 @@ def test_integers_for_a_double_array_are_accepted(context: rclpy.Context) -> Non
         "pd", context=context, parameter_overrides=[Parameter("kp", value=[1, 2, 3, 4])]
     )
     try:
-        assert node.config.kp == (1.0, 2.0, 3.0, 4.0)
+        assert node.config.settings.kp == (1.0, 2.0, 3.0, 4.0)
         assert node.get_parameter("kp").type_ == Parameter.Type.DOUBLE_ARRAY
     finally:
         node.destroy_node()
@@ -512,11 +518,11 @@ def test_dump_of_a_controller_reproduces_its_configuration(tmp_path: Path) -> No
     _close(first)
     text = yaml.dump(dumped, default_flow_style=False)
     assert "    R: []\n" in text  # an empty double array, as ros2 param dump writes it
-    assert "    integral_limit: .inf\n" in text
+    assert "    nodes: 50\n" in text and "integral_limit" not in text  # lqr's own, no other's
     second = _reload(dumped, tmp_path, lambda c: ControllerNode("lqr", context=c, namespace=ns))
     try:
         assert second.config == config  # type: ignore[attr-defined]
-        assert second.config.R == () and second.config.mass_scale == 1.1  # type: ignore[attr-defined]
+        assert second.config.settings.R == () and second.config.mass_scale == 1.1  # type: ignore[attr-defined]
         assert second.get_parameter("R").type_ == Parameter.Type.DOUBLE_ARRAY
     finally:
         _close(second)
@@ -530,7 +536,8 @@ def test_an_empty_array_in_a_params_file_is_the_empty_default(tmp_path: Path) ->
         ["--ros-args", "--params-file", str(params)], lambda c: ControllerNode("lqr", context=c)
     )
     try:
-        assert node.config.R == () and node.config.Q == (1.0,) * 8  # type: ignore[attr-defined]
+        settings = node.config.settings  # type: ignore[attr-defined]
+        assert settings.R == () and settings.Q == (1.0,) * 8
         assert node.get_parameter("R").type_ == Parameter.Type.DOUBLE_ARRAY
         assert list(node.get_parameter("Q").value) == [1.0] * 8
     finally:

@@ -50,9 +50,9 @@ def _run(tmp_path: Path, target: str) -> Path:
         plant = make_plant_node(context, PLANT, controller="pd")
         # A deliberately soft pd (it lets the unmodelled friction pull the leg off the
         # reference), so that the hand-over has something to recover.
-        soft = ControllerConfig(controller="pd", model="leg7", kp=(5.0,) * 7, kd=(0.5,) * 7)
+        soft = ControllerConfig.of(controller="pd", model="leg7", kp=(5.0,) * 7, kd=(0.5,) * 7)
         pd = make_controller_node(context, soft)
-        lqr = make_controller_node(context, ControllerConfig(controller="fl_lqr", model="leg7"))
+        lqr = make_controller_node(context, ControllerConfig.of(controller="fl_lqr", model="leg7"))
         switcher = Switcher(context, target, SWITCH_AT_NS)
         recorder = RecorderNode(
             context=context,

@@ -17,8 +17,8 @@ from exo_plant.scenario import PlantConfig
 from exo_sim.headless import simulate
 
 PLANT = PlantConfig(model="walker9", duration_s=0.3, initial_offset_std_rad=0.0, seed=1)
-PD = ControllerConfig(controller="pd", model="walker9")
-LQR = ControllerConfig(controller="periodic_lqr", model="walker9", qr_ratio=1.0)
+PD = ControllerConfig.of(controller="pd", model="walker9")
+LQR = ControllerConfig.of(controller="periodic_lqr", model="walker9", qr_ratio=1.0)
 
 
 def test_plant_commands_six_joints_publishes_nine() -> None:
@@ -72,7 +72,7 @@ def test_a_fall_ends_the_run_cleanly(tmp_path: Path) -> None:
 
 def test_the_original_gait_can_be_chosen_in_the_graph_and_headless(tmp_path: Path) -> None:
     plant = PlantConfig(model="walker9", duration_s=0.05, seed=2, gait="original")
-    lqr = ControllerConfig(controller="periodic_lqr", model="walker9", gait="original")
+    lqr = ControllerConfig.of(controller="periodic_lqr", model="walker9", gait="original")
     expected = simulate(plant, lqr)
     default = simulate(PlantConfig(model="walker9", duration_s=0.05, seed=2), LQR)
     assert np.abs(expected.q_ref - default.q_ref).max() > 1e-4  # another gait
@@ -90,4 +90,4 @@ def test_a_gait_is_walker9s_alone() -> None:
     with pytest.raises(ParameterError, match="gait"):
         PlantConfig(model="walker9", gait="mine")
     with pytest.raises(ParameterError, match="gait"):
-        ControllerConfig(controller="pd", model="ssp4", gait="project")
+        ControllerConfig.of(controller="pd", model="ssp4", gait="project")

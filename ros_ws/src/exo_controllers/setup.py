@@ -39,7 +39,7 @@ setup(
         ],
         # The project's own laws, found as any other package's are (exo_controllers.registry).
         "exostack.laws": [
-            f"{law} = exo_controllers.config:build_law"
+            f"{law} = exo_controllers.builtin:{law.upper()}"
             for law in ("lqr", "pd", "fl_lqr", "pid", "ctc", "smc", "impedance", "periodic_lqr")
         ],
     },

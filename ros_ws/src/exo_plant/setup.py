@@ -26,5 +26,10 @@ setup(
             "plant = exo_plant.nodes.plant_node:main",
             "perturbation = exo_plant.nodes.perturbation_node:main",
         ],
+        # The project's own models, found as any other package's are (exo_plant.registry).
+        "exostack.models": [
+            f"{model} = exo_plant.builtin:{model.upper()}"
+            for model in ("ssp4", "leg7", "walker9", "prosthesis3")
+        ],
     },
 )

@@ -74,12 +74,11 @@ def run_bench(
             run_batch(plants, laws)
             batch_loop.append(time.perf_counter() - t0)
     elif plant_config.model == "prosthesis3" and controller_config.controller == "impedance":
-        from exo_controllers.config import impedance_params
         from exo_sim.prosthesis_batch import simulate_many
 
         batch_size = 25
         exact = replace(plant_config, initial_offset_std_rad=0.0, sensor_noise_std_rad=0.0)
-        params = impedance_params(controller_config)
+        params = controller_config.settings.params()
         simulate_many(exact, [params])  # compile (or load numba's cache) and make the reference
         for _ in range(repeats):
             t0 = time.perf_counter()
@@ -99,13 +98,15 @@ def run_bench(
             t0 = time.perf_counter()
             simulate_walkers(plants, [controller_config] * batch_size, [[]] * batch_size)
             batch_loop.append(time.perf_counter() - t0)
-    periodic = controller_config.controller == "periodic_lqr" or (
-        controller_config.controller == "pd" and controller_config.qr_ratio > 0.0
-    )
+    settings = controller_config.settings
+    ratio = 0.0
+    if controller_config.controller in ("periodic_lqr", "pd"):
+        ratio = settings.qr_ratio
+    periodic = ratio > 0.0
     if periodic:
-        from exo_controllers import config as ctrl_config
+        from exo_controllers import builtin
 
-        ctrl_config._design.cache_clear()  # time the design itself, not the process's cache
+        builtin._design.cache_clear()  # time the design itself, not the process's cache
     t0 = time.perf_counter()
     build_law(controller_config)
     design_s = time.perf_counter() - t0
@@ -130,7 +131,7 @@ def run_bench(
     core = PlantCore(plant_config)
     extra: dict[str, object] = {}
     if periodic:
-        from exo_controllers.config import periodic_design
+        from exo_controllers.builtin import periodic_design
 
         d = periodic_design(controller_config)
         extra["periodic LQR design"] = (

@@ -34,13 +34,9 @@ from pathlib import Path
 
 import yaml
 
-from exo_controllers.config import (
-    IMPEDANCE_PRESETS,
-    ControllerConfig,
-    ControllerNodeOptions,
-)
-from exo_controllers.laws.impedance import ImpedanceParams
+from exo_controllers.config import ControllerConfig, ControllerNodeOptions, controller_keys
 from exo_controllers.registry import law_names
+from exo_controllers.settings import IMPEDANCE_PRESETS, ImpedanceSettings
 from exo_core.errors import ParameterError, ScenarioError
 from exo_plant.perturbation import PerturbationConfig, PerturbationNodeOptions
 from exo_plant.policy import model_policy
@@ -67,7 +63,7 @@ RECORDER_KEYS = (
 ROS_KEYS = ("use_sim_time",)
 # What the plant's and the controller's copies must share: the reference and its grid.
 # What an --impedance file may set: the impedance law's own parameters.
-IMPEDANCE_KEYS = ("impedance_preset", *(f.name for f in fields(ImpedanceParams)))
+IMPEDANCE_KEYS = tuple(f.name for f in fields(ImpedanceSettings))
 MATCHED_KEYS = (
     "model",
     "duration_s",
@@ -84,9 +80,6 @@ def _names(*classes: type) -> tuple[str, ...]:
 
 
 PLANT_KEYS = _names(PlantConfig, PlantNodeOptions)
-CONTROLLER_KEYS = tuple(
-    k for k in _names(ControllerConfig, ControllerNodeOptions) if k != "controller"
-)
 PERTURBATION_KEYS = _names(PerturbationConfig, PerturbationNodeOptions)
 
 
@@ -99,7 +92,7 @@ def node_keys(node: str) -> tuple[str, ...]:
     if node == RECORDER:
         return RECORDER_KEYS
     if node in law_names():
-        return CONTROLLER_KEYS
+        return (*controller_keys(node), *_names(ControllerNodeOptions))
     raise ScenarioError(f"unknown section {node!r}; sections: {', '.join(section_names())}")
 
 
@@ -168,13 +161,21 @@ def flat_parameters(*configs: object) -> dict[str, object]:
     """
     out: dict[str, object] = {}
     for config in configs:
-        for key, value in asdict(config).items():  # type: ignore[call-overload]
-            if isinstance(value, tuple):
-                if not value:
-                    continue
-                value = list(value)
-            out[key] = value
+        _flatten(asdict(config), out)  # type: ignore[call-overload]
     return out
+
+
+def _flatten(values: Mapping[str, object], out: dict[str, object]) -> None:
+    """``values`` into ``out``; a nested config (a law's ``settings``) gives its own keys."""
+    for key, value in values.items():
+        if isinstance(value, Mapping):
+            _flatten(value, out)
+            continue
+        if isinstance(value, tuple):
+            if not value:
+                continue
+            value = list(value)
+        out[key] = value
 
 
 def find_scenario(spec: str | Path) -> Path:
@@ -386,7 +387,8 @@ def _controller(
 ) -> tuple[ControllerConfig, ControllerNodeOptions]:
     """The controller's config: the model's policy under what was given."""
     options = ControllerNodeOptions.from_mapping(_split(values, ControllerNodeOptions))
-    given = _split(values, ControllerConfig)
+    keys = controller_keys(name)
+    given = {k: v for k, v in values.items() if k in keys}
     model = PlantConfig.from_mapping({k: v for k, v in given.items() if k == "model"}).model
     defaults = model_policy(model).controller_defaults(options.duration_s)
     config = ControllerConfig.from_mapping({**defaults, **given, "controller": name})

@@ -139,7 +139,7 @@ def test_the_controller_is_the_flag_else_the_files_only_section_else_the_models(
 ) -> None:
     one = _file(tmp_path, "pid:\n  ros__parameters: {feedforward: true}\n")
     assert load_scenario(one).controller.controller == "pid"
-    assert load_scenario(one).controller.feedforward is True
+    assert load_scenario(one).controller.settings.feedforward is True
     assert load_scenario(one, controller="lqr").controller.controller == "lqr"
     two = tmp_path / "two.yaml"
     two.write_text("pid:\n  ros__parameters: {}\nsmc:\n  ros__parameters: {}\n")
@@ -161,7 +161,7 @@ def test_impedance_values_refuse_a_file_without_them(tmp_path: Path) -> None:
     with pytest.raises(ParameterError) as perr:
         load_scenario(None, flags, impedance=str(wrong))
     assert "inertai" in str(perr.value)
-    assert load_scenario(None, flags, impedance="low").controller.impedance_preset == "low"
+    assert load_scenario(None, flags, impedance="low").controller.settings.impedance_preset == "low"
     with pytest.raises(ScenarioError):
         load_scenario(None, {}, impedance="low")  # ssp4 takes no impedance controller
 
@@ -177,7 +177,7 @@ def test_the_papers_scenarios_are_installed_and_load() -> None:
             assert s.controller.controller == controller
     assert load_scenario("walker9_type1").perturbation.kind == "type1"
     assert load_scenario("walker9_type1").plant.phases == 10
-    assert load_scenario("prosthesis3_low").controller.impedance_preset == "low"
+    assert load_scenario("prosthesis3_low").controller.settings.impedance_preset == "low"
 
 
 def test_a_scenario_written_out_reads_back_the_same(tmp_path: Path) -> None:
@@ -229,7 +229,9 @@ def test_the_launch_file_composes_through_the_one_function() -> None:
 def test_scenarios_are_values() -> None:
     s = load_scenario("ssp4_lqr")
     assert isinstance(s, Scenario) and s == load_scenario("ssp4_lqr")
-    assert math.isinf(s.controller.integral_limit)
+    assert s.controller.settings.nodes == 50  # lqr's own settings, at their defaults
+    pid = load_scenario(None, {"model": "ssp4"}, controller="pid")
+    assert math.isinf(pid.controller.settings.integral_limit)
 
 
 def test_a_scenario_name_may_carry_its_suffix() -> None:

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from exo_controllers.config import ControllerConfig, build_law
+from exo_controllers.config import ControllerConfig, build_law, controller_keys, shared_keys
 from exo_controllers.laws.lqr import GainScheduledLqr, lqr_gain, validate_weights, weight_matrix
 from exo_core.errors import ParameterError
 
@@ -60,13 +60,13 @@ def test_q_semidefinite_checked_on_all_principal_minors() -> None:
 
 def test_paper_r_from_table_ii_is_accepted() -> None:
     law = build_law(
-        ControllerConfig(R=(0.506, 0.002, 1.441, 1.692, 0.22, 0.004, 0.099, 9.999, 2.769, 9.272))
+        ControllerConfig.of(R=(0.506, 0.002, 1.441, 1.692, 0.22, 0.004, 0.099, 9.999, 2.769, 9.272))
     )
     assert isinstance(law, GainScheduledLqr)
 
 
 def test_gain_schedule_interpolates_between_nodes() -> None:
-    law = build_law(ControllerConfig(nodes=11))
+    law = build_law(ControllerConfig.of(nodes=11))
     assert isinstance(law, GainScheduledLqr)
     t = law.node_times_s
     mid = round(0.5 * (t[3] + t[4]) * 1e9)
@@ -75,7 +75,7 @@ def test_gain_schedule_interpolates_between_nodes() -> None:
 
 
 def test_lqr_closed_loop_is_stable_at_each_node() -> None:
-    law = build_law(ControllerConfig(nodes=5))
+    law = build_law(ControllerConfig.of(nodes=5))
     assert isinstance(law, GainScheduledLqr)
     for t, k in zip(law.node_times_s, law.gains, strict=True):
         s = law.reference.sample(float(t))
@@ -86,15 +86,29 @@ def test_lqr_closed_loop_is_stable_at_each_node() -> None:
 
 def test_invalid_controller_parameters() -> None:
     with pytest.raises(ParameterError, match="'controller'"):
-        ControllerConfig(controller="mpc")
+        ControllerConfig.of(controller="mpc")
     with pytest.raises(ParameterError, match="'kp'"):
-        build_law(ControllerConfig(controller="pd", kp=(-1.0, 1.0, 1.0, 1.0)))
+        build_law(ControllerConfig.of(controller="pd", kp=(-1.0, 1.0, 1.0, 1.0)))
     with pytest.raises(ParameterError, match="'nodes'"):
-        build_law(ControllerConfig(nodes=1))
+        build_law(ControllerConfig.of(nodes=1))
     with pytest.raises(ParameterError, match="'R'"):
-        build_law(ControllerConfig(R=(1.0, 1.0, -1.0, 1.0)))
-    with pytest.raises(ParameterError, match="unknown controller parameter"):
+        build_law(ControllerConfig.of(R=(1.0, 1.0, -1.0, 1.0)))
+    with pytest.raises(ParameterError, match="unknown lqr parameter; known: Q, R"):
         ControllerConfig.from_mapping({"gain": 3})
+
+
+def test_each_law_takes_its_own_settings() -> None:
+    """Another law's key is refused by name; a settings object of another law's type too."""
+    with pytest.raises(ParameterError, match=r"'kp'.*unknown lqr parameter"):
+        ControllerConfig.of("lqr", kp=(1.0,) * 4)
+    with pytest.raises(ParameterError, match=r"'nodes'.*unknown pid parameter"):
+        ControllerConfig.of("pid", nodes=10)
+    pd = ControllerConfig.of("pd", kp=(1.0,) * 4, kd=(0.1,) * 4)
+    assert type(pd.settings).__name__ == "PdSettings" and pd.settings.kp == (1.0,) * 4
+    with pytest.raises(ParameterError, match="lqr takes LqrSettings"):
+        ControllerConfig(controller="lqr", settings=pd.settings)
+    assert pd.with_settings(kp=(2.0,) * 4).settings.kp == (2.0,) * 4
+    assert controller_keys("ctc") == (*shared_keys(), "kp", "kd")
 
 
 def test_tabulated_law_equals_direct_evaluation() -> None:
@@ -122,7 +136,7 @@ def test_schur_care_matches_scipy_on_the_schedule() -> None:
 
     from exo_controllers.laws.lqr import care
 
-    law = build_law(ControllerConfig(nodes=6))
+    law = build_law(ControllerConfig.of(nodes=6))
     assert isinstance(law, GainScheduledLqr)
     r = weight_matrix("R", [0.506, 0.002, 1.441, 1.692, 0.22, 0.004, 0.099, 9.999, 2.769, 9.272], 4)
     for t in law.node_times_s:
@@ -136,8 +150,8 @@ def test_schur_care_matches_scipy_on_the_schedule() -> None:
 
 def test_a_reweighted_law_equals_one_built_with_those_weights() -> None:
     r = (5.0, 0.0, 2.0, 0.0, 10.0, 0.0, 2.0, 5.0, 0.0, 10.0)  # eq. 20's 10 numbers
-    built = build_law(ControllerConfig(R=r))
-    template = build_law(ControllerConfig())
+    built = build_law(ControllerConfig.of(R=r))
+    template = build_law(ControllerConfig.of())
     assert isinstance(built, GainScheduledLqr) and isinstance(template, GainScheduledLqr)
     law = template.reweighted(template.q_weight, weight_matrix("R", r, 4))
     np.testing.assert_array_equal(law.gains, built.gains)

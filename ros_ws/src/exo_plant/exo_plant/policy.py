@@ -14,8 +14,6 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
 
-from exo_core.errors import ParameterError
-from exo_plant.models import MODEL_NAMES
 from exo_plant.references.walker9 import CYCLE_S as WALKER9_CYCLE_S
 from exo_plant.scenario import PlantConfig
 
@@ -80,8 +78,7 @@ MODEL_POLICIES: Mapping[str, ModelPolicy] = MappingProxyType(
 
 
 def model_policy(model: str) -> ModelPolicy:
-    """The policy of ``model``, refusing an unknown model by name."""
-    try:
-        return MODEL_POLICIES[model]
-    except KeyError:
-        raise ParameterError("model", model, f"must be one of {', '.join(MODEL_NAMES)}") from None
+    """The policy of ``model`` (its ``ModelSpec``), refusing an unknown model by name."""
+    from exo_plant.registry import model_spec
+
+    return model_spec(model).policy

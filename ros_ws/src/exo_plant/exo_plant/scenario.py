@@ -9,7 +9,7 @@ from dataclasses import dataclass
 from exo_core.config import bounded, config_from_mapping
 from exo_core.errors import ParameterError
 from exo_core.units import NS_PER_S
-from exo_plant.models import MODEL_NAMES
+from exo_plant.registry import check_model
 
 
 @dataclass(frozen=True)
@@ -17,7 +17,7 @@ class PlantConfig:
     """Everything the plant needs; defaults are the demo scenario.
 
     Attributes:
-        model: model name (``exo_plant.models.MODEL_NAMES``).
+        model: model name (``exo_plant.registry.model_names``).
         control_period_s: control period, s; must be a whole number of nanoseconds.
         substeps: integrator steps per control period (RK4); 0 = the model's default (1, and 5
             for walker9's stiff contact).
@@ -58,8 +58,7 @@ class PlantConfig:
     gait: str = ""
 
     def __post_init__(self) -> None:
-        if self.model not in MODEL_NAMES:
-            raise ParameterError("model", self.model, f"must be one of {', '.join(MODEL_NAMES)}")
+        check_model(self.model)
         if not (math.isfinite(self.control_period_s) and self.control_period_s > 0.0):
             raise ParameterError("control_period_s", self.control_period_s, "must be > 0")
         if abs(self.control_period_s * NS_PER_S - round(self.control_period_s * NS_PER_S)) > 1e-6:

@@ -41,9 +41,11 @@ def test_batch_equals_one_at_a_time() -> None:
         for s in range(3)
     ]
     controllers = [
-        ControllerConfig(),
-        ControllerConfig(R=(0.506, 0.002, 1.441, 1.692, 0.22, 0.004, 0.099, 9.999, 2.769, 9.272)),
-        ControllerConfig(controller="pd", mass_scale=1.1),
+        ControllerConfig.of(),
+        ControllerConfig.of(
+            R=(0.506, 0.002, 1.441, 1.692, 0.22, 0.004, 0.099, 9.999, 2.769, 9.272)
+        ),
+        ControllerConfig.of(controller="pd", mass_scale=1.1),
     ]
     for one, batched in zip(
         [simulate(p, c) for p, c in zip(plants, controllers, strict=True)],
@@ -59,5 +61,5 @@ def test_batch_rejects_mixed_scenarios() -> None:
     with pytest.raises(EngineError, match="control_period_s"):
         simulate_batch(
             [PlantConfig(), PlantConfig(control_period_s=0.002)],
-            [ControllerConfig(), ControllerConfig()],
+            [ControllerConfig.of(), ControllerConfig.of()],
         )

@@ -14,9 +14,9 @@ import pytest
 
 from exo_controllers.config import ControllerConfig
 from exo_core.errors import EngineError
-from exo_plant.models import MODEL_NAMES
 from exo_plant.perturbation import PerturbationConfig, schedule
 from exo_plant.policy import model_policy
+from exo_plant.registry import BUILTIN_MODELS as MODEL_NAMES
 from exo_plant.scenario import PlantConfig
 from exo_sim.engine import ENGINES, REFERENCE, Engine, Run, engine_for
 

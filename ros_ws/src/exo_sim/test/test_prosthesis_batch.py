@@ -6,7 +6,8 @@ from dataclasses import asdict, replace
 
 import pytest
 
-from exo_controllers.config import IMPEDANCE_PRESETS, ControllerConfig
+from exo_controllers.config import ControllerConfig
+from exo_controllers.settings import IMPEDANCE_PRESETS
 from exo_core.errors import EngineError
 from exo_plant.scenario import PlantConfig
 from exo_scoring.prosthesis import score_prosthesis, series_from_trajectory
@@ -30,7 +31,7 @@ def test_batched_scores_equal_single_walks() -> None:
     many = dict(zip(constants, scores, strict=True))
     many["low"] = simulate_many(PLANT, [IMPEDANCE_PRESETS["low"]])[0]
     for name, batched in many.items():
-        ctrl = ControllerConfig(
+        ctrl = ControllerConfig.of(
             controller="impedance",
             model="prosthesis3",
             control_period_s=5e-5,

@@ -9,7 +9,8 @@ import math
 import numpy as np
 import pytest
 
-from exo_controllers.config import PD_DEFAULTS, ControllerConfig
+from exo_controllers.config import ControllerConfig
+from exo_controllers.settings import PD_DEFAULTS
 from exo_core.errors import ScoringError
 from exo_core.records import Trajectory, run_data_from_trajectory
 from exo_plant.models.walker9 import JOINT_NAMES, Walker9Model
@@ -42,7 +43,7 @@ from exo_scoring.walker9 import (
 )
 from exo_sim.headless import simulate
 
-PD = ControllerConfig(controller="pd", model="walker9")
+PD = ControllerConfig.of(controller="pd", model="walker9")
 PD_GAIN = pd_gain_matrix(*PD_DEFAULTS["walker9"])
 
 # The paper's Table 2: RMS hip, knee, ankle torque (N m) and % of all torque, per state row.

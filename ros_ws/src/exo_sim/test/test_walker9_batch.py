@@ -50,7 +50,7 @@ def test_batched_runs_equal_single_runs_including_a_fall() -> None:
     for i, (name, ratio, pert) in enumerate(cases):
         plant = PlantConfig(model="walker9", duration_s=0.6, seed=i, sensor_noise_std_rad=0.0)
         plants.append(plant)  # seeded initial offsets differ
-        controllers.append(ControllerConfig(controller=name, model="walker9", qr_ratio=ratio))
+        controllers.append(ControllerConfig.of(controller=name, model="walker9", qr_ratio=ratio))
         forces.append(schedule(pert, 0.6))
     batch = simulate_walkers(plants, controllers, forces)
     for plant, ctrl, force, got in zip(plants, controllers, forces, batch, strict=True):
@@ -66,7 +66,7 @@ def test_batched_runs_equal_single_runs_including_a_fall() -> None:
 
 def test_batch_refuses_what_it_cannot_run() -> None:
     plant = PlantConfig(model="walker9", duration_s=0.01)
-    lqr = ControllerConfig(controller="periodic_lqr", model="walker9")
+    lqr = ControllerConfig.of(controller="periodic_lqr", model="walker9")
     with pytest.raises(EngineError, match="exact sensors"):
         simulate_walkers([plant], [lqr], [[]])
     plant = PlantConfig(model="walker9", duration_s=0.01, sensor_noise_std_rad=0.0)

@@ -90,8 +90,8 @@ def _configs(run: SweepRun) -> tuple[PlantConfig, ControllerConfig, Perturbation
         sensor_noise_std_rad=0.0,
         gait=run.gait,
     )
-    controller = ControllerConfig(
-        controller=run.controller,
+    controller = ControllerConfig.of(
+        run.controller,
         model="walker9",
         phases=run.cycles,
         control_period_s=plant.control_period_s,

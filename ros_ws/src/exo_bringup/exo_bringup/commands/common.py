@@ -19,9 +19,9 @@ from exo_bringup.scenario import (
 from exo_controllers.config import ControllerConfig
 from exo_controllers.registry import law_names
 from exo_core.errors import ScenarioError
-from exo_plant.models import MODEL_NAMES
 from exo_plant.perturbation import KINDS
 from exo_plant.references.walker9 import CYCLE_S as WALKER9_CYCLE_S
+from exo_plant.registry import model_names
 
 if TYPE_CHECKING:
     from exo_core.records import RunData
@@ -57,7 +57,7 @@ def ensure_local_dds() -> None:
 def add_scenario_flags(p: argparse.ArgumentParser) -> None:
     """The scenario flags every running command takes (each over the --scenario file)."""
     g = p.add_argument_group("scenario")
-    g.add_argument("--model", choices=MODEL_NAMES, help="plant model (default ssp4)")
+    g.add_argument("--model", choices=model_names(), help="plant model (default ssp4)")
     g.add_argument(
         "--controller",
         choices=law_names(),
@@ -165,7 +165,6 @@ def warn_impedance(controller: ControllerConfig) -> None:
     """Accepted but doubtful impedance settings, on stderr (the nodes log the same lines)."""
     if controller.controller != "impedance":
         return
-    from exo_controllers.config import impedance_params
     from exo_controllers.laws.impedance import impedance_warnings
     from exo_plant.models import make_model
     from exo_plant.models.prosthesis3 import Prosthesis3Model
@@ -173,7 +172,7 @@ def warn_impedance(controller: ControllerConfig) -> None:
     robot = make_model(controller.model, controller.mass_scale)
     assert isinstance(robot, Prosthesis3Model)
     for line in impedance_warnings(
-        impedance_params(controller), robot, controller.control_period_s
+        controller.settings.params(), robot, controller.control_period_s
     ):
         print(f"warning: {line}", file=sys.stderr)
 

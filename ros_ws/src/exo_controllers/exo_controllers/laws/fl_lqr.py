@@ -21,7 +21,7 @@ way, order kept and the missing last entry a 10: ``PAPER_Q_DIAG`` below. The pap
 continuous time: at ``kp = 20000``, ``kd = 2010`` those weights put the fast closed-loop pole at
 -2000 rad/s, and under a 1 ms zero-order hold ``kd dt = 2.01`` makes the sampled loop diverge
 (``sampled_spectral_radius`` = 1.010); the configured defaults therefore keep the paper's
-``Q`` and raise ``R`` (``exo_controllers.config.FL_LQR_DEFAULTS``).
+``Q`` and raise ``R`` (``exo_controllers.settings.FL_LQR_DEFAULTS``).
 """
 
 from __future__ import annotations

@@ -3,8 +3,10 @@
 Every controller executable (``lqr``, ``pd``, ``fl_lqr``, ``pid``, ``ctc``, ``smc``) is this
 node with a different law, on the same topics, so controllers swap without touching the plant.
 Parameters are the fields of ``exo_controllers.config.ControllerNodeOptions`` (``duration_s``,
-the run's length) and ``ControllerConfig``, read-only (the law is built from them at start-up)
-and described from their docstrings; ``controller`` is fixed by the executable. Defaults are
+the run's length), the shared fields of ``ControllerConfig`` and the node's law's own settings
+(``exo_controllers.settings``: ``/lqr`` has ``Q``, ``R``, ``nodes``, and no other law's), all
+read-only (the law is built from them at start-up) and described from their docstrings;
+``controller`` is fixed by the executable. Defaults are
 the model's policy (``exo_plant.policy``: prosthesis3's 20 kHz, walker9's cycles over
 ``duration_s``), as for the plant, so both copies of a scenario agree.
 
@@ -22,18 +24,17 @@ the active controller; see ``exo_plant.nodes.plant_node``); answers carry this n
 
 from __future__ import annotations
 
-from dataclasses import replace
-
 import numpy as np
 from geometry_msgs.msg import WrenchStamped
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from exo_controllers.config import ControllerConfig, ControllerNodeOptions, build_law
+from exo_controllers.registry import law_spec
 from exo_core.joint_state_cdr import CdrError, JointStateEncoder, decode_joint_state
 from exo_core.ros.entry import run_node
 from exo_core.ros.messages import LOCKSTEP_QOS, ns_from_stamp
-from exo_core.ros.params import declare_config
+from exo_core.ros.params import declare_config, declare_fields
 from exo_plant.models.base import actuated_indices
 from exo_plant.nodes.policy_defaults import PolicyDefaults
 from exo_plant.policy import ModelPolicy
@@ -50,10 +51,12 @@ class ControllerNode(Node):
         controller = controller or self.get_name()
         self.options: ControllerNodeOptions = declare_config(self, ControllerNodeOptions)
         policy = PolicyDefaults(self, ModelPolicy.controller_defaults, self.options.duration_s)
-        config: ControllerConfig = declare_config(
-            self, ControllerConfig, skip=("controller",), defaults=policy
+        spec = law_spec(controller)  # refuses an unknown law before declaring anything
+        shared = declare_fields(
+            self, ControllerConfig, skip=("controller", "settings"), defaults=policy
         )
-        self.config = replace(config, controller=controller)
+        own = declare_fields(self, spec.settings)
+        self.config = ControllerConfig.from_mapping({**shared, **own, "controller": controller})
         self.law = build_law(self.config)
         self._names = list(self.law.joint_names)
         self._index = {n: i for i, n in enumerate(self._names)}

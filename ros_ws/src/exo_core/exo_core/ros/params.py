@@ -163,23 +163,20 @@ def declare_typed(
     return value
 
 
-def declare_config(
+def declare_fields(
     node: Node,
     cls: Any,
     skip: Collection[str] = (),
     defaults: Mapping[str, object] | None = None,
     live: Collection[str] = (),
-) -> Any:
-    """Declare every field of the config dataclass ``cls`` as a parameter and build it.
+) -> dict[str, object]:
+    """Declare every field of the config dataclass ``cls`` as a parameter; their values.
 
     Fields are declared in dataclass order, each described by its entry in the class
     docstring's ``Attributes``, read-only unless named in ``live`` (see ``follow_config``),
     with the range of its ``bounded`` metadata. ``defaults`` replaces the dataclass's defaults
     of the fields it has; it is looked up field by field in that order, so a mapping may work
     a default out from parameters declared before it (``model`` comes first).
-
-    Returns:
-        ``cls.from_mapping`` of the values, which validates them (``ParameterError``).
     """
     hints = get_type_hints(cls)
     docs = docstring_entries(cls.__doc__, "Attributes")
@@ -199,7 +196,22 @@ def declare_config(
             read_only=f.name not in live,
             bounds=f.metadata.get(RANGE),
         )
-    return cls.from_mapping(values)
+    return values
+
+
+def declare_config(
+    node: Node,
+    cls: Any,
+    skip: Collection[str] = (),
+    defaults: Mapping[str, object] | None = None,
+    live: Collection[str] = (),
+) -> Any:
+    """Declare the fields of ``cls`` (``declare_fields``) and build it from their values.
+
+    Returns:
+        ``cls.from_mapping`` of the values, which validates them (``ParameterError``).
+    """
+    return cls.from_mapping(declare_fields(node, cls, skip, defaults, live))
 
 
 def follow_config[C](node: Node, current: Callable[[], C], apply: Callable[[C], None]) -> None:

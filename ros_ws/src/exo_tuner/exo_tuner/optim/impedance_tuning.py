@@ -352,8 +352,8 @@ def decode(x: ArrayLike, kind: str, knots: int = KNOTS) -> ImpedanceParams:
 
 def controller_config(params: ImpedanceParams, control_period_s: float) -> ControllerConfig:
     """The ``impedance`` controller of ``params`` (the other fields at their defaults)."""
-    return ControllerConfig(
-        controller="impedance",
+    return ControllerConfig.of(
+        "impedance",
         model="prosthesis3",
         control_period_s=control_period_s,
         inertia=params.inertia,

@@ -14,8 +14,9 @@ from distributed import LocalCluster
 from exo_bringup.cli import main
 from exo_plant.scenario import PlantConfig
 from exo_tuner.errors import ExoTunerError
+from exo_tuner.impedance.search import tune_impedance
+from exo_tuner.impedance.settings import ImpedanceTuningConfig
 from exo_tuner.optim import executors
-from exo_tuner.optim.impedance_tuning import ImpedanceTuningConfig, tune_impedance
 from exo_tuner.optim.lqr_weights import tune_lqr_weights
 
 PLANT = PlantConfig(duration_s=0.05, seed=1)

@@ -20,30 +20,27 @@ from exo_bringup.cli import main
 from exo_controllers.config import IMPEDANCE_PRESETS, ControllerConfig, impedance_params
 from exo_controllers.laws.impedance import SEARCH_DOMAIN, PeriodicProfile
 from exo_core.errors import ParameterError
-from exo_tuner.optim.fronts import normalized_hypervolume
-from exo_tuner.optim.impedance_tuning import (
-    FAILED_F,
-    GAINS,
-    PROFILES,
-    SCORE_FIELDS,
-    ImpedanceTuningConfig,
+from exo_tuner.impedance.comparison import compare_fronts, load_front
+from exo_tuner.impedance.evaluation import FAILED_F, SCORE_FIELDS, evaluate_many, objectives
+from exo_tuner.impedance.report import report, write_parameter_file
+from exo_tuner.impedance.search import (
     TuneImpedanceResult,
     choose,
-    compare_fronts,
-    decode,
     eligible,
-    evaluate_many,
-    fit_profile_to_domain,
-    load_front,
-    n_variables,
-    objectives,
-    profile_range,
     rate_converged,
-    report,
     tune_impedance,
-    variable_bounds,
-    write_parameter_file,
 )
+from exo_tuner.impedance.settings import ImpedanceTuningConfig
+from exo_tuner.impedance.variables import (
+    GAINS,
+    PROFILES,
+    decode,
+    fit_profile_to_domain,
+    n_variables,
+    profile_range,
+    variable_bounds,
+)
+from exo_tuner.optim.fronts import normalized_hypervolume
 
 SMALL = ImpedanceTuningConfig(pop_size=4, generations=2, walk_s=0.02, control_period_s=2e-4, seed=3)
 

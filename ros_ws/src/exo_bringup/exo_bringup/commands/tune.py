@@ -110,15 +110,9 @@ def cmd_tune_lqr_weights(args: argparse.Namespace) -> int:
 
 def cmd_tune_impedance(args: argparse.Namespace) -> int:
     """NSBBO over prosthesis3's knee impedance (Khademi eq. 28); writes the chosen point."""
-    from exo_tuner.optim.impedance_tuning import (
-        GENERATIONS,
-        ImpedanceTuningConfig,
-        TuneProgress,
-        plot_front,
-        report,
-        tune_impedance,
-        write_parameter_file,
-    )
+    from exo_tuner.impedance.report import plot_front, report, write_parameter_file
+    from exo_tuner.impedance.search import TuneProgress, tune_impedance
+    from exo_tuner.impedance.settings import GENERATIONS, ImpedanceTuningConfig
 
     try:
         target_w = tuple(float(v) for v in args.target_w.split(","))
@@ -222,8 +216,8 @@ def cmd_tune_impedance(args: argparse.Namespace) -> int:
 
 def cmd_tune_compare(args: argparse.Namespace) -> int:
     """Table VII for two ``tune impedance`` runs (their JSON summaries)."""
+    from exo_tuner.impedance.comparison import compare_fronts, load_front, plot_fronts
     from exo_tuner.optim.fronts import HV_REFERENCE
-    from exo_tuner.optim.impedance_tuning import compare_fronts, load_front, plot_fronts
 
     a, b = load_front(Path(args.first)), load_front(Path(args.second))
     names = (a.kind, b.kind) if a.kind != b.kind else (f"{a.kind}-1", f"{b.kind}-2")

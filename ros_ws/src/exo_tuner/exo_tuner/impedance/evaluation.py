@@ -1,0 +1,179 @@
+"""One walk per candidate and its scores: eq. 28's objectives and the pymoo problem.
+
+A simulation that fails (non-finite scores, commands or a fall) scores ``FAILED_F``, worse than
+any real walk, so that NSBBO ranks it last instead of stopping.
+
+Evaluation runs in-process or on any ``concurrent.futures.Executor`` the caller passes (a pool
+of spawned processes, a Dask cluster: ``search.tune_impedance``), one task per chunk of
+candidates; results come back in order and every evaluation is a pure function of its
+parameters, so the front does not depend on the number of workers.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from concurrent.futures import Executor
+from functools import partial
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+from pymoo.core.problem import Problem
+
+from exo_controllers.config import ControllerConfig
+from exo_controllers.laws.impedance import ImpedanceParams
+from exo_core.errors import ExoError
+from exo_core.units import FloatArray
+from exo_scoring.prosthesis import ProsthesisScores
+from exo_tuner.impedance.settings import ImpedanceTuningConfig, walk_config
+from exo_tuner.impedance.variables import decode, variable_bounds
+
+OBJECTIVES = ("phi_plus_f1_rad", "minus_f2_j", "f3_hyperextension")
+SCORE_FIELDS = (
+    "f1_knee_rms_rad",
+    "phi_voltage_penalty",
+    "f2_final_energy_j",
+    "energy_change_j",
+    "f3_hyperextension",
+    "knee_min_deg",
+    "r3_saturated_share",
+    "failed",
+)
+FAILED_F = (1.0e3, 0.0, 1.0e3)  # a failed walk: tracking 1000 rad, no energy left, f3 1000
+
+
+def controller_config(params: ImpedanceParams, control_period_s: float) -> ControllerConfig:
+    """The ``impedance`` controller of ``params`` (the other fields at their defaults)."""
+    return ControllerConfig(
+        controller="impedance",
+        model="prosthesis3",
+        control_period_s=control_period_s,
+        inertia=params.inertia,
+        damping=params.damping,
+        stiffness=params.stiffness,
+        lam_ic=params.lam_ic,
+        k_ic=params.k_ic,
+    )
+
+
+def evaluate_candidate(
+    params: ImpedanceParams, walk_s: float, control_period_s: float, v_threshold_v: float
+) -> FloatArray:
+    """Simulate one walk and score it: one row of ``SCORE_FIELDS`` (``failed`` 0 or 1).
+
+    A run is failed when its scores are not finite, a command was not finite (unanswered) or
+    the robot fell; its other fields are then NaN.
+    """
+    from exo_scoring.prosthesis import score_prosthesis, series_from_trajectory
+    from exo_sim.headless import simulate
+
+    plant = walk_config(walk_s, control_period_s)
+    failed = np.full(len(SCORE_FIELDS), np.nan)
+    failed[-1] = 1.0
+    try:
+        with np.errstate(all="ignore"):
+            traj = simulate(plant, controller_config(params, control_period_s))
+            s = score_prosthesis(series_from_trajectory(traj), v_threshold_v)
+    except (ArithmeticError, np.linalg.LinAlgError, ExoError):
+        return failed
+    row = score_row(s)
+    if traj.unanswered or traj.fallen_ns is not None or not np.all(np.isfinite(row[:5])):
+        return failed
+    return row
+
+
+# Candidates per task. Each candidate walks alone in the compiled loop (``sim.prosthesis_kernel``),
+# so its scores do not depend on the chunking, and a front is the same for any ``workers``;
+# small chunks keep the workers evenly loaded (a generation brings about 40 new candidates, and
+# chunks of 25 left one of two workers idle for a third of it). A walk of 10 s takes about
+# 65 ms, so a chunk's task overhead (a few ms) stays small.
+BATCH_SIZE = 5
+
+
+def evaluate_batch(
+    params: Sequence[ImpedanceParams], walk_s: float, control_period_s: float, v_threshold_v: float
+) -> FloatArray:
+    """``evaluate_candidate`` of several candidates in one vectorized simulation."""
+    from exo_sim.prosthesis_batch import simulate_many
+
+    with np.errstate(all="ignore"):
+        scores = simulate_many(walk_config(walk_s, control_period_s), params, v_threshold_v)
+    rows = np.array([score_row(s) for s in scores], dtype=float).reshape(
+        len(params), len(SCORE_FIELDS)
+    )
+    bad = ~np.all(np.isfinite(rows[:, :5]), axis=1)
+    rows[bad] = np.nan
+    rows[bad, -1] = 1.0
+    return rows
+
+
+def score_row(s: ProsthesisScores) -> FloatArray:
+    """The ``SCORE_FIELDS`` row of a walk's scores (``failed`` = 0)."""
+    return np.array(
+        [
+            s.f1_knee_rms_rad,
+            s.phi_voltage_penalty,
+            s.f2_final_energy_j,
+            s.energy_change_j,
+            s.f3_hyperextension,
+            s.knee_min_deg,
+            s.r3_saturated_share,
+            0.0,
+        ]
+    )
+
+
+def objectives(scores: ArrayLike) -> FloatArray:
+    """Eq. 28's ``[phi + f1, -f2, f3]`` of rows of ``SCORE_FIELDS``; ``FAILED_F`` if failed."""
+    s = np.atleast_2d(np.asarray(scores, dtype=float))
+    f = np.column_stack((s[:, 0] + s[:, 1], -s[:, 2], s[:, 4]))
+    f[s[:, -1] != 0.0] = FAILED_F
+    return f
+
+
+def evaluate_many(
+    params: Sequence[ImpedanceParams],
+    config: ImpedanceTuningConfig,
+    executor: Executor | None = None,
+) -> FloatArray:
+    """``evaluate_candidate`` of every entry, in order, in-process or on ``executor``.
+
+    With ``config.batch`` the entries go in fixed chunks of ``BATCH_SIZE`` to ``evaluate_batch``.
+    """
+    walk, period, v_th = config.walk_s, config.control_period_s, config.v_threshold_v
+    if config.batch:
+        chunks = [list(params[i : i + BATCH_SIZE]) for i in range(0, len(params), BATCH_SIZE)]
+        batch_fn = partial(evaluate_batch, walk_s=walk, control_period_s=period, v_threshold_v=v_th)
+        parts = (
+            list(map(batch_fn, chunks))
+            if executor is None
+            else list(executor.map(batch_fn, chunks))
+        )
+        if not parts:
+            return np.zeros((0, len(SCORE_FIELDS)))
+        return np.vstack(parts)
+    fn = partial(evaluate_candidate, walk_s=walk, control_period_s=period, v_threshold_v=v_th)
+    rows = list(map(fn, params)) if executor is None else list(executor.map(fn, params))
+    return np.array(rows, dtype=float).reshape(len(params), len(SCORE_FIELDS))
+
+
+class ImpedanceTuningProblem(Problem):  # type: ignore[misc]
+    """Eq. 28 over Table III's domain in log10 space, one walk per candidate.
+
+    Besides ``F`` each evaluation stores its ``SCORE_FIELDS`` row as the individuals'
+    ``"scores"``, so the front's tracking error and energy change travel with the population
+    (and with a checkpoint).
+    """
+
+    def __init__(self, config: ImpedanceTuningConfig, executor: Executor | None = None) -> None:
+        xl, xu = variable_bounds(config.kind, config.knots)
+        super().__init__(n_var=len(xl), n_obj=3, xl=xl, xu=xu)
+        self.config = config
+        self.executor = executor
+
+    def _evaluate(self, x: FloatArray, out: dict[str, Any], *args: Any, **kwargs: Any) -> None:
+        cfg = self.config
+        params = [decode(row, cfg.kind, cfg.knots) for row in np.atleast_2d(x)]
+        scores = evaluate_many(params, cfg, self.executor)
+        out["F"] = objectives(scores)
+        out["scores"] = scores

@@ -19,7 +19,8 @@ from exo_controllers.laws.periodic_lqr import (
 from exo_core.errors import ParameterError
 from exo_plant.perturbation import PerturbationConfig, schedule
 from exo_plant.scenario import PlantConfig
-from exo_scoring.walker9 import feedback_gain, score_walker9
+from exo_scoring.walker9.feedback import feedback_gain
+from exo_scoring.walker9.scores import score_walker9
 from exo_sim.headless import simulate
 
 CYCLE_S = 1.1396

@@ -186,7 +186,8 @@ def walker9_report(
     Table 2 needs the law's full-state gain ``K`` (``feedback_gain``); ``None`` (no Table 2)
     when the controller is not known, as for a bag.
     """
-    from exo_scoring.walker9 import feedback_gain, score_walker9
+    from exo_scoring.walker9.feedback import feedback_gain
+    from exo_scoring.walker9.scores import score_walker9
 
     gain = reference = None
     if controller is not None:
@@ -217,7 +218,7 @@ def report(
     one; walker9 runs are recognised by their coordinates.
     """
     from exo_scoring.metrics import score
-    from exo_scoring.walker9 import is_walker9_run
+    from exo_scoring.walker9.series import is_walker9_run
 
     if prosthesis is not None:  # the knee's row: the torque on the link, not the drive input
         from exo_scoring.prosthesis import link_efforts

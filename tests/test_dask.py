@@ -15,12 +15,12 @@ from exo_bringup.cli import main
 from exo_plant.scenario import PlantConfig
 from exo_tuner.errors import ExoTunerError
 from exo_tuner.impedance.search import tune_impedance
-from exo_tuner.impedance.settings import ImpedanceTuningConfig
+from exo_tuner.impedance.settings import ImpedanceTuningConfig, walk_config
 from exo_tuner.optim import executors
 from exo_tuner.optim.lqr_weights import tune_lqr_weights
 
 PLANT = PlantConfig(duration_s=0.05, seed=1)
-SMALL = ImpedanceTuningConfig(pop_size=4, generations=2, walk_s=0.02, control_period_s=2e-4, seed=3)
+SMALL = ImpedanceTuningConfig(pop_size=4, generations=2, walk=walk_config(0.02, 2e-4), seed=3)
 
 
 @pytest.fixture(scope="module")

@@ -7,7 +7,6 @@ behaviour (bounds, determinism, workers, resume, round trips), not the paper's f
 from __future__ import annotations
 
 import json
-import math
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -17,9 +16,11 @@ import pytest
 import yaml
 
 from exo_bringup.cli import main
+from exo_bringup.scenario import load_scenario
 from exo_controllers.config import IMPEDANCE_PRESETS, ControllerConfig, impedance_params
 from exo_controllers.laws.impedance import SEARCH_DOMAIN, PeriodicProfile
 from exo_core.errors import ParameterError
+from exo_plant.scenario import PlantConfig
 from exo_tuner.impedance.comparison import compare_fronts, load_front
 from exo_tuner.impedance.evaluation import FAILED_F, SCORE_FIELDS, evaluate_many, objectives
 from exo_tuner.impedance.report import report, write_parameter_file
@@ -30,7 +31,7 @@ from exo_tuner.impedance.search import (
     rate_converged,
     tune_impedance,
 )
-from exo_tuner.impedance.settings import ImpedanceTuningConfig
+from exo_tuner.impedance.settings import WALK, ImpedanceTuningConfig, walk_config
 from exo_tuner.impedance.variables import (
     GAINS,
     PROFILES,
@@ -42,7 +43,7 @@ from exo_tuner.impedance.variables import (
 )
 from exo_tuner.optim.fronts import normalized_hypervolume
 
-SMALL = ImpedanceTuningConfig(pop_size=4, generations=2, walk_s=0.02, control_period_s=2e-4, seed=3)
+SMALL = ImpedanceTuningConfig(pop_size=4, generations=2, walk=walk_config(0.02, 2e-4), seed=3)
 
 
 @pytest.fixture(scope="module")
@@ -204,7 +205,7 @@ def test_cli_tunes_writes_and_the_file_reproduces_the_chosen_scores(
     summary = json.loads(captured.out)
     assert summary == json.loads(out.with_suffix(".json").read_text())
     assert summary["params_file"] == str(out) and "numpy" in summary["versions"]
-    assert summary["settings"]["control_period_s"] == 5e-5 and summary["seed"] == 2
+    assert summary["settings"]["walk"]["control_period_s"] == 5e-5 and summary["seed"] == 2
     assert png.stat().st_size > 10_000
     chosen = summary["front"][summary["chosen"]]
     sim = ["sim", "--model", "prosthesis3", "--duration", "0.02", "--impedance", str(out)]
@@ -217,7 +218,7 @@ def test_cli_tunes_writes_and_the_file_reproduces_the_chosen_scores(
 
 @pytest.mark.parametrize("kind", ["constant", "spline"])
 def test_batched_walks_score_as_single_walks(kind: str) -> None:
-    config = ImpedanceTuningConfig(kind=kind, knots=4, walk_s=0.05, control_period_s=5e-5)
+    config = ImpedanceTuningConfig(kind=kind, knots=4, walk=walk_config(0.05, 5e-5))
     rng = np.random.default_rng(4)
     xl, xu = variable_bounds(kind, 4)
     params = [decode(rng.uniform(xl, xu), kind, 4) for _ in range(3)]
@@ -320,15 +321,14 @@ def test_an_energy_gain_of_the_sampling_alone_is_caught() -> None:
         k_ic=3000.0,
     )
     config = ImpedanceTuningConfig()
+    at_40k_config = replace(config, walk=replace(WALK, control_period_s=2.5e-5))
     at_20k = evaluate_many([point], config)
-    at_40k = evaluate_many([point], replace(config, control_period_s=2.5e-5))
+    at_40k = evaluate_many([point], at_40k_config)
     assert at_20k[0, 3] > 1000.0 and at_20k[0, 6] > 0.5  # energy change, r3 saturated share
     assert at_40k[0, 3] < -80.0 and at_40k[0, 6] < 0.01
     assert not rate_converged(at_20k, at_40k)[0]
     high = evaluate_many([IMPEDANCE_PRESETS["high"]], config)
-    assert rate_converged(
-        high, evaluate_many([IMPEDANCE_PRESETS["high"]], replace(config, control_period_s=2.5e-5))
-    )[0]
+    assert rate_converged(high, evaluate_many([IMPEDANCE_PRESETS["high"]], at_40k_config))[0]
 
 
 def test_the_summary_reports_the_rate_check(small_run: TuneImpedanceResult, tmp_path: Path) -> None:
@@ -368,9 +368,8 @@ def test_a_failed_walk_scores_worse_than_any_real_one() -> None:
         ({"knots": 2}, "knots"),
         ({"workers": 0}, "workers"),
         ({"kind": "linear"}, "kind"),
-        ({"walk_s": 0.0}, "walk_s"),
-        ({"walk_s": math.nan}, "walk_s"),
-        ({"control_period_s": -1e-4}, "control_period_s"),
+        ({"walk": walk_config(1e-4, 1e-4)}, "control_period_s"),  # not shorter than the walk
+        ({"walk": PlantConfig(model="ssp4")}, "model"),
         ({"target_w": (0.5, 0.5)}, "target_w"),
         ({"target_w": (0.5, 0.6, 0.1)}, "target_w"),
         ({"seed": -1}, "seed"),
@@ -390,6 +389,8 @@ def test_bad_settings_name_themselves(change: dict[str, Any], name: str) -> None
         (["--workers", "0"], "workers"),
         (["--kind", "linear"], "kind"),
         (["--target-w", "a,b,c"], "target-w"),
+        (["--walk", "-1"], "duration_s"),
+        (["--control-period=-1e-4"], "control_period_s"),
     ],
 )
 def test_cli_refuses_bad_input_at_start(
@@ -398,3 +399,67 @@ def test_cli_refuses_bad_input_at_start(
     out = tmp_path / "knee.yaml"
     assert main(["tune", "impedance", *flags, "--out", str(out)]) == 2
     assert name in capsys.readouterr().err and not out.exists()
+
+
+# --- the walk from a scenario ---------------------------------------------------------------
+
+
+def _front(summary: dict[str, Any]) -> list[dict[str, Any]]:
+    return [{k: point[k] for k in ("f", "x", "params", "scores")} for point in summary["front"]]
+
+
+def _tune(flags: list[str], tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> Any:
+    out = tmp_path / f"knee{len(list(tmp_path.iterdir()))}.yaml"
+    assert main(["tune", "impedance", *flags, "--out", str(out), "--json"]) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+def test_the_default_walk_is_the_scenario_loaders_and_p1s() -> None:
+    """No --scenario walks prosthesis3 under its policy for 10 s, as prosthesis3_p1 does."""
+    assert load_scenario(None, {"model": "prosthesis3", "duration_s": 10.0}).plant == WALK
+    assert load_scenario("prosthesis3_p1").plant == WALK
+
+
+def test_cli_walks_the_scenario_and_p1_gives_the_default_run(
+    small_run: TuneImpedanceResult, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """SMALL by flags, with and without ``--scenario prosthesis3_p1`` (the defaults' walk)."""
+    flags = ["--pop", "4", "--gen", "2", "--walk", "0.02", "--control-period", "2e-4"]
+    plain = _tune([*flags, "--seed", "3"], tmp_path, capsys)
+    p1 = _tune([*flags, "--seed", "3", "--scenario", "prosthesis3_p1"], tmp_path, capsys)
+    assert _front(plain) == _front(p1) and plain["chosen"] == p1["chosen"]
+    assert plain["settings"] == p1["settings"]
+    assert [point["f"] for point in plain["front"]] == small_run.f.tolist()
+    # A scenario's plant settings reach the walk: a fuller capacitor ends with more energy.
+    scenario = tmp_path / "charged.yaml"
+    scenario.write_text(
+        "/**:\n  ros__parameters: {model: prosthesis3, duration_s: 0.02, control_period_s: 2.0e-4}"
+        "\nplant:\n  ros__parameters: {capacitor_initial_v: 25.0}\n"
+    )
+    charged = _tune(
+        ["--pop", "4", "--gen", "2", "--seed", "3", "--scenario", str(scenario)], tmp_path, capsys
+    )
+    assert charged["settings"]["walk"]["capacitor_initial_v"] == 25.0
+    assert min(p["scores"]["f2_final_energy_j"] for p in charged["front"]) > max(
+        p["scores"]["f2_final_energy_j"] for p in plain["front"]
+    )
+
+
+@pytest.mark.parametrize(
+    ("scenario", "why"),
+    [
+        ("walker9_type1", "walks prosthesis3, not walker9"),
+        ("pd.yaml", "tunes impedance, not pd"),
+    ],
+)
+def test_cli_refuses_a_scenario_it_cannot_walk(
+    scenario: str, why: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    (tmp_path / "pd.yaml").write_text(
+        "/**:\n  ros__parameters: {model: prosthesis3}\npd:\n  ros__parameters: {}\n"
+    )
+    source = str(tmp_path / scenario) if scenario.endswith(".yaml") else scenario
+    out = tmp_path / "knee.yaml"
+    assert main(["tune", "impedance", "--scenario", source, "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert why in err and len(err.strip().splitlines()) == 1 and not out.exists()

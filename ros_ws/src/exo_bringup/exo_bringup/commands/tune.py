@@ -12,7 +12,7 @@ import numpy as np
 import yaml
 
 from exo_bringup.commands import common
-from exo_plant.policy import model_policy
+from exo_plant.scenario import PlantConfig
 from exo_tuner.errors import ExoTunerError
 
 
@@ -125,8 +125,7 @@ def cmd_tune_impedance(args: argparse.Namespace) -> int:
         knots=args.knots,
         pop_size=args.pop,
         generations=args.gen if args.gen is not None else GENERATIONS.get(args.kind, 1),
-        walk_s=args.walk,
-        control_period_s=args.control_period,
+        walk=impedance_walk(args),
         seed=args.seed,
         workers=args.workers,
         scheduler=args.scheduler or "",
@@ -214,6 +213,41 @@ def cmd_tune_impedance(args: argparse.Namespace) -> int:
     return 0
 
 
+def impedance_walk(args: argparse.Namespace) -> PlantConfig:
+    """The walk ``tune impedance`` scores every candidate on: the scenario's plant.
+
+    ``--scenario`` (default: prosthesis3 under its policy, a 10 s walk), then ``--walk`` and
+    ``--control-period`` over it. The search sets the impedance, so the scenario's impedance
+    parameters are not used; it must be a prosthesis3 walk under ``impedance`` with no
+    perturbation, the only runs the tuner's walk can be.
+    """
+    from exo_bringup.scenario import load_scenario
+    from exo_tuner.impedance.settings import WALK_S
+
+    overrides: dict[str, object] = {}
+    if args.scenario is None:
+        overrides = {"model": "prosthesis3", "duration_s": WALK_S}
+    if args.walk is not None:
+        overrides["duration_s"] = args.walk
+    if args.control_period is not None:
+        overrides["control_period_s"] = args.control_period
+    scenario = load_scenario(args.scenario, overrides)
+    where = scenario.source
+    if scenario.plant.model != "prosthesis3":
+        raise ExoTunerError(
+            f"tune impedance walks prosthesis3, not {scenario.plant.model} ({where})"
+        )
+    if scenario.controller.controller != "impedance":
+        raise ExoTunerError(
+            f"tune impedance tunes impedance, not {scenario.controller.controller} ({where})"
+        )
+    if scenario.perturbed:
+        raise ExoTunerError(
+            f"tune impedance walks unperturbed, not with {scenario.perturbation.kind} ({where})"
+        )
+    return scenario.plant
+
+
 def cmd_tune_compare(args: argparse.Namespace) -> int:
     """Table VII for two ``tune impedance`` runs (their JSON summaries)."""
     from exo_tuner.impedance.comparison import compare_fronts, load_front, plot_fronts
@@ -268,14 +302,26 @@ def add_parser(sub: Any) -> None:
     t.add_argument(
         "--gen", type=int, help="generations (default: the paper's, 400 constant, 700 spline)"
     )
-    t.add_argument("--walk", type=float, default=10.0, help="walk per evaluation, s (default 10)")
+    t.add_argument(
+        "--scenario",
+        help="the walk every candidate is scored on: a prosthesis3 scenario (an installed one's "
+        "name or a parameter file; its plant settings: duration, control period, phases, seed, "
+        "capacitor...); default: prosthesis3 under its policy, 10 s",
+    )
+    t.add_argument(
+        "--walk", type=float, help="walk per evaluation, s (default: the scenario's; 10)"
+    )
     t.add_argument(
         "--control-period",
         type=float,
-        default=model_policy("prosthesis3").control_period_s,
-        help="control period, s (default: prosthesis3's policy, 5e-5)",
+        help="control period, s (default: the scenario's; prosthesis3's policy, 5e-5)",
     )
-    t.add_argument("--seed", type=int, default=0, help="seed of the search (default 0)")
+    t.add_argument(
+        "--seed",
+        type=int,
+        default=0,
+        help="seed of the search (default 0; the walk's: the scenario's)",
+    )
     common.add_where(t)
     t.add_argument(
         "--target-w",

@@ -24,8 +24,9 @@ from exo_controllers.config import ControllerConfig
 from exo_controllers.laws.impedance import ImpedanceParams
 from exo_core.errors import ExoError
 from exo_core.units import FloatArray
+from exo_plant.scenario import PlantConfig
 from exo_scoring.prosthesis import ProsthesisScores
-from exo_tuner.impedance.settings import ImpedanceTuningConfig, walk_config
+from exo_tuner.impedance.settings import ImpedanceTuningConfig
 from exo_tuner.impedance.variables import decode, variable_bounds
 
 OBJECTIVES = ("phi_plus_f1_rad", "minus_f2_j", "f3_hyperextension")
@@ -42,12 +43,18 @@ SCORE_FIELDS = (
 FAILED_F = (1.0e3, 0.0, 1.0e3)  # a failed walk: tracking 1000 rad, no energy left, f3 1000
 
 
-def controller_config(params: ImpedanceParams, control_period_s: float) -> ControllerConfig:
-    """The ``impedance`` controller of ``params`` (the other fields at their defaults)."""
+def controller_config(params: ImpedanceParams, walk: PlantConfig) -> ControllerConfig:
+    """The ``impedance`` controller of ``params`` on ``walk`` (the other fields at their defaults).
+
+    The only construction of the tuner's controller. It takes the walk's control period and
+    reference (phases, stride) so that its copy of the reference is the plant's.
+    """
     return ControllerConfig(
         controller="impedance",
         model="prosthesis3",
-        control_period_s=control_period_s,
+        control_period_s=walk.control_period_s,
+        phases=walk.phases,
+        reference_period_s=walk.reference_period_s,
         inertia=params.inertia,
         damping=params.damping,
         stiffness=params.stiffness,
@@ -57,7 +64,7 @@ def controller_config(params: ImpedanceParams, control_period_s: float) -> Contr
 
 
 def evaluate_candidate(
-    params: ImpedanceParams, walk_s: float, control_period_s: float, v_threshold_v: float
+    params: ImpedanceParams, walk: PlantConfig, v_threshold_v: float
 ) -> FloatArray:
     """Simulate one walk and score it: one row of ``SCORE_FIELDS`` (``failed`` 0 or 1).
 
@@ -67,12 +74,11 @@ def evaluate_candidate(
     from exo_scoring.prosthesis import score_prosthesis, series_from_trajectory
     from exo_sim.headless import simulate
 
-    plant = walk_config(walk_s, control_period_s)
     failed = np.full(len(SCORE_FIELDS), np.nan)
     failed[-1] = 1.0
     try:
         with np.errstate(all="ignore"):
-            traj = simulate(plant, controller_config(params, control_period_s))
+            traj = simulate(walk, controller_config(params, walk))
             s = score_prosthesis(series_from_trajectory(traj), v_threshold_v)
     except (ArithmeticError, np.linalg.LinAlgError, ExoError):
         return failed
@@ -91,13 +97,13 @@ BATCH_SIZE = 5
 
 
 def evaluate_batch(
-    params: Sequence[ImpedanceParams], walk_s: float, control_period_s: float, v_threshold_v: float
+    params: Sequence[ImpedanceParams], walk: PlantConfig, v_threshold_v: float
 ) -> FloatArray:
     """``evaluate_candidate`` of several candidates in one vectorized simulation."""
     from exo_sim.prosthesis_batch import simulate_many
 
     with np.errstate(all="ignore"):
-        scores = simulate_many(walk_config(walk_s, control_period_s), params, v_threshold_v)
+        scores = simulate_many(walk, params, v_threshold_v)
     rows = np.array([score_row(s) for s in scores], dtype=float).reshape(
         len(params), len(SCORE_FIELDS)
     )
@@ -140,10 +146,10 @@ def evaluate_many(
 
     With ``config.batch`` the entries go in fixed chunks of ``BATCH_SIZE`` to ``evaluate_batch``.
     """
-    walk, period, v_th = config.walk_s, config.control_period_s, config.v_threshold_v
+    walk, v_th = config.walk, config.v_threshold_v
     if config.batch:
         chunks = [list(params[i : i + BATCH_SIZE]) for i in range(0, len(params), BATCH_SIZE)]
-        batch_fn = partial(evaluate_batch, walk_s=walk, control_period_s=period, v_threshold_v=v_th)
+        batch_fn = partial(evaluate_batch, walk=walk, v_threshold_v=v_th)
         parts = (
             list(map(batch_fn, chunks))
             if executor is None
@@ -152,7 +158,7 @@ def evaluate_many(
         if not parts:
             return np.zeros((0, len(SCORE_FIELDS)))
         return np.vstack(parts)
-    fn = partial(evaluate_candidate, walk_s=walk, control_period_s=period, v_threshold_v=v_th)
+    fn = partial(evaluate_candidate, walk=walk, v_threshold_v=v_th)
     rows = list(map(fn, params)) if executor is None else list(executor.map(fn, params))
     return np.array(rows, dtype=float).reshape(len(params), len(SCORE_FIELDS))
 

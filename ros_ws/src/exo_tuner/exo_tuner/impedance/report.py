@@ -65,7 +65,9 @@ def report(result: TuneImpedanceResult, params_file: Path | None = None) -> dict
         "chosen": result.chosen,
         "rate_check": {
             "factor": cfg.rate_check,
-            "control_period_s": cfg.control_period_s / cfg.rate_check if cfg.rate_check else None,
+            "control_period_s": cfg.walk.control_period_s / cfg.rate_check
+            if cfg.rate_check
+            else None,
             "converged_points": int(result.rate_converged.sum()),
         },
         "eligible_points": int(np.isfinite(result.pseudo_weights[:, 0]).sum()),

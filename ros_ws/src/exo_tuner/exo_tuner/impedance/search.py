@@ -172,7 +172,8 @@ def tune_impedance(
         rate_scores = np.zeros((0, len(SCORE_FIELDS)))
         converged = np.ones(len(f), dtype=bool)
         if config.rate_check:
-            faster = replace(config, control_period_s=config.control_period_s / config.rate_check)
+            period = config.walk.control_period_s / config.rate_check
+            faster = replace(config, walk=replace(config.walk, control_period_s=period))
             rate_scores = evaluate_many(params, faster, executor if executor is not None else pool)
             converged = rate_converged(scores, rate_scores)
     evaluations = int(algorithm.evaluator.n_eval)

@@ -7,7 +7,7 @@ model's own policy), Table V's P3 as the pseudo-weights to choose by.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import asdict, dataclass, fields
 from typing import NoReturn
 
 import numpy as np
@@ -30,6 +30,25 @@ CHOOSE_MAX_F1_RAD = 0.1
 CHOOSE_MAX_HYPEREXTENSION_DEG = 10.0
 
 
+def walk_config(walk_s: float, control_period_s: float) -> PlantConfig:
+    """A walk of ``prosthesis3`` under its policy (from the reference, exact sensors).
+
+    The model's policy (``exo_plant.policy``) is what every run of prosthesis3 starts from; this
+    sets only the walk's length and its control period (a scenario sets the rest: ``exo tune
+    impedance --scenario``).
+    """
+    values = {
+        **model_policy("prosthesis3").plant_defaults(walk_s),
+        "model": "prosthesis3",
+        "control_period_s": control_period_s,
+        "duration_s": walk_s,
+    }
+    return PlantConfig.from_mapping(values)
+
+
+WALK = walk_config(WALK_S, CONTROL_PERIOD_S)  # the paper's: 10 s at 20 kHz
+
+
 @dataclass(frozen=True)
 class ImpedanceTuningConfig:
     """One tuning run; defaults are the paper's (Table IV, a 10 s walk at 20 kHz).
@@ -39,8 +58,10 @@ class ImpedanceTuningConfig:
         knots: Spline knots per impedance parameter, >= 3 (``spline`` only; the paper's 10).
         pop_size: Islands, > ``n_elites`` (Table IV: 50).
         generations: Generations in all, >= 1 (Table IV: 400; 700 for ``spline``).
-        walk_s: Simulated walk per evaluation, s, > 0 (the paper's 10 s).
-        control_period_s: Control period, s (the paper's gains need 5e-5).
+        walk: The walk every candidate is scored on: a ``prosthesis3`` plant (its duration,
+            control period, phases, seed, capacitor...; a scenario's, ``exo tune impedance
+            --scenario``). Default ``WALK``, the paper's 10 s at 20 kHz (its gains need 5e-5 s).
+            ``duration_s`` 0 walks the whole reference (10 s per phase).
         seed: Seed of NSBBO's every draw, >= 0.
         workers: Evaluation processes, >= 1 (1: in-process).
         scheduler: Address of a running Dask distributed scheduler (``tcp://HOST:PORT``) to
@@ -65,8 +86,7 @@ class ImpedanceTuningConfig:
     knots: int = KNOTS
     pop_size: int = POP_SIZE
     generations: int = GENERATIONS["constant"]
-    walk_s: float = WALK_S
-    control_period_s: float = CONTROL_PERIOD_S
+    walk: PlantConfig = WALK
     seed: int = 0
     workers: int = 1
     mutation_rate: float = MUTATION_RATE
@@ -94,10 +114,11 @@ class ImpedanceTuningConfig:
         for name in ("choose_max_f1_rad", "choose_max_hyperextension_deg"):
             if not getattr(self, name) > 0.0:
                 _bad(name, getattr(self, name), "must be > 0")
-        if not (math.isfinite(self.walk_s) and self.walk_s > 0.0):
-            _bad("walk_s", self.walk_s, "must be a finite number of seconds > 0")
-        if not (math.isfinite(self.control_period_s) and 0.0 < self.control_period_s < self.walk_s):
-            _bad("control_period_s", self.control_period_s, "must be > 0 and shorter than walk_s")
+        if self.walk.model != "prosthesis3":
+            _bad("model", self.walk.model, "the impedance tuner walks prosthesis3")
+        duration = self.walk.duration_s
+        if duration and not self.walk.control_period_s < duration:
+            _bad("control_period_s", self.walk.control_period_s, "must be shorter than the walk")
         if not (math.isfinite(self.mutation_rate) and 0.0 <= self.mutation_rate <= 1.0):
             _bad("mutation_rate", self.mutation_rate, "must be a probability in [0, 1]")
         w = np.asarray(self.target_w, dtype=float)
@@ -107,11 +128,6 @@ class ImpedanceTuningConfig:
             _bad("target_w", self.target_w, "must sum to 1 (eq. 34's weights do)")
         if not (math.isfinite(self.v_threshold_v) and self.v_threshold_v >= 0.0):
             _bad("v_threshold_v", self.v_threshold_v, "must be finite and >= 0")
-        self.plant_config()  # the plant's own rules (a whole number of ns per period)
-
-    def plant_config(self) -> PlantConfig:
-        """The walk: ``prosthesis3`` from the reference, exact sensors (the paper's simulation)."""
-        return walk_config(self.walk_s, self.control_period_s)
 
     def search_settings(self) -> dict[str, object]:
         """What a checkpoint must share to be resumed (not generations, where or target_w)."""
@@ -124,7 +140,9 @@ class ImpedanceTuningConfig:
             "choose_max_f1_rad",
             "choose_max_hyperextension_deg",
         }
-        return {f.name: getattr(self, f.name) for f in fields(self) if f.name not in skip}
+        out = {f.name: getattr(self, f.name) for f in fields(self) if f.name not in skip}
+        out["walk"] = asdict(self.walk)  # plain data: compared with a checkpoint's
+        return out
 
 
 def _bad(name: str, value: object, rule: str) -> NoReturn:
@@ -134,18 +152,3 @@ def _bad(name: str, value: object, rule: str) -> NoReturn:
 def _require_int(name: str, value: object, minimum: int) -> None:
     if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < minimum:
         _bad(name, value, f"must be an integer >= {minimum}")
-
-
-def walk_config(walk_s: float, control_period_s: float) -> PlantConfig:
-    """The evaluation walk: ``prosthesis3`` under its policy (from the reference, exact sensors).
-
-    The model's policy (``exo_plant.policy``) is what every run of prosthesis3 starts from; the
-    search sets only the walk's length and its control period.
-    """
-    values = {
-        **model_policy("prosthesis3").plant_defaults(walk_s),
-        "model": "prosthesis3",
-        "control_period_s": control_period_s,
-        "duration_s": walk_s,
-    }
-    return PlantConfig.from_mapping(values)

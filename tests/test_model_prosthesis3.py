@@ -171,7 +171,7 @@ def test_capacitor_energy_balances_the_electrical_power_eq19() -> None:
     core = _core(duration_s=0.3)
     drive = core.model.drive  # type: ignore[attr-defined]
     rng = np.random.default_rng(3)
-    start = core.measure().extras
+    start = core.measure().knee_energy
     discrete, gross = 0.0, 0.0
     dt = core.config.control_period_s
     while not core.done:
@@ -186,9 +186,9 @@ def test_capacitor_energy_balances_the_electrical_power_eq19() -> None:
         p1 = tau1 * after.qd[2] + tau1**2 * drive.resistance_ohm / drive.torque_constant**2
         discrete -= 0.5 * (p0 + p1) * dt
         gross += 0.5 * (abs(p0) + abs(p1)) * dt
-    end = core.measure().extras
-    d_e = end["capacitor_j"] - start["capacitor_j"]
-    assert abs(d_e + end["e_mech_j"] + end["e_loss_j"]) < 1e-6
+    end = core.measure().knee_energy
+    d_e = end.capacitor_j - start.capacitor_j
+    assert abs(d_e + end.e_mech_j + end.e_loss_j) < 1e-6
     assert gross > 0.5
     assert abs(d_e - discrete) < 1e-3 * gross
 
@@ -199,10 +199,11 @@ def test_discharged_capacitor_runs_on_the_backup_without_crashing() -> None:
         core.advance(np.array([500.0, 0.0, 30.0]))
     m = core.measure()
     assert core.backup_since_ns == 0
-    assert m.extras["backup"] == 1.0
-    assert m.extras["capacitor_v"] == pytest.approx(0.1)  # bypassed
-    assert m.extras["e_backup_j"] != 0.0
-    assert abs(m.extras["e_backup_j"] - m.extras["e_mech_j"] - m.extras["e_loss_j"]) < 1e-9
+    knee = m.knee_energy
+    assert m.drive is not None and m.drive.backup
+    assert knee is not None and knee.capacitor_v == pytest.approx(0.1)  # bypassed
+    assert knee.e_backup_j != 0.0
+    assert abs(knee.e_backup_j - knee.e_mech_j - knee.e_loss_j) < 1e-9
     assert np.all(np.isfinite(m.q_true))
     with pytest.raises(ParameterError, match="only prosthesis3"):
         PlantConfig(model="ssp4", capacitor_initial_v=5.0)
@@ -213,7 +214,7 @@ def test_knee_command_beyond_the_supply_is_realised_smaller_and_counted() -> Non
     core.advance(np.array([500.0, 0.0, 5000.0]))
     m = core.measure()
     assert m.effort_applied[2] == pytest.approx(600.0, rel=1e-3)
-    assert m.extras["r3"] == 1.0 and m.extras["r3_limited"] == 1.0
+    assert m.drive is not None and m.drive.r3 == 1.0 and m.drive.r3_limited
     assert core.stats["drive_limited"] == 1
 
 
@@ -328,13 +329,13 @@ def test_a_damping_knee_regenerates() -> None:
     drive = core.model.drive  # type: ignore[attr-defined]
     c = 20.0  # N m s/rad
     weight = 9.81 * (params.m1_kg + params.m2_kg + params.m3_kg)
-    start = core.measure().extras["capacitor_j"]
+    start = core.measure().knee_energy.capacitor_j
     expected = 0.0
     while not core.done:
         m = core.measure()
         qd3 = float(m.qd[2])
         core.advance(np.array([-weight, 0.0, (drive.back_emf_damping - c) * qd3]))
         expected += c * qd3**2 * (1 - c / drive.back_emf_damping) * config.control_period_s
-    gained = core.measure().extras["capacitor_j"] - start
+    gained = core.measure().knee_energy.capacitor_j - start
     assert gained > 0.1
     assert gained == pytest.approx(expected, rel=0.02)

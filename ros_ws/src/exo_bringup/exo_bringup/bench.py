@@ -15,6 +15,7 @@ import numpy as np
 
 from exo_bringup.graph import run_graph
 from exo_controllers.config import ControllerConfig, build_law
+from exo_controllers.laws.base import GroundReactionLaw
 from exo_plant.plant_core import PlantCore
 from exo_plant.scenario import PlantConfig
 from exo_sim.batch import BATCHED_MODELS, run_batch
@@ -30,11 +31,11 @@ def _split(
     names = list(plant.command_names)
     t_dyn = t_law = 0.0
     clock = time.perf_counter
-    ground = getattr(law, "set_ground_reaction", None)
+    ground = law if isinstance(law, GroundReactionLaw) else None
     while not plant.done:
         m = plant.measure()
-        if ground is not None:
-            ground(m.extras["grf_x_n"], m.extras["grf_z_n"])
+        if ground is not None and m.ground_reaction is not None:
+            ground.set_ground_reaction(m.ground_reaction.fx_n, m.ground_reaction.fz_n)
         t0 = clock()
         u = law.command(m.t_ns, m.q_measured, m.qd)
         t1 = clock()

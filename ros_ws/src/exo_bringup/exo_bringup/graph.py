@@ -31,6 +31,7 @@ from exo_bag.nodes.recorder_node import STATUS_TOPIC
 from exo_bringup.composition import NodeSpec, compose
 from exo_bringup.scenario import Scenario, flat_parameters
 from exo_controllers.config import ControllerConfig, ControllerNodeOptions
+from exo_controllers.laws.base import GroundReactionLaw
 from exo_controllers.nodes.controller_node import ControllerNode
 from exo_core.provenance import run_metadata
 from exo_plant.nodes.perturbation_node import PerturbationNode
@@ -241,7 +242,7 @@ def run_scenario(
         if perturber is not None:
             expected.append((perturber._pub, 1 + rec))
         if plant._grf_pub is not None and plant._cap_pub is not None:
-            uses_grf = getattr(controller.law, "uses_ground_reaction", False)
+            uses_grf = isinstance(controller.law, GroundReactionLaw)
             expected += [(plant._grf_pub, int(uses_grf) + rec), (plant._cap_pub, rec)]
         _wait(
             executor,

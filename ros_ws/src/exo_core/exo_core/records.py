@@ -6,13 +6,56 @@ is the aligned series the metrics need, from a trajectory or from a bag (scoring
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from dataclasses import dataclass, field
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field, fields
 
 import numpy as np
+import numpy.typing as npt
 
 from exo_core.errors import ScoringError
 from exo_core.units import FloatArray
+
+
+@dataclass(frozen=True)
+class ProsthesisChannels:
+    """prosthesis3's own sensors, one row per control step of its ``Trajectory``.
+
+    The same quantities as the plant's ``GroundReaction``, ``KneeEnergy`` and ``DriveInput``
+    (``exo_plant.sensors``) at each state: the belt's force (N, x forward, z up), the knee's
+    capacitor (V, C, J) and energy integrals (J), and what the knee drive realised over the
+    period that ended there (zero on row 0).
+    """
+
+    grf_x_n: FloatArray
+    grf_z_n: FloatArray
+    capacitor_v: FloatArray
+    capacitor_c: FloatArray
+    capacitor_j: FloatArray
+    e_mech_j: FloatArray
+    e_loss_j: FloatArray
+    e_backup_j: FloatArray
+    r3: FloatArray
+    r3_limited: npt.NDArray[np.bool_]
+    backup: npt.NDArray[np.bool_]
+
+    @classmethod
+    def from_rows(cls, rows: Sequence[Sequence[float]]) -> ProsthesisChannels:
+        """The channels of per-step rows, each in the order of the fields."""
+        a = np.array(rows, dtype=float).reshape(len(rows), len(fields(cls)))
+        c = [np.ascontiguousarray(a[:, i]) for i in range(a.shape[1])]
+        return cls(
+            grf_x_n=c[0],
+            grf_z_n=c[1],
+            capacitor_v=c[2],
+            capacitor_c=c[3],
+            capacitor_j=c[4],
+            e_mech_j=c[5],
+            e_loss_j=c[6],
+            e_backup_j=c[7],
+            r3=c[8],
+            r3_limited=c[9] != 0.0,
+            backup=c[10] != 0.0,
+        )
 
 
 @dataclass(frozen=True)
@@ -31,9 +74,8 @@ class Trajectory:
     u_ff: FloatArray
     unanswered: int
     fallen_ns: int | None = None  # sim time of a fall (the run ended there), if any
-    # The model's own sensors per row (prosthesis3: ground reaction, capacitor, r3; see
-    # ``Prosthesis3Model.sensors``); empty for the other models.
-    extras: Mapping[str, FloatArray] = field(default_factory=dict)
+    # The model's own sensors per row (prosthesis3's belt force and knee); None for the others.
+    prosthesis: ProsthesisChannels | None = None
     stats: Mapping[str, int] = field(default_factory=dict)  # the plant's step counts
 
 

@@ -22,8 +22,8 @@ from __future__ import annotations
 
 import bisect
 import math
-from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -37,6 +37,7 @@ from exo_plant.models.prosthesis3 import Prosthesis3Model
 from exo_plant.references.base import Reference
 from exo_plant.references.factory import make_reference
 from exo_plant.scenario import PlantConfig
+from exo_plant.sensors import NO_DRIVE_INPUT, DriveInput, GroundReaction, KneeEnergy
 
 # Why a step did not use its command as sent, as reported on /diagnostics (status
 # ``plant/command``, key ``reason``) and counted by the scoring.
@@ -55,9 +56,11 @@ class Measurement:
     q_true: FloatArray  # rad
     qd: FloatArray  # rad/s
     effort_applied: FloatArray  # N m, held over the period that ended at t_ns
-    # Model-specific sensors (prosthesis3: ground reaction, capacitor, the knee drive's r3);
-    # empty for the others. Keys and units are documented by the model's ``sensors``.
-    extras: Mapping[str, float] = field(default_factory=dict)
+    # The model's own sensors (prosthesis3: the belt's force, the knee's capacitor) and what
+    # its knee drive realised over the last period; None for the models without them.
+    ground_reaction: GroundReaction | None = None
+    knee_energy: KneeEnergy | None = None
+    drive: DriveInput | None = None
 
 
 class PlantCore:
@@ -112,8 +115,10 @@ class PlantCore:
         # Models with a drive between command and joint (prosthesis3's regenerative knee) turn
         # the command into the physical input held over the period and report what it realised.
         self._drive = getattr(model, "drive_input", None)
-        self._sensors = getattr(model, "sensors", None)
-        self._drive_info: dict[str, float] = {}
+        self._sensors: Callable[[FloatArray], tuple[GroundReaction, KneeEnergy]] | None = getattr(
+            model, "sensors", None
+        )
+        self._drive_info = NO_DRIVE_INPUT
         self.backup_since_ns: int | None = None
         self._noise: FloatArray | None = None
         self._hip_stamps: list[int] = []
@@ -157,16 +162,15 @@ class PlantCore:
             self.q.copy(),
             self.qd.copy(),
             self._generalized_effort(),
-            self._extras(),
+            *self._own_sensors(),
         )
 
-    def _extras(self) -> dict[str, float]:
+    def _own_sensors(self) -> tuple[GroundReaction | None, KneeEnergy | None, DriveInput | None]:
         """The model's own sensors at the current state, and the drive's last input."""
         if self._sensors is None:
-            return {}
-        out: dict[str, float] = self._sensors(self._x)
-        out.update(self._drive_info)
-        return out
+            return None, None, None
+        ground, knee = self._sensors(self._x)
+        return ground, knee, self._drive_info
 
     def _generalized_effort(self) -> FloatArray:
         """The applied effort on every coordinate (zero where nothing acts)."""
@@ -267,8 +271,4 @@ class PlantCore:
             self.stats["drive_limited"] += 1
         if supply_v > 0.0 and self.backup_since_ns is None:
             self.backup_since_ns = self.t_ns
-        self._drive_info = {
-            "r3": r3,
-            "r3_limited": 1.0 if limited else 0.0,
-            "backup": 1.0 if supply_v > 0.0 else 0.0,
-        }
+        self._drive_info = DriveInput(r3, limited, supply_v > 0.0)

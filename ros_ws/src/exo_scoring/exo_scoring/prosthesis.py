@@ -188,14 +188,15 @@ def _drive_energy(series: ProsthesisSeries, drive: KneeDrive) -> tuple[float, fl
 
 def series_from_trajectory(traj: Trajectory) -> ProsthesisSeries:
     """The series of a headless prosthesis run."""
-    if "capacitor_v" not in traj.extras:
+    channels = traj.prosthesis
+    if channels is None:
         raise ScoringError("the run has no capacitor: prosthesis scores need model prosthesis3")
     return ProsthesisSeries(
         t_s=traj.t_ns * 1e-9,
         knee_rad=traj.q[:, KNEE],
         knee_ref_rad=traj.q_ref[:, KNEE],
-        capacitor_v=traj.extras["capacitor_v"],
-        capacitor_j=traj.extras["capacitor_j"],
+        capacitor_v=channels.capacitor_v,
+        capacitor_j=channels.capacitor_j,
         knee_command_n_m=traj.command[:, KNEE],
         knee_rate_rad_s=traj.qd[:, KNEE],
         knee_effort_n_m=traj.effort_applied[:, KNEE],

@@ -12,11 +12,13 @@ from collections.abc import Sequence
 import numpy as np
 
 from exo_controllers.config import ControllerConfig, build_law
-from exo_core.errors import CommandError
-from exo_core.records import Trajectory
+from exo_controllers.laws.base import GroundReactionLaw
+from exo_core.errors import CommandError, EngineError
+from exo_core.records import ProsthesisChannels, Trajectory
 from exo_core.units import FloatArray
-from exo_plant.plant_core import PlantCore
+from exo_plant.plant_core import Measurement, PlantCore
 from exo_plant.scenario import PlantConfig
+from exo_plant.sensors import NO_DRIVE_INPUT
 
 
 def simulate(
@@ -41,14 +43,14 @@ def simulate(
     cmd, uff = np.zeros((rows, nu)), np.zeros((rows, nu))
     qr, qdr = np.zeros((rows, nq)), np.zeros((rows, nq))
     names = list(plant.command_names)
-    extras: dict[str, list[float]] = {}
-    ground = getattr(law, "set_ground_reaction", None)
+    sensed: list[tuple[float, ...]] = []
+    ground = law if isinstance(law, GroundReactionLaw) else None
     for k in range(rows):
         m = plant.measure()
-        for key, value in m.extras.items():
-            extras.setdefault(key, []).append(value)
-        if ground is not None:
-            ground(m.extras["grf_x_n"], m.extras["grf_z_n"])
+        if m.ground_reaction is not None:
+            sensed.append(prosthesis_row(m))
+            if ground is not None:
+                ground.set_ground_reaction(m.ground_reaction.fx_n, m.ground_reaction.fz_n)
         t_ns[k], q[k], qm[k], qd[k], eff[k] = m.t_ns, m.q_true, m.q_measured, m.qd, m.effort_applied
         qr[k], qdr[k], uff[k] = law.reference_at(m.t_ns)
         if plant.done:
@@ -76,6 +78,26 @@ def simulate(
         uff[cut],
         plant.stats["unanswered"],
         plant.fallen_ns,
-        {key: np.array(values) for key, values in extras.items()},
+        ProsthesisChannels.from_rows(sensed) if sensed else None,
         dict(plant.stats),
+    )
+
+
+def prosthesis_row(m: Measurement) -> tuple[float, ...]:
+    """One row of ``ProsthesisChannels`` from a measurement of prosthesis3, in field order."""
+    ground, knee, drive = m.ground_reaction, m.knee_energy, m.drive or NO_DRIVE_INPUT
+    if ground is None or knee is None:
+        raise EngineError("a prosthesis row needs the belt's force and the knee's energy")
+    return (
+        ground.fx_n,
+        ground.fz_n,
+        knee.capacitor_v,
+        knee.capacitor_c,
+        knee.capacitor_j,
+        knee.e_mech_j,
+        knee.e_loss_j,
+        knee.e_backup_j,
+        drive.r3,
+        float(drive.r3_limited),
+        float(drive.backup),
     )

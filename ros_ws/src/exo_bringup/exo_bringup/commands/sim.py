@@ -27,10 +27,10 @@ def cmd_sim(args: argparse.Namespace) -> int:
         "seed": plant.seed,
     }
     prosthesis = None
-    if plant.model == "prosthesis3":
+    if traj.prosthesis is not None:
         from exo_scoring.prosthesis import series_from_trajectory
 
-        grf = (traj.t_ns * 1e-9, traj.extras["grf_z_n"])
+        grf = (traj.t_ns * 1e-9, traj.prosthesis.grf_z_n)
         prosthesis = partial(
             common.prosthesis_report, series_from_trajectory(traj), args, None, grf
         )

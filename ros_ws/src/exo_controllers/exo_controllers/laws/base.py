@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import Protocol
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 
@@ -25,6 +25,20 @@ class ControlLaw(Protocol):
 
     def command(self, t_ns: int, q: FloatArray, qd: FloatArray) -> FloatArray:
         """Effort (N m) for the measured state at ``t_ns``."""
+        ...
+
+
+@runtime_checkable
+class GroundReactionLaw(ControlLaw, Protocol):
+    """A law that feeds back the measured ground reaction (prosthesis3's ``impedance``).
+
+    Whoever runs it (the headless loop, the controller node) hands it the force measured with
+    each state before asking for that state's command; the graph subscribes it to
+    ``/ground_reaction``. ``isinstance(law, GroundReactionLaw)`` tells the two kinds apart.
+    """
+
+    def set_ground_reaction(self, fx_n: float, fz_n: float) -> None:
+        """The measured force on the foot (N, x forward, z up) for the next command."""
         ...
 
 

@@ -146,8 +146,6 @@ class PeriodicProfile:
 class ImpedanceLaw(TrackingLaw):
     """Eqs 5 and 7-17 on the controller's copy of ``prosthesis3``."""
 
-    uses_ground_reaction = True
-
     def __init__(
         self,
         model: Prosthesis3Model,

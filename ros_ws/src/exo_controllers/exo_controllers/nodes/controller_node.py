@@ -30,6 +30,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from exo_controllers.config import ControllerConfig, ControllerNodeOptions, build_law
+from exo_controllers.laws.base import GroundReactionLaw
 from exo_core.joint_state_cdr import CdrError, JointStateEncoder, decode_joint_state
 from exo_core.ros.entry import run_node
 from exo_core.ros.messages import LOCKSTEP_QOS, ns_from_stamp
@@ -78,8 +79,8 @@ class ControllerNode(Node):
         self._grf: dict[int, tuple[float, float]] = {}
         self._waiting: bytes | None = None
         self._waiting_t_ns = -1
-        self._set_grf = getattr(self.law, "set_ground_reaction", None)
-        if self._set_grf is not None:
+        self._ground = self.law if isinstance(self.law, GroundReactionLaw) else None
+        if self._ground is not None:
             self.create_subscription(
                 WrenchStamped, "/ground_reaction", self._on_ground_reaction, LOCKSTEP_QOS
             )
@@ -124,12 +125,12 @@ class ControllerNode(Node):
                 return
             q, qd = msg.position[order], msg.velocity[order]
         t_ns = msg.t_ns
-        if self._set_grf is not None:
+        if self._ground is not None:
             force = self._grf.pop(t_ns, None)
             if force is None:
                 self._waiting, self._waiting_t_ns = data, t_ns  # its force is on the way
                 return
-            self._set_grf(*force)
+            self._ground.set_ground_reaction(*force)
         u = self.law.command(t_ns, q, qd)
         q0, qd0, u0 = self.law.reference_at(t_ns)
         encode = self._encoder.encode

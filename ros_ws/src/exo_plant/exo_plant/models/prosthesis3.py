@@ -51,6 +51,7 @@ from exo_core.errors import ParameterError
 from exo_core.units import FloatArray
 from exo_plant.models.knee_drive import KneeDrive, KneeDriveParams
 from exo_plant.models.treadmill import Treadmill, TreadmillParams
+from exo_plant.sensors import GroundReaction, KneeEnergy
 
 GRAVITY_M_S2 = 9.81
 V_COULOMB_M_S = 0.01  # m/s: smoothing of link 1's Coulomb friction
@@ -490,27 +491,24 @@ class Prosthesis3Model:
 
         return f
 
-    def sensors(self, x: FloatArray) -> dict[str, float]:
-        """What the plant measures besides the joints: ground reaction and capacitor.
+    def sensors(self, x: FloatArray) -> tuple[GroundReaction, KneeEnergy]:
+        """What the plant measures besides the joints: the belt's force, the knee's energy.
 
-        ``grf_x_n``, ``grf_z_n``: the force of the belt on the foot, N, x forward, z up;
-        ``capacitor_v`` (V), ``capacitor_c`` (charge, C), ``capacitor_j`` (stored energy, J);
-        ``e_mech_j``, ``e_loss_j``, ``e_backup_j``: the energy integrals of the state.
+        The ground reaction is the belt's force on the foot (N, x forward, z up); the knee's
+        record holds the capacitor (V, C, J) and the energy integrals of the state.
         """
         q, qd = x[:3], x[3:6]
         fx, fz = self.treadmill.ground_reaction(q, qd)
         charge = float(x[6])
         c = self.drive.params.capacitance_f
-        return {
-            "grf_x_n": fx,
-            "grf_z_n": fz,
-            "capacitor_v": charge / c,
-            "capacitor_c": charge,
-            "capacitor_j": 0.5 * charge * charge / c,
-            "e_mech_j": float(x[7]),
-            "e_loss_j": float(x[8]),
-            "e_backup_j": float(x[9]),
-        }
+        return GroundReaction(fx, fz), KneeEnergy(
+            capacitor_v=charge / c,
+            capacitor_c=charge,
+            capacitor_j=0.5 * charge * charge / c,
+            e_mech_j=float(x[7]),
+            e_loss_j=float(x[8]),
+            e_backup_j=float(x[9]),
+        )
 
 
 @dataclass(frozen=True)

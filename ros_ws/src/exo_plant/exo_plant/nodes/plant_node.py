@@ -37,7 +37,7 @@ params file and ``-p``, as every other entry point has them.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
@@ -56,7 +56,7 @@ from exo_core.ros.messages import LOCKSTEP_QOS, diagnostic, ns_from_stamp, stamp
 from exo_core.ros.params import declare_config, follow_config
 from exo_core.units import NS_PER_S
 from exo_plant.nodes.policy_defaults import PolicyDefaults
-from exo_plant.plant_core import PlantCore
+from exo_plant.plant_core import Measurement, PlantCore
 from exo_plant.policy import ModelPolicy
 from exo_plant.scenario import PlantConfig, PlantNodeOptions
 
@@ -103,7 +103,7 @@ class PlantNode(Node):
         # Models with sensors of their own (prosthesis3): the belt force and the capacitor.
         self._grf_pub = self._cap_pub = None
         self._backup_reported = False
-        if "grf_x_n" in self.core.measure().extras:
+        if self.core.measure().ground_reaction is not None:
             self._grf_pub = self.create_publisher(WrenchStamped, "/ground_reaction", LOCKSTEP_QOS)
             self._cap_pub = self.create_publisher(BatteryState, "/capacitor", LOCKSTEP_QOS)
             self._grf_msg = WrenchStamped()
@@ -207,7 +207,7 @@ class PlantNode(Node):
                 DiagnosticStatus.OK, f"active controller: {self.active_controller}", m.t_ns
             )
         if self._grf_pub is not None:
-            self._publish_sensors(m.t_ns, m.extras)
+            self._publish_sensors(m)
         qd, effort = m.qd.tolist(), m.effort_applied.tolist()
         encode = self._encoder.encode
         # header.frame_id addresses the state to the active controller ("": any controller).
@@ -231,38 +231,41 @@ class PlantNode(Node):
                 )
             self._finish()
 
-    def _publish_sensors(self, t_ns: int, extras: Mapping[str, float]) -> None:
+    def _publish_sensors(self, m: Measurement) -> None:
         """``/ground_reaction`` and ``/capacitor`` of the current step."""
+        ground, knee, t_ns = m.ground_reaction, m.knee_energy, m.t_ns
+        if ground is None or knee is None:  # a model without sensors of its own
+            return
         stamp = stamp_from_ns(t_ns)
         grf = self._grf_msg
         grf.header.stamp = stamp
-        grf.wrench.force.x, grf.wrench.force.z = extras["grf_x_n"], extras["grf_z_n"]
+        grf.wrench.force.x, grf.wrench.force.z = ground.fx_n, ground.fz_n
         self._grf_pub.publish(grf)  # type: ignore[union-attr]
         cap = self._cap_msg
         cap.header.stamp = stamp
-        charge_c = extras["capacitor_c"]
+        charge_c = knee.capacitor_c
         # Current into the capacitor over the last period (BatteryState: negative discharging).
         current = 0.0
         if self._cap_prev is not None and t_ns > self._cap_prev[0]:
             current = (charge_c - self._cap_prev[1]) * NS_PER_S / (t_ns - self._cap_prev[0])
         self._cap_prev = (t_ns, charge_c)
         drive = self.core.model.drive  # type: ignore[attr-defined]
-        cap.voltage = extras["capacitor_v"]
+        cap.voltage = knee.capacitor_v
         cap.current = current
         cap.charge = charge_c / 3600.0  # Ah
         cap.capacity = cap.design_capacity = drive.initial_charge_c / 3600.0
-        cap.percentage = extras["capacitor_j"] / drive.energy_j(drive.initial_charge_c)
+        cap.percentage = knee.capacitor_j / drive.energy_j(drive.initial_charge_c)
         cap.power_supply_status = (
             BatteryState.POWER_SUPPLY_STATUS_CHARGING
             if current > 0.0
             else BatteryState.POWER_SUPPLY_STATUS_DISCHARGING
         )
         self._cap_pub.publish(cap)  # type: ignore[union-attr]
-        if extras.get("backup") and not self._backup_reported:
+        if m.drive is not None and m.drive.backup and not self._backup_reported:
             self._backup_reported = True
             self.diagnostics_published += 1
             message = (
-                f"capacitor at {extras['capacitor_v']:.3f} V is discharged: the knee runs on the "
+                f"capacitor at {knee.capacitor_v:.3f} V is discharged: the knee runs on the "
                 "backup supply, the capacitor is bypassed for the rest of the run"
             )
             self.get_logger().warning(message)

@@ -1,0 +1,58 @@
+"""What a plant measures besides its joints, as typed records (prosthesis3's belt and knee).
+
+A model with sensors of its own (``Prosthesis3Model.sensors``) reports them per state, and the
+plant core adds what its knee drive realised over the last period; ``Measurement`` carries each
+as an optional field (None for the models without them), so a reader asks for a field by name
+and the type checker knows it is there, instead of a dict keyed by strings.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True, slots=True)
+class GroundReaction:
+    """The ground's force on the foot (prosthesis3: the belt's), N, x forward, z up."""
+
+    fx_n: float
+    fz_n: float
+
+
+@dataclass(frozen=True, slots=True)
+class KneeEnergy:
+    """The regenerative knee's ultracapacitor and the energy integrals of the state.
+
+    Attributes:
+        capacitor_v: Its voltage, V.
+        capacitor_c: Its charge, C.
+        capacitor_j: Its stored energy ``y^2 / 2C``, J.
+        e_mech_j: ``int tau_m qd3 dt``, the drive's work on the knee link since the start, J.
+        e_loss_j: ``int R i^2 dt``, the copper loss since the start, J.
+        e_backup_j: The energy drawn from the backup supply since the start, J.
+    """
+
+    capacitor_v: float
+    capacitor_c: float
+    capacitor_j: float
+    e_mech_j: float
+    e_loss_j: float
+    e_backup_j: float
+
+
+@dataclass(frozen=True, slots=True)
+class DriveInput:
+    """What the knee drive realised over the last period (all zero before the first).
+
+    Attributes:
+        r3: The modulation ratio held, in [-1, 1].
+        r3_limited: The command asked for more than the supply gives (realised smaller).
+        backup: The capacitor was discharged and the backup supply drove the knee.
+    """
+
+    r3: float = 0.0
+    r3_limited: bool = False
+    backup: bool = False
+
+
+NO_DRIVE_INPUT = DriveInput()

@@ -6,21 +6,25 @@ forms of the same step for the models they support: ``ssp4_batch`` (closed-form 
 compiled loop) and ``walker9_batch`` (closed-form dynamics, vectorized over runs). Each says
 which runs it cannot take (``refusal``: a model it has no form of, a law it cannot tabulate,
 sensor noise it does not draw) rather than guessing, and ``exo_sim/test/test_engines.py`` runs every
-engine against the reference on every model it takes. prosthesis3's batched walk returns
-scores, not trajectories (``exo_sim.prosthesis_batch.simulate_many``), and is checked against
-the reference's scores in its own tests.
+engine against the reference on every model it takes.
+
+prosthesis3's batched walk (``prosthesis3_batch``, the impedance tuner's) keeps each walk's
+scores, not its trajectory: a ``ScoringEngine``, whose reference is the headless loop's
+trajectories scored by ``score_prosthesis`` (``ScoredEngine(REFERENCE)``); the same test runs it
+against that reference.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Protocol
 
-from exo_controllers.config import ControllerConfig
+from exo_controllers.config import ControllerConfig, impedance_params
 from exo_core.errors import EngineError
 from exo_core.records import Trajectory
 from exo_plant.scenario import PlantConfig
+from exo_scoring.prosthesis import DEFAULT_V_THRESHOLD_V, ProsthesisScores
 from exo_sim.batch import SHARED_FIELDS
 
 
@@ -56,7 +60,30 @@ class Engine(Protocol):
         ...
 
 
-def _refuse(engine: Engine, runs: Sequence[Run]) -> None:
+class ScoringEngine(Protocol):
+    """What an engine that keeps only each run's prosthesis3 scores does (no trajectories).
+
+    prosthesis3's batched walk accumulates the scores step by step in its compiled loop: the
+    tuner reads fourteen numbers of a 10 s walk at 20 kHz, not its 200 000 rows.
+    """
+
+    @property
+    def name(self) -> str:
+        """A short name (``headless``, ``prosthesis3_batch``)."""
+        ...
+
+    def refusal(self, runs: Sequence[Run]) -> str | None:
+        """Why this engine cannot score ``runs`` together, or None when it can."""
+        ...
+
+    def scores(
+        self, runs: Sequence[Run], v_threshold_v: float = DEFAULT_V_THRESHOLD_V
+    ) -> list[ProsthesisScores]:
+        """The scores of every run, as ``score_prosthesis`` gives them at ``v_threshold_v``."""
+        ...
+
+
+def _refuse(engine: Engine | ScoringEngine, runs: Sequence[Run]) -> None:
     why = engine.refusal(runs)
     if why is not None:
         raise EngineError(f"{engine.name}: {why}")
@@ -146,8 +173,95 @@ class Walker9BatchEngine:
         )
 
 
+class ScoredEngine:
+    """A trajectory engine's runs scored by ``score_prosthesis``: the scoring engines' reference."""
+
+    def __init__(self, engine: Engine) -> None:
+        self.engine = engine
+        self.name = engine.name
+
+    def refusal(self, runs: Sequence[Run]) -> str | None:
+        """The engine's refusal, or the runs that are not prosthesis3's."""
+        for r in runs:
+            if r.plant.model != "prosthesis3":
+                return f"scores prosthesis3 runs only, not {r.plant.model}"
+        return self.engine.refusal(runs)
+
+    def scores(
+        self, runs: Sequence[Run], v_threshold_v: float = DEFAULT_V_THRESHOLD_V
+    ) -> list[ProsthesisScores]:
+        """``score_prosthesis`` of each trajectory."""
+        from exo_scoring.prosthesis import score_prosthesis, series_from_trajectory
+
+        _refuse(self, runs)
+        return [
+            score_prosthesis(series_from_trajectory(t), v_threshold_v)
+            for t in self.engine.run(runs)
+        ]
+
+
+# What the batched walk's law shares with the plant: it runs on the plant's model and reference.
+_LAW_ON_PLANT_FIELDS = (
+    "phases",
+    "reference_amplitudes_deg",
+    "reference_period_s",
+    "subject_height_m",
+    "subject_mass_kg",
+    "gait",
+    "control_period_s",
+)
+
+
+class Prosthesis3BatchEngine:
+    """prosthesis3 under ``impedance`` with exact sensors: ``prosthesis_batch.simulate_many``.
+
+    Every run walks one plant (its seed aside: exact sensors and a start on the reference draw
+    nothing), each with its own impedance; the law runs on the plant's model and reference, so
+    a controller with a model copy of its own (``mass_scale``, another reference) is refused.
+    """
+
+    name = "prosthesis3_batch"
+
+    def refusal(self, runs: Sequence[Run]) -> str | None:
+        """Runs of other models or laws, with hip forces, or on different walks are refused."""
+        from exo_sim.prosthesis_batch import refusal
+
+        if not runs:
+            return "no runs"
+        first = runs[0].plant
+        for r in runs:
+            if r.plant.model != "prosthesis3":
+                return f"runs prosthesis3 only, not {r.plant.model}"
+            if r.controller.controller != "impedance":
+                return f"no batched form of {r.controller.controller} (impedance only)"
+            if r.hip_forces:
+                return "takes no hip forces"
+            if replace(r.plant, seed=first.seed) != first:
+                return "batched runs must share the plant (all but the seed)"
+            law, plant = r.controller, r.plant
+            if law.mass_scale != 1.0 or any(
+                getattr(law, key) != getattr(plant, key) for key in _LAW_ON_PLANT_FIELDS
+            ):
+                return "the law must run on the plant's model and reference (mass_scale 1)"
+        return refusal(first, [impedance_params(r.controller) for r in runs])
+
+    def scores(
+        self, runs: Sequence[Run], v_threshold_v: float = DEFAULT_V_THRESHOLD_V
+    ) -> list[ProsthesisScores]:
+        """``simulate_many`` of the runs' impedance settings on their shared walk."""
+        from exo_sim.prosthesis_batch import simulate_many
+
+        _refuse(self, runs)
+        params = [impedance_params(r.controller) for r in runs]
+        return simulate_many(runs[0].plant, params, v_threshold_v)
+
+
 REFERENCE: Engine = HeadlessEngine()
 ENGINES: tuple[Engine, ...] = (REFERENCE, Ssp4BatchEngine(), Walker9BatchEngine())
+
+
+REFERENCE_SCORING: ScoringEngine = ScoredEngine(REFERENCE)
+SCORING_ENGINES: tuple[ScoringEngine, ...] = (REFERENCE_SCORING, Prosthesis3BatchEngine())
 
 
 def engine_for(runs: Sequence[Run]) -> Engine:
@@ -156,3 +270,11 @@ def engine_for(runs: Sequence[Run]) -> Engine:
         if engine.refusal(runs) is None:
             return engine
     return REFERENCE
+
+
+def scoring_engine_for(runs: Sequence[Run]) -> ScoringEngine:
+    """The first scoring engine after the reference that takes ``runs``, else the reference."""
+    for engine in SCORING_ENGINES[1:]:
+        if engine.refusal(runs) is None:
+            return engine
+    return REFERENCE_SCORING

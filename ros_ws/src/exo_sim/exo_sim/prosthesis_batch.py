@@ -34,6 +34,7 @@ from exo_scoring.prosthesis import DEFAULT_V_THRESHOLD_V, ProsthesisScores
 from exo_sim import prosthesis_kernel as kern
 
 IntArray = npt.NDArray[np.int64]
+PROFILES = ("inertia", "damping", "stiffness")  # the impedance's profiles over the stride
 
 
 def _profile_pieces(
@@ -46,10 +47,7 @@ def _profile_pieces(
     constant is one piece ``[0, 0, 0, value]``; knots make the periodic cubic spline of
     ``ImpedanceLaw`` through them over the stride.
     """
-    lengths = {len(v) for v in values}
-    if len(lengths) != 1:
-        raise EngineError("a batch needs the same number of spline knots for every candidate")
-    n = lengths.pop()
+    n = len(values[0])  # the same for every candidate (``refusal``)
     if n == 1:
         c = np.zeros((4, 1, len(values)))
         c[3, 0] = [v[0] for v in values]
@@ -144,18 +142,14 @@ def kernel_constants(core: PlantCore, gains: ImpedanceParams) -> FloatArray:
     return p
 
 
-def simulate_many(
-    plant_config: PlantConfig,
-    params: Sequence[ImpedanceParams],
-    v_threshold_v: float = DEFAULT_V_THRESHOLD_V,
-) -> list[ProsthesisScores]:
-    """The scores of one walk per impedance setting, as ``score_prosthesis`` would give them."""
+def refusal(plant_config: PlantConfig, params: Sequence[ImpedanceParams]) -> str | None:
+    """Why ``simulate_many`` cannot walk ``params`` on ``plant_config``, or None when it can."""
     if plant_config.model != "prosthesis3":
-        raise EngineError(f"simulate_many runs prosthesis3, not {plant_config.model}")
+        return f"runs prosthesis3, not {plant_config.model}"
     if plant_config.initial_offset_std_rad or plant_config.sensor_noise_std_rad:
-        raise EngineError("simulate_many needs exact sensors and a start on the reference")
+        return "needs exact sensors and a start on the reference"
     if not params:
-        return []
+        return None
     first = params[0]
     for p in params:
         same = (p.lam_mc, p.k_mc, p.compensator_a) == (
@@ -164,16 +158,35 @@ def simulate_many(
             first.compensator_a,
         )
         if not same or p.grf_cutoff_hz:
-            raise EngineError("a batch shares Table II's gains and A, and filters no force")
+            return "a batch shares Table II's gains and A, and filters no force"
+    for name in PROFILES:
+        if len({len(getattr(p, name)) for p in params}) != 1:
+            return "a batch needs the same number of spline knots for every candidate"
+    return None
+
+
+def simulate_many(
+    plant_config: PlantConfig,
+    params: Sequence[ImpedanceParams],
+    v_threshold_v: float = DEFAULT_V_THRESHOLD_V,
+) -> list[ProsthesisScores]:
+    """The scores of one walk per impedance setting, as ``score_prosthesis`` would give them.
+
+    Raises:
+        EngineError: ``refusal`` says why the batch cannot walk them.
+    """
+    why = refusal(plant_config, params)
+    if why is not None:
+        raise EngineError(f"simulate_many {why}")
+    if not params:
+        return []
+    first = params[0]
     walk = _walk(plant_config)
     core, stride, t_s, ref = walk.core, walk.stride_s, walk.t_s, walk.reference
     n = len(params)
     steps = core.n_steps
     coeffs, piece, offset = _stack_pieces(
-        [
-            _profile_pieces([getattr(p, name) for p in params], stride, t_s[:-1])
-            for name in ("inertia", "damping", "stiffness")
-        ]
+        [_profile_pieces([getattr(p, name) for p in params], stride, t_s[:-1]) for name in PROFILES]
     )
     cap = walk.capacitance_f
     acc = kern.walk_many(

@@ -4,10 +4,14 @@ Short runs with two seeds each (initial offsets differ), the model's own control
 more, with a perturbation where the engine takes hip forces. An engine either refuses a model's
 runs, saying why, or reproduces the reference: the same steps and falls, positions to 1e-9 rad
 over the first 50 steps (round-off; a contact model then amplifies it, see
-``test_walker9_batch``), 1e-3 over the run.
+``test_walker9_batch``), 1e-3 over the run. A scoring engine (prosthesis3's batched walk, which
+keeps scores, not trajectories) either refuses or gives the scores of the reference's
+trajectories to 1e-9 (relative).
 """
 
 from __future__ import annotations
+
+from dataclasses import asdict
 
 import numpy as np
 import pytest
@@ -18,7 +22,17 @@ from exo_plant.models import MODEL_NAMES
 from exo_plant.perturbation import PerturbationConfig, schedule
 from exo_plant.policy import model_policy
 from exo_plant.scenario import PlantConfig
-from exo_sim.engine import ENGINES, REFERENCE, Engine, Run, engine_for
+from exo_sim.engine import (
+    ENGINES,
+    REFERENCE,
+    REFERENCE_SCORING,
+    SCORING_ENGINES,
+    Engine,
+    Run,
+    ScoringEngine,
+    engine_for,
+    scoring_engine_for,
+)
 
 DURATION_S = {"ssp4": 0.1, "leg7": 0.05, "walker9": 0.1, "prosthesis3": 0.005}
 SECOND_LAW = {"ssp4": "pd", "leg7": "pd", "walker9": "pd", "prosthesis3": "impedance"}
@@ -87,6 +101,43 @@ def test_an_engine_refuses_or_reproduces_the_reference(
         assert np.abs(a.q[:50] - b.q[:50]).max() <= 1e-9
         assert np.abs(a.q - b.q).max() <= 1e-3
         assert np.array_equal(np.isnan(a.command), np.isnan(b.command))
+
+
+SCORING_CASES = [
+    (engine, model, perturbed)
+    for engine in SCORING_ENGINES
+    for model in MODEL_NAMES
+    for perturbed in (False, True)
+]
+
+
+@pytest.mark.parametrize(
+    "engine, model, perturbed",
+    SCORING_CASES,
+    ids=[f"{e.name}-scores-{m}-{'pushed' if p else 'plain'}" for e, m, p in SCORING_CASES],
+)
+def test_a_scoring_engine_refuses_or_reproduces_the_reference_scores(
+    engine: ScoringEngine, model: str, perturbed: bool
+) -> None:
+    runs = _runs(model, perturbed)
+    why = engine.refusal(runs)
+    if why is not None:
+        assert engine is not REFERENCE_SCORING or model != "prosthesis3"
+        with pytest.raises(EngineError, match=engine.name):
+            engine.scores(runs)
+        return
+    got, want = engine.scores(runs), REFERENCE_SCORING.scores(runs)
+    assert len(got) == len(want) == len(runs)
+    for a, b in zip(got, want, strict=True):
+        for key, value in asdict(b).items():
+            assert asdict(a)[key] == pytest.approx(value, rel=1e-9, abs=1e-12), key
+
+
+def test_the_prosthesis_batch_scores_the_models_own_runs() -> None:
+    runs = _runs("prosthesis3", False)
+    assert scoring_engine_for(runs).name == "prosthesis3_batch"
+    assert scoring_engine_for(_runs("prosthesis3", True)) is REFERENCE_SCORING  # hip forces
+    assert "prosthesis3" in (REFERENCE_SCORING.refusal(_runs("ssp4", False)) or "")
 
 
 def test_every_engine_takes_some_model_and_the_reference_takes_all() -> None:

@@ -8,7 +8,9 @@ from __future__ import annotations
 
 import tempfile
 import time
+from collections.abc import Callable
 from dataclasses import replace
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -18,8 +20,17 @@ from exo_controllers.config import ControllerConfig, build_law
 from exo_controllers.laws.base import GroundReactionLaw
 from exo_plant.plant_core import PlantCore
 from exo_plant.scenario import PlantConfig
-from exo_sim.batch import BATCHED_MODELS, run_batch
-from exo_sim.headless import simulate
+from exo_sim.engine import (
+    REFERENCE,
+    REFERENCE_SCORING,
+    Engine,
+    PreparingEngine,
+    Run,
+    ScoringEngine,
+    engine_for,
+    scoring_engine_for,
+)
+from exo_tuner.sweep import DEFAULT_BATCH
 
 
 def _split(
@@ -46,6 +57,50 @@ def _split(
     return t_dyn / plant.n_steps, t_law / plant.n_steps, float(plant.n_steps)
 
 
+# Per fast engine: the scenarios of its batched figure, and whether it is compiled (numba) so
+# that one scenario alone is worth timing too.
+_BATCHES = {
+    "ssp4_batch": (256, True),
+    "walker9_batch": (DEFAULT_BATCH, False),
+    "prosthesis3_batch": (25, True),
+}
+_NO_FAST_ENGINE = 256  # the batch size the report names when no fast engine takes the scenario
+
+
+def _fast_loops(
+    plant_config: PlantConfig, controller_config: ControllerConfig
+) -> tuple[int, Callable[[], object] | None, Callable[[], object] | None]:
+    """The fast engine's loops (``engine_for``): one scenario (compiled only) and a batch.
+
+    The scenario as given, else without sensor noise, else also starting on the reference
+    (what the batched walker9 and prosthesis3 engines take); the batch varies the seed. Each
+    loop is set up (designed, compiled or loaded from numba's cache) and run once before it
+    is timed. None where no fast engine takes the scenario.
+    """
+    exact = replace(plant_config, sensor_noise_std_rad=0.0)
+    for plant in (plant_config, exact, replace(exact, initial_offset_std_rad=0.0)):
+        one = [Run(plant, controller_config)]
+        engine, scoring = engine_for(one), scoring_engine_for(one)
+        if engine is REFERENCE and scoring is REFERENCE_SCORING:
+            continue
+        name = engine.name if engine is not REFERENCE else scoring.name
+        size, compiled = _BATCHES.get(name, (_NO_FAST_ENGINE, False))
+        many = [Run(replace(plant, seed=plant.seed + i), controller_config) for i in range(size)]
+        first = _loop(engine, scoring, one)
+        first()
+        return size, first if compiled else None, _loop(engine, scoring, many)
+    return _NO_FAST_ENGINE, None, None
+
+
+def _loop(engine: Engine, scoring: ScoringEngine, runs: list[Run]) -> Callable[[], object]:
+    """``runs`` on the fast one of the two, set up: only the loop is left to time."""
+    if engine is REFERENCE:
+        return partial(scoring.scores, runs)
+    if isinstance(engine, PreparingEngine):
+        return engine.prepare(runs)
+    return partial(engine.run, runs)
+
+
 def run_bench(
     plant_config: PlantConfig, controller_config: ControllerConfig, repeats: int = 3
 ) -> dict[str, object]:
@@ -54,51 +109,22 @@ def run_bench(
     headless = []
     for _ in range(repeats):
         t0 = time.perf_counter()
-        simulate(plant_config, controller_config)
+        REFERENCE.run([Run(plant_config, controller_config)])
         headless.append(time.perf_counter() - t0)
     splits = [_split(plant_config, controller_config) for _ in range(repeats)]
     dyn = min(s[0] for s in splits)
     law = min(s[1] for s in splits)
-    batch_size = 256
-    batch_loop = []
-    compiled_one = []
-    if plant_config.model in BATCHED_MODELS:
-        laws = [build_law(controller_config)] * batch_size  # one design, many seeds
-        run_batch([plant_config], laws[:1])  # compile (or load numba's cache) first
-        for _ in range(repeats):
+    batch_size, compiled_loop, batch_loop_of = _fast_loops(plant_config, controller_config)
+    compiled_one: list[float] = []
+    batch_loop: list[float] = []
+    for _ in range(repeats):
+        if compiled_loop is not None:
             t0 = time.perf_counter()
-            run_batch([plant_config], laws[:1])
+            compiled_loop()
             compiled_one.append(time.perf_counter() - t0)
-        plants = [replace(plant_config, seed=plant_config.seed + i) for i in range(batch_size)]
-        for _ in range(repeats):
+        if batch_loop_of is not None:
             t0 = time.perf_counter()
-            run_batch(plants, laws)
-            batch_loop.append(time.perf_counter() - t0)
-    elif plant_config.model == "prosthesis3" and controller_config.controller == "impedance":
-        from exo_controllers.config import impedance_params
-        from exo_sim.prosthesis_batch import simulate_many
-
-        batch_size = 25
-        exact = replace(plant_config, initial_offset_std_rad=0.0, sensor_noise_std_rad=0.0)
-        params = impedance_params(controller_config)
-        simulate_many(exact, [params])  # compile (or load numba's cache) and make the reference
-        for _ in range(repeats):
-            t0 = time.perf_counter()
-            simulate_many(exact, [params])
-            compiled_one.append(time.perf_counter() - t0)
-            t0 = time.perf_counter()
-            simulate_many(exact, [params] * batch_size)
-            batch_loop.append(time.perf_counter() - t0)
-    elif plant_config.model == "walker9":
-        from exo_sim.walker9_batch import simulate_walkers
-        from exo_tuner.sweep import DEFAULT_BATCH
-
-        batch_size = DEFAULT_BATCH  # exact sensors: the batched path's scope
-        exact = replace(plant_config, sensor_noise_std_rad=0.0)
-        plants = [replace(exact, seed=exact.seed + i) for i in range(batch_size)]
-        for _ in range(repeats):
-            t0 = time.perf_counter()
-            simulate_walkers(plants, [controller_config] * batch_size, [[]] * batch_size)
+            batch_loop_of()
             batch_loop.append(time.perf_counter() - t0)
     periodic = controller_config.controller == "periodic_lqr" or (
         controller_config.controller == "pd" and controller_config.qr_ratio > 0.0

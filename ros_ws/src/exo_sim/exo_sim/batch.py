@@ -28,7 +28,6 @@ from exo_plant.plant_core import PlantCore
 from exo_plant.scenario import PlantConfig
 from exo_sim.ssp4_kernel import run_many
 
-BATCHED_MODELS = ("ssp4",)
 # What batched runs share (one grid, one reference span); the rest may differ per run.
 SHARED_FIELDS = ("model", "control_period_s", "substeps", "duration_s", "phases")
 

@@ -16,11 +16,13 @@ against that reference.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
-from typing import Protocol
+from functools import partial
+from typing import Protocol, runtime_checkable
 
-from exo_controllers.config import ControllerConfig, impedance_params
+from exo_controllers.config import ControllerConfig, build_law, impedance_params
+from exo_controllers.laws.base import ControlLaw
 from exo_core.errors import EngineError
 from exo_core.records import Trajectory
 from exo_plant.scenario import PlantConfig
@@ -51,12 +53,30 @@ class Engine(Protocol):
         """A short name (``headless``, ``ssp4_batch``, ...)."""
         ...
 
+    @property
+    def exact(self) -> bool:
+        """Its trajectories are the reference's bit for bit (else to round-off, amplified)."""
+        ...
+
     def refusal(self, runs: Sequence[Run]) -> str | None:
         """Why this engine cannot run ``runs`` together, or None when it can."""
         ...
 
     def run(self, runs: Sequence[Run]) -> list[Trajectory]:
         """Every run to its end (``EngineError`` with the refusal when it cannot)."""
+        ...
+
+
+@runtime_checkable
+class PreparingEngine(Engine, Protocol):
+    """An engine whose set-up (control designs, tables) can be made apart from its loop.
+
+    ``run(runs)`` is ``prepare(runs)()``; ``exo bench`` calls the two apart to time the loop
+    alone, as a tuner that reuses one design over many runs sees it.
+    """
+
+    def prepare(self, runs: Sequence[Run]) -> Callable[[], list[Trajectory]]:
+        """The loop over ``runs``, ready to start (``EngineError`` when it cannot run them)."""
         ...
 
 
@@ -93,6 +113,7 @@ class HeadlessEngine:
     """The reference: ``simulate`` of each run, one after the other (any model, any law)."""
 
     name = "headless"
+    exact = True
 
     def refusal(self, runs: Sequence[Run]) -> str | None:
         """None: the reference runs everything."""
@@ -125,6 +146,7 @@ class Ssp4BatchEngine:
     """ssp4 under ``lqr`` or ``pd``, in the compiled loop of ``ssp4_kernel`` (no hip forces)."""
 
     name = "ssp4_batch"
+    exact = False
 
     def refusal(self, runs: Sequence[Run]) -> str | None:
         """Runs of other models, other laws or with hip forces are refused."""
@@ -138,18 +160,27 @@ class Ssp4BatchEngine:
                 return "takes no hip forces"
         return None
 
-    def run(self, runs: Sequence[Run]) -> list[Trajectory]:
-        """``simulate_batch`` of the runs."""
-        from exo_sim.batch import simulate_batch
+    def prepare(self, runs: Sequence[Run]) -> Callable[[], list[Trajectory]]:
+        """``run_batch`` of the runs, each distinct controller designed once."""
+        from exo_sim.batch import run_batch
 
         _refuse(self, runs)
-        return simulate_batch([r.plant for r in runs], [r.controller for r in runs])
+        designs: dict[ControllerConfig, ControlLaw] = {}
+        for r in runs:
+            if r.controller not in designs:
+                designs[r.controller] = build_law(r.controller)
+        return partial(run_batch, [r.plant for r in runs], [designs[r.controller] for r in runs])
+
+    def run(self, runs: Sequence[Run]) -> list[Trajectory]:
+        """``run_batch`` of the runs (``simulate_batch``'s loop, one design per controller)."""
+        return self.prepare(runs)()
 
 
 class Walker9BatchEngine:
     """walker9 under ``periodic_lqr`` or ``pd`` with exact sensors, vectorized over the runs."""
 
     name = "walker9_batch"
+    exact = False
 
     def refusal(self, runs: Sequence[Run]) -> str | None:
         """Runs of other models, other laws or with sensor noise are refused."""
@@ -264,17 +295,24 @@ REFERENCE_SCORING: ScoringEngine = ScoredEngine(REFERENCE)
 SCORING_ENGINES: tuple[ScoringEngine, ...] = (REFERENCE_SCORING, Prosthesis3BatchEngine())
 
 
-def engine_for(runs: Sequence[Run]) -> Engine:
-    """The first engine after the reference that takes ``runs``, else the reference."""
-    for engine in ENGINES[1:]:
+def _first_taking[E: (Engine, ScoringEngine)](engines: Sequence[E], runs: Sequence[Run]) -> E:
+    """The first of ``engines`` after the reference (the first) that takes ``runs``, else it."""
+    for engine in engines[1:]:
         if engine.refusal(runs) is None:
             return engine
-    return REFERENCE
+    return engines[0]
+
+
+def engine_for(runs: Sequence[Run], *, exact: bool = False) -> Engine:
+    """The engine to run ``runs`` with: the first fast one that takes them, else the reference.
+
+    ``exact``: only an engine whose trajectories are the reference's bit for bit (today the
+    reference itself), for what promises the graph's numbers (``exo sim``) or a study's
+    unbatched runs.
+    """
+    return _first_taking([e for e in ENGINES if e.exact or not exact], runs)
 
 
 def scoring_engine_for(runs: Sequence[Run]) -> ScoringEngine:
     """The first scoring engine after the reference that takes ``runs``, else the reference."""
-    for engine in SCORING_ENGINES[1:]:
-        if engine.refusal(runs) is None:
-            return engine
-    return REFERENCE_SCORING
+    return _first_taking(SCORING_ENGINES, runs)

@@ -28,6 +28,7 @@ from exo_sim.engine import (
     REFERENCE_SCORING,
     SCORING_ENGINES,
     Engine,
+    PreparingEngine,
     Run,
     ScoringEngine,
     engine_for,
@@ -101,6 +102,9 @@ def test_an_engine_refuses_or_reproduces_the_reference(
         assert np.abs(a.q[:50] - b.q[:50]).max() <= 1e-9
         assert np.abs(a.q - b.q).max() <= 1e-3
         assert np.array_equal(np.isnan(a.command), np.isnan(b.command))
+        if engine.exact:
+            for name in ("q", "q_measured", "qd", "effort_applied", "q_ref", "u_ff"):
+                assert np.array_equal(getattr(a, name), getattr(b, name)), name
 
 
 SCORING_CASES = [
@@ -152,3 +156,13 @@ def test_engine_for_picks_a_fast_engine_when_one_takes_the_runs() -> None:
     assert engine_for(_runs("ssp4", True)).name == "headless"  # ssp4's batch takes no forces
     assert engine_for(_runs("walker9", True)).name == "walker9_batch"
     assert engine_for(_runs("leg7", False)) is REFERENCE
+    assert engine_for(_runs("ssp4", False), exact=True) is REFERENCE
+    assert engine_for(_runs("walker9", True), exact=True) is REFERENCE
+
+
+def test_a_prepared_loop_is_the_run() -> None:
+    runs = _runs("ssp4", False)
+    engine = engine_for(runs)
+    assert isinstance(engine, PreparingEngine)
+    for a, b in zip(engine.prepare(runs)(), engine.run(runs), strict=True):
+        assert np.array_equal(a.q, b.q) and np.array_equal(a.command, b.command, equal_nan=True)

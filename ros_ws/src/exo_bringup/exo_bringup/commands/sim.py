@@ -14,13 +14,15 @@ from exo_plant.plant_core import PlantCore
 def cmd_sim(args: argparse.Namespace) -> int:
     """Headless run (no ROS): the same cores in a plain loop."""
     from exo_core.records import run_data_from_trajectory
-    from exo_sim.headless import simulate
+    from exo_sim.engine import Run, engine_for
 
     scenario = common.scenario_from_args(args)
     plant, controller, pert = scenario.plant, scenario.controller, scenario.perturbation
     common.warn_impedance(controller)
     duration = PlantCore(plant).n_steps * plant.control_period_s
-    traj = simulate(plant, controller, hip_forces=schedule(pert, duration))
+    # exact: the headless run promises the graph's numbers (parity), bit for bit.
+    run = Run(plant, controller, tuple(schedule(pert, duration)))
+    (traj,) = engine_for([run], exact=True).run([run])
     extra: dict[str, object] = {
         "model": plant.model,
         "controller": controller.controller,

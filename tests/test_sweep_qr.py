@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -65,3 +66,36 @@ def test_one_cycle_sweep_runs_and_draws_fig7(
     single = sweep.run_one(sweep.SweepRun("periodic_lqr", 1.0, "type2", 0, 1))
     batched = again["periodic_lqr", "type2"]
     assert single.rms_feedback_n_m == pytest.approx(batched.rms_feedback_n_m, rel=1e-3)
+
+
+def _sweep_json(capsys: pytest.CaptureFixture[str], *extra: str) -> dict[str, object]:
+    flags = ["sweep", "qr", "--ratios", "1", "--seeds", "1", "--cycles", "1", "--workers", "1"]
+    assert main([*flags, "--json", *extra]) == 0
+    out: dict[str, object] = json.loads(capsys.readouterr().out)
+    del out["wall_s"]
+    return out
+
+
+def test_the_study_takes_its_base_from_a_walker9_scenario(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    # walker9_periodic_lqr is the paper's simulation: the same runs, the same numbers
+    from exo_bringup.scenario import load_scenario
+
+    s = load_scenario("walker9_periodic_lqr")
+    base = sweep.StudyBase(s.plant, s.controller, s.perturbation)
+    paper, scenario = sweep.plan([1.0], 1, 1), sweep.plan([1.0], 1, 1, base=base)
+    assert [sweep._configs(r) for r in paper] == [sweep._configs(r) for r in scenario]
+    assert _sweep_json(capsys, "--scenario", "walker9_periodic_lqr") == _sweep_json(capsys)
+
+
+def test_the_study_refuses_a_scenario_of_another_model(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    flags = ["sweep", "qr", "--ratios", "1", "--seeds", "1", "--cycles", "1"]
+    assert main([*flags, "--scenario", "ssp4_lqr"]) == 2
+    assert "the Q/R study runs walker9, not ssp4" in capsys.readouterr().err
+    with pytest.raises(ExoTunerError, match="runs periodic_lqr and pd, not lqr"):
+        sweep.StudyBase(
+            sweep.PAPER_BASE.plant, replace(sweep.PAPER_BASE.controller, controller="lqr")
+        )

@@ -21,8 +21,14 @@ Choices where the paper is silent (stated here and in the output):
 * Type 1's bound grows from t = 0 at 10 N/s, as ``exo_plant.perturbation`` implements it; the
   perturbation seed is the run's seed.
 
-Runs are independent headless simulations (``exo_sim.headless.simulate``, the same cores
-as the graph), spread over ``workers`` processes; each process designs each ratio's gains once.
+The study's plant, the controllers' settings besides the law and ``qr_ratio``, and the
+perturbation's besides its kind and seed come from a base (``StudyBase``): the paper's
+(``PAPER_BASE``, the choices above) or a walker9 scenario's (``exo sweep qr --scenario``).
+
+Runs are independent headless simulations, spread over ``workers`` processes (each designs
+each ratio's gains once), on the engine ``exo_sim.engine.engine_for`` picks: in chunks, the
+batched walker (``walker9_batch``) where it takes them; one by one, the reference
+(``exo_sim.headless.simulate``, the same cores as the graph).
 """
 
 from __future__ import annotations
@@ -31,7 +37,7 @@ import math
 import multiprocessing
 from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -55,6 +61,39 @@ DEFAULT_BATCH = 24
 
 
 @dataclass(frozen=True)
+class StudyBase:
+    """What every run of the study starts from: a plant, a controller's, a perturbation's settings.
+
+    Each run sets its law, ``qr_ratio``, cycles, seed and perturbation kind over them.
+
+    Raises:
+        ExoTunerError: The model is not walker9 or the law not one of the study's.
+    """
+
+    plant: PlantConfig
+    controller: ControllerConfig
+    perturbation: PerturbationConfig = field(default_factory=PerturbationConfig)
+
+    def __post_init__(self) -> None:
+        if self.plant.model != "walker9" or self.controller.model != "walker9":
+            raise ExoTunerError(f"the Q/R study runs walker9, not {self.plant.model}")
+        if self.controller.controller not in CONTROLLERS:
+            raise ExoTunerError(
+                f"the Q/R study runs {' and '.join(CONTROLLERS)}, not {self.controller.controller}"
+            )
+
+
+# The paper's simulation (see the module docstring): exact sensors, on the gait.
+_PAPER_PLANT = PlantConfig(model="walker9", initial_offset_std_rad=0.0, sensor_noise_std_rad=0.0)
+PAPER_BASE = StudyBase(
+    _PAPER_PLANT,
+    ControllerConfig(
+        controller=CONTROLLERS[0], model="walker9", control_period_s=_PAPER_PLANT.control_period_s
+    ),
+)
+
+
+@dataclass(frozen=True)
 class SweepRun:
     """One simulation of the study."""
 
@@ -63,7 +102,8 @@ class SweepRun:
     kind: str
     seed: int
     cycles: int = PAPER_CYCLES
-    gait: str = ""  # walker9's reference gait ("": the default)
+    gait: str = ""  # walker9's reference gait ("": the base's)
+    base: StudyBase = PAPER_BASE
 
 
 @dataclass(frozen=True)
@@ -82,31 +122,29 @@ class RunResult:
 
 
 def _configs(run: SweepRun) -> tuple[PlantConfig, ControllerConfig, PerturbationConfig]:
-    plant = PlantConfig(
-        model="walker9",
-        phases=run.cycles,
-        seed=run.seed,
-        initial_offset_std_rad=0.0,
-        sensor_noise_std_rad=0.0,
-        gait=run.gait,
-    )
-    controller = ControllerConfig(
+    """The run's configurations: its base with the run's law, ratio, cycles, seed and kind.
+
+    The run lasts its cycles (``duration_s`` 0: the whole reference of ``cycles`` phases).
+    """
+    base = run.base
+    gait = run.gait or base.plant.gait
+    plant = replace(base.plant, phases=run.cycles, duration_s=0.0, seed=run.seed, gait=gait)
+    controller = replace(
+        base.controller,
         controller=run.controller,
-        model="walker9",
         phases=run.cycles,
-        control_period_s=plant.control_period_s,
         qr_ratio=run.ratio,
-        gait=run.gait,
+        gait=gait,
     )
-    return plant, controller, PerturbationConfig(kind=run.kind, seed=run.seed)
+    return plant, controller, replace(base.perturbation, kind=run.kind, seed=run.seed)
 
 
-def _result(run: SweepRun, traj: Trajectory) -> RunResult:
+def _result(run: SweepRun, plant: PlantConfig, traj: Trajectory) -> RunResult:
     from exo_plant.references.walker9 import Walker9Reference
     from exo_scoring.walker9 import score_walker9
 
     # The fall rule's SD is the run's own gait's.
-    reference = Walker9Reference(run.cycles, gait=run.gait) if run.gait else None
+    reference = Walker9Reference(run.cycles, gait=plant.gait) if plant.gait else None
     scores = score_walker9(traj, reference=reference)
     return RunResult(
         controller=run.controller,
@@ -121,32 +159,36 @@ def _result(run: SweepRun, traj: Trajectory) -> RunResult:
     )
 
 
-def run_one(run: SweepRun) -> RunResult:
-    """Simulate (``simulate``, the graph's cores) and score one run."""
-    from exo_plant.perturbation import schedule
-    from exo_sim.headless import simulate
+def _simulate(runs: Sequence[SweepRun], exact: bool) -> list[RunResult]:
+    """Simulate ``runs`` on the engine ``engine_for`` picks and score each.
 
-    plant, controller, pert = _configs(run)
-    traj = simulate(plant, controller, hip_forces=schedule(pert, run.cycles * CYCLE_S))
-    return _result(run, traj)
+    ``exact``: on an engine that reproduces the reference bit for bit (the reference).
+    """
+    from exo_plant.perturbation import schedule
+    from exo_sim.engine import Run, engine_for
+
+    configs = [_configs(r) for r in runs]
+    jobs = [
+        Run(plant, controller, tuple(schedule(pert, r.cycles * CYCLE_S)))
+        for (plant, controller, pert), r in zip(configs, runs, strict=True)
+    ]
+    trajs = engine_for(jobs, exact=exact).run(jobs)
+    return [_result(r, c[0], t) for r, c, t in zip(runs, configs, trajs, strict=True)]
+
+
+def run_one(run: SweepRun) -> RunResult:
+    """Simulate one run on the reference (``simulate``, the graph's cores) and score it."""
+    return _simulate([run], exact=True)[0]
 
 
 def run_chunk(runs: Sequence[SweepRun]) -> list[RunResult]:
-    """Simulate ``runs`` together (``simulate_walkers``: lockstep, vectorized) and score each.
+    """Simulate ``runs`` together and score each.
 
-    The runs must share ``cycles``. Batched and single runs agree to round-off amplified by the
-    walk (``exo_sim/test/test_walker9_batch.py``), not bit for bit.
+    In lockstep, vectorized, where ``walker9_batch`` takes them; else one by one on the
+    reference. The runs must share ``cycles``. Batched and single runs agree to round-off
+    amplified by the walk (``exo_sim/test/test_walker9_batch.py``), not bit for bit.
     """
-    from exo_plant.perturbation import schedule
-    from exo_sim.walker9_batch import simulate_walkers
-
-    configs = [_configs(r) for r in runs]
-    trajs = simulate_walkers(
-        [c[0] for c in configs],
-        [c[1] for c in configs],
-        [schedule(c[2], r.cycles * CYCLE_S) for c, r in zip(configs, runs, strict=True)],
-    )
-    return [_result(r, t) for r, t in zip(runs, trajs, strict=True)]
+    return _simulate(runs, exact=False)
 
 
 def plan(
@@ -155,8 +197,9 @@ def plan(
     cycles: int = PAPER_CYCLES,
     controllers: Sequence[str] = CONTROLLERS,
     gait: str = "",
+    base: StudyBase = PAPER_BASE,
 ) -> list[SweepRun]:
-    """Every run of the study, grouped by ratio (a worker reuses its ratio's design)."""
+    """Every run of the study from ``base``, grouped by ratio (a worker reuses its design)."""
     if not ratios:
         raise ExoTunerError("the sweep needs at least one Q/R ratio")
     for r in ratios:
@@ -168,7 +211,7 @@ def plan(
     if bad:
         raise ExoTunerError(f"unknown sweep controller {bad[0]!r}; known: {', '.join(CONTROLLERS)}")
     return [
-        SweepRun(c, float(r), kind, seed, cycles, gait)
+        SweepRun(c, float(r), kind, seed, cycles, gait, base)
         for r in ratios
         for c in controllers
         for kind in KINDS

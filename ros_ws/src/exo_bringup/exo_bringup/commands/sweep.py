@@ -14,10 +14,15 @@ def cmd_sweep_qr(args: argparse.Namespace) -> int:
     """Nataraj & van den Bogert's Q/R study: periodic LQR against its PD, Fig. 7."""
     import time
 
+    from exo_bringup.scenario import load_scenario
     from exo_tuner import sweep
 
+    base = sweep.PAPER_BASE
+    if args.scenario is not None:
+        scenario = load_scenario(args.scenario)
+        base = sweep.StudyBase(scenario.plant, scenario.controller, scenario.perturbation)
     ratios = tuple(args.ratios) if args.ratios else sweep.PAPER_RATIOS
-    runs = sweep.plan(ratios, args.seeds, args.cycles, gait=args.gait or "")
+    runs = sweep.plan(ratios, args.seeds, args.cycles, gait=args.gait or "", base=base)
     workers = args.workers or (os.cpu_count() or 1)
     if not args.json:
         print(
@@ -58,6 +63,13 @@ def add_parser(sub: Any) -> None:
     )
     t.add_argument(
         "--model", choices=("walker9",), default="walker9", help="the study's model (walker9)"
+    )
+    t.add_argument(
+        "--scenario",
+        help="the base of every run: a walker9 scenario (an installed one's name or a file); "
+        "its plant and its controller's and perturbation's settings, with each run's law, Q/R, "
+        "cycles, seed and perturbation kind over them (default: the paper's simulation, exact "
+        "sensors from the gait's start)",
     )
     t.add_argument(
         "--ratios", type=float, nargs="+", help="Q/R ratios (default: the paper's twelve)"

@@ -11,6 +11,7 @@ trajectories to 1e-9 (relative).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import asdict
 
 import numpy as np
@@ -70,28 +71,34 @@ def _runs(model: str, perturbed: bool) -> list[Run]:
     return runs
 
 
-CASES = [
-    (engine, model, perturbed)
-    for engine in ENGINES
-    for model in MODEL_NAMES
-    for perturbed in (False, True)
-]
+def _every_case(
+    engines: tuple[Engine, ...] | tuple[ScoringEngine, ...], what: str
+) -> pytest.MarkDecorator:
+    """Parametrize over every engine of ``engines``, every model, plain and pushed."""
+    cases = [(e, m, p) for e in engines for m in MODEL_NAMES for p in (False, True)]
+    return pytest.mark.parametrize(
+        "engine, model, perturbed",
+        cases,
+        ids=[f"{e.name}{what}-{m}-{'pushed' if p else 'plain'}" for e, m, p in cases],
+    )
 
 
-@pytest.mark.parametrize(
-    "engine, model, perturbed",
-    CASES,
-    ids=[f"{e.name}-{m}-{'pushed' if p else 'plain'}" for e, m, p in CASES],
-)
+def _refused(engine: Engine | ScoringEngine, runs: list[Run], go: Callable[[], object]) -> bool:
+    """Whether ``engine`` refuses ``runs``; if so, ``go`` (running them) raises its refusal."""
+    if engine.refusal(runs) is None:
+        return False
+    with pytest.raises(EngineError, match=engine.name):
+        go()
+    return True
+
+
+@_every_case(ENGINES, "")
 def test_an_engine_refuses_or_reproduces_the_reference(
     engine: Engine, model: str, perturbed: bool
 ) -> None:
     runs = _runs(model, perturbed)
-    why = engine.refusal(runs)
-    if why is not None:
+    if _refused(engine, runs, lambda: engine.run(runs)):
         assert engine is not REFERENCE
-        with pytest.raises(EngineError, match=engine.name):
-            engine.run(runs)
         return
     got, want = engine.run(runs), REFERENCE.run(runs)
     assert len(got) == len(want) == len(runs)
@@ -107,28 +114,13 @@ def test_an_engine_refuses_or_reproduces_the_reference(
                 assert np.array_equal(getattr(a, name), getattr(b, name)), name
 
 
-SCORING_CASES = [
-    (engine, model, perturbed)
-    for engine in SCORING_ENGINES
-    for model in MODEL_NAMES
-    for perturbed in (False, True)
-]
-
-
-@pytest.mark.parametrize(
-    "engine, model, perturbed",
-    SCORING_CASES,
-    ids=[f"{e.name}-scores-{m}-{'pushed' if p else 'plain'}" for e, m, p in SCORING_CASES],
-)
+@_every_case(SCORING_ENGINES, "-scores")
 def test_a_scoring_engine_refuses_or_reproduces_the_reference_scores(
     engine: ScoringEngine, model: str, perturbed: bool
 ) -> None:
     runs = _runs(model, perturbed)
-    why = engine.refusal(runs)
-    if why is not None:
+    if _refused(engine, runs, lambda: engine.scores(runs)):
         assert engine is not REFERENCE_SCORING or model != "prosthesis3"
-        with pytest.raises(EngineError, match=engine.name):
-            engine.scores(runs)
         return
     got, want = engine.scores(runs), REFERENCE_SCORING.scores(runs)
     assert len(got) == len(want) == len(runs)

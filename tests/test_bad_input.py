@@ -229,7 +229,7 @@ def test_score_truncated_bag(tmp_path: Path) -> None:
     """A bag cut short still scores if its complete chunks hold data, else fails in one line."""
     from exo_bringup.graph import run_graph
     from exo_controllers.config import ControllerConfig
-    from exo_plant.scenario import PlantConfig
+    from exo_plant.config import PlantConfig
 
     bag = tmp_path / "full.mcap"
     run_graph(PlantConfig(duration_s=0.3), ControllerConfig.of(), bag)
@@ -264,7 +264,7 @@ def test_a_crash_mid_run_keeps_the_recording(
     from exo_bringup.graph import run_graph
     from exo_controllers.config import ControllerConfig
     from exo_controllers.laws.lqr import GainScheduledLqr
-    from exo_plant.scenario import PlantConfig
+    from exo_plant.config import PlantConfig
 
     original = GainScheduledLqr.command
 

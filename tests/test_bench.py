@@ -6,7 +6,7 @@ import pytest
 
 from exo_bringup.bench import run_bench
 from exo_controllers.config import ControllerConfig
-from exo_plant.scenario import PlantConfig
+from exo_plant.config import PlantConfig
 
 COMPILED = "headless compiled (the tuners' kernels), one scenario"
 

@@ -11,7 +11,7 @@ import pytest
 
 from exo_bringup.cli import main
 from exo_controllers.config import ControllerConfig
-from exo_plant.scenario import PlantConfig
+from exo_plant.config import PlantConfig
 from exo_sim.headless import simulate
 
 ROOT = Path(__file__).resolve().parents[1]

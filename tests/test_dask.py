@@ -12,7 +12,7 @@ import pytest
 from distributed import LocalCluster
 
 from exo_bringup.cli import main
-from exo_plant.scenario import PlantConfig
+from exo_plant.config import PlantConfig
 from exo_tuner.errors import ExoTunerError
 from exo_tuner.impedance.search import tune_impedance
 from exo_tuner.impedance.settings import ImpedanceTuningConfig, walk_config

@@ -18,7 +18,7 @@ from exo_bringup.graph import run_graph
 from exo_controllers.config import ControllerConfig
 from exo_controllers.nodes.controller_node import ControllerNode
 from exo_core.ros.messages import LOCKSTEP_QOS, ns_from_stamp
-from exo_plant.scenario import PlantConfig
+from exo_plant.config import PlantConfig
 from exo_sim.headless import simulate
 
 PLANT = PlantConfig(duration_s=0.2, seed=5, sensor_noise_std_rad=0.001)

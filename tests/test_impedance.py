@@ -23,7 +23,7 @@ from exo_controllers.laws.impedance import (
 from exo_controllers.settings import IMPEDANCE_PRESETS
 from exo_core.errors import ParameterError, ScoringError
 from exo_core.records import RunData
-from exo_plant.scenario import PlantConfig
+from exo_plant.config import PlantConfig
 from exo_scoring.prosthesis import (
     ProsthesisSeries,
     link_efforts,

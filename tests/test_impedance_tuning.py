@@ -21,7 +21,7 @@ from exo_controllers.config import ControllerConfig
 from exo_controllers.laws.impedance import SEARCH_DOMAIN, PeriodicProfile
 from exo_controllers.settings import IMPEDANCE_PRESETS
 from exo_core.errors import ParameterError
-from exo_plant.scenario import PlantConfig
+from exo_plant.config import PlantConfig
 from exo_tuner.impedance.comparison import compare_fronts, load_front
 from exo_tuner.impedance.evaluation import FAILED_F, SCORE_FIELDS, evaluate_many, objectives
 from exo_tuner.impedance.report import report, write_parameter_file

@@ -33,10 +33,10 @@ from exo_controllers.settings import (
     SMC_DEFAULTS,
 )
 from exo_core.errors import ParameterError
+from exo_plant.config import PlantConfig
 from exo_plant.models import make_model
 from exo_plant.references.factory import make_reference
 from exo_plant.registry import BUILTIN_MODELS as MODEL_NAMES
-from exo_plant.scenario import PlantConfig
 from exo_sim.headless import simulate
 
 ROOT = Path(__file__).resolve().parents[1]

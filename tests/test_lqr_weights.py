@@ -10,7 +10,7 @@ import pytest
 
 from exo_bringup.cli import main
 from exo_core.errors import ParameterError
-from exo_plant.scenario import PlantConfig
+from exo_plant.config import PlantConfig
 from exo_tuner.optim.lqr_weights import (
     paper_surrogates,
     r_matrix,

@@ -8,13 +8,13 @@ import numpy as np
 import pytest
 
 from exo_core.errors import ParameterError
+from exo_plant.config import PlantConfig
 from exo_plant.integrators import rk4_step
 from exo_plant.models import make_model
 from exo_plant.models.anthropometry import table4
 from exo_plant.models.leg7 import Leg7Model
 from exo_plant.plant_core import PlantCore
 from exo_plant.references.leg7 import JOINT_LIMITS_DEG, Leg7Reference
-from exo_plant.scenario import PlantConfig
 
 SEG = table4()
 G = 9.81

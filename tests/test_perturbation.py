@@ -11,8 +11,8 @@ from exo_bag.reader import read_messages
 from exo_bringup.graph import run_graph
 from exo_controllers.config import ControllerConfig
 from exo_core.errors import ParameterError
+from exo_plant.config import PlantConfig
 from exo_plant.perturbation import PerturbationConfig, schedule
-from exo_plant.scenario import PlantConfig
 from exo_sim.headless import simulate
 
 

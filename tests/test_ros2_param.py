@@ -38,11 +38,11 @@ from exo_controllers.settings import LqrSettings
 from exo_core.config import RANGE
 from exo_core.errors import ParameterError
 from exo_core.ros.params import declare_config, docstring_entries
+from exo_plant.config import PlantConfig, PlantNodeOptions
 from exo_plant.nodes.perturbation_node import PerturbationNode
 from exo_plant.nodes.plant_node import LIVE_OPTIONS, PlantNode
 from exo_plant.perturbation import PerturbationConfig, PerturbationNodeOptions
 from exo_plant.plant_core import PlantCore
-from exo_plant.scenario import PlantConfig, PlantNodeOptions
 
 PLANT_DOCS = docstring_entries(PlantConfig.__doc__, "Attributes")
 OPTION_DOCS = docstring_entries(PlantNodeOptions.__doc__, "Attributes")

@@ -18,7 +18,7 @@ from exo_bag.reader import read_messages
 from exo_bringup.graph import make_controller_node, make_plant_node
 from exo_controllers.config import ControllerConfig
 from exo_core.ros.messages import LOCKSTEP_QOS
-from exo_plant.scenario import PlantConfig
+from exo_plant.config import PlantConfig
 
 SWITCH_AT_NS = 300_000_000
 PLANT = PlantConfig(model="leg7", duration_s=0.6, sensor_noise_std_rad=0.0, seed=4)

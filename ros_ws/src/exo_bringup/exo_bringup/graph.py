@@ -31,12 +31,13 @@ from exo_bag.nodes.recorder_node import STATUS_TOPIC
 from exo_bringup.composition import NodeSpec, compose
 from exo_bringup.scenario import Scenario, flat_parameters
 from exo_controllers.config import ControllerConfig, ControllerNodeOptions
+from exo_controllers.laws.base import GroundReactionLaw
 from exo_controllers.nodes.controller_node import ControllerNode
 from exo_core.provenance import run_metadata
+from exo_plant.config import PlantConfig, PlantNodeOptions
 from exo_plant.nodes.perturbation_node import PerturbationNode
 from exo_plant.nodes.plant_node import PlantNode
 from exo_plant.perturbation import PerturbationConfig, PerturbationNodeOptions
-from exo_plant.scenario import PlantConfig, PlantNodeOptions
 from exo_tuner.errors import ExoTunerError
 
 MATCH_TIMEOUT_S = 30.0
@@ -241,7 +242,7 @@ def run_scenario(
         if perturber is not None:
             expected.append((perturber._pub, 1 + rec))
         if plant._grf_pub is not None and plant._cap_pub is not None:
-            uses_grf = getattr(controller.law, "uses_ground_reaction", False)
+            uses_grf = isinstance(controller.law, GroundReactionLaw)
             expected += [(plant._grf_pub, int(uses_grf) + rec), (plant._cap_pub, rec)]
         _wait(
             executor,

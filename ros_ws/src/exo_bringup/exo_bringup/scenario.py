@@ -38,9 +38,9 @@ from exo_controllers.config import ControllerConfig, ControllerNodeOptions, cont
 from exo_controllers.registry import law_names
 from exo_controllers.settings import IMPEDANCE_PRESETS, ImpedanceSettings
 from exo_core.errors import ParameterError, ScenarioError
+from exo_plant.config import PlantConfig, PlantNodeOptions
 from exo_plant.perturbation import PerturbationConfig, PerturbationNodeOptions
 from exo_plant.policy import model_policy
-from exo_plant.scenario import PlantConfig, PlantNodeOptions
 
 SHARED = "/**"
 PLANT = "plant"

@@ -17,10 +17,10 @@ from exo_controllers.laws.base import ControlLaw
 from exo_controllers.registry import BUILTIN_LAWS, law_spec
 from exo_core.config import bounded, config_from_mapping
 from exo_core.errors import ParameterError
+from exo_plant.config import PlantConfig, check_gait
 from exo_plant.models import Model, make_model
 from exo_plant.references.base import Reference
 from exo_plant.references.factory import make_reference
-from exo_plant.scenario import PlantConfig, check_gait
 
 CONTROLLER_NAMES = BUILTIN_LAWS  # the project's own; law_names() adds the installed others
 

@@ -14,8 +14,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
 
+from exo_plant.config import PlantConfig
 from exo_plant.references.walker9 import CYCLE_S as WALKER9_CYCLE_S
-from exo_plant.scenario import PlantConfig
 
 _PLANT = PlantConfig()
 

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from exo_core.errors import CommandError, ParameterError
+from exo_plant.config import PlantConfig
 from exo_plant.plant_core import PlantCore
-from exo_plant.scenario import PlantConfig
 
 NAMES = ["phi_stance_leg", "theta1_swing_thigh", "theta2_swing_shank", "thetaA_swing_foot"]
 

@@ -22,13 +22,12 @@ from exo_controllers.laws.pd import PdLaw
 from exo_core.errors import EngineError
 from exo_core.records import Trajectory
 from exo_core.units import FloatArray
+from exo_plant.config import PlantConfig
 from exo_plant.models.ssp4 import Ssp4Model
 from exo_plant.models.ssp4_batch import Ssp4Batch
 from exo_plant.plant_core import PlantCore
-from exo_plant.scenario import PlantConfig
 from exo_sim.ssp4_kernel import run_many
 
-BATCHED_MODELS = ("ssp4",)
 # What batched runs share (one grid, one reference span); the rest may differ per run.
 SHARED_FIELDS = ("model", "control_period_s", "substeps", "duration_s", "phases")
 

@@ -294,7 +294,7 @@ def periodic_spline_range(y: np.ndarray, inverse: np.ndarray) -> tuple[float, fl
     knots' second derivatives are ``m = inverse @ 6 (y[i-1] - 2 y[i] + y[i+1])``; on piece
     ``i`` the slope is ``(m[i+1] - m[i]) / 2 t^2 + m[i] t + y[i+1] - y[i] - m[i] / 3 -
     m[i+1] / 6`` for ``t`` in [0, 1], and the extrema are among the knots and its roots
-    (``impedance_tuning.profile_range``).
+    (``exo_tuner.impedance.variables.profile_range``).
     """
     n = y.shape[0]
     rhs = np.empty(n)

@@ -24,10 +24,10 @@ from exo_controllers.laws.lqr import ScheduledGainLaw
 from exo_controllers.laws.pd import PdLaw
 from exo_core.errors import EngineError
 from exo_core.records import Trajectory
+from exo_plant.config import PlantConfig
 from exo_plant.models.walker9 import NQ, Walker9Model
 from exo_plant.models.walker9_batch import Walker9Batch
 from exo_plant.plant_core import PlantCore
-from exo_plant.scenario import PlantConfig
 from exo_sim.batch import SHARED_FIELDS
 
 

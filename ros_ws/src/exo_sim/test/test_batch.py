@@ -7,9 +7,9 @@ import pytest
 
 from exo_controllers.config import ControllerConfig
 from exo_core.errors import EngineError
+from exo_plant.config import PlantConfig
 from exo_plant.models import make_model
 from exo_plant.models.ssp4_batch import Ssp4Batch, solve_spd
-from exo_plant.scenario import PlantConfig
 from exo_sim.batch import simulate_batch
 from exo_sim.headless import simulate
 

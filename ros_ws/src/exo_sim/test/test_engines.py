@@ -4,21 +4,37 @@ Short runs with two seeds each (initial offsets differ), the model's own control
 more, with a perturbation where the engine takes hip forces. An engine either refuses a model's
 runs, saying why, or reproduces the reference: the same steps and falls, positions to 1e-9 rad
 over the first 50 steps (round-off; a contact model then amplifies it, see
-``test_walker9_batch``), 1e-3 over the run.
+``test_walker9_batch``), 1e-3 over the run. A scoring engine (prosthesis3's batched walk, which
+keeps scores, not trajectories) either refuses or gives the scores of the reference's
+trajectories to 1e-9 (relative).
 """
 
 from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import asdict
 
 import numpy as np
 import pytest
 
 from exo_controllers.config import ControllerConfig
 from exo_core.errors import EngineError
+from exo_plant.config import PlantConfig
 from exo_plant.perturbation import PerturbationConfig, schedule
 from exo_plant.policy import model_policy
 from exo_plant.registry import BUILTIN_MODELS as MODEL_NAMES
-from exo_plant.scenario import PlantConfig
-from exo_sim.engine import ENGINES, REFERENCE, Engine, Run, engine_for
+from exo_sim.engine import (
+    ENGINES,
+    REFERENCE,
+    REFERENCE_SCORING,
+    SCORING_ENGINES,
+    Engine,
+    PreparingEngine,
+    Run,
+    ScoringEngine,
+    engine_for,
+    scoring_engine_for,
+)
 
 DURATION_S = {"ssp4": 0.1, "leg7": 0.05, "walker9": 0.1, "prosthesis3": 0.005}
 SECOND_LAW = {"ssp4": "pd", "leg7": "pd", "walker9": "pd", "prosthesis3": "impedance"}
@@ -55,28 +71,34 @@ def _runs(model: str, perturbed: bool) -> list[Run]:
     return runs
 
 
-CASES = [
-    (engine, model, perturbed)
-    for engine in ENGINES
-    for model in MODEL_NAMES
-    for perturbed in (False, True)
-]
+def _every_case(
+    engines: tuple[Engine, ...] | tuple[ScoringEngine, ...], what: str
+) -> pytest.MarkDecorator:
+    """Parametrize over every engine of ``engines``, every model, plain and pushed."""
+    cases = [(e, m, p) for e in engines for m in MODEL_NAMES for p in (False, True)]
+    return pytest.mark.parametrize(
+        "engine, model, perturbed",
+        cases,
+        ids=[f"{e.name}{what}-{m}-{'pushed' if p else 'plain'}" for e, m, p in cases],
+    )
 
 
-@pytest.mark.parametrize(
-    "engine, model, perturbed",
-    CASES,
-    ids=[f"{e.name}-{m}-{'pushed' if p else 'plain'}" for e, m, p in CASES],
-)
+def _refused(engine: Engine | ScoringEngine, runs: list[Run], go: Callable[[], object]) -> bool:
+    """Whether ``engine`` refuses ``runs``; if so, ``go`` (running them) raises its refusal."""
+    if engine.refusal(runs) is None:
+        return False
+    with pytest.raises(EngineError, match=engine.name):
+        go()
+    return True
+
+
+@_every_case(ENGINES, "")
 def test_an_engine_refuses_or_reproduces_the_reference(
     engine: Engine, model: str, perturbed: bool
 ) -> None:
     runs = _runs(model, perturbed)
-    why = engine.refusal(runs)
-    if why is not None:
+    if _refused(engine, runs, lambda: engine.run(runs)):
         assert engine is not REFERENCE
-        with pytest.raises(EngineError, match=engine.name):
-            engine.run(runs)
         return
     got, want = engine.run(runs), REFERENCE.run(runs)
     assert len(got) == len(want) == len(runs)
@@ -87,6 +109,31 @@ def test_an_engine_refuses_or_reproduces_the_reference(
         assert np.abs(a.q[:50] - b.q[:50]).max() <= 1e-9
         assert np.abs(a.q - b.q).max() <= 1e-3
         assert np.array_equal(np.isnan(a.command), np.isnan(b.command))
+        if engine.exact:
+            for name in ("q", "q_measured", "qd", "effort_applied", "q_ref", "u_ff"):
+                assert np.array_equal(getattr(a, name), getattr(b, name)), name
+
+
+@_every_case(SCORING_ENGINES, "-scores")
+def test_a_scoring_engine_refuses_or_reproduces_the_reference_scores(
+    engine: ScoringEngine, model: str, perturbed: bool
+) -> None:
+    runs = _runs(model, perturbed)
+    if _refused(engine, runs, lambda: engine.scores(runs)):
+        assert engine is not REFERENCE_SCORING or model != "prosthesis3"
+        return
+    got, want = engine.scores(runs), REFERENCE_SCORING.scores(runs)
+    assert len(got) == len(want) == len(runs)
+    for a, b in zip(got, want, strict=True):
+        for key, value in asdict(b).items():
+            assert asdict(a)[key] == pytest.approx(value, rel=1e-9, abs=1e-12), key
+
+
+def test_the_prosthesis_batch_scores_the_models_own_runs() -> None:
+    runs = _runs("prosthesis3", False)
+    assert scoring_engine_for(runs).name == "prosthesis3_batch"
+    assert scoring_engine_for(_runs("prosthesis3", True)) is REFERENCE_SCORING  # hip forces
+    assert "prosthesis3" in (REFERENCE_SCORING.refusal(_runs("ssp4", False)) or "")
 
 
 def test_every_engine_takes_some_model_and_the_reference_takes_all() -> None:
@@ -101,3 +148,13 @@ def test_engine_for_picks_a_fast_engine_when_one_takes_the_runs() -> None:
     assert engine_for(_runs("ssp4", True)).name == "headless"  # ssp4's batch takes no forces
     assert engine_for(_runs("walker9", True)).name == "walker9_batch"
     assert engine_for(_runs("leg7", False)) is REFERENCE
+    assert engine_for(_runs("ssp4", False), exact=True) is REFERENCE
+    assert engine_for(_runs("walker9", True), exact=True) is REFERENCE
+
+
+def test_a_prepared_loop_is_the_run() -> None:
+    runs = _runs("ssp4", False)
+    engine = engine_for(runs)
+    assert isinstance(engine, PreparingEngine)
+    for a, b in zip(engine.prepare(runs)(), engine.run(runs), strict=True):
+        assert np.array_equal(a.q, b.q) and np.array_equal(a.command, b.command, equal_nan=True)

@@ -9,7 +9,7 @@ import pytest
 from exo_controllers.config import ControllerConfig
 from exo_controllers.settings import IMPEDANCE_PRESETS
 from exo_core.errors import EngineError
-from exo_plant.scenario import PlantConfig
+from exo_plant.config import PlantConfig
 from exo_scoring.prosthesis import score_prosthesis, series_from_trajectory
 from exo_sim.headless import simulate
 from exo_sim.prosthesis_batch import simulate_many

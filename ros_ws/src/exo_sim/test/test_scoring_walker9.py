@@ -13,34 +13,29 @@ from exo_controllers.config import ControllerConfig
 from exo_controllers.settings import PD_DEFAULTS
 from exo_core.errors import ScoringError
 from exo_core.records import Trajectory, run_data_from_trajectory
+from exo_plant.config import PlantConfig
 from exo_plant.models.walker9 import JOINT_NAMES, Walker9Model
 from exo_plant.perturbation import PerturbationConfig, schedule
 from exo_plant.references.base import ReferenceSample
 from exo_plant.references.walker9 import Walker9Reference
-from exo_plant.scenario import PlantConfig
-from exo_scoring.walker9 import (
-    COORDINATE_NAMES,
+from exo_scoring.walker9.coordinates import COORDINATE_NAMES, STATE_NAMES
+from exo_scoring.walker9.falls import (
     FALL_HEIGHT_M,
-    STATE_NAMES,
-    Walker9Scores,
-    Walker9Series,
-    contribution_shares,
-    feedback_contributions,
-    feedback_torque,
-    format_table2,
     hip_height_sd_m,
     optimal_state_sd,
-    pd_gain_matrix,
-    rms,
-    score_series,
-    score_walker9,
-    state_error,
-    summed_rms,
-    table2,
-    table3,
     time_to_fall_height,
     time_to_fall_sd,
 )
+from exo_scoring.walker9.feedback import (
+    contribution_shares,
+    feedback_contributions,
+    feedback_torque,
+    pd_gain_matrix,
+)
+from exo_scoring.walker9.measures import rms, state_error, summed_rms
+from exo_scoring.walker9.scores import Walker9Scores, score_series, score_walker9
+from exo_scoring.walker9.series import Walker9Series
+from exo_scoring.walker9.tables import format_table2, table2, table3
 from exo_sim.headless import simulate
 
 PD = ControllerConfig.of(controller="pd", model="walker9")

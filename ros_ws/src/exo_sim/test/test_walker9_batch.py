@@ -7,11 +7,11 @@ import pytest
 
 from exo_controllers.config import ControllerConfig
 from exo_core.errors import EngineError
+from exo_plant.config import PlantConfig
 from exo_plant.models.walker9 import Walker9Model
 from exo_plant.models.walker9_batch import Walker9Batch
 from exo_plant.perturbation import PerturbationConfig, schedule
 from exo_plant.references.walker9 import Walker9Reference
-from exo_plant.scenario import PlantConfig
 from exo_sim.headless import simulate
 from exo_sim.walker9_batch import simulate_walkers
 

@@ -12,7 +12,7 @@ import numpy as np
 import yaml
 
 from exo_bringup.commands import common
-from exo_plant.scenario import PlantConfig
+from exo_plant.config import PlantConfig
 from exo_tuner.errors import ExoTunerError
 
 

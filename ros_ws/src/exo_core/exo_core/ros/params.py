@@ -3,7 +3,7 @@
 Every parameter is declared statically typed (``describe`` shows its real type) with its real
 default (``get`` and ``dump`` show it) and a descriptor of its own: the description (from the
 docstring that documents it, so the text lives in one place), ``read_only`` unless it is live,
-and the range of a bounded number (``exo_plant.scenario.bounded``). Values are checked here,
+and the range of a bounded number (``exo_core.config.bounded``). Values are checked here,
 at the boundary, and a bad one is a ``ParameterError`` naming the parameter and the rule.
 
 Types: a value is converted by the rules of ``config_from_mapping`` (``coerce``), from an
@@ -102,7 +102,7 @@ def docstring_entries(doc: str | None, section: str) -> dict[str, str]:
 def coerce(name: str, kind: Parameter.Type, value: object) -> object:
     """``value`` as a value of the parameter type ``kind``, or a ``ParameterError`` naming both.
 
-    The rules are ``config_from_mapping``'s (``exo_plant.scenario.convert_value``), so a node
+    The rules are ``config_from_mapping``'s (``exo_core.config.convert_value``), so a node
     takes what a scenario file takes: an integer for a double, an integral number for an
     integer, YAML's plain ``inf`` for a double, a list of numbers (empty: of any type) for a
     double array; and a list of strings for a string array.

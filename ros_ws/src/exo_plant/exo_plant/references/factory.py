@@ -4,10 +4,10 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+from exo_plant.config import check_gait
 from exo_plant.models.base import Model
 from exo_plant.references.base import Reference
 from exo_plant.registry import model_spec
-from exo_plant.scenario import check_gait
 
 
 def make_reference(

@@ -24,7 +24,7 @@ from exo_controllers.config import ControllerConfig
 from exo_controllers.laws.impedance import ImpedanceParams
 from exo_core.errors import ExoError
 from exo_core.units import FloatArray
-from exo_plant.scenario import PlantConfig
+from exo_plant.config import PlantConfig
 from exo_scoring.prosthesis import ProsthesisScores
 from exo_tuner.impedance.settings import ImpedanceTuningConfig
 from exo_tuner.impedance.variables import decode, variable_bounds

@@ -13,8 +13,8 @@ from typing import NoReturn
 import numpy as np
 
 from exo_core.errors import ParameterError
+from exo_plant.config import PlantConfig
 from exo_plant.policy import model_policy
-from exo_plant.scenario import PlantConfig
 from exo_tuner.impedance.variables import KINDS, KNOTS
 from exo_tuner.optim.nsbbo import MUTATION_RATE, N_ELITES, POP_SIZE
 

@@ -38,7 +38,7 @@ from pymoo.core.problem import Problem
 from exo_controllers.config import ControllerConfig
 from exo_controllers.laws.lqr import GainScheduledLqr, weight_matrix
 from exo_core.errors import ParameterError
-from exo_plant.scenario import PlantConfig
+from exo_plant.config import PlantConfig
 from exo_tuner.optim.checkpoint import load_checkpoint, save_checkpoint
 from exo_tuner.optim.doe import QuadraticSurface, box_behnken, decode
 from exo_tuner.optim.executors import evaluation_pool, worker_count

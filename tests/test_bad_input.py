@@ -101,16 +101,19 @@ def test_bad_commands_and_timeout_are_survived_counted_and_recorded(tmp_path: Pa
         plant.start()
         spin_until(executor, lambda: plant.finished)
         assert plant.core.step_index == 20  # the run went on to the end
+        # A rejected answer from the controller is the step's (zero effort); undecodable bytes
+        # (17) and a future stamp (15) are not answers: the step waits on and times out.
         assert plant.faults == {
             "nan": 1,
             "joint_count": 1,
             "unknown_joint": 1,
-            "timeout": 1,
+            "timeout": 3,
             "late": 1,
             "stale": 1,
             "malformed": 1,
         }
         assert plant.core.stats["unanswered"] == 6
+        assert plant.verdict is not None and plant.verdict.startswith("6 of 20 steps")
         spin_until(executor, lambda: recorder.received("/diagnostics") >= 8)
         spin_until(executor, lambda: recorder.received("/joint_states") >= 21)
         recorder.close()
@@ -128,7 +131,7 @@ def test_bad_commands_and_timeout_are_survived_counted_and_recorded(tmp_path: Pa
         if kv.key == "reason"
     ]
     assert sorted(reasons) == sorted(
-        ["nan", "joint_count", "unknown_joint", "timeout", "late", "stale", "malformed"]
+        ["nan", "joint_count", "unknown_joint", *["timeout"] * 3, "late", "stale", "malformed"]
     )
     run = run_data_from_bag(bag)
     assert run.steps_unanswered == 6 and run.steps_late == 1
@@ -136,6 +139,62 @@ def test_bad_commands_and_timeout_are_survived_counted_and_recorded(tmp_path: Pa
     assert all(
         e == 0.0 for m in read_messages(bag) if m.topic == "/joint_states" for e in m.msg.effort
     )
+
+
+class Intruder(Node):
+    """Answers every state at once, correctly stamped, but signed with a name of its own."""
+
+    def __init__(self, context: rclpy.Context) -> None:
+        super().__init__("intruder", context=context)
+        self.pub = self.create_publisher(JointState, "/joint_commands", LOCKSTEP_QOS)
+        self.create_subscription(JointState, "/joint_states", self._on_state, LOCKSTEP_QOS)
+
+    def _on_state(self, msg: JointState) -> None:
+        answer = JointState(name=NAMES, effort=[0.0] * 4)
+        answer.header.stamp = msg.header.stamp
+        answer.header.frame_id = "intruder"
+        self.pub.publish(answer)
+
+
+def test_an_answer_signed_by_another_controller_is_not_the_steps() -> None:
+    """Addressed to ``pd``, the plant takes no answer signed ``intruder``: each is counted as
+    ``wrong_sender`` and the step waits; with no pd running every step times out, and the run
+    fails (``max_unanswered_share``)."""
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    try:
+        plant = PlantNode(
+            context=context,
+            parameter_overrides=[
+                Parameter("duration_s", value=0.003),
+                Parameter("command_timeout_s", value=0.2),
+                Parameter("controller", value="pd"),
+                Parameter("autostart", value=False),
+                Parameter("exit_when_done", value=False),
+            ],
+        )
+        intruder = Intruder(context)
+        executor = EventsExecutor(context=context)
+        for node in (plant, intruder):
+            executor.add_node(node)
+        spin_until(
+            executor,
+            lambda: (
+                plant._state_pub.get_subscription_count() >= 1
+                and intruder.pub.get_subscription_count() >= 1
+            ),
+        )
+        plant.start()
+        spin_until(executor, lambda: plant.finished)
+        steps = plant.core.step_index
+        assert plant.faults == {"wrong_sender": steps, "timeout": steps}
+        assert plant.core.stats["unanswered"] == steps
+        assert plant.verdict is not None and "the run failed" in plant.verdict
+        executor.shutdown()
+        for node in (plant, intruder):
+            node.destroy_node()
+    finally:
+        context.try_shutdown()
 
 
 @pytest.mark.parametrize(
@@ -294,3 +353,28 @@ def test_cli_reference_outside_the_joint_limits(tmp_path: Path) -> None:
     proc = _exo("sim", "--model", "leg7", "--params", str(params))
     _assert_one_line_error(proc)
     assert "reference_amplitudes_deg" in proc.stderr and "joint 2" in proc.stderr
+
+
+def test_a_plant_process_whose_run_failed_exits_3() -> None:
+    """No controller at all: every step times out, and the plant says so and exits with 3."""
+    from graph_helpers import executable
+
+    result = subprocess.run(
+        [
+            executable("exo_plant", "plant"),
+            "--ros-args",
+            "-p",
+            "duration_s:=0.002",
+            "-p",
+            "command_timeout_s:=0.05",
+            "-p",
+            "wait_for_subscribers:=0",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
+    assert result.returncode == 3, result.stderr
+    assert "steps had no valid command" in result.stderr
+    assert "Traceback" not in result.stderr

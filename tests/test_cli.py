@@ -138,3 +138,12 @@ def test_walker9_run_and_score_report_from_the_bag(
     assert run["table2"] is not None and scored["table2"] is None  # the bag names no controller
     assert scored["rms_state_error"] == run["rms_state_error"]
     assert scored["rms_total_torque_nm"] == run["rms_total_torque_nm"]
+
+
+@pytest.mark.parametrize("model", ["ssp4", "leg7", "walker9"])
+def test_impedance_on_another_model_is_one_line(
+    model: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(["sim", "--model", model, "--controller", "impedance", "--duration", "0.01"]) == 2
+    err = capsys.readouterr().err
+    assert "impedance control is for prosthesis3" in err and "Traceback" not in err

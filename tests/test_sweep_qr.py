@@ -97,3 +97,19 @@ def test_the_study_refuses_a_scenario_of_another_model(
     assert "the Q/R study runs walker9, not ssp4" in capsys.readouterr().err
     with pytest.raises(ExoTunerError, match="runs periodic_lqr and pd, not lqr"):
         sweep.StudyBase(sweep.PAPER_BASE.plant, ControllerConfig(controller="lqr", model="walker9"))
+
+
+def test_a_bad_setting_in_a_worker_is_one_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A law's refusal raised in a worker process reaches the command whole (not a broken pool)."""
+    scenario = tmp_path / "bad_pd.yaml"
+    scenario.write_text(
+        "/**:\n  ros__parameters: {model: walker9}\npd:\n  ros__parameters: {kp: [1.0]}\n"
+    )
+    flags = ["sweep", "qr", "--ratios", "1", "--seeds", "1", "--cycles", "1", "--workers", "2"]
+    assert main([*flags, "--scenario", str(scenario)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert (
+        err[-1] == "exo sweep: invalid parameter 'kp' = [1.0]: must have 6 entries, one per joint"
+    )

@@ -6,6 +6,7 @@ import json
 from pathlib import Path
 
 import numpy as np
+import pytest
 import rclpy
 from graph_helpers import spin_until
 from rclpy.experimental import EventsExecutor
@@ -143,11 +144,16 @@ def test_switch_from_pd_to_fl_lqr_mid_run(tmp_path: Path) -> None:
     assert "active controller: fl_lqr" in reasons
 
 
-def test_switch_to_a_controller_not_running_is_refused(tmp_path: Path) -> None:
-    bag = _run(tmp_path, "mpc")
+@pytest.mark.parametrize("target", ["mpc", "recorder_taps", "switcher"])
+def test_switch_to_a_controller_not_running_is_refused(tmp_path: Path, target: str) -> None:
+    """A name no node answers states under is refused, also one that only listens to them
+    (the recorder's taps, the switcher): a running controller takes states and answers them."""
+    bag = _run(tmp_path, target)
     cmds = _commands(bag)
     assert {who for who, _ in cmds.values()} == {"pd"}  # pd kept control, every step
     messages = [
         s.message for m in read_messages(bag) if m.topic == "/diagnostics" for s in m.msg.status
     ]
-    assert any("switch to 'mpc' refused" in msg and "pd keeps control" in msg for msg in messages)
+    assert any(
+        f"switch to {target!r} refused" in msg and "pd keeps control" in msg for msg in messages
+    )

@@ -47,12 +47,13 @@ CRASH_DRAIN_S = 0.2
 
 @dataclass(frozen=True)
 class GraphResult:
-    """What a graph run did."""
+    """What a graph run did; ``verdict``: why it failed (``PlantCore.verdict``), else None."""
 
     bag_path: Path | None
     steps: int
     faults: Mapping[str, int]
     wall_s: float
+    verdict: str | None = None
 
 
 def as_parameters(values: Mapping[str, object]) -> list[Parameter]:
@@ -303,7 +304,7 @@ def run_scenario(
                 DRAIN_TIMEOUT_S,
                 f"recorder did not receive every message ({want})",
             )
-        return GraphResult(bag_path, plant.core.step_index, dict(plant.faults), wall)
+        return GraphResult(bag_path, plant.core.step_index, dict(plant.faults), wall, plant.verdict)
     except BaseException:
         # A node raised: give the recorder what is already in flight, then finish the bag.
         if executor is not None and recorder is not None:

@@ -15,7 +15,7 @@ from typing import Any
 
 from exo_controllers.laws.base import ControlLaw
 from exo_controllers.registry import BUILTIN_LAWS, law_spec
-from exo_core.config import bounded, config_from_mapping
+from exo_core.config import MAX_PHASES, bounded, check_ranges, config_from_mapping
 from exo_core.errors import ParameterError
 from exo_plant.config import PlantConfig, check_gait
 from exo_plant.models import Model, make_model
@@ -50,7 +50,7 @@ class ControllerConfig:
     controller: str = "lqr"
     model: str = "ssp4"
     mass_scale: float = bounded(1.0, low=0.0)
-    phases: int = bounded(1, low=1)
+    phases: int = bounded(1, low=1, high=MAX_PHASES)
     reference_amplitudes_deg: tuple[float, ...] = ()
     reference_period_s: float = bounded(0.0, low=0.0)
     subject_height_m: float = bounded(0.0, low=0.0)
@@ -94,7 +94,9 @@ class ControllerConfig:
         base = config_from_mapping(
             _Shared, {k: v for k, v in values.items() if k in shared}, "controller"
         )
-        return cls(controller=name, settings=settings, **vars(base))
+        config = cls(controller=name, settings=settings, **vars(base))
+        check_ranges(config)
+        return config
 
     @classmethod
     def of(cls, controller: str = "lqr", **values: object) -> ControllerConfig:
@@ -146,7 +148,9 @@ class ControllerNodeOptions:
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.duration_s) and self.duration_s >= 0.0):
-            raise ParameterError("duration_s", self.duration_s, "must be >= 0 (0: whole reference)")
+            raise ParameterError(
+                "duration_s", self.duration_s, "must be finite and >= 0 (0: the whole reference)"
+            )
 
     @classmethod
     def from_mapping(cls, values: Mapping[str, object]) -> ControllerNodeOptions:

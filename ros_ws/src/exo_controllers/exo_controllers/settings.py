@@ -19,7 +19,7 @@ from typing import NamedTuple
 from exo_controllers.laws.base import joint_gains
 from exo_controllers.laws.fl_lqr import PAPER_Q_DIAG
 from exo_controllers.laws.impedance import ImpedanceParams
-from exo_core.config import bounded
+from exo_core.config import MAX_NODES, bounded
 from exo_core.errors import ParameterError
 
 
@@ -36,12 +36,12 @@ class LqrSettings:
         Q: state weight on x - x0, 2n (diagonal) or (2n)^2 (full) entries; empty = identity.
         R: input weight on the torque, n, n(n+1)/2 (Gupta eq. 20 order) or n^2 entries;
             empty = identity.
-        nodes: linearization nodes per phase, >= 2.
+        nodes: linearization nodes per phase, 2 .. 10000.
     """
 
     Q: tuple[float, ...] = ()
     R: tuple[float, ...] = ()
-    nodes: int = bounded(50, low=2)
+    nodes: int = bounded(50, low=2, high=MAX_NODES)
 
 
 @dataclass(frozen=True)
@@ -69,13 +69,13 @@ class PdSettings:
         qr_ratio: when > 0 and kp, kd are empty, the gains are the paper's PD counterpart of
             the periodic LQR at this Q/R ratio (the largest absolute position and velocity gain
             of each joint over the cycle, Nataraj 2017); 0 = the model's default gains.
-        cycle_nodes: nodes per cycle of that periodic LQR, >= 2.
+        cycle_nodes: nodes per cycle of that periodic LQR, 2 .. 10000.
     """
 
     kp: tuple[float, ...] = ()
     kd: tuple[float, ...] = ()
     qr_ratio: float = bounded(0.0, low=0.0)
-    cycle_nodes: int = bounded(100, low=2)
+    cycle_nodes: int = bounded(100, low=2, high=MAX_NODES)
 
     def __post_init__(self) -> None:
         for name in ("kp", "kd"):
@@ -209,11 +209,11 @@ class PeriodicLqrSettings:
 
     Attributes:
         qr_ratio: Nataraj's phi = Q/R (eqs 9-10), > 0.
-        cycle_nodes: nodes per cycle, >= 2.
+        cycle_nodes: nodes per cycle, 2 .. 10000.
     """
 
     qr_ratio: float = bounded(1.0, low=0.0)
-    cycle_nodes: int = bounded(100, low=2)
+    cycle_nodes: int = bounded(100, low=2, high=MAX_NODES)
 
     def __post_init__(self) -> None:
         _check_ratio(self.qr_ratio, allow_zero=False)

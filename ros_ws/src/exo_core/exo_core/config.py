@@ -13,6 +13,16 @@ from dataclasses import field, fields
 
 from exo_core.errors import ParameterError
 
+# Upper bounds of the parameters that size memory or work per step: a value past them is a
+# typo or an attack (``nodes:=100000000`` asked for gigabytes), never a study of the papers
+# (50-100 nodes, 10 cycles, 5 substeps). Each is the field's range, so ros2 param shows it.
+MAX_NODES = 10_000
+"""Linearization nodes per phase or per cycle (the papers: 50 and 100)."""
+MAX_PHASES = 10_000
+"""Phases (gait cycles) of a reference (the papers: 1 to 30)."""
+MAX_SUBSTEPS = 1_000
+"""Integrator steps per control period (the models' defaults: 1 and 5)."""
+
 RANGE = "range"
 """Field metadata key of a config field's inclusive ``(low, high)`` bounds (see ``bounded``)."""
 
@@ -30,7 +40,9 @@ def config_from_mapping[T](cls: type[T], values: Mapping[str, object], what: str
     """Build the frozen dataclass ``cls`` from a mapping.
 
     Each value is converted to the field's type (taken from its default) and unknown keys are
-    refused by name; the dataclass validates the rest.
+    refused by name; the dataclass validates the rest, then every ``bounded`` field is checked
+    against its range (``check_ranges``: an upper bound such as a number of nodes, which the
+    dataclass's own rules may leave open).
     """
     defaults = cls()
     known = [f.name for f in fields(cls)]  # type: ignore[arg-type]
@@ -41,7 +53,30 @@ def config_from_mapping[T](cls: type[T], values: Mapping[str, object], what: str
                 key, value, f"unknown {what} parameter; known: {', '.join(sorted(known))}"
             )
         kwargs[key] = convert_value(key, value, type(getattr(defaults, key)))
-    return cls(**kwargs)
+    config = cls(**kwargs)
+    check_ranges(config)
+    return config
+
+
+def range_rule(low: float, high: float) -> str:
+    """The rule of an inclusive range, as a refusal states it."""
+    if high == math.inf:
+        return f"must be >= {low:g}"
+    if low == -math.inf:
+        return f"must be <= {high:g}"
+    return f"must be within [{low:g}, {high:g}]"
+
+
+def check_ranges(config: object) -> None:
+    """Refuse a ``bounded`` field of the dataclass ``config`` outside its range (NaN too)."""
+    for f in fields(config):  # type: ignore[arg-type]
+        bounds = f.metadata.get(RANGE)
+        if bounds is None:
+            continue
+        value = getattr(config, f.name)
+        low, high = bounds
+        if not low <= value <= high:
+            raise ParameterError(f.name, value, range_rule(low, high))
 
 
 def convert_value(key: str, value: object, kind: type) -> object:

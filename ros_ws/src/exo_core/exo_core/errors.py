@@ -21,6 +21,10 @@ class ParameterError(ExoError, ValueError):
         self.rule = rule
         super().__init__(f"invalid parameter '{name}' = {value!r}: {rule}")
 
+    def __reduce__(self) -> tuple[type, tuple[str, object, str]]:
+        # Raised in a worker process (sweep, tuners), it must reach the parent whole.
+        return (type(self), (self.name, self.value, self.rule))
+
 
 class ScenarioError(ExoError):
     """A scenario file or its overrides cannot describe a run; the message says why."""
@@ -31,7 +35,11 @@ class CommandError(ExoError):
 
     def __init__(self, reason: str, detail: str) -> None:
         self.reason = reason
+        self.detail = detail
         super().__init__(f"{reason}: {detail}")
+
+    def __reduce__(self) -> tuple[type, tuple[str, str]]:
+        return (type(self), (self.reason, self.detail))
 
 
 class EngineError(ExoError):

@@ -6,7 +6,7 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 
-from exo_core.config import bounded, config_from_mapping
+from exo_core.config import MAX_PHASES, MAX_SUBSTEPS, bounded, config_from_mapping
 from exo_core.errors import ParameterError
 from exo_core.units import NS_PER_S
 from exo_plant.registry import check_model
@@ -42,9 +42,9 @@ class PlantConfig:
 
     model: str = "ssp4"
     control_period_s: float = bounded(0.001, low=0.0)
-    substeps: int = bounded(0, low=0)
+    substeps: int = bounded(0, low=0, high=MAX_SUBSTEPS)
     duration_s: float = bounded(0.0, low=0.0)
-    phases: int = bounded(1, low=1)
+    phases: int = bounded(1, low=1, high=MAX_PHASES)
     seed: int = bounded(0, low=0)
     initial_offset_std_rad: float = bounded(0.01, low=0.0)
     sensor_noise_std_rad: float = bounded(0.0005, low=0.0)
@@ -68,7 +68,9 @@ class PlantConfig:
         if self.substeps < 0:
             raise ParameterError("substeps", self.substeps, "must be >= 1 (0: the model's default)")
         if not (math.isfinite(self.duration_s) and self.duration_s >= 0.0):
-            raise ParameterError("duration_s", self.duration_s, "must be >= 0 (0: whole reference)")
+            raise ParameterError(
+                "duration_s", self.duration_s, "must be finite and >= 0 (0: the whole reference)"
+            )
         if self.phases < 1:
             raise ParameterError("phases", self.phases, "must be >= 1")
         if self.seed < 0:
@@ -113,6 +115,9 @@ class PlantNodeOptions:
         autostart: start by itself once ``wait_for_subscribers`` are there (the in-process graph
             sets it false and starts the plant when every topic is matched).
         controller: the node name of the first active controller ("" addresses any).
+        max_unanswered_share: the share of steps that may go without a valid command (zero
+            effort: rejected, missing or late answers) before the run counts as failed: the
+            plant says so and exits with status 3 (exo run too), in [0, 1].
     """
 
     command_timeout_s: float = bounded(2.0, low=0.0)
@@ -121,6 +126,7 @@ class PlantNodeOptions:
     exit_when_done: bool = True
     autostart: bool = True
     controller: str = ""
+    max_unanswered_share: float = bounded(0.1, low=0.0, high=1.0)
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.command_timeout_s) and self.command_timeout_s > 0.0):
@@ -131,6 +137,10 @@ class PlantNodeOptions:
             )
         if self.wait_for_subscribers < 0:
             raise ParameterError("wait_for_subscribers", self.wait_for_subscribers, "must be >= 0")
+        if not 0.0 <= self.max_unanswered_share <= 1.0:  # NaN fails too
+            raise ParameterError(
+                "max_unanswered_share", self.max_unanswered_share, "must be within [0, 1]"
+            )
 
     @classmethod
     def from_mapping(cls, values: Mapping[str, object]) -> PlantNodeOptions:

@@ -42,7 +42,11 @@ from exo_plant.sensors import NO_DRIVE_INPUT, DriveInput, GroundReaction, KneeEn
 # Why a step did not use its command as sent, as reported on /diagnostics (status
 # ``plant/command``, key ``reason``) and counted by the scoring.
 LATE_REASON = "late"  # an answer for a step that had already gone by: dropped
-REJECTION_REASONS = ("nan", "joint_count", "unknown_joint", "stale", "malformed")
+# A message that is not the step's answer (undecodable, signed by a controller the step was not
+# addressed to, stamped for a later step): counted, dropped, and the step waits on.
+IGNORED_REASONS = ("malformed", "wrong_sender", "stale")
+# The step's answer, rejected whole: the step runs with zero effort.
+REJECTION_REASONS = ("nan", "joint_count", "unknown_joint")
 UNANSWERED_REASONS = ("timeout", *REJECTION_REASONS)  # the step ran with zero effort
 
 
@@ -179,6 +183,22 @@ class PlantCore:
         out = np.zeros(self.model.nq)
         out[list(self.actuated)] = self._effort
         return out
+
+    def verdict(self, max_unanswered_share: float) -> str | None:
+        """Why the run failed, or None: too many steps without a valid command.
+
+        Failed: more than ``max_unanswered_share`` of its steps ran at zero effort (no answer,
+        or one rejected whole).
+        """
+        steps = self.stats["answered"] + self.stats["unanswered"]
+        unanswered = self.stats["unanswered"]
+        if steps and unanswered / steps > max_unanswered_share:
+            return (
+                f"{unanswered} of {steps} steps had no valid command "
+                f"({100 * unanswered / steps:.0f} %, more than max_unanswered_share "
+                f"{100 * max_unanswered_share:.0f} %): the run failed"
+            )
+        return None
 
     def check_command(self, names: Sequence[str], efforts: Sequence[float]) -> FloatArray:
         """The command as an effort vector in model order, or ``CommandError`` (rejected whole)."""

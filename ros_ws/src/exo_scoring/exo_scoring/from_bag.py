@@ -11,7 +11,8 @@ Topics used (all ``sensor_msgs/msg/JointState`` except the diagnostics):
 * ``/diagnostics`` (``diagnostic_msgs/msg/DiagnosticArray``): each status named
   ``plant/command`` reports one step whose command was not used as is; its ``reason`` value
   ``late`` counts as late, ``timeout`` or a rejection (``nan``, ``joint_count``,
-  ``unknown_joint``, ``stale``) as unanswered.
+  ``unknown_joint``) as unanswered; messages that were no answer (``malformed``,
+  ``wrong_sender``, ``stale``) consumed no step and count as neither.
 
 Samples are matched by ``header.stamp``; only stamps present in the state, effort and reference
 topics alike are kept. A bag without any ``/reference`` (a controller that tracks nothing) still

@@ -93,7 +93,7 @@ def test_run_data_from_bag(tmp_path: Path) -> None:
     np.testing.assert_allclose(run.qd_ref, np.tile([1.0, -1.0], (8, 1)))
     assert run.steps_total == 10
     assert run.steps_late == 1
-    assert run.steps_unanswered == 5
+    assert run.steps_unanswered == 4  # "stale": a message that was no answer, no step lost
 
 
 def test_without_ground_truth_uses_joint_states(tmp_path: Path) -> None:
@@ -116,7 +116,7 @@ def test_without_reference_tracking_is_undefined_but_effort_counts(tmp_path: Pat
     table = score(run)
     assert table.to_dict()["joints"]["hip"]["rms_error_rad"] is None  # type: ignore[index]
     assert table.joints[0].peak_power_w == pytest.approx(18.0)  # |18 N m * 1 rad/s|
-    assert (run.steps_late, run.steps_unanswered) == (1, 5)
+    assert (run.steps_late, run.steps_unanswered) == (1, 4)
 
 
 def test_no_common_stamp_is_a_bag_error(tmp_path: Path) -> None:

@@ -170,7 +170,8 @@ def warn_impedance(controller: ControllerConfig) -> None:
     from exo_plant.models.prosthesis3 import Prosthesis3Model
 
     robot = make_model(controller.model, controller.mass_scale)
-    assert isinstance(robot, Prosthesis3Model)
+    if not isinstance(robot, Prosthesis3Model):
+        return  # building the law refuses it, saying why
     for line in impedance_warnings(
         controller.settings.params(), robot, controller.control_period_s
     ):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -25,7 +26,11 @@ def cmd_run(args: argparse.Namespace) -> int:
         "seed": plant.seed,
         "steps": result.steps,
     }
-    return common.report_bag(bag, args, extra, controller)
+    status = common.report_bag(bag, args, extra, controller)
+    if result.verdict is not None:
+        print(f"exo run: {result.verdict}", file=sys.stderr)
+        return status or 3
+    return status
 
 
 def add_parser(sub: Any) -> None:

@@ -28,6 +28,11 @@ class ControlLaw(Protocol):
         ...
 
 
+MAX_TABLE_STEPS = 5_000_000
+"""Control steps a law tabulates its reference on at most (about 1 GB for leg7; prosthesis3's
+30 s at 20 kHz is 600 000): a period or a span past it is refused, not allocated."""
+
+
 @runtime_checkable
 class GroundReactionLaw(ControlLaw, Protocol):
     """A law that feeds back the measured ground reaction (prosthesis3's ``impedance``).
@@ -39,6 +44,28 @@ class GroundReactionLaw(ControlLaw, Protocol):
 
     def set_ground_reaction(self, fx_n: float, fz_n: float) -> None:
         """The measured force on the foot (N, x forward, z up) for the next command."""
+        ...
+
+
+@runtime_checkable
+class StatefulLaw(ControlLaw, Protocol):
+    """A law with memory (PID's integral, the impedance law's compensator).
+
+    ``reset`` forgets it: when the law takes over control, and after it gave a non-finite
+    answer, so that no non-finite value stays in it.
+    """
+
+    def reset(self) -> None:
+        """Forget the memory: the next command starts afresh."""
+        ...
+
+
+@runtime_checkable
+class AdvisoryLaw(ControlLaw, Protocol):
+    """A law that can say what is doubtful about its settings (accepted, not refused)."""
+
+    def warnings(self) -> list[str]:
+        """One line per doubtful setting (the node logs them, ``exo`` prints them)."""
         ...
 
 
@@ -70,6 +97,13 @@ class TrackingLaw:
                 raise ParameterError("control_period_s", control_period_s, "must be > 0")
             self.grid_ns = round(control_period_s * NS_PER_S)
             self.grid_steps = int(reference.duration_s * NS_PER_S // self.grid_ns) + 1
+            if self.grid_steps > MAX_TABLE_STEPS:
+                raise ParameterError(
+                    "control_period_s",
+                    control_period_s,
+                    f"tabulates the {reference.duration_s:g} s reference in {self.grid_steps} "
+                    f"steps; at most {MAX_TABLE_STEPS} (a longer period or fewer phases)",
+                )
             t = np.arange(self.grid_steps, dtype=np.float64) * (self.grid_ns / NS_PER_S)
             s = reference.sample_many(t)
             self._table = (s.q, s.qd, self._feedforward_many(t, s))

@@ -74,6 +74,10 @@ class PidLaw(TrackingLaw):
         """PID on the tracking error; updates the integral with this call's step."""
         q0, qd0, u0 = self.reference_at(t_ns)
         e = q0 - q
+        if not (np.isfinite(e).all() and np.isfinite(qd).all()):
+            # The integral never takes a non-finite value (the answer is, and is refused).
+            nan: FloatArray = np.full_like(e, np.nan)
+            return nan
         if self._last is None or t_ns < self._last[0]:
             self.integral = np.zeros_like(e)
         else:

@@ -19,19 +19,32 @@ the model's policy (``exo_plant.policy``: prosthesis3's 20 kHz, walker9's cycles
 
 A state whose ``header.frame_id`` names another controller is not answered (the plant addresses
 the active controller; see ``exo_plant.nodes.plant_node``); answers carry this node's name in
-``header.frame_id``.
+``header.frame_id``. A state that cannot be used (undecodable, names or array lengths that do
+not match the model's, a NaN, infinite or out-of-range value: ``exo_controllers.state_check``)
+and a law's non-finite answer are not answered: each is counted by reason, logged (throttled)
+and reported on ``/diagnostics`` (at most once a second of wall time, when the counts change),
+and a law that gave a non-finite answer is reset, so its memory (PID's integral) never keeps a
+non-finite value.
+
+  /diagnostics    (pub)  diagnostic_msgs/DiagnosticArray  refused states and answers by reason
 """
 
 from __future__ import annotations
 
+from collections import Counter
+
 import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import WrenchStamped
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from exo_controllers.config import ControllerConfig, ControllerNodeOptions, build_law
-from exo_controllers.laws.base import GroundReactionLaw
-from exo_controllers.registry import law_spec
+from exo_controllers.laws.base import AdvisoryLaw, GroundReactionLaw, StatefulLaw
+from exo_controllers.registry import law_names, law_spec
+from exo_controllers.state_check import REASONS, Refusal, finite, usable_state
+from exo_core.errors import ParameterError
 from exo_core.joint_state_cdr import CdrError, JointStateEncoder, decode_joint_state
 from exo_core.ros.entry import run_node
 from exo_core.ros.messages import LOCKSTEP_QOS, ns_from_stamp
@@ -49,6 +62,13 @@ class ControllerNode(Node):
     ) -> None:
         super().__init__(node_name or controller or "controller", **kwargs)  # type: ignore[arg-type]
         # The generic executable runs the law its node's name names (-r __node:=NAME).
+        if controller is None and self.get_name() not in law_names():
+            raise ParameterError(
+                "__node",
+                self.get_name(),
+                "the generic controller runs the law its node is named after: "
+                f"--ros-args -r __node:=LAW, LAW one of {', '.join(law_names())}",
+            )
         controller = controller or self.get_name()
         self.options: ControllerNodeOptions = declare_config(self, ControllerNodeOptions)
         policy = PolicyDefaults(self, ModelPolicy.controller_defaults, self.options.duration_s)
@@ -75,8 +95,9 @@ class ControllerNode(Node):
         self.create_subscription(
             JointState, "/joint_states", self._on_state, LOCKSTEP_QOS, raw=True
         )
-        for warning in getattr(self.law, "warnings", list)():
-            self.get_logger().warning(warning)
+        if isinstance(self.law, AdvisoryLaw):
+            for warning in self.law.warnings():
+                self.get_logger().warning(warning)
         # Laws that feed back the measured ground reaction (impedance) answer a state only with
         # the force of the same stamp; either may arrive first.
         self._grf: dict[int, tuple[float, float]] = {}
@@ -87,10 +108,48 @@ class ControllerNode(Node):
             self.create_subscription(
                 WrenchStamped, "/ground_reaction", self._on_ground_reaction, LOCKSTEP_QOS
             )
+        # Refusals by reason (state_check.REASONS, plus "undecodable"), reported on a steady
+        # clock: the sim clock stops when the plant does.
+        self.refused: Counter[str] = Counter()
+        self._reported: Counter[str] = Counter()
+        self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        self.create_timer(1.0, self._report, clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def _reset_law(self) -> None:
+        if isinstance(self.law, StatefulLaw):
+            self.law.reset()
+
+    def _refuse(self, refusal: Refusal) -> None:
+        """Count a refusal and log it, at most once a second."""
+        self.refused[refusal.reason] += 1
+        what = REASONS.get(refusal.reason, refusal.reason)
+        self.get_logger().error(
+            f"state not answered: {what}: {refusal.detail} ({self.refused[refusal.reason]} so far)",
+            throttle_duration_sec=1.0,
+        )
+
+    def _report(self) -> None:
+        """The refusal counts on ``/diagnostics`` when they changed since the last report."""
+        if self.refused == self._reported:
+            return
+        self._reported = Counter(self.refused)
+        status = DiagnosticStatus(
+            level=DiagnosticStatus.WARN,
+            name=f"{self.get_name()}: refused states",
+            message=", ".join(f"{k}: {v}" for k, v in sorted(self.refused.items())),
+            values=[KeyValue(key=k, value=str(v)) for k, v in sorted(self.refused.items())],
+        )
+        msg = DiagnosticArray(status=[status])
+        msg.header.stamp = self.get_clock().now().to_msg()
+        self._diag_pub.publish(msg)
 
     def _on_ground_reaction(self, msg: WrenchStamped) -> None:
         t_ns = ns_from_stamp(msg.header.stamp)
-        self._grf[t_ns] = (float(msg.wrench.force.x), float(msg.wrench.force.z))
+        force = (float(msg.wrench.force.x), float(msg.wrench.force.z))
+        if not finite(np.array(force)):
+            self._refuse(Refusal("non_finite_input", f"ground reaction {force} at {t_ns} ns"))
+            return
+        self._grf[t_ns] = force
         if len(self._grf) > 1000:  # forces of states that were never ours
             for old in sorted(self._grf)[:-100]:
                 del self._grf[old]
@@ -102,7 +161,7 @@ class ControllerNode(Node):
         try:
             msg = decode_joint_state(data)
         except CdrError as err:
-            self.get_logger().error(f"undecodable joint state: {err}", throttle_duration_sec=1.0)
+            self._refuse(Refusal("undecodable", str(err)))
             return
         name = self.get_name()
         if msg.frame_id and msg.frame_id != name:
@@ -111,22 +170,12 @@ class ControllerNode(Node):
         if not self._active:
             # Taking over (or starting): laws with memory (PID integral) start afresh.
             self._active = True
-            reset = getattr(self.law, "reset", None)
-            if callable(reset):
-                reset()
-        if list(msg.names) == self._names:
-            q, qd = msg.position, msg.velocity
-        else:
-            try:
-                order = [msg.names.index(n) for n in self._names]
-            except ValueError:
-                self.get_logger().error(
-                    f"joint names {list(msg.names)} do not match the model's {self._names}; "
-                    "not answering",
-                    throttle_duration_sec=1.0,
-                )
-                return
-            q, qd = msg.position[order], msg.velocity[order]
+            self._reset_law()
+        state = usable_state(msg.names, msg.position, msg.velocity, self._names)
+        if isinstance(state, Refusal):
+            self._refuse(state)
+            return
+        q, qd = state
         t_ns = msg.t_ns
         if self._ground is not None:
             force = self._grf.pop(t_ns, None)
@@ -135,6 +184,10 @@ class ControllerNode(Node):
                 return
             self._ground.set_ground_reaction(*force)
         u = self.law.command(t_ns, q, qd)
+        if not finite(u):
+            self._refuse(Refusal("non_finite_effort", f"{u.tolist()} at {t_ns} ns"))
+            self._reset_law()
+            return
         q0, qd0, u0 = self.law.reference_at(t_ns)
         encode = self._encoder.encode
         ff = u0

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import signal
 import sys
 from collections.abc import Callable
+from types import FrameType
 
 import rclpy
 from rclpy.executors import ExternalShutdownException
@@ -33,14 +35,30 @@ def run_node[N: Node](
     args: list[str] | None = None,
     prepare: Callable[[N], None] | None = None,
     errors: tuple[type[Exception], ...] = (ExoError,),
+    status: Callable[[N], int] | None = None,
 ) -> None:
     """``rclpy.init``, build the node, spin it, and shut down cleanly.
 
     A malformed command line (``init_or_exit``) or a construction error of the kinds in
     ``errors`` (bad parameters) prints one line naming the executable and exits with status 2,
     without a traceback. ``prepare`` runs once the node
-    exists (for example to make it shut down by itself when done).
+    exists (for example to make it shut down by itself when done); ``status`` gives the exit
+    status once the node has stopped spinning (0: success).
+
+    SIGINT and SIGTERM end the node promptly at any time: while spinning, rclpy's own handlers
+    shut the context down; while the node is being built (a law's design may take seconds),
+    the Python handlers installed here before ``rclpy.init``, which rclpy's chain to, interrupt
+    the construction, and the process ends with one line and status 128 + the signal's number
+    (130, 143).
     """
+    starting = [True]
+
+    def interrupt(signum: int, frame: FrameType | None) -> None:
+        if starting[0]:
+            raise _Interrupted(signum)
+
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, interrupt)
     init_or_exit(label, args)
     try:
         node = make()
@@ -48,6 +66,13 @@ def run_node[N: Node](
         print(f"{label}: {err}", file=sys.stderr)
         rclpy.try_shutdown()
         raise SystemExit(2) from None
+    except _Interrupted as stop:
+        print(
+            f"{label}: {signal.Signals(stop.signum).name} while starting; stopped", file=sys.stderr
+        )
+        rclpy.try_shutdown()
+        raise SystemExit(128 + stop.signum) from None
+    starting[0] = False
     if prepare is not None:
         prepare(node)
     try:
@@ -55,5 +80,16 @@ def run_node[N: Node](
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
+        code = status(node) if status is not None else 0
         node.destroy_node()
         rclpy.try_shutdown()
+    if code:
+        raise SystemExit(code)
+
+
+class _Interrupted(BaseException):
+    """A signal that arrived while the node was being built (not an error of the node's)."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signum)
+        self.signum = signum

@@ -37,7 +37,7 @@ from rcl_interfaces.msg import (
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from exo_core.config import RANGE, convert_value
+from exo_core.config import RANGE, convert_value, range_rule
 from exo_core.errors import ExoError, ParameterError
 
 Kind = Parameter.Type
@@ -117,14 +117,6 @@ def coerce(name: str, kind: Parameter.Type, value: object) -> object:
     return list(converted) if kind == Kind.DOUBLE_ARRAY else converted  # type: ignore[call-overload]
 
 
-def _range_rule(low: float, high: float) -> str:
-    if high == math.inf:
-        return f"must be >= {low:g}"
-    if low == -math.inf:
-        return f"must be <= {high:g}"
-    return f"must be within [{low:g}, {high:g}]"
-
-
 def declare_typed(
     node: Node,
     name: str,
@@ -152,7 +144,7 @@ def declare_typed(
     if bounds is not None:
         low, high = bounds
         if not low <= value <= high:  # type: ignore[operator]  # NaN fails too
-            raise ParameterError(name, value, _range_rule(low, high))
+            raise ParameterError(name, value, range_rule(low, high))
         if kind == Kind.DOUBLE:
             descriptor.floating_point_range = [FloatingPointRange(from_value=low, to_value=high)]
         elif kind == Kind.INTEGER:

@@ -82,6 +82,7 @@ class PlantNode(Node):
         self._pending_switch: str | None = None
         self.core = PlantCore(self.config)
         self.finished = False
+        self.verdict: str | None = None  # why the run failed (PlantCore.verdict), once finished
         self.on_finished: Callable[[], None] | None = None
         self.published = 0
         self.faults: dict[str, int] = {}
@@ -287,21 +288,31 @@ class PlantNode(Node):
         if not self._started or self.finished:
             return
         now = self.core.t_ns
+        # Only a decodable answer, signed by the addressed controller, for this step is the
+        # step's answer; anything else is counted by reason and the step keeps waiting.
         try:
             msg = decode_joint_state(data)
         except CdrError as err:
             self._fault("malformed", f"undecodable command: {err}", now)
-            self._answer(None)
+            return
+        addressed = self.active_controller
+        if addressed and msg.frame_id != addressed:
+            self._fault(
+                "wrong_sender",
+                f"command signed {msg.frame_id!r}; the step is addressed to {addressed!r}",
+                now,
+            )
             return
         t_ns = msg.t_ns
         if t_ns < now:
             self._fault("late", f"command for t={t_ns} ns arrived at t={now} ns", now)
             return
+        if t_ns > now:
+            self._fault("stale", f"command stamped t={t_ns} ns for step t={now} ns", now)
+            return
         if self._pending is not None:
             return  # already answered (paced mode waits for the tick)
         try:
-            if t_ns > now:
-                raise CommandError("stale", f"command stamped t={t_ns} ns for step t={now} ns")
             effort = self.core.check_command(msg.names, msg.effort.tolist())
         except CommandError as err:
             self._fault(err.reason, str(err), now)
@@ -342,7 +353,10 @@ class PlantNode(Node):
     def _on_switch(self, msg: String) -> None:
         """Make ``msg.data`` the active controller from the next control step on."""
         target = msg.data.strip()
-        running = {info.node_name for info in self.get_subscriptions_info_by_topic("/joint_states")}
+        # A running controller both takes the states and answers them.
+        takes = {info.node_name for info in self.get_subscriptions_info_by_topic("/joint_states")}
+        answers = {info.node_name for info in self.get_publishers_info_by_topic("/joint_commands")}
+        running = takes & answers
         if not target or target not in running:
             self._controller_status(
                 DiagnosticStatus.ERROR,
@@ -398,6 +412,9 @@ class PlantNode(Node):
 
     def _finish(self) -> None:
         self.finished = True
+        self.verdict = self.core.verdict(self.options.max_unanswered_share)
+        if self.verdict is not None:
+            self.get_logger().error(self.verdict)
         self.diagnostics_published += 1
         stats = self.core.stats
         self._diag_pub.publish(
@@ -430,8 +447,14 @@ def _exit_when_done(node: PlantNode) -> None:
 
 
 def main(args: list[str] | None = None) -> None:
-    """``ros2 run exo_plant plant``."""
-    run_node("plant", PlantNode, args, prepare=_exit_when_done)
+    """``ros2 run exo_plant plant``: status 3 when the run failed (``max_unanswered_share``)."""
+    run_node(
+        "plant",
+        PlantNode,
+        args,
+        prepare=_exit_when_done,
+        status=lambda node: 3 if node.verdict is not None else 0,
+    )
 
 
 if __name__ == "__main__":

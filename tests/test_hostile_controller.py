@@ -1,0 +1,151 @@
+"""A controller node refuses states it cannot use and never publishes a non-finite effort.
+
+Issue 14, "Controllers": states with arrays that do not match their names, wrong names, NaN,
+infinite or absurd values, and undecodable bytes are each refused (counted by reason, logged,
+reported on ``/diagnostics``) while the node goes on answering good states; a law's non-finite
+answer is not sent and the law is reset; SIGTERM and SIGINT end a node promptly even while its
+law is being designed.
+"""
+
+from __future__ import annotations
+
+import math
+import signal
+import subprocess
+import sys
+import textwrap
+
+import numpy as np
+import pytest
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from graph_helpers import spin_until
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+
+from exo_controllers.nodes.controller_node import ControllerNode
+from exo_core.ros.messages import LOCKSTEP_QOS, stamp_from_ns
+
+NAMES = ["phi_stance_leg", "theta1_swing_thigh", "theta2_swing_shank", "thetaA_swing_foot"]
+Q = [0.0, 0.1, 0.2, 0.3]
+
+# (names, positions, velocities) -> the reason it is refused
+BAD_STATES = [
+    (NAMES, Q[:3], Q, "lengths"),
+    (NAMES, [], Q, "lengths"),
+    (NAMES, Q + Q[:2], Q, "lengths"),
+    (NAMES[1::-1], Q[:2], Q[:2], "names"),
+    ([*NAMES[:3], "ankle"], Q, Q, "names"),
+    (NAMES, [0.0, math.nan, 0.0, 0.0], Q, "non_finite"),
+    (NAMES, Q, [0.0, 0.0, math.inf, 0.0], "non_finite"),
+    (NAMES, [1e300, 0.0, 0.0, 0.0], Q, "out_of_range"),
+]
+
+
+class Hostile(Node):
+    """Publishes bad states, bytes that are no JointState, then one good state; records answers."""
+
+    def __init__(self, context: rclpy.Context) -> None:
+        super().__init__("hostile", context=context)
+        self.states = self.create_publisher(JointState, "/joint_states", LOCKSTEP_QOS)
+        self.commands: list[JointState] = []
+        self.diagnostics: list[DiagnosticArray] = []
+        self.create_subscription(JointState, "/joint_commands", self.commands.append, LOCKSTEP_QOS)
+        self.create_subscription(DiagnosticArray, "/diagnostics", self.diagnostics.append, 10)
+
+    def send(self, k: int, names: list[str], q: list[float], qd: list[float]) -> None:
+        msg = JointState(name=names, position=q, velocity=qd)
+        msg.header.stamp = stamp_from_ns(k * 1_000_000)
+        self.states.publish(msg)
+
+
+@pytest.fixture
+def graph() -> tuple[rclpy.Context, SingleThreadedExecutor, ControllerNode, Hostile]:
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    executor = SingleThreadedExecutor(context=context)
+    pid = ControllerNode("pid", context=context)
+    hostile = Hostile(context)
+    for node in (pid, hostile):
+        executor.add_node(node)
+    spin_until(executor, lambda: hostile.states.get_subscription_count() >= 1)
+    spin_until(executor, lambda: pid.count_publishers("/joint_states") >= 1)
+    yield context, executor, pid, hostile
+    executor.shutdown()
+    pid.destroy_node()
+    hostile.destroy_node()
+    rclpy.shutdown(context=context)
+
+
+def test_bad_states_are_refused_by_reason_and_good_ones_answered(graph) -> None:  # type: ignore[no-untyped-def]
+    _, executor, pid, hostile = graph
+    for k, (names, q, qd, _) in enumerate(BAD_STATES):
+        hostile.send(k, names, q, qd)
+    hostile.states.publish(b"\x00\x01\x00\x00 not a joint state")
+    hostile.send(len(BAD_STATES), NAMES, Q, [0.0] * 4)
+    spin_until(executor, lambda: pid.answered == 1 and sum(pid.refused.values()) == 9)
+    expected: dict[str, int] = {}
+    for *_, reason in BAD_STATES:
+        expected[reason] = expected.get(reason, 0) + 1
+    assert pid.refused == {**expected, "undecodable": 1}
+    spin_until(executor, lambda: len(hostile.commands) == 1 and hostile.diagnostics)
+    assert all(np.isfinite(np.array(c.effort)).all() for c in hostile.commands)
+    report = hostile.diagnostics[-1].status[0]
+    assert report.name == "pid: refused states"
+    assert {kv.key: int(kv.value) for kv in report.values} == pid.refused
+    # The law's memory stayed finite: the next good state is answered with a finite effort.
+    hostile.send(len(BAD_STATES) + 1, NAMES, Q, [0.0] * 4)
+    spin_until(executor, lambda: len(hostile.commands) == 2)
+    assert np.isfinite(np.array(hostile.commands[1].effort)).all()
+
+
+def test_a_non_finite_answer_is_not_sent_and_resets_the_law(graph) -> None:  # type: ignore[no-untyped-def]
+    _, executor, pid, hostile = graph
+    command = pid.law.command
+    resets: list[int] = []
+    reset = pid.law.reset
+
+    def counted_reset() -> None:
+        resets.append(1)
+        reset()
+
+    pid.law.reset = counted_reset  # type: ignore[method-assign]
+    pid.law.command = lambda t, q, qd: np.full(4, math.nan)  # type: ignore[method-assign]
+    hostile.send(0, NAMES, Q, [0.0] * 4)
+    spin_until(executor, lambda: pid.refused["non_finite_effort"] == 1)
+    before = len(resets)
+    pid.law.command = command  # type: ignore[method-assign]
+    hostile.send(1, NAMES, Q, [0.0] * 4)
+    spin_until(executor, lambda: pid.answered == 1 and len(hostile.commands) == 1)
+    assert before >= 2  # on taking over, and after the non-finite answer
+    assert len(hostile.commands) == 1 and np.isfinite(np.array(hostile.commands[0].effort)).all()
+
+
+SLOW_START = textwrap.dedent(
+    """
+    import sys, time
+    from exo_core.ros.entry import run_node
+
+    def make():
+        print("building", flush=True)
+        time.sleep(600)  # a law's design that takes long
+
+    run_node("slow", make, sys.argv[1:])
+    """
+)
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
+def test_a_signal_while_the_node_is_built_ends_it_with_one_line(sig: signal.Signals) -> None:
+    proc = subprocess.Popen(
+        [sys.executable, "-c", SLOW_START],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    assert proc.stdout is not None and proc.stdout.readline() == "building\n"
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 128 + sig
+    assert err.strip().splitlines() == [f"slow: {sig.name} while starting; stopped"]

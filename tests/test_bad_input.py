@@ -5,7 +5,9 @@ from __future__ import annotations
 import json
 import math
 import subprocess
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import pytest
 import rclpy
@@ -378,3 +380,152 @@ def test_a_plant_process_whose_run_failed_exits_3() -> None:
     assert result.returncode == 3, result.stderr
     assert "steps had no valid command" in result.stderr
     assert "Traceback" not in result.stderr
+
+
+@pytest.mark.parametrize(
+    "how",
+    [
+        ["-p", "durration_s:=0.01"],
+        ["-p", "plant:durration_s:=0.01"],
+        ["--params-file", "OWN"],
+    ],
+)
+def test_a_node_refuses_a_mistyped_parameter_given_to_it(tmp_path: Path, how: list[str]) -> None:
+    """ROS ignores a parameter a node does not declare; exostack's nodes refuse it by name."""
+    from graph_helpers import executable
+
+    own = tmp_path / "own.yaml"
+    own.write_text("plant:\n  ros__parameters: {durration_s: 0.01}\n")
+    args = [str(own) if a == "OWN" else a for a in how]
+    result = subprocess.run(
+        [executable("exo_plant", "plant"), "--ros-args", *args, "-p", "wait_for_subscribers:=0"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
+    assert result.returncode == 2, result.stderr
+    line = result.stderr.strip().splitlines()[-1]
+    assert line.startswith("plant: invalid parameter 'durration_s'")
+    assert "(did you mean 'duration_s'?)" in line and "Traceback" not in result.stderr
+
+
+def test_a_shared_section_may_hold_other_nodes_keys(tmp_path: Path) -> None:
+    """``/**`` is read by every node of a scenario: a key another node takes is no typo here."""
+    from graph_helpers import executable
+
+    shared = tmp_path / "shared.yaml"
+    shared.write_text("/**:\n  ros__parameters: {nodes: 10, duration_s: 0.002}\n")
+    result = subprocess.run(
+        [
+            executable("exo_plant", "plant"),
+            "--ros-args",
+            "--params-file",
+            str(shared),
+            "-p",
+            "wait_for_subscribers:=0",
+            "-p",
+            "command_timeout_s:=0.05",
+            "-p",
+            "max_unanswered_share:=1.0",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
+    assert result.returncode == 0, result.stderr
+
+
+def _copy(src: Path, dst: Path, keep: Callable[[str], bool], edit: Any = None) -> Path:
+    """``src`` rewritten to ``dst`` with only the topics ``keep`` accepts (``edit`` may change
+    the bytes of a message: ``edit(topic, index, data) -> data``)."""
+    from exo_bag.writer import BagWriter
+
+    seen: dict[str, int] = {}
+    with BagWriter(dst, {"test": "copy"}) as writer:
+        for m in read_messages(src):
+            if not keep(m.topic):
+                continue
+            if m.topic not in seen:
+                writer.add_topic(m.topic, m.type_name)
+                seen[m.topic] = 0
+            data = m.data if edit is None else edit(m.topic, seen[m.topic], m.data)
+            writer.write(m.topic, data, m.log_time_ns)
+            seen[m.topic] += 1
+    return dst
+
+
+def test_exo_score_says_what_it_found_in_the_bag(tmp_path: Path) -> None:
+    """Issue 14, bags and scoring: each finding is a note; no reference exits 4."""
+    from exo_bringup.graph import run_graph
+    from exo_controllers.config import ControllerConfig
+    from exo_plant.config import PlantConfig
+
+    full = tmp_path / "full.mcap"
+    run_graph(PlantConfig(duration_s=0.1), ControllerConfig.of(), full)
+    whole = json.loads(_exo("score", "--json", str(full)).stdout)
+    assert "notes" not in whole
+
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(full.read_bytes()[: int(full.stat().st_size * 0.9)])
+    proc = _exo("score", "--json", str(cut))
+    if proc.returncode == 0:  # the cut left complete chunks
+        assert any("cut off" in n for n in json.loads(proc.stdout)["notes"])
+
+    no_ref = _copy(full, tmp_path / "no_ref.mcap", lambda t: t != "/reference")
+    proc = _exo("score", "--json", str(no_ref))
+    assert proc.returncode == 4, proc.stderr
+    assert "note: no /reference: tracking errors cannot be computed" in proc.stderr
+    assert "the tracking scores cannot be computed" in proc.stderr
+
+    no_truth = _copy(full, tmp_path / "no_truth.mcap", lambda t: not t.startswith("/ground"))
+    proc = _exo("score", "--json", str(no_truth))
+    assert proc.returncode == 0
+    assert any(
+        "measured states are taken as the true" in n for n in json.loads(proc.stdout)["notes"]
+    )
+
+    no_cmd = _copy(full, tmp_path / "no_cmd.mcap", lambda t: t != "/joint_commands")
+    notes = json.loads(_exo("score", "--json", str(no_cmd)).stdout)["notes"]
+    assert any(n.startswith("no /joint_commands") for n in notes)
+
+    def nan_at_5(topic: str, index: int, data: bytes) -> bytes:
+        if topic != "/ground_truth/joint_states" or index != 5:
+            return data
+        from exo_core.joint_state_cdr import JointStateEncoder, decode_joint_state
+
+        msg = decode_joint_state(data)
+        q = msg.position.tolist()
+        q[1] = float("nan")
+        return JointStateEncoder(list(msg.names)).encode(
+            msg.t_ns, q, msg.velocity.tolist(), msg.effort.tolist(), msg.frame_id
+        )
+
+    nan = _copy(full, tmp_path / "nan.mcap", lambda t: True, nan_at_5)
+    out = json.loads(_exo("score", "--json", str(nan)).stdout)
+    assert any(n.startswith("1 of 101 samples dropped") for n in out["notes"])
+    assert all(
+        v is not None and math.isfinite(v)
+        for joint in out["scores"]["joints"].values()
+        for v in joint.values()
+    )
+
+
+def test_replay_of_a_topic_the_bag_lacks_is_one_line(tmp_path: Path) -> None:
+    from exo_bringup.graph import run_graph
+    from exo_controllers.config import ControllerConfig
+    from exo_plant.config import PlantConfig
+
+    bag = tmp_path / "r.mcap"
+    run_graph(PlantConfig(duration_s=0.01), ControllerConfig.of(), bag)
+    proc = _exo("replay", str(bag), "--topics", "/nosuch")
+    _assert_one_line_error(proc)
+    assert "/nosuch: not in" in proc.stderr
+
+
+def test_a_bag_under_an_existing_file_is_one_line(tmp_path: Path) -> None:
+    (tmp_path / "afile").write_text("")
+    proc = _exo("run", "--duration", "0.01", "--bag", str(tmp_path / "afile" / "x.mcap"))
+    _assert_one_line_error(proc)
+    assert "cannot use" in proc.stderr and "afile" in proc.stderr

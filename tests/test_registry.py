@@ -91,7 +91,7 @@ def test_a_scenario_section_names_it(outside_law: Path, tmp_path: Path) -> None:
     path.write_text(f"{LAW}:\n  ros__parameters: {{softness: 0.2}}\n")
     assert load_scenario(path).controller.settings.softness == 0.2
     path.write_text(f"{LAW}:\n  ros__parameters: {{nodes: 20}}\n")
-    with pytest.raises(ExoError, match=r"nodes.*unknown soft_pd parameter; known: .*softness"):
+    with pytest.raises(ExoError, match=r"nodes.*unknown soft_pd parameter.*known: .*softness"):
         load_scenario(path)
 
 

@@ -328,6 +328,18 @@ def read_metadata(path: pathlib.Path | str) -> dict[str, str]:
     raise BagError(f"bag {bag} has no {METADATA_NAME!r} metadata record")
 
 
+def is_complete(path: pathlib.Path | str) -> bool:
+    """Whether the bag was finished (footer and summary).
+
+    False: it was cut off, and is read up to its last complete chunk.
+
+    Raises:
+        BagError: The file is missing or not MCAP.
+    """
+    with _open(pathlib.Path(path)) as stream:
+        return _indexed_reader(stream) is not None
+
+
 def topic_counts(path: pathlib.Path | str) -> dict[str, int]:
     """Count the messages per topic (topics without messages included, with 0).
 

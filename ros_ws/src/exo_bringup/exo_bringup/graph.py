@@ -34,6 +34,7 @@ from exo_controllers.config import ControllerConfig, ControllerNodeOptions
 from exo_controllers.laws.base import GroundReactionLaw
 from exo_controllers.nodes.controller_node import ControllerNode
 from exo_core.provenance import run_metadata
+from exo_core.ros.entry import keep_dds_local
 from exo_plant.config import PlantConfig, PlantNodeOptions
 from exo_plant.nodes.perturbation_node import PerturbationNode
 from exo_plant.nodes.plant_node import PlantNode
@@ -203,6 +204,7 @@ def run_scenario(
     """
     from exo_bag.nodes.recorder_node import RecorderNode
 
+    keep_dds_local("exostack graph")
     context = rclpy.Context()
     rclpy.init(context=context)
     nodes: list[Node] = []

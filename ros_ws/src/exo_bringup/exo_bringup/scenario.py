@@ -37,6 +37,7 @@ import yaml
 from exo_controllers.config import ControllerConfig, ControllerNodeOptions, controller_keys
 from exo_controllers.registry import law_names
 from exo_controllers.settings import IMPEDANCE_PRESETS, ImpedanceSettings
+from exo_core.config import nearest, unknown_key
 from exo_core.errors import ParameterError, ScenarioError
 from exo_plant.config import PlantConfig, PlantNodeOptions
 from exo_plant.perturbation import PerturbationConfig, PerturbationNodeOptions
@@ -93,7 +94,10 @@ def node_keys(node: str) -> tuple[str, ...]:
         return RECORDER_KEYS
     if node in law_names():
         return (*controller_keys(node), *_names(ControllerNodeOptions))
-    raise ScenarioError(f"unknown section {node!r}; sections: {', '.join(section_names())}")
+    raise ScenarioError(
+        f"unknown section {node!r}{nearest(node, section_names())}; "
+        f"sections: {', '.join(section_names())}"
+    )
 
 
 def section_names() -> tuple[str, ...]:
@@ -257,20 +261,14 @@ def _check_keys(sections: Mapping[str, Mapping[str, object]], where: str) -> Non
     every = _all_keys()
     for key in shared:
         if key not in every:
-            raise ParameterError(
-                key, shared[key], f"{where}: no node takes it; known: {', '.join(sorted(every))}"
-            )
+            raise unknown_key(key, shared[key], every, f"key in {where}: no node takes it")
     for name, params in sections.items():
         if name == SHARED:
             continue
         known = set(node_keys(name)) | set(ROS_KEYS)
         for key, value in params.items():
             if key not in known:
-                raise ParameterError(
-                    key,
-                    value,
-                    f"{where}: unknown {name} parameter; known: {', '.join(sorted(known))}",
-                )
+                raise unknown_key(key, value, known, f"{name} parameter in {where}")
             if key in shared:
                 raise ParameterError(
                     key, value, f"{where}: given in both '/**' and '{name}'; give it once"
@@ -320,7 +318,8 @@ def load_scenario(
     overrides = dict(overrides or {})
     unknown = sorted(set(overrides) - _all_keys())
     if unknown:
-        raise ScenarioError(f"unknown scenario parameter(s): {', '.join(unknown)}")
+        hints = "".join(nearest(k, _all_keys()) for k in unknown[:1])
+        raise ScenarioError(f"unknown scenario parameter(s): {', '.join(unknown)}{hints}")
     where = "flags"
     sections: dict[str, dict[str, object]] = {}
     if source is not None:
@@ -438,11 +437,7 @@ def impedance_values(spec: str) -> dict[str, object]:
     known = set(IMPEDANCE_KEYS)
     for key, value in values.items():
         if key not in known:
-            raise ParameterError(
-                key,
-                value,
-                f"{path}: unknown impedance parameter; known: {', '.join(sorted(known))}",
-            )
+            raise unknown_key(key, value, known, f"impedance parameter in {path}")
     if not values:
         raise ScenarioError(f"--impedance {path}: no impedance parameter in it")
     return values

@@ -118,9 +118,13 @@ def test_unknown_names_are_refused_with_the_valid_ones(tmp_path: Path) -> None:
     with pytest.raises(ScenarioError) as err:
         load_scenario(_file(tmp_path, "plannt:\n  ros__parameters: {}\n"))
     assert "plant" in str(err.value) and "perturbation" in str(err.value)
+    assert "(did you mean 'plant'?)" in str(err.value)  # the nearest valid name
     with pytest.raises(ParameterError) as perr:
         load_scenario(_file(tmp_path, "plant:\n  ros__parameters: {durration_s: 1.0}\n"))
-    assert "duration_s" in str(perr.value)
+    assert "(did you mean 'duration_s'?)" in str(perr.value)
+    with pytest.raises(ParameterError) as perr:
+        load_scenario(_file(tmp_path, "lqr:\n  ros__parameters: {q_wieghts: [1.0]}\n"))
+    assert "unknown lqr parameter" in str(perr.value) and "known: Q, R" in str(perr.value)
 
 
 def test_a_file_that_is_not_utf8_or_not_there_is_refused(tmp_path: Path) -> None:

@@ -15,7 +15,13 @@ from typing import Any
 
 from exo_controllers.laws.base import ControlLaw
 from exo_controllers.registry import BUILTIN_LAWS, law_spec
-from exo_core.config import MAX_PHASES, bounded, check_ranges, config_from_mapping
+from exo_core.config import (
+    MAX_PHASES,
+    bounded,
+    check_ranges,
+    config_from_mapping,
+    unknown_key,
+)
 from exo_core.errors import ParameterError
 from exo_plant.config import PlantConfig, check_gait
 from exo_plant.models import Model, make_model
@@ -85,11 +91,7 @@ class ControllerConfig:
         known = {f.name for f in fields(kind)}
         for key, value in own.items():
             if key not in known:
-                raise ParameterError(
-                    key,
-                    value,
-                    f"unknown {name} parameter; known: {', '.join(sorted(controller_keys(name)))}",
-                )
+                raise unknown_key(key, value, controller_keys(name), f"{name} parameter")
         settings: object = config_from_mapping(kind, own, name)
         base = config_from_mapping(
             _Shared, {k: v for k, v in values.items() if k in shared}, "controller"

@@ -93,7 +93,8 @@ def test_invalid_controller_parameters() -> None:
         build_law(ControllerConfig.of(nodes=1))
     with pytest.raises(ParameterError, match="'R'"):
         build_law(ControllerConfig.of(R=(1.0, 1.0, -1.0, 1.0)))
-    with pytest.raises(ParameterError, match="unknown lqr parameter; known: Q, R"):
+    nearest = r"\(did you mean 'gait'\?\)"
+    with pytest.raises(ParameterError, match=rf"unknown lqr parameter {nearest}; known: Q, R"):
         ControllerConfig.from_mapping({"gain": 3})
 
 

@@ -7,8 +7,9 @@
 
 from __future__ import annotations
 
+import difflib
 import math
-from collections.abc import Mapping
+from collections.abc import Collection, Mapping
 from dataclasses import field, fields
 
 from exo_core.errors import ParameterError
@@ -36,6 +37,21 @@ def bounded[T](default: T, low: float = -math.inf, high: float = math.inf) -> T:
     return field(default=default, metadata={RANGE: (low, high)})
 
 
+def nearest(name: str, known: Collection[str]) -> str:
+    """`` (did you mean 'x'?)`` for the known name closest to a mistyped ``name``, else ``""``."""
+    close = difflib.get_close_matches(name, sorted(known), n=1, cutoff=0.6)
+    return f" (did you mean {close[0]!r}?)" if close else ""
+
+
+def unknown_key(key: str, value: object, known: Collection[str], what: str) -> ParameterError:
+    """The refusal of a key no one takes: the known keys, and the nearest one."""
+    return ParameterError(
+        key,
+        value,
+        f"unknown {what}{nearest(key, known)}; known: {', '.join(sorted(known))}",
+    )
+
+
 def config_from_mapping[T](cls: type[T], values: Mapping[str, object], what: str) -> T:
     """Build the frozen dataclass ``cls`` from a mapping.
 
@@ -49,9 +65,7 @@ def config_from_mapping[T](cls: type[T], values: Mapping[str, object], what: str
     kwargs: dict[str, object] = {}
     for key, value in values.items():
         if key not in known:
-            raise ParameterError(
-                key, value, f"unknown {what} parameter; known: {', '.join(sorted(known))}"
-            )
+            raise unknown_key(key, value, known, f"{what} parameter")
         kwargs[key] = convert_value(key, value, type(getattr(defaults, key)))
     config = cls(**kwargs)
     check_ranges(config)

@@ -94,6 +94,9 @@ class RunData:
         steps_total: Plant steps in the run.
         steps_late: Steps whose command arrived late.
         steps_unanswered: Steps with no usable command (timeout or rejected).
+        time_to_fall_s: When the plant ended the run early (walker9's fall), s; None: it did not.
+        notes: What the reader found and how the data was taken (a bag cut off, a topic
+            missing, samples dropped), one sentence each, for the user to see with the scores.
 
     Raises:
         ScoringError: Shapes disagree, there are no samples, or a counter is negative.
@@ -110,6 +113,7 @@ class RunData:
     steps_late: int
     steps_unanswered: int
     time_to_fall_s: float | None = None
+    notes: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         n_samples = self.t_s.shape[0] if self.t_s.ndim == 1 else -1

@@ -30,7 +30,7 @@ from typing import Final
 
 import numpy as np
 
-from exo_bag.reader import BagMessage, read_messages
+from exo_bag.reader import BagMessage, is_complete, read_messages, topic_counts
 from exo_core.errors import BagError, ScoringError
 from exo_core.joint_state_cdr import CdrError, decode_joint_state
 from exo_core.records import RunData
@@ -40,6 +40,7 @@ from exo_plant.plant_core import LATE_REASON, UNANSWERED_REASONS
 STATE_TOPIC: Final = "/joint_states"
 TRUTH_TOPIC: Final = "/ground_truth/joint_states"
 REFERENCE_TOPIC: Final = "/reference"
+COMMAND_TOPIC: Final = "/joint_commands"
 DIAGNOSTICS_TOPIC: Final = "/diagnostics"
 JOINT_STATE_TYPE: Final = "sensor_msgs/msg/JointState"
 DIAGNOSTIC_ARRAY_TYPE: Final = "diagnostic_msgs/msg/DiagnosticArray"
@@ -206,19 +207,54 @@ def run_data_from_bag(path: pathlib.Path | str) -> RunData:
     order = true_states[stamps[0]].names
     if len(set(order)) != len(order) or not order:
         raise BagError(f"{true_topic} names its joints ambiguously: {list(order)}")
+    notes = _notes(path, steps_total, bool(truth), bool(references))
+    columns = {
+        "q": _columns(true_states, stamps, order, "position", true_topic, required=True),
+        "qd": _columns(true_states, stamps, order, "velocity", true_topic, required=True),
+        "effort": _columns(states, stamps, order, "effort", STATE_TOPIC, required=True),
+        "q_ref": _reference(references, stamps, order, "position"),
+        "qd_ref": _reference(references, stamps, order, "velocity"),
+    }
+    # A sample with a non-finite value would turn every tracking score NaN: it is dropped.
+    needed = ("q", "qd", "effort", "q_ref") if references else ("q", "qd", "effort")
+    keep = np.all([np.isfinite(columns[k]).all(axis=1) for k in needed], axis=0)
+    if not keep.all():
+        dropped = [stamps[i] * 1e-9 for i in np.flatnonzero(~keep)]
+        notes.append(
+            f"{len(dropped)} of {len(stamps)} samples dropped: a non-finite position, velocity, "
+            f"effort or reference (first at {dropped[0]:.6f} s)"
+        )
+        if not keep.any():
+            raise BagError(f"bag {path}: every sample has a non-finite value; nothing to score")
     try:
         return RunData(
-            t_s=np.asarray(stamps, dtype=np.float64) * 1e-9,
+            t_s=np.asarray(stamps, dtype=np.float64)[keep] * 1e-9,
             joint_names=order,
-            q=_columns(true_states, stamps, order, "position", true_topic, required=True),
-            qd=_columns(true_states, stamps, order, "velocity", true_topic, required=True),
-            effort=_columns(states, stamps, order, "effort", STATE_TOPIC, required=True),
-            q_ref=_reference(references, stamps, order, "position"),
-            qd_ref=_reference(references, stamps, order, "velocity"),
+            **{k: v[keep] for k, v in columns.items()},
             steps_total=steps_total,
             steps_late=steps_late,
             steps_unanswered=steps_unanswered,
             time_to_fall_s=fall_s,
+            notes=tuple(notes),
         )
     except ScoringError as exc:
         raise BagError(f"bag {path}: {exc}") from None
+
+
+def _notes(path: pathlib.Path | str, steps: int, truth: bool, reference: bool) -> list[str]:
+    """What a reader of the scores must know about the bag they come from."""
+    notes = []
+    if not is_complete(path):
+        notes.append(
+            f"the bag was cut off (no summary): read up to its last complete chunk, {steps} steps"
+        )
+    if not truth:
+        notes.append(f"no {TRUTH_TOPIC}: the measured states are taken as the true ones")
+    if not reference:
+        notes.append(f"no {REFERENCE_TOPIC}: tracking errors cannot be computed")
+    if not topic_counts(path).get(COMMAND_TOPIC):
+        notes.append(
+            f"no {COMMAND_TOPIC}: who answered is unknown; the late and unanswered counts "
+            "come from /diagnostics alone"
+        )
+    return notes

@@ -43,7 +43,7 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 
 from exo_bag.reader import read_messages
 from exo_core.errors import BagError, ExoError, ParameterError
-from exo_core.ros.entry import init_or_exit
+from exo_core.ros.entry import init_or_exit, keep_dds_local
 from exo_core.ros.messages import LOCKSTEP_QOS, stamp_from_ns
 from exo_core.ros.params import Kind, declare_typed, docstring_entries
 
@@ -145,6 +145,7 @@ def replay_bag(
     path: Path, rate: float = 0.0, topics: Sequence[str] | None = None
 ) -> dict[str, int]:
     """Replay ``path`` in this process (own context) and return the count per topic."""
+    keep_dds_local("replay")
     context = rclpy.Context()
     rclpy.init(context=context)
     node = None

@@ -50,7 +50,9 @@ _FLAG_KEYS = {
 
 def ensure_local_dds() -> None:
     """Discovery stays on this machine unless the caller chose otherwise; own domain per process."""
-    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    from exo_core.ros.entry import keep_dds_local
+
+    keep_dds_local("exo")
     os.environ.setdefault("ROS_DOMAIN_ID", str(1 + os.getpid() % 100))
 
 
@@ -225,15 +227,24 @@ def report(
 
         run = link_efforts(run)
     table = score(run)
+    for note in run.notes:
+        print(f"note: {note}", file=sys.stderr)
     if not args.json:
         print_scores(table, extra)
     out: dict[str, object] = {**extra, "scores": table.to_dict()}
+    if run.notes:
+        out["notes"] = list(run.notes)
     if prosthesis is not None:
         out["prosthesis"] = prosthesis()
     if is_walker9_run(run):
         out["walker9"] = walker9_report(run, args, controller)
     if args.json:
         print(json.dumps(out, indent=2))
+    import numpy as np
+
+    if not np.isfinite(run.q_ref).any():
+        print("exo: the tracking scores cannot be computed (no reference)", file=sys.stderr)
+        return 4
     return 0
 
 

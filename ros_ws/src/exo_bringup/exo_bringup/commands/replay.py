@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from exo_bringup.commands import common
+from exo_core.errors import ScenarioError
 
 
 def cmd_replay(args: argparse.Namespace) -> int:
@@ -15,6 +16,15 @@ def cmd_replay(args: argparse.Namespace) -> int:
     common.ensure_local_dds()
     from exo_bag.nodes.replay_node import replay_bag
 
+    if args.topics:
+        from exo_bag.reader import topic_counts
+
+        missing = sorted(set(args.topics) - set(topic_counts(Path(args.bag))))
+        if missing:
+            raise ScenarioError(
+                f"{', '.join(missing)}: not in {args.bag} "
+                f"(it has {', '.join(sorted(topic_counts(Path(args.bag))))})"
+            )
     counts = replay_bag(Path(args.bag), rate=args.rate, topics=args.topics)
     if args.json:
         print(json.dumps({"bag": args.bag, "published": counts}, indent=2))

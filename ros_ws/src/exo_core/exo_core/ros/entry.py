@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import signal
 import sys
 from collections.abc import Callable
@@ -13,14 +14,36 @@ from rclpy.impl.implementation_singleton import rclpy_implementation
 from rclpy.node import Node
 
 from exo_core.errors import ExoError
+from exo_core.ros.params import refuse_unknown_parameters
+
+DISCOVERY_RANGE = "ROS_AUTOMATIC_DISCOVERY_RANGE"
+
+
+def keep_dds_local(label: str) -> None:
+    """Keep DDS discovery on this machine unless the user chose otherwise, and say so once.
+
+    ROS 2's default discovery multicasts to the network; every exostack process sets
+    ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` before rclpy starts (rcl reads it at init),
+    unless the variable is set, and prints one line when it did.
+    """
+    if DISCOVERY_RANGE in os.environ:
+        return
+    os.environ[DISCOVERY_RANGE] = "LOCALHOST"
+    print(
+        f"{label}: DDS discovery stays on this machine ({DISCOVERY_RANGE}=LOCALHOST; "
+        "set the variable to choose otherwise)",
+        file=sys.stderr,
+    )
 
 
 def init_or_exit(label: str, args: list[str] | None, **kwargs: object) -> None:
     """``rclpy.init``; a malformed command line or params file is one line and status 2.
 
-    rcl refuses, for instance, a list mixing integers and doubles (``Q: [1.0, 2]``) or an
-    override without a value (``-p Q:=``); its own log line comes before this one.
+    DDS discovery is kept on this machine first (``keep_dds_local``). rcl refuses, for
+    instance, a list mixing integers and doubles (``Q: [1.0, 2]``) or an override without a
+    value (``-p Q:=``); its own log line comes before this one.
     """
+    keep_dds_local(label)
     try:
         rclpy.init(args=args, **kwargs)  # type: ignore[arg-type]
     except rclpy_implementation.RCLError as err:
@@ -72,6 +95,13 @@ def run_node[N: Node](
         )
         rclpy.try_shutdown()
         raise SystemExit(128 + stop.signum) from None
+    try:
+        refuse_unknown_parameters(node, sys.argv if args is None else args)
+    except ExoError as err:
+        print(f"{label}: {err}", file=sys.stderr)
+        node.destroy_node()
+        rclpy.try_shutdown()
+        raise SystemExit(2) from None
     starting[0] = False
     if prepare is not None:
         prepare(node)

@@ -37,7 +37,7 @@ from rcl_interfaces.msg import (
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from exo_core.config import RANGE, convert_value, range_rule
+from exo_core.config import RANGE, convert_value, range_rule, unknown_key
 from exo_core.errors import ExoError, ParameterError
 
 Kind = Parameter.Type
@@ -257,3 +257,55 @@ def _widened(node: Node, parameter: Parameter) -> Parameter:
         return Parameter(parameter.name, kind, coerce(parameter.name, kind, parameter.value))
     except ParameterError:
         return parameter  # rclpy refuses it, naming both types
+
+
+def given_parameters(node: Node, argv: Sequence[str]) -> dict[str, object]:
+    """The parameters the command line gives ``node`` by its name.
+
+    Its own sections of every ``--params-file`` (named after the node, with or without its
+    namespace) and its ``-p`` overrides; ``/**`` is left out, since it holds keys for every
+    node of a scenario.
+    """
+    import yaml
+
+    names = {node.get_name(), node.get_fully_qualified_name(), f"/{node.get_name()}"}
+    given: dict[str, object] = {}
+    ros = False
+    tokens = list(argv)
+    for i, token in enumerate(tokens):
+        if token == "--ros-args":
+            ros = True
+            continue
+        if token == "--":
+            ros = False
+        if not ros or i + 1 >= len(tokens):
+            continue
+        value = tokens[i + 1]
+        if token == "--params-file":
+            try:
+                doc = yaml.safe_load(open(value, encoding="utf-8").read())  # noqa: SIM115
+            except (OSError, UnicodeDecodeError, yaml.YAMLError):
+                continue  # rcl has refused it already, naming the file
+            for section, body in (doc or {}).items() if isinstance(doc, dict) else ():
+                if section in names and isinstance(body, dict):
+                    params = body.get("ros__parameters")
+                    if isinstance(params, dict):
+                        given.update(params)
+        elif token in ("-p", "--param") and ":=" in value:
+            target, _, _ = value.partition(":=")
+            prefix, _, name = target.rpartition(":")
+            if not prefix or prefix in names:
+                given[name] = value.partition(":=")[2]
+    return given
+
+
+def refuse_unknown_parameters(node: Node, argv: Sequence[str]) -> None:
+    """A parameter given to ``node`` by name that it does not declare is a typo: refused.
+
+    ROS itself ignores such a parameter silently (the node runs with the default); this says
+    which one, the nearest declared name, and the known ones (``ParameterError``).
+    """
+    declared = set(node.list_parameters([], 0).names)
+    for name, value in given_parameters(node, argv).items():
+        if name not in declared:
+            raise unknown_key(name, value, declared, f"parameter of /{node.get_name()}")

@@ -137,6 +137,14 @@ def test_bad_commands_and_timeout_are_survived_counted_and_recorded(tmp_path: Pa
     )
     run = run_data_from_bag(bag)
     assert run.steps_unanswered == 6 and run.steps_late == 1
+    # The bytes that were no JointState were kept out of the bag: a standard reader decodes
+    # every message in it.
+    from rosbags.highlevel import AnyReader
+
+    with AnyReader([bag]) as reader:
+        decoded = [reader.deserialize(raw, c.msgtype) for c, _, raw in reader.messages()]
+    commands = [m for m in read_messages(bag) if m.topic == "/joint_commands"]
+    assert decoded and not any(m.data.startswith(b"\x00\x01\x00\x00 not") for m in commands)
     # The unanswered steps applied zero effort (the bad controller sends zeros otherwise too).
     assert all(
         e == 0.0 for m in read_messages(bag) if m.topic == "/joint_states" for e in m.msg.effort

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import bisect
 import contextlib
+import importlib
 import json
 import os
 import pathlib
@@ -34,7 +35,7 @@ import subprocess
 import sys
 import time
 from collections import deque
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from types import FrameType
 from typing import IO, Final
@@ -137,6 +138,43 @@ class SimTimeStamper:
         return out
 
 
+def decodable_check(type_name: str) -> Callable[[bytes], bool] | None:
+    """A test that bytes decode as ``type_name`` (None: no such message type here).
+
+    The recorder takes any bytes a publisher sends; a message a standard reader cannot decode
+    would make the whole bag unreadable to it (rosbags, ``ros2 bag``), so the writer keeps
+    such messages out of the bag and counts them. JointStates, five a control step, are checked
+    by the project's own decoder; the rest by rclpy's typesupport. Run here, in the writer's
+    process, the check costs the graph nothing.
+    """
+    if type_name == "sensor_msgs/msg/JointState":
+        from exo_core.joint_state_cdr import CdrError, decode_joint_state
+
+        def joint_state(data: bytes) -> bool:
+            try:
+                decode_joint_state(data)
+            except CdrError:
+                return False
+            return True
+
+        return joint_state
+    package, _, name = type_name.partition("/msg/")
+    try:
+        cls = getattr(importlib.import_module(f"{package}.msg"), name)
+        from rclpy.serialization import deserialize_message
+    except (ImportError, AttributeError, ValueError):
+        return None
+
+    def typed(data: bytes) -> bool:
+        try:
+            deserialize_message(data, cls)
+        except Exception:  # any failure to decode is a refusal
+            return False
+        return True
+
+    return typed
+
+
 class _Sink:
     """The child's side: a ``BagWriter`` fed stamped batches, flushed on time."""
 
@@ -150,11 +188,18 @@ class _Sink:
             self._bag.close()
             raise
         self._names = [t.topic for t in spec.topics]
+        self._checks = [decodable_check(t.type_name) for t in spec.topics]
+        self.undecodable: dict[str, int] = {}
         self._stamper = SimTimeStamper(spec.topics)
         self._dirty = False
 
     def write(self, batch: Batch) -> None:
         for log_time, index, data in self._stamper.stamp(batch):
+            check = self._checks[index]
+            if check is not None and not check(data):
+                topic = self._names[index]
+                self.undecodable[topic] = self.undecodable.get(topic, 0) + 1
+                continue
             self._bag.write(self._names[index], data, log_time)
         self._dirty = self._dirty or bool(batch)
 
@@ -228,7 +273,11 @@ def _serve(fd: int, out: IO[str]) -> int:
     except BagError as exc:
         print(f"error: {exc}", file=out, flush=True)
         return 1
-    print(f"done {json.dumps(counts)}", file=out, flush=True)
+    print(
+        f"done {json.dumps({'counts': counts, 'undecodable': sink.undecodable})}",
+        file=out,
+        flush=True,
+    )
     return 0
 
 
@@ -252,6 +301,7 @@ class WriterProcess:
     def __init__(self, spec: WriterSpec) -> None:
         self._spec = spec
         self._counts: dict[str, int] = {t.topic: 0 for t in spec.topics}
+        self._undecodable: dict[str, int] = {}
         self._closed = False
         env = dict(os.environ)
         package_root = str(pathlib.Path(__file__).resolve().parents[2])
@@ -295,6 +345,11 @@ class WriterProcess:
         """Messages written per topic, as the writer reported when it finished (a copy)."""
         return dict(self._counts)
 
+    @property
+    def undecodable_counts(self) -> dict[str, int]:
+        """Messages kept out of the bag per topic, undecodable as its type (a copy)."""
+        return dict(self._undecodable)
+
     def send(self, batch: Batch) -> None:
         """Hand a batch to the writer; waits while the writer is a full pipe behind.
 
@@ -323,7 +378,9 @@ class WriterProcess:
         code = self._proc.wait()
         if not line.startswith("done "):
             raise BagError(self._error_text(line, code))
-        self._counts = {str(k): int(v) for k, v in json.loads(line[5:]).items()}
+        reply = json.loads(line[5:])
+        self._counts = {str(k): int(v) for k, v in reply["counts"].items()}
+        self._undecodable = {str(k): int(v) for k, v in reply["undecodable"].items()}
 
     def _send(self, obj: object) -> None:
         assert self._proc.stdin is not None

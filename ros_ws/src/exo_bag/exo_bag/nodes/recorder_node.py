@@ -429,6 +429,12 @@ class RecorderNode(Node):
         self._bag.close()
         counts = ", ".join(f"{topic}: {n}" for topic, n in self._bag.message_counts.items())
         self.get_logger().info(f"bag {self._bag.path} finished ({counts})")
+        dropped = self._bag.undecodable_counts
+        if dropped:
+            kept_out = ", ".join(f"{topic}: {n}" for topic, n in sorted(dropped.items()))
+            self.get_logger().warning(
+                f"messages that do not decode as their type were kept out of the bag ({kept_out})"
+            )
 
     def destroy_node(self) -> None:
         """Finish the bag, then destroy the node, so that no way of ending forgets the file.

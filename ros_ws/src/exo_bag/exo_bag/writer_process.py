@@ -144,7 +144,8 @@ def decodable_check(type_name: str) -> Callable[[bytes], bool] | None:
     The recorder takes any bytes a publisher sends; a message a standard reader cannot decode
     would make the whole bag unreadable to it (rosbags, ``ros2 bag``), so the writer keeps
     such messages out of the bag and counts them. JointStates, five a control step, are checked
-    by the project's own decoder; the rest by rclpy's typesupport. Run here, in the writer's
+    by the project's own decoder, the clock by its fixed size (4 + 8 bytes); the rest by rclpy's
+    typesupport. Run here, in the writer's
     process, the check costs the graph nothing.
     """
     if type_name == "sensor_msgs/msg/JointState":
@@ -158,6 +159,8 @@ def decodable_check(type_name: str) -> Callable[[bytes], bool] | None:
             return True
 
         return joint_state
+    if type_name == "rosgraph_msgs/msg/Clock":  # one a step: its fixed size is its check
+        return lambda data: len(data) == 12 and data[0] == 0 and data[1] in (0, 1)
     package, _, name = type_name.partition("/msg/")
     try:
         cls = getattr(importlib.import_module(f"{package}.msg"), name)

@@ -124,12 +124,13 @@ def test_a_non_finite_answer_is_not_sent_and_resets_the_law(graph) -> None:  # t
 
 SLOW_START = textwrap.dedent(
     """
-    import sys, time
+    import sys
     from exo_core.ros.entry import run_node
 
     def make():
         print("building", flush=True)
-        time.sleep(600)  # a law's design that takes long
+        while True:  # a law's design that takes long: computing, as a design does
+            sum(range(1000))
 
     run_node("slow", make, sys.argv[1:])
     """

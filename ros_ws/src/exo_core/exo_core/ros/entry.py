@@ -72,7 +72,9 @@ def run_node[N: Node](
     shut the context down; while the node is being built (a law's design may take seconds),
     the Python handlers installed here before ``rclpy.init``, which rclpy's chain to, interrupt
     the construction, and the process ends with one line and status 128 + the signal's number
-    (130, 143).
+    (130, 143). Python takes a pending signal between bytecodes, so a design computing in
+    Python and NumPy stops within milliseconds; one long call into C (a single blocking wait)
+    finishes first, since rclpy's handler thread, not the main one, may receive the signal.
     """
     starting = [True]
 

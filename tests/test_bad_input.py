@@ -537,3 +537,33 @@ def test_a_bag_under_an_existing_file_is_one_line(tmp_path: Path) -> None:
     proc = _exo("run", "--duration", "0.01", "--bag", str(tmp_path / "afile" / "x.mcap"))
     _assert_one_line_error(proc)
     assert "cannot use" in proc.stderr and "afile" in proc.stderr
+
+
+def test_a_plant_stopped_before_its_last_step_says_so() -> None:
+    """SIGTERM mid-run: one line and status 143, never the 0 of a finished run."""
+    import signal
+
+    from graph_helpers import executable
+
+    proc = subprocess.Popen(
+        [
+            executable("exo_plant", "plant"),
+            "--ros-args",
+            "-p",
+            "duration_s:=100.0",
+            "-p",
+            "wait_for_subscribers:=0",
+            "-p",
+            "command_timeout_s:=0.05",
+        ],
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    assert proc.stderr is not None
+    for line in proc.stderr:  # stepping: each step times out (no controller)
+        if "controller timeout" in line:
+            break
+    proc.send_signal(signal.SIGTERM)
+    rest = proc.communicate(timeout=60)[1]
+    assert proc.returncode == 128 + signal.SIGTERM, rest[-2000:]
+    assert "plant: SIGTERM; stopped" in rest and "Traceback" not in rest

@@ -22,8 +22,12 @@ def _probe(env: dict[str, str]) -> subprocess.CompletedProcess[str]:
     )
 
 
-def test_unset_means_localhost_and_it_is_said_once() -> None:
+@pytest.mark.parametrize("unset", [None, "", "  "])
+def test_unset_means_localhost_and_it_is_said_once(unset: str | None) -> None:
+    """Unset, or empty (which rcl reads as the network default), is LOCALHOST."""
     env = {k: v for k, v in os.environ.items() if k != "ROS_AUTOMATIC_DISCOVERY_RANGE"}
+    if unset is not None:
+        env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = unset
     result = _probe(env)
     assert result.stdout.strip() == "LOCALHOST"
     lines = [line for line in result.stderr.splitlines() if "DDS discovery" in line]

@@ -24,9 +24,10 @@ def keep_dds_local(label: str) -> None:
 
     ROS 2's default discovery multicasts to the network; every exostack process sets
     ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` before rclpy starts (rcl reads it at init),
-    unless the variable is set, and prints one line when it did.
+    unless the variable is set, and prints one line when it did. An empty value counts as
+    unset: rcl reads it as the default, the network (``SUBNET``).
     """
-    if DISCOVERY_RANGE in os.environ:
+    if os.environ.get(DISCOVERY_RANGE, "").strip():
         return
     os.environ[DISCOVERY_RANGE] = "LOCALHOST"
     print(
@@ -59,6 +60,7 @@ def run_node[N: Node](
     prepare: Callable[[N], None] | None = None,
     errors: tuple[type[Exception], ...] = (ExoError,),
     status: Callable[[N], int] | None = None,
+    done: Callable[[N], bool] | None = None,
 ) -> None:
     """``rclpy.init``, build the node, spin it, and shut down cleanly.
 
@@ -66,7 +68,11 @@ def run_node[N: Node](
     ``errors`` (bad parameters) prints one line naming the executable and exits with status 2,
     without a traceback. ``prepare`` runs once the node
     exists (for example to make it shut down by itself when done); ``status`` gives the exit
-    status once the node has stopped spinning (0: success).
+    status once the node has stopped spinning (0: success). ``done`` tells whether a node with
+    a job of its own (the plant's run) finished it: a node stopped by SIGINT or SIGTERM before
+    that says so in one line and exits with 128 + the signal's number, so that an interrupted
+    run never looks like a success. Without ``done`` (a controller serves until stopped), a
+    signal is the normal end.
 
     SIGINT and SIGTERM end the node promptly at any time: while spinning, rclpy's own handlers
     shut the context down; while the node is being built (a law's design may take seconds),
@@ -77,8 +83,10 @@ def run_node[N: Node](
     finishes first, since rclpy's handler thread, not the main one, may receive the signal.
     """
     starting = [True]
+    stopped_by: list[int] = []
 
     def interrupt(signum: int, frame: FrameType | None) -> None:
+        stopped_by.append(signum)
         if starting[0]:
             raise _Interrupted(signum)
 
@@ -111,10 +119,17 @@ def run_node[N: Node](
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except Exception:
+        if rclpy.ok():
+            raise  # a real error of the node's
+        # A signal shut the context down under a running callback (its publish fails): the end.
     finally:
         code = status(node) if status is not None else 0
         node.destroy_node()
         rclpy.try_shutdown()
+    if stopped_by and not code and done is not None and not done(node):  # cut short
+        print(f"{label}: {signal.Signals(stopped_by[0]).name}; stopped", file=sys.stderr)
+        code = 128 + stopped_by[0]
     if code:
         raise SystemExit(code)
 

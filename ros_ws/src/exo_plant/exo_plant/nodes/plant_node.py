@@ -447,13 +447,18 @@ def _exit_when_done(node: PlantNode) -> None:
 
 
 def main(args: list[str] | None = None) -> None:
-    """``ros2 run exo_plant plant``: status 3 when the run failed (``max_unanswered_share``)."""
+    """``ros2 run exo_plant plant``.
+
+    Status 3 when the run failed (``max_unanswered_share``); 130 or 143 when SIGINT or SIGTERM
+    stopped it before its last step.
+    """
     run_node(
         "plant",
         PlantNode,
         args,
         prepare=_exit_when_done,
         status=lambda node: 3 if node.verdict is not None else 0,
+        done=lambda node: node.finished,
     )
 
 

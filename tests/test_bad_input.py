@@ -272,6 +272,19 @@ def test_invalid_controller_parameters_fail_at_start_up(
         context.try_shutdown()
 
 
+def _plant(*ros_args: str) -> subprocess.CompletedProcess[str]:
+    """``ros2 run exo_plant plant --ros-args ROS_ARGS`` to its end, its output captured."""
+    from graph_helpers import executable
+
+    return subprocess.run(
+        [executable("exo_plant", "plant"), "--ros-args", *ros_args],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
+
+
 def _exo(*args: str) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
         [str(ROOT / "exo"), *args], capture_output=True, text=True, timeout=300, check=False
@@ -367,23 +380,8 @@ def test_cli_reference_outside_the_joint_limits(tmp_path: Path) -> None:
 
 def test_a_plant_process_whose_run_failed_exits_3() -> None:
     """No controller at all: every step times out, and the plant says so and exits with 3."""
-    from graph_helpers import executable
-
-    result = subprocess.run(
-        [
-            executable("exo_plant", "plant"),
-            "--ros-args",
-            "-p",
-            "duration_s:=0.002",
-            "-p",
-            "command_timeout_s:=0.05",
-            "-p",
-            "wait_for_subscribers:=0",
-        ],
-        capture_output=True,
-        text=True,
-        timeout=120,
-        check=False,
+    result = _plant(
+        "-p", "duration_s:=0.002", "-p", "command_timeout_s:=0.05", "-p", "wait_for_subscribers:=0"
     )
     assert result.returncode == 3, result.stderr
     assert "steps had no valid command" in result.stderr
@@ -400,18 +398,10 @@ def test_a_plant_process_whose_run_failed_exits_3() -> None:
 )
 def test_a_node_refuses_a_mistyped_parameter_given_to_it(tmp_path: Path, how: list[str]) -> None:
     """ROS ignores a parameter a node does not declare; exostack's nodes refuse it by name."""
-    from graph_helpers import executable
-
     own = tmp_path / "own.yaml"
     own.write_text("plant:\n  ros__parameters: {durration_s: 0.01}\n")
     args = [str(own) if a == "OWN" else a for a in how]
-    result = subprocess.run(
-        [executable("exo_plant", "plant"), "--ros-args", *args, "-p", "wait_for_subscribers:=0"],
-        capture_output=True,
-        text=True,
-        timeout=120,
-        check=False,
-    )
+    result = _plant(*args, "-p", "wait_for_subscribers:=0")
     assert result.returncode == 2, result.stderr
     line = result.stderr.strip().splitlines()[-1]
     assert line.startswith("plant: invalid parameter 'durration_s'")
@@ -420,27 +410,17 @@ def test_a_node_refuses_a_mistyped_parameter_given_to_it(tmp_path: Path, how: li
 
 def test_a_shared_section_may_hold_other_nodes_keys(tmp_path: Path) -> None:
     """``/**`` is read by every node of a scenario: a key another node takes is no typo here."""
-    from graph_helpers import executable
-
     shared = tmp_path / "shared.yaml"
     shared.write_text("/**:\n  ros__parameters: {nodes: 10, duration_s: 0.002}\n")
-    result = subprocess.run(
-        [
-            executable("exo_plant", "plant"),
-            "--ros-args",
-            "--params-file",
-            str(shared),
-            "-p",
-            "wait_for_subscribers:=0",
-            "-p",
-            "command_timeout_s:=0.05",
-            "-p",
-            "max_unanswered_share:=1.0",
-        ],
-        capture_output=True,
-        text=True,
-        timeout=120,
-        check=False,
+    result = _plant(
+        "--params-file",
+        str(shared),
+        "-p",
+        "wait_for_subscribers:=0",
+        "-p",
+        "command_timeout_s:=0.05",
+        "-p",
+        "max_unanswered_share:=1.0",
     )
     assert result.returncode == 0, result.stderr
 

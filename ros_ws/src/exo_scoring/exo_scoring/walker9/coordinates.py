@@ -15,21 +15,12 @@ from numpy.typing import ArrayLike
 
 from exo_core.errors import ScoringError
 from exo_core.units import FloatArray
+from exo_plant.models.walker9 import JOINT_NAMES as WALKER9_JOINT_NAMES
 
 if TYPE_CHECKING:
     from exo_plant.references.base import ReferenceSample
 
-COORDINATE_NAMES: Final = (
-    "hip_x",
-    "hip_y",
-    "trunk",
-    "hip_r",
-    "knee_r",
-    "ankle_r",
-    "hip_l",
-    "knee_l",
-    "ankle_l",
-)
+COORDINATE_NAMES: Final = WALKER9_JOINT_NAMES  # the model's coordinates, one definition
 STATE_NAMES: Final = COORDINATE_NAMES + tuple(f"{name}_dot" for name in COORDINATE_NAMES)
 TORQUE_NAMES: Final = COORDINATE_NAMES[3:]
 NQ: Final = 9

@@ -126,11 +126,10 @@ def run_bench(
             t0 = time.perf_counter()
             batch_loop_of()
             batch_loop.append(time.perf_counter() - t0)
-    settings = controller_config.settings
-    ratio = 0.0
-    if controller_config.controller in ("periodic_lqr", "pd"):
-        ratio = settings.qr_ratio
-    periodic = ratio > 0.0
+    periodic = (  # the periodic LQR's design, or pd's counterpart gains of one
+        controller_config.controller in ("periodic_lqr", "pd")
+        and controller_config.settings.qr_ratio > 0.0
+    )
     if periodic:
         from exo_controllers import builtin
 

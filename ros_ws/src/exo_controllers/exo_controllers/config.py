@@ -20,6 +20,7 @@ from exo_core.config import (
     bounded,
     check_ranges,
     config_from_mapping,
+    convert_value,
     unknown_key,
 )
 from exo_core.errors import ParameterError
@@ -93,10 +94,13 @@ class ControllerConfig:
             if key not in known:
                 raise unknown_key(key, value, controller_keys(name), f"{name} parameter")
         settings: object = config_from_mapping(kind, own, name)
-        base = config_from_mapping(
-            _Shared, {k: v for k, v in values.items() if k in shared}, "controller"
-        )
-        config = cls(controller=name, settings=settings, **vars(base))
+        defaults = cls()  # the shared fields' types, by the rules of config_from_mapping
+        given = {
+            k: convert_value(k, v, type(getattr(defaults, k)))
+            for k, v in values.items()
+            if k in shared
+        }
+        config = cls(controller=name, settings=settings, **given)  # type: ignore[arg-type]
         check_ranges(config)
         return config
 
@@ -108,21 +112,6 @@ class ControllerConfig:
     def with_settings(self, **values: object) -> ControllerConfig:
         """A copy with some of the law's own settings changed (validated)."""
         return replace(self, settings=replace(self.settings, **values))
-
-
-@dataclass(frozen=True)
-class _Shared:
-    """``ControllerConfig``'s shared fields, converted by the rules of ``config_from_mapping``."""
-
-    model: str = ControllerConfig.model
-    mass_scale: float = ControllerConfig.mass_scale
-    phases: int = ControllerConfig.phases
-    reference_amplitudes_deg: tuple[float, ...] = ()
-    reference_period_s: float = ControllerConfig.reference_period_s
-    subject_height_m: float = ControllerConfig.subject_height_m
-    subject_mass_kg: float = ControllerConfig.subject_mass_kg
-    control_period_s: float = ControllerConfig.control_period_s
-    gait: str = ControllerConfig.gait
 
 
 def shared_keys() -> tuple[str, ...]:

@@ -30,7 +30,7 @@ from typing import Final
 
 import numpy as np
 
-from exo_bag.reader import BagMessage, is_complete, read_messages, topic_counts
+from exo_bag.reader import BagMessage, is_complete, read_messages
 from exo_core.errors import BagError, ScoringError
 from exo_core.joint_state_cdr import CdrError, decode_joint_state
 from exo_core.records import RunData
@@ -166,9 +166,12 @@ def run_data_from_bag(path: pathlib.Path | str) -> RunData:
     references: dict[int, _Sample] = {}
     steps_total = steps_late = steps_unanswered = 0
     fall_s: float | None = None
-    wanted = (STATE_TOPIC, TRUTH_TOPIC, REFERENCE_TOPIC, DIAGNOSTICS_TOPIC)
+    commands = 0  # counted, never decoded
+    wanted = (STATE_TOPIC, TRUTH_TOPIC, REFERENCE_TOPIC, DIAGNOSTICS_TOPIC, COMMAND_TOPIC)
     for message in read_messages(path, wanted):
-        if message.topic == STATE_TOPIC:
+        if message.topic == COMMAND_TOPIC:
+            commands += 1
+        elif message.topic == STATE_TOPIC:
             stamp, sample = _sample(message)
             states[stamp] = sample
             steps_total += 1
@@ -207,7 +210,7 @@ def run_data_from_bag(path: pathlib.Path | str) -> RunData:
     order = true_states[stamps[0]].names
     if len(set(order)) != len(order) or not order:
         raise BagError(f"{true_topic} names its joints ambiguously: {list(order)}")
-    notes = _notes(path, steps_total, bool(truth), bool(references))
+    notes = _notes(path, steps_total, bool(truth), bool(references), bool(commands))
     columns = {
         "q": _columns(true_states, stamps, order, "position", true_topic, required=True),
         "qd": _columns(true_states, stamps, order, "velocity", true_topic, required=True),
@@ -241,7 +244,9 @@ def run_data_from_bag(path: pathlib.Path | str) -> RunData:
         raise BagError(f"bag {path}: {exc}") from None
 
 
-def _notes(path: pathlib.Path | str, steps: int, truth: bool, reference: bool) -> list[str]:
+def _notes(
+    path: pathlib.Path | str, steps: int, truth: bool, reference: bool, commands: bool
+) -> list[str]:
     """What a reader of the scores must know about the bag they come from."""
     notes = []
     if not is_complete(path):
@@ -252,7 +257,7 @@ def _notes(path: pathlib.Path | str, steps: int, truth: bool, reference: bool) -
         notes.append(f"no {TRUTH_TOPIC}: the measured states are taken as the true ones")
     if not reference:
         notes.append(f"no {REFERENCE_TOPIC}: tracking errors cannot be computed")
-    if not topic_counts(path).get(COMMAND_TOPIC):
+    if not commands:
         notes.append(
             f"no {COMMAND_TOPIC}: who answered is unknown; the late and unanswered counts "
             "come from /diagnostics alone"

@@ -222,13 +222,23 @@ def test_an_answer_signed_by_another_controller_is_not_the_steps() -> None:
             "reference_amplitudes_deg",
         ),
         ([Parameter("reference_period_s", value=2.0)], "reference_period_s"),
+        # The rule a value breaks, not its range's lower bound (">= 0"):
+        ([Parameter("control_period_s", value=-1.0)], "control_period_s.*must be > 0$"),
+        ([Parameter("control_period_s", value=math.nan)], "control_period_s.*must be > 0$"),
+        ([Parameter("command_timeout_s", value=-1.0)], "command_timeout_s.*must be > 0$"),
+        ([Parameter("substeps", value=-1)], r"substeps.*must be >= 1 \(0: the model's default\)"),
+        # Finite but huge: a step count, the noise's range, an int64 seed.
+        ([Parameter("duration_s", value=1e300)], "duration_s.*at most 5000000"),
+        ([Parameter("sensor_noise_std_rad", value=1e300)], r"sensor_noise_std_rad.*\[0, 1\] rad"),
+        ([Parameter("seed", value=1e20)], r"seed.*must be an integer within \["),
+        ([Parameter("controller", value="/pd")], "controller.*did you mean 'pd'"),
     ],
 )
 def test_invalid_plant_parameters_fail_at_start_up(overrides: list[Parameter], name: str) -> None:
     context = rclpy.Context()
     rclpy.init(context=context)
     try:
-        with pytest.raises(ParameterError, match=f"'{name}'"):
+        with pytest.raises(ParameterError, match=f"'{name}"):
             PlantNode(context=context, parameter_overrides=overrides)
     finally:
         context.try_shutdown()
@@ -240,6 +250,8 @@ def test_invalid_plant_parameters_fail_at_start_up(overrides: list[Parameter], n
         ("lqr", [Parameter("R", value=[1.0, 1.0, -1.0, 1.0])], "'R'.*leading minor 3"),
         ("lqr", [Parameter("Q", value=[1.0] * 7 + [-1.0])], "'Q'.*principal minor"),
         ("lqr", [Parameter("mass_scale", value=-2.0)], "'mass_scale'"),
+        ("lqr", [Parameter("mass_scale", value=1e300)], r"'mass_scale'.*within \[0.01, 100\]"),
+        ("lqr", [Parameter("Q", value=[1e308] + [1.0] * 7)], r"'Q'.*within \+-1e\+12"),
         ("pd", [Parameter("kd", value=[1.0, -1.0, 1.0, 1.0])], "'kd'"),
         ("pd", [Parameter("kp", value=["1", "2", "3", "4"])], "'kp'.*list of numbers"),
         (
@@ -427,7 +439,7 @@ def test_a_shared_section_may_hold_other_nodes_keys(tmp_path: Path) -> None:
 
 def _copy(src: Path, dst: Path, keep: Callable[[str], bool], edit: Any = None) -> Path:
     """``src`` rewritten to ``dst`` with only the topics ``keep`` accepts (``edit`` may change
-    the bytes of a message: ``edit(topic, index, data) -> data``)."""
+    the bytes of a message, or drop it with None: ``edit(topic, index, data) -> data``)."""
     from exo_bag.writer import BagWriter
 
     seen: dict[str, int] = {}
@@ -439,8 +451,9 @@ def _copy(src: Path, dst: Path, keep: Callable[[str], bool], edit: Any = None) -
                 writer.add_topic(m.topic, m.type_name)
                 seen[m.topic] = 0
             data = m.data if edit is None else edit(m.topic, seen[m.topic], m.data)
-            writer.write(m.topic, data, m.log_time_ns)
             seen[m.topic] += 1
+            if data is not None:
+                writer.write(m.topic, data, m.log_time_ns)
     return dst
 
 
@@ -489,6 +502,21 @@ def test_exo_score_says_what_it_found_in_the_bag(tmp_path: Path) -> None:
         return JointStateEncoder(list(msg.names)).encode(
             msg.t_ns, q, msg.velocity.tolist(), msg.effort.tolist(), msg.frame_id
         )
+
+    def refused(topic: str, index: int, data: bytes) -> bytes | None:
+        """States 10-12 unanswered, as a controller that refused them leaves them."""
+        answers = ("/reference", "/joint_commands")
+        return None if topic in answers and index in (10, 11, 12) else data
+
+    gaps = _copy(full, tmp_path / "gaps.mcap", lambda t: True, refused)
+    proc = _exo("score", "--json", str(gaps))
+    assert proc.returncode == 0, proc.stderr
+    out = json.loads(proc.stdout)
+    assert any(
+        n.startswith("3 of 101 states have no /reference sample (first at 0.010000 s")
+        and n.endswith("those steps are left out of the scores")
+        for n in out["notes"]
+    ), out["notes"]
 
     nan = _copy(full, tmp_path / "nan.mcap", lambda t: True, nan_at_5)
     out = json.loads(_exo("score", "--json", str(nan)).stdout)
@@ -547,3 +575,29 @@ def test_a_plant_stopped_before_its_last_step_says_so() -> None:
     rest = proc.communicate(timeout=60)[1]
     assert proc.returncode == 128 + signal.SIGTERM, rest[-2000:]
     assert "plant: SIGTERM; stopped" in rest and "Traceback" not in rest
+
+
+def test_a_diverging_model_ends_the_run_at_its_last_usable_state(
+    tmp_path: Path, capfd: pytest.CaptureFixture[str]
+) -> None:
+    """A control period ssp4 cannot follow: the run stops and fails, no NaN state is sent.
+
+    The same verdict from ``exo sim`` and ``exo run`` (the plant node's), status 3, and the
+    bag ends at the last usable state.
+    """
+    from exo_bringup.cli import main
+
+    flags = ["--control-period", "0.05", "--duration", "0.3", "--controller", "lqr"]
+    assert main(["sim", *flags]) == 3
+    sim_err = capfd.readouterr().err
+    assert "exo sim: the model diverged at t=0.15 s" in sim_err, sim_err
+    bag = tmp_path / "diverged.mcap"
+    assert main(["run", *flags, "--bag", str(bag)]) == 3
+    run_err = capfd.readouterr().err
+    assert "exo run: the model diverged at t=0.15 s" in run_err, run_err
+    assert "Traceback" not in sim_err + run_err
+    states = [m.msg for m in read_messages(bag, ["/joint_states"])]
+    assert [ns_from_stamp(s.header.stamp) for s in states] == [0, 50_000_000, 100_000_000]
+    assert all(math.isfinite(v) for s in states for v in (*s.position, *s.velocity))
+    diagnostics = [m.msg for m in read_messages(bag, ["/diagnostics"])]
+    assert any(s.name == "plant/diverged" for d in diagnostics for s in d.status)

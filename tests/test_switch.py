@@ -44,7 +44,7 @@ class Switcher(Node):
 
 
 def _run(tmp_path: Path, target: str) -> Path:
-    bag = tmp_path / f"switch_{target}.mcap"
+    bag = tmp_path / "switch.mcap"  # one run a test
     context = rclpy.Context()
     rclpy.init(context=context)
     try:
@@ -144,16 +144,22 @@ def test_switch_from_pd_to_fl_lqr_mid_run(tmp_path: Path) -> None:
     assert "active controller: fl_lqr" in reasons
 
 
-@pytest.mark.parametrize("target", ["mpc", "recorder_taps", "switcher"])
+@pytest.mark.parametrize(
+    "target", ["mpc", "recorder_taps", "switcher", "/pd", "x" * 100_000], ids=lambda t: t[:8]
+)
 def test_switch_to_a_controller_not_running_is_refused(tmp_path: Path, target: str) -> None:
     """A name no node answers states under is refused, also one that only listens to them
-    (the recorder's taps, the switcher): a running controller takes states and answers them."""
+    (the recorder's taps, the switcher): a running controller takes states and answers them.
+    What is no node's name at all (``/pd``, 100 000 characters) is refused as such, and the
+    refusal shows at most 64 of its characters."""
     bag = _run(tmp_path, target)
     cmds = _commands(bag)
     assert {who for who, _ in cmds.values()} == {"pd"}  # pd kept control, every step
     messages = [
         s.message for m in read_messages(bag) if m.topic == "/diagnostics" for s in m.msg.status
     ]
+    shown = target if len(target) <= 64 else f"{target[:64]}... ({len(target)} characters)"
     assert any(
-        f"switch to {target!r} refused" in msg and "pd keeps control" in msg for msg in messages
+        f"switch to {shown!r} refused" in msg and "pd keeps control" in msg for msg in messages
     )
+    assert max(len(msg) for msg in messages) < 500

@@ -280,10 +280,10 @@ def run_scenario(
             executor.spin_once(timeout_sec=0.1)
         wall = time.monotonic() - wall0
         # The controller answers the final state too (the plant ignores it); wait for it so that
-        # every bag of the scenario holds the same messages.
+        # every bag of the scenario holds the same messages. A state it refused has no answer.
         _wait(
             executor,
-            lambda: controller.answered >= plant.published,
+            lambda: controller.answered + controller.refused.total() >= plant.published,
             DRAIN_TIMEOUT_S,
             "controller did not answer the final state",
         )

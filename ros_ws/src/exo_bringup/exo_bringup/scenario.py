@@ -37,6 +37,7 @@ import yaml
 from exo_controllers.config import ControllerConfig, ControllerNodeOptions, controller_keys
 from exo_controllers.registry import law_names
 from exo_controllers.settings import IMPEDANCE_PRESETS, ImpedanceSettings
+from exo_core import yaml_text
 from exo_core.config import nearest, unknown_key
 from exo_core.errors import ParameterError, ScenarioError
 from exo_plant.config import PlantConfig, PlantNodeOptions
@@ -218,13 +219,7 @@ def read_sections(path: Path) -> dict[str, dict[str, object]]:
         raise ScenarioError(f"cannot read {path}: {err.strerror or err}") from None
     except UnicodeDecodeError as err:
         raise ScenarioError(f"{path}: not UTF-8 text (byte {err.start})") from None
-    try:
-        doc = yaml.safe_load(text)
-    except yaml.YAMLError as err:
-        mark = getattr(err, "problem_mark", None)
-        where = f" at line {mark.line + 1}" if mark is not None else ""
-        raise ScenarioError(f"{path}: not valid YAML{where}") from None
-    return sections_from_document(doc, str(path))
+    return sections_from_document(yaml_text.load(text, str(path)), str(path))
 
 
 def sections_from_document(doc: object, where: str) -> dict[str, dict[str, object]]:
@@ -425,8 +420,8 @@ def impedance_values(spec: str) -> dict[str, object]:
             f"--impedance {spec!r}: neither a preset ({', '.join(IMPEDANCE_PRESETS)}) nor a file"
         )
     try:
-        doc = yaml.safe_load(path.read_bytes().decode("utf-8"))
-    except (OSError, UnicodeDecodeError, yaml.YAMLError):
+        doc = yaml_text.load(path.read_bytes().decode("utf-8"), f"--impedance {path}")
+    except (OSError, UnicodeDecodeError):
         raise ScenarioError(f"--impedance {path}: not a readable YAML file") from None
     if isinstance(doc, dict) and any(str(k).lstrip("/") == "impedance" for k in doc):
         values: dict[str, object] = sections_from_document(doc, str(path)).get("impedance", {})

@@ -23,11 +23,15 @@ from exo_core.config import (
     convert_value,
     unknown_key,
 )
-from exo_core.errors import ParameterError
+from exo_core.errors import DesignError, ExoError, ParameterError
 from exo_plant.config import PlantConfig, check_gait
 from exo_plant.models import Model, make_model
 from exo_plant.references.base import Reference
 from exo_plant.references.factory import make_reference
+
+MASS_SCALE_RANGE = (0.01, 100.0)
+"""A model copy's mass scale: a mismatch study varies it by tens of percent; outside two
+orders of magnitude the copy's mass matrix is near singular and its design meaningless."""
 
 CONTROLLER_NAMES = BUILTIN_LAWS  # the project's own; law_names() adds the installed others
 
@@ -39,7 +43,8 @@ class ControllerConfig:
     Attributes:
         controller: a law's name (``exo_controllers.registry.law_names``).
         model: model name; the controller builds its own copy of it.
-        mass_scale: the copy's masses relative to the plant's (model mismatch), > 0.
+        mass_scale: the copy's masses relative to the plant's (model mismatch), within
+            [0.01, 100].
         phases: single support phases of the reference (must match the plant's).
         reference_amplitudes_deg, reference_period_s: the reference's shape where the model's
             reference takes one (``leg7``); empty / 0 = the model's default. Must match the
@@ -56,7 +61,7 @@ class ControllerConfig:
 
     controller: str = "lqr"
     model: str = "ssp4"
-    mass_scale: float = bounded(1.0, low=0.0)
+    mass_scale: float = bounded(1.0, low=MASS_SCALE_RANGE[0], high=MASS_SCALE_RANGE[1])
     phases: int = bounded(1, low=1, high=MAX_PHASES)
     reference_amplitudes_deg: tuple[float, ...] = ()
     reference_period_s: float = bounded(0.0, low=0.0)
@@ -172,5 +177,18 @@ def build_law(config: ControllerConfig) -> ControlLaw:
 
     Built by its law's builder (``exo_controllers.registry``; the project's own are in
     ``exo_controllers.builtin``).
+
+    Raises:
+        DesignError: The design failed numerically for these parameters (weights far apart,
+            an extreme model copy): the numerical libraries' own errors (``ValueError``,
+            ``LinAlgError``, ``ArithmeticError``) become one line naming the law.
     """
-    return law_spec(config.controller).build(config)
+    try:
+        return law_spec(config.controller).build(config)
+    except ExoError:
+        raise
+    except (ValueError, ArithmeticError) as err:  # numpy's LinAlgError is a ValueError
+        raise DesignError(
+            f"{config.controller}: the design failed for these parameters "
+            f"({type(err).__name__}: {err})"
+        ) from None

@@ -14,15 +14,14 @@ from typing import NamedTuple
 
 import numpy as np
 
+from exo_core.config import STATE_LIMIT
 from exo_core.units import FloatArray
 
-STATE_LIMIT = 1.0e4
-"""|position| (rad or m) and |velocity| (rad/s or m/s) above which a state is refused.
-
-No model of this project comes near it (walker9's hip travels about 14 m in 11 s, its fastest
-joint turns at about 20 rad/s); a value beyond it is a broken or hostile sensor, and an effort
-computed from it (1e300 rad gives 1e302 N m) would be a silent guess.
-"""
+# STATE_LIMIT: |position| (rad or m) and |velocity| (rad/s or m/s) above which a state is
+# refused. No model of this project comes near it (walker9's hip travels about 14 m in 11 s,
+# its fastest joint turns at about 20 rad/s); a value beyond it is a broken or hostile sensor,
+# and an effort computed from it (1e300 rad gives 1e302 N m) would be a silent guess. The plant
+# stops a model whose state leaves it (a diverged integration): one definition, in exo_core.
 
 REASONS = {
     "undecodable": "the message is not a JointState",

@@ -23,6 +23,17 @@ MAX_PHASES = 10_000
 """Phases (gait cycles) of a reference (the papers: 1 to 30)."""
 MAX_SUBSTEPS = 1_000
 """Integrator steps per control period (the models' defaults: 1 and 5)."""
+MAX_STEPS = 5_000_000
+"""Control steps of one run, and of a law's reference table: 83 min at 1 kHz, 250 s at
+prosthesis3's 20 kHz (the papers' runs: 0.4 s to 60 s). A headless run keeps every step's row
+(about 0.6 kB for walker9), so this also bounds its memory near 3 GB."""
+STATE_LIMIT = 1e4
+"""Largest magnitude of a usable joint position (rad, or m for walker9's base) or velocity
+(rad/s, m/s). No model here comes within two orders of magnitude of it while it walks; past it
+a state is a diverged integration or garbage, which the controllers refuse and the plant stops
+at (``exo_plant.plant_core``)."""
+INT64 = (-(2**63), 2**63 - 1)
+"""The range of a ROS integer parameter, and so of every integer of a configuration."""
 
 RANGE = "range"
 """Field metadata key of a config field's inclusive ``(low, high)`` bounds (see ``bounded``)."""
@@ -35,6 +46,14 @@ def bounded[T](default: T, low: float = -math.inf, high: float = math.inf) -> T:
     ``__post_init__`` states the exact rule (``> 0`` is the range ``[0, inf]`` there).
     """
     return field(default=default, metadata={RANGE: (low, high)})
+
+
+def shown(text: str, limit: int = 64) -> str:
+    """``text`` as a refusal shows it: at most ``limit`` characters and how long it was.
+
+    A hostile value may be a megabyte; a log line or a diagnostic must stay one line.
+    """
+    return text if len(text) <= limit else f"{text[:limit]}... ({len(text)} characters)"
 
 
 def nearest(name: str, known: Collection[str]) -> str:
@@ -102,19 +121,29 @@ def convert_value(key: str, value: object, kind: type) -> object:
     """
     if kind is tuple:
         if isinstance(value, (list, tuple)) and all(_is_number(v) for v in value):
-            return tuple(float(v) for v in value)
+            try:
+                return tuple(float(v) for v in value)
+            except OverflowError:
+                raise ParameterError(key, value, "must be numbers within +-1.8e308") from None
         raise ParameterError(key, value, "must be a list of numbers")
     if kind is bool:
         if isinstance(value, bool):
             return value
         raise ParameterError(key, value, "must be true or false")
     if kind is int:
-        if _is_number(value) and float(value).is_integer():  # type: ignore[arg-type]
-            return int(value)  # type: ignore[call-overload]
-        raise ParameterError(key, value, "must be an integer")
+        if isinstance(value, float) and value.is_integer():  # inf and NaN are not
+            value = int(value)
+        if not _is_number(value) or isinstance(value, float):
+            raise ParameterError(key, value, "must be an integer")
+        if not INT64[0] <= value <= INT64[1]:  # type: ignore[operator]
+            raise ParameterError(key, value, f"must be an integer within [{INT64[0]}, {INT64[1]}]")
+        return value
     if kind is float:
         if _is_number(value):
-            return float(value)  # type: ignore[arg-type]
+            try:
+                return float(value)  # type: ignore[arg-type]
+            except OverflowError:  # an integer past the doubles' range
+                raise ParameterError(key, value, "must be a number within +-1.8e308") from None
         if isinstance(value, str) and value.strip().lower().lstrip("+-.") == "inf":
             return -math.inf if value.strip().startswith("-") else math.inf  # YAML's plain inf
         raise ParameterError(key, value, "must be a number")

@@ -42,6 +42,14 @@ class CommandError(ExoError):
         return (type(self), (self.reason, self.detail))
 
 
+class DesignError(ExoError):
+    """A controller's design failed numerically for its parameters.
+
+    No stabilizing Riccati solution, a singular or non-finite linearization: the message names
+    the law and the numerical cause.
+    """
+
+
 class EngineError(ExoError):
     """A simulation engine cannot run what it was given (a model or law it has no form of)."""
 

@@ -77,6 +77,9 @@ class Trajectory:
     # The model's own sensors per row (prosthesis3's belt force and knee); None for the others.
     prosthesis: ProsthesisChannels | None = None
     stats: Mapping[str, int] = field(default_factory=dict)  # the plant's step counts
+    # Sim time of the first state past STATE_LIMIT or non-finite: the run ended at the row
+    # before it (``exo_plant.plant_core.run_verdict``), if any.
+    diverged_ns: int | None = None
 
 
 @dataclass(frozen=True)

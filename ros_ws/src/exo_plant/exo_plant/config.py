@@ -3,13 +3,68 @@
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Mapping
 from dataclasses import dataclass
 
-from exo_core.config import MAX_PHASES, MAX_SUBSTEPS, bounded, config_from_mapping
+from exo_core.config import MAX_PHASES, MAX_STEPS, MAX_SUBSTEPS, bounded, config_from_mapping, shown
 from exo_core.errors import ParameterError
 from exo_core.units import NS_PER_S
 from exo_plant.registry import check_model
+
+MAX_STD_RAD = 1.0
+"""Largest std of the seeded initial offset and sensor noise, rad: a noise study goes to a few
+hundredths; at 1 rad (57 deg) a measured angle no longer says where the joint is."""
+
+
+def check_steps(key: str, duration_s: float, control_period_s: float) -> int:
+    """The control steps in ``duration_s``; a run past ``MAX_STEPS`` is refused under ``key``."""
+    steps = duration_s / control_period_s
+    if not steps <= MAX_STEPS:
+        raise ParameterError(
+            key,
+            duration_s,
+            f"{steps:.3g} control periods of {control_period_s:g} s; at most {MAX_STEPS} "
+            f"({MAX_STEPS * control_period_s:g} s at this period)",
+        )
+    return max(1, round(steps))
+
+
+RATE_RANGE = (1e-3, 1e3)
+"""A pace, as a multiple of wall-clock speed (0 aside: as fast as possible). Below 1e-3 one
+simulated second takes over a quarter of an hour; above 1e3 a 1 ms step is due every 1 us,
+which no graph keeps: both are typos (``--rate 1e-9`` would take 12 days a step)."""
+
+
+def check_rate(key: str, rate: float) -> None:
+    """``rate`` must be 0 (as fast as possible) or within ``RATE_RANGE``."""
+    if not (rate == 0.0 or RATE_RANGE[0] <= rate <= RATE_RANGE[1]):  # NaN is neither
+        raise ParameterError(
+            key,
+            rate,
+            f"must be 0 (as fast as possible) or within [{RATE_RANGE[0]:g}, {RATE_RANGE[1]:g}]",
+        )
+
+
+_NODE_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")  # rcl's rule for a node's base name
+MAX_NODE_NAME = 255  # rmw's longest node name
+
+
+def check_node_name(key: str, name: str) -> None:
+    """``name`` must be empty or a node's base name (what a controller signs its answers with).
+
+    A state is addressed to the node name in ``header.frame_id`` and the answer must carry the
+    same: ``/pd`` or ``ns/pd`` would match no controller, and every step would wait in vain.
+    """
+    if name and not (len(name) <= MAX_NODE_NAME and _NODE_NAME.fullmatch(name)):
+        base = name.rsplit("/", 1)[-1]
+        hint = f" (did you mean {base!r}?)" if _NODE_NAME.fullmatch(base) else ""
+        raise ParameterError(
+            key,
+            shown(name),
+            f"must be a node's name: at most {MAX_NODE_NAME} letters, digits and '_', "
+            f"no namespace{hint}",
+        )
 
 
 @dataclass(frozen=True)
@@ -21,11 +76,14 @@ class PlantConfig:
         control_period_s: control period, s; must be a whole number of nanoseconds.
         substeps: integrator steps per control period (RK4); 0 = the model's default (1, and 5
             for walker9's stiff contact).
-        duration_s: simulated time, s; 0 means the reference's whole duration.
+        duration_s: simulated time, s; 0 means the reference's whole duration. At most
+            ``MAX_STEPS`` (5 000 000) control periods.
         phases: consecutive single support phases in the reference.
         seed: seed of every random draw of the plant (initial offset, sensor noise).
-        initial_offset_std_rad: std of the seeded initial position offset from the reference, rad.
-        sensor_noise_std_rad: std of the seeded joint-angle measurement noise, rad.
+        initial_offset_std_rad: std of the seeded initial position offset from the reference, rad,
+            within [0, 1].
+        sensor_noise_std_rad: std of the seeded joint-angle measurement noise, rad, within
+            [0, 1].
         effort_limit_n_m: symmetric saturation of the applied effort, N m (inf: none).
         friction: joint friction where the model defines it (``leg7``: eqs 44-46 with the
             paper's parameters); the controllers' model copies never include it.
@@ -46,8 +104,8 @@ class PlantConfig:
     duration_s: float = bounded(0.0, low=0.0)
     phases: int = bounded(1, low=1, high=MAX_PHASES)
     seed: int = bounded(0, low=0)
-    initial_offset_std_rad: float = bounded(0.01, low=0.0)
-    sensor_noise_std_rad: float = bounded(0.0005, low=0.0)
+    initial_offset_std_rad: float = bounded(0.01, low=0.0, high=MAX_STD_RAD)
+    sensor_noise_std_rad: float = bounded(0.0005, low=0.0, high=MAX_STD_RAD)
     effort_limit_n_m: float = bounded(500.0, low=0.0)
     friction: bool = True
     reference_amplitudes_deg: tuple[float, ...] = ()
@@ -71,14 +129,15 @@ class PlantConfig:
             raise ParameterError(
                 "duration_s", self.duration_s, "must be finite and >= 0 (0: the whole reference)"
             )
+        check_steps("duration_s", self.duration_s, self.control_period_s)
         if self.phases < 1:
             raise ParameterError("phases", self.phases, "must be >= 1")
         if self.seed < 0:
             raise ParameterError("seed", self.seed, "must be >= 0")
         for name in ("initial_offset_std_rad", "sensor_noise_std_rad"):
             value = getattr(self, name)
-            if not (math.isfinite(value) and value >= 0.0):
-                raise ParameterError(name, value, "must be finite and >= 0")
+            if not 0.0 <= value <= MAX_STD_RAD:  # NaN is not
+                raise ParameterError(name, value, f"must be within [0, {MAX_STD_RAD:g}] rad")
         if not (math.isfinite(self.capacitor_initial_v) and self.capacitor_initial_v >= 0.0):
             raise ParameterError(
                 "capacitor_initial_v", self.capacitor_initial_v, "must be >= 0 (0: Table I's 20 V)"
@@ -108,8 +167,9 @@ class PlantNodeOptions:
 
     Attributes:
         command_timeout_s: wall-clock s; a step with no valid command by then gets zero effort.
-        real_time_factor: 0 runs as fast as the controller answers; r > 0 paces the simulation
-            at r times wall-clock speed (a factor set during a run paces it from that step on).
+        real_time_factor: 0 runs as fast as the controller answers; r in [0.001, 1000] paces
+            the simulation at r times wall-clock speed (a factor set during a run paces it from
+            that step on).
         wait_for_subscribers: ``/joint_states`` subscribers to wait for before step 0.
         exit_when_done: shut down after the last step.
         autostart: start by itself once ``wait_for_subscribers`` are there (the in-process graph
@@ -121,7 +181,7 @@ class PlantNodeOptions:
     """
 
     command_timeout_s: float = bounded(2.0, low=0.0)
-    real_time_factor: float = bounded(0.0, low=0.0)
+    real_time_factor: float = bounded(0.0, low=0.0, high=RATE_RANGE[1])
     wait_for_subscribers: int = bounded(1, low=0)
     exit_when_done: bool = True
     autostart: bool = True
@@ -131,12 +191,10 @@ class PlantNodeOptions:
     def __post_init__(self) -> None:
         if not (math.isfinite(self.command_timeout_s) and self.command_timeout_s > 0.0):
             raise ParameterError("command_timeout_s", self.command_timeout_s, "must be > 0")
-        if not (math.isfinite(self.real_time_factor) and self.real_time_factor >= 0.0):
-            raise ParameterError(
-                "real_time_factor", self.real_time_factor, "must be >= 0 (0: as fast as possible)"
-            )
+        check_rate("real_time_factor", self.real_time_factor)
         if self.wait_for_subscribers < 0:
             raise ParameterError("wait_for_subscribers", self.wait_for_subscribers, "must be >= 0")
+        check_node_name("controller", self.controller)
         if not 0.0 <= self.max_unanswered_share <= 1.0:  # NaN fails too
             raise ParameterError(
                 "max_unanswered_share", self.max_unanswered_share, "must be within [0, 1]"

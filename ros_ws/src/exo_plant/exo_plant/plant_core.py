@@ -22,14 +22,15 @@ from __future__ import annotations
 
 import bisect
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
+from exo_core.config import STATE_LIMIT
 from exo_core.errors import CommandError
 from exo_core.units import NS_PER_S, FloatArray
-from exo_plant.config import PlantConfig
+from exo_plant.config import PlantConfig, check_steps
 from exo_plant.integrators import rk4_step
 from exo_plant.models import make_model
 from exo_plant.models.base import Model, actuated_indices, default_substeps
@@ -48,6 +49,32 @@ IGNORED_REASONS = ("malformed", "wrong_sender", "stale")
 # The step's answer, rejected whole: the step runs with zero effort.
 REJECTION_REASONS = ("nan", "joint_count", "unknown_joint")
 UNANSWERED_REASONS = ("timeout", *REJECTION_REASONS)  # the step ran with zero effort
+
+
+def run_verdict(
+    stats: Mapping[str, int], max_unanswered_share: float, diverged_ns: int | None = None
+) -> str | None:
+    """Why a run failed, or None; the plant node, ``exo run`` and ``exo sim`` all say this.
+
+    Failed: the model diverged (``PlantCore.diverged_ns``: its state left ``STATE_LIMIT`` or
+    became non-finite, and the run stopped at the last usable state), or more than
+    ``max_unanswered_share`` of its steps ran at zero effort (no answer, or one rejected whole).
+    """
+    if diverged_ns is not None:
+        return (
+            f"the model diverged at t={diverged_ns * 1e-9:.6g} s: its state left "
+            f"+-{STATE_LIMIT:g} or became non-finite, the run stopped at the last usable state "
+            "(a shorter control_period_s or more substeps may help): the run failed"
+        )
+    steps = stats["answered"] + stats["unanswered"]
+    unanswered = stats["unanswered"]
+    if steps and unanswered / steps > max_unanswered_share:
+        return (
+            f"{unanswered} of {steps} steps had no valid command "
+            f"({100 * unanswered / steps:.0f} %, more than max_unanswered_share "
+            f"{100 * max_unanswered_share:.0f} %): the run failed"
+        )
+    return None
 
 
 @dataclass(frozen=True)
@@ -99,8 +126,11 @@ class PlantCore:
         self._index = {name: i for i, name in enumerate(self.command_names)}
         self.substeps = config.substeps or default_substeps(model)
         self.dt_ns = config.control_period_ns
-        duration = config.duration_s if config.duration_s > 0.0 else self.reference.duration_s
-        self.n_steps = max(1, round(duration * NS_PER_S / self.dt_ns))
+        if config.duration_s > 0.0:
+            duration, key = config.duration_s, "duration_s"
+        else:  # the reference's whole duration
+            duration, key = self.reference.duration_s, "phases"
+        self.n_steps = check_steps(key, duration, self.dt_ns / NS_PER_S)
         offset_seq, noise_seq = np.random.SeedSequence(config.seed).spawn(2)
         self._noise_rng = np.random.default_rng(noise_seq)
         start = self.reference.sample(0.0)
@@ -137,6 +167,9 @@ class PlantCore:
         # Models with a free base fall: the first time the hip is below this height ends the run.
         self._fall_height = getattr(model, "fall_height_m", None)
         self.fallen_ns: int | None = None
+        # A state past STATE_LIMIT or non-finite (a period the model cannot follow) ends the run
+        # at the last usable state: the sim time of the first state that was not.
+        self.diverged_ns: int | None = None
 
     @property
     def t_ns(self) -> int:
@@ -145,8 +178,12 @@ class PlantCore:
 
     @property
     def done(self) -> bool:
-        """True once the last control period has been integrated, or the model fell."""
-        return self.step_index >= self.n_steps or self.fallen_ns is not None
+        """True once the last control period has been integrated, the model fell or diverged."""
+        return (
+            self.step_index >= self.n_steps
+            or self.fallen_ns is not None
+            or self.diverged_ns is not None
+        )
 
     def draw_noise(self) -> FloatArray:
         """The next joint-angle noise vector of this plant's seeded stream, rad."""
@@ -185,20 +222,8 @@ class PlantCore:
         return out
 
     def verdict(self, max_unanswered_share: float) -> str | None:
-        """Why the run failed, or None: too many steps without a valid command.
-
-        Failed: more than ``max_unanswered_share`` of its steps ran at zero effort (no answer,
-        or one rejected whole).
-        """
-        steps = self.stats["answered"] + self.stats["unanswered"]
-        unanswered = self.stats["unanswered"]
-        if steps and unanswered / steps > max_unanswered_share:
-            return (
-                f"{unanswered} of {steps} steps had no valid command "
-                f"({100 * unanswered / steps:.0f} %, more than max_unanswered_share "
-                f"{100 * max_unanswered_share:.0f} %): the run failed"
-            )
-        return None
+        """Why the run failed, or None (``run_verdict`` of this plant's counts)."""
+        return run_verdict(self.stats, max_unanswered_share, self.diverged_ns)
 
     def check_command(self, names: Sequence[str], efforts: Sequence[float]) -> FloatArray:
         """The command as an effort vector in model order, or ``CommandError`` (rejected whole)."""
@@ -264,17 +289,28 @@ class PlantCore:
             self._note_drive(drive_in, u, effort)
         f = self.model.rhs(drive_in, self.hip_force_at(self.t_ns))
         x = self._x
-        for _ in range(self.substeps):
-            x = rk4_step(f, x, self._h_s)
+        # A diverging integration overflows; the check below ends the run and says so, so
+        # numpy's own warnings would only repeat it (about 3 us a step, measured).
+        with np.errstate(over="ignore", invalid="ignore"):
+            for _ in range(self.substeps):
+                x = rk4_step(f, x, self._h_s)
         q, qd = self.model.generalized_state(x)
+        t_next = self.t_ns + self.dt_ns
+        phase = min(t_next // self._phase_ns, self.config.phases - 1)
+        if phase > self._phase and (np.any(self._jump[0]) or np.any(self._jump[1])):
+            q, qd = q + self._jump[0], qd + self._jump[1]
+            x = self.model.internal_state(q, qd)
+        if not (
+            float(np.abs(q).max()) <= STATE_LIMIT
+            and float(np.abs(qd).max()) <= STATE_LIMIT
+            and np.isfinite(x).all()
+        ):  # NaN fails the comparisons too: the run ends at the state of t_k
+            self.diverged_ns = t_next
+            return
         self._effort = u
         self.step_index += 1
         self._noise = None
-        phase = min(self.t_ns // self._phase_ns, self.config.phases - 1)
-        if phase > self._phase and (np.any(self._jump[0]) or np.any(self._jump[1])):
-            self._phase = phase
-            q, qd = q + self._jump[0], qd + self._jump[1]
-            x = self.model.internal_state(q, qd)
+        self._phase = max(self._phase, phase)
         self._x, self.q, self.qd = x, q, qd
         if self._fall_height is not None and float(q[1]) < self._fall_height:
             self.fallen_ns = self.t_ns

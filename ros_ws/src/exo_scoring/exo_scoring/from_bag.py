@@ -24,6 +24,7 @@ tracking metrics computed from them. The joint order is that of the first state 
 from __future__ import annotations
 
 import pathlib
+from collections.abc import Mapping
 from dataclasses import dataclass
 from types import SimpleNamespace
 from typing import Final
@@ -211,6 +212,7 @@ def run_data_from_bag(path: pathlib.Path | str) -> RunData:
     if len(set(order)) != len(order) or not order:
         raise BagError(f"{true_topic} names its joints ambiguously: {list(order)}")
     notes = _notes(path, steps_total, bool(truth), bool(references), bool(commands))
+    notes += _unmatched(states, {true_topic: true_states, REFERENCE_TOPIC: references})
     columns = {
         "q": _columns(true_states, stamps, order, "position", true_topic, required=True),
         "qd": _columns(true_states, stamps, order, "velocity", true_topic, required=True),
@@ -242,6 +244,29 @@ def run_data_from_bag(path: pathlib.Path | str) -> RunData:
         )
     except ScoringError as exc:
         raise BagError(f"bag {path}: {exc}") from None
+
+
+def _unmatched(
+    states: Mapping[int, _Sample], others: Mapping[str, Mapping[int, _Sample]]
+) -> list[str]:
+    """A note for each topic that lacks some of the states' stamps (those steps go unscored).
+
+    A controller answers a state with ``/reference`` and ``/joint_commands``; a state it refused
+    (``exo_controllers.state_check``) has neither, and a recording that ended first misses the
+    last ones. Such steps are left out of the scores, never guessed, and said here.
+    """
+    notes = []
+    for topic, samples in others.items():
+        if not samples or samples is states:
+            continue
+        missing = sorted(set(states) - set(samples))
+        if missing:
+            notes.append(
+                f"{len(missing)} of {len(states)} states have no {topic} sample (first at "
+                f"{missing[0] * 1e-9:.6f} s: a state the controller refused, or a recording that "
+                "ended first): those steps are left out of the scores"
+            )
+    return notes
 
 
 def _notes(

@@ -12,6 +12,7 @@ round-off (``exo_sim/test/test_batch.py``), and one scenario alone runs as fast 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import replace
 
 import numpy as np
 
@@ -19,6 +20,7 @@ from exo_controllers.config import ControllerConfig, build_law
 from exo_controllers.laws.base import ControlLaw, TrackingLaw
 from exo_controllers.laws.lqr import GainScheduledLqr
 from exo_controllers.laws.pd import PdLaw
+from exo_core.config import STATE_LIMIT
 from exo_core.errors import EngineError
 from exo_core.records import Trajectory
 from exo_core.units import FloatArray
@@ -96,21 +98,52 @@ def run_batch(plant_configs: Sequence[PlantConfig], laws: Sequence[ControlLaw]) 
     )
     t_ns = np.arange(rows, dtype=np.int64) * dt_ns
     return [
-        Trajectory(
-            model.joint_names,
-            t_ns,
-            out_q[b],
-            out_q[b] + noise[b],
-            out_qd[b],
-            out_eff[b],
-            out_cmd[b],
-            q_ref[b],
-            qd_ref[b],
-            u_ff[b],
-            0,
+        cut_at_divergence(
+            Trajectory(
+                model.joint_names,
+                t_ns,
+                out_q[b],
+                out_q[b] + noise[b],
+                out_qd[b],
+                out_eff[b],
+                out_cmd[b],
+                q_ref[b],
+                qd_ref[b],
+                u_ff[b],
+                0,
+            )
         )
         for b in range(batch)
     ]
+
+
+def cut_at_divergence(traj: Trajectory) -> Trajectory:
+    """``traj`` up to its last usable state, as the plant ends a diverged run.
+
+    ``PlantCore.advance`` stops at the first state past ``STATE_LIMIT`` or non-finite and keeps
+    the rows before it (the last with its command), ``diverged_ns`` being that state's time; a
+    compiled loop that integrates on is cut here to the same rows.
+    """
+    usable = (np.abs(traj.q) <= STATE_LIMIT).all(axis=1) & (np.abs(traj.qd) <= STATE_LIMIT).all(
+        axis=1
+    )  # NaN is not
+    if usable.all():
+        return traj
+    first = int(np.argmin(usable))
+    rows = slice(0, first)
+    return replace(
+        traj,
+        t_ns=traj.t_ns[rows],
+        q=traj.q[rows],
+        q_measured=traj.q_measured[rows],
+        qd=traj.qd[rows],
+        effort_applied=traj.effort_applied[rows],
+        command=traj.command[rows],
+        q_ref=traj.q_ref[rows],
+        qd_ref=traj.qd_ref[rows],
+        u_ff=traj.u_ff[rows],
+        diverged_ns=int(traj.t_ns[first]),
+    )
 
 
 def _gain_table(law: object, rows: int, nq: int) -> FloatArray:

@@ -64,6 +64,9 @@ def simulate(
         except CommandError:
             effort = None
         plant.advance(effort)
+        if plant.diverged_ns is not None:  # the run ends at this row, the last usable state
+            rows = k + 1
+            break
     cut = slice(0, rows)
     return Trajectory(
         plant.joint_names,
@@ -80,6 +83,7 @@ def simulate(
         plant.fallen_ns,
         ProsthesisChannels.from_rows(sensed) if sensed else None,
         dict(plant.stats),
+        plant.diverged_ns,
     )
 
 

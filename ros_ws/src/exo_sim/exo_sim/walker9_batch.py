@@ -22,6 +22,7 @@ import numpy as np
 from exo_controllers.config import ControllerConfig, build_law
 from exo_controllers.laws.lqr import ScheduledGainLaw
 from exo_controllers.laws.pd import PdLaw
+from exo_core.config import STATE_LIMIT
 from exo_core.errors import EngineError
 from exo_core.records import Trajectory
 from exo_plant.config import PlantConfig
@@ -114,6 +115,7 @@ def simulate_walkers(
     cmd_out = np.full((b, rows, len(act)), np.nan)
     end = np.full(b, n)  # last row of each run
     fallen: list[int | None] = [None] * b
+    diverged: list[int | None] = [None] * b
     active = np.arange(b)
     effort = np.zeros((b, len(act)))
     for k in range(rows):
@@ -146,14 +148,21 @@ def simulate_walkers(
         u = np.clip(u, -limit, limit)
         # Integrate the runs still going.
         xa, ua, fa = x[active], u[active], force[active, k]
-        for _ in range(substeps):
-            k1 = dyn.rhs(xa, ua, fa)
-            k2 = dyn.rhs(xa + 0.5 * h * k1, ua, fa)
-            k3 = dyn.rhs(xa + 0.5 * h * k2, ua, fa)
-            k4 = dyn.rhs(xa + h * k3, ua, fa)
-            xa = xa + (h / 6.0) * (k1 + k4 + 2.0 * (k2 + k3))
+        with np.errstate(over="ignore", invalid="ignore"):  # a diverging run ends below
+            for _ in range(substeps):
+                k1 = dyn.rhs(xa, ua, fa)
+                k2 = dyn.rhs(xa + 0.5 * h * k1, ua, fa)
+                k3 = dyn.rhs(xa + 0.5 * h * k2, ua, fa)
+                k4 = dyn.rhs(xa + h * k3, ua, fa)
+                xa = xa + (h / 6.0) * (k1 + k4 + 2.0 * (k2 + k3))
         x[active] = xa
         effort[active] = ua
+        # As the plant ends a run (PlantCore.advance): a diverged state first, then a fall.
+        usable = np.abs(xa).max(axis=1) <= STATE_LIMIT  # NaN is not
+        for r in active[~usable]:  # the run ends at row k, its last usable state
+            diverged[r] = (k + 1) * dt_ns
+            end[r] = k
+        xa, active = xa[usable], active[usable]
         down = active[xa[:, 1] < fall]
         for r in down:
             fallen[r] = (k + 1) * dt_ns
@@ -184,6 +193,7 @@ def simulate_walkers(
                 u_ff=u_ff[r, :m],
                 unanswered=0,
                 fallen_ns=fallen[r],
+                diverged_ns=diverged[r],
             )
         )
     return out

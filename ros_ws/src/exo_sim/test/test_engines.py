@@ -106,12 +106,47 @@ def test_an_engine_refuses_or_reproduces_the_reference(
         assert a.joint_names == b.joint_names
         assert a.t_ns.tolist() == b.t_ns.tolist()
         assert a.fallen_ns == b.fallen_ns
+        assert a.diverged_ns == b.diverged_ns is None
         assert np.abs(a.q[:50] - b.q[:50]).max() <= 1e-9
         assert np.abs(a.q - b.q).max() <= 1e-3
         assert np.array_equal(np.isnan(a.command), np.isnan(b.command))
         if engine.exact:
             for name in ("q", "q_measured", "qd", "effort_applied", "q_ref", "u_ff"):
                 assert np.array_equal(getattr(a, name), getattr(b, name)), name
+
+
+DIVERGING = {  # (period, duration): a control period the model cannot follow under the law
+    ("ssp4", "lqr"): (0.05, 0.3),  # diverges after 4 rows
+    ("ssp4", "pd"): (0.02, 0.3),  # 7 rows
+    ("walker9", "pd"): (0.01, 0.5),  # 24 rows
+    ("walker9", "periodic_lqr"): (0.02, 0.5),  # at once: 1 row
+}
+
+
+@pytest.mark.parametrize(("model", "law"), sorted(DIVERGING))
+def test_every_engine_ends_a_diverging_run_where_the_reference_does(model: str, law: str) -> None:
+    policy = model_policy(model)
+    period, duration = DIVERGING[model, law]
+    plant = PlantConfig.from_mapping(
+        {**policy.plant_defaults(duration), "model": model, "control_period_s": period}
+        | {"duration_s": duration, "sensor_noise_std_rad": 0.0}
+    )
+    ctrl = ControllerConfig.from_mapping(
+        {**policy.controller_defaults(duration), "controller": law, "model": model}
+        | {"control_period_s": period}
+    )
+    runs = [Run(plant, ctrl)]
+    (want,) = REFERENCE.run(runs)
+    assert want.diverged_ns is not None and want.fallen_ns is None
+    assert want.diverged_ns == want.t_ns[-1] + round(period * 1e9)  # after the last row
+    assert np.isfinite(want.q).all() and np.abs(want.qd).max() <= 1e4
+    taken = [e for e in ENGINES if e is not REFERENCE and e.refusal(runs) is None]
+    assert taken, "a fast engine takes these runs"
+    for engine in taken:
+        (got,) = engine.run(runs)
+        assert got.diverged_ns == want.diverged_ns, engine.name
+        assert got.t_ns.tolist() == want.t_ns.tolist(), engine.name
+        assert np.allclose(got.q, want.q, rtol=1e-9, atol=1e-9), engine.name
 
 
 @_every_case(SCORING_ENGINES, "-scores")

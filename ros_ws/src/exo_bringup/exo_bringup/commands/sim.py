@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from functools import partial
 from typing import Any
 
 from exo_bringup.commands import common
+from exo_core.errors import ExoError
 from exo_plant.perturbation import schedule
-from exo_plant.plant_core import PlantCore
+from exo_plant.plant_core import PlantCore, run_verdict
 
 
 def cmd_sim(args: argparse.Namespace) -> int:
@@ -36,7 +38,16 @@ def cmd_sim(args: argparse.Namespace) -> int:
         prosthesis = partial(
             common.prosthesis_report, series_from_trajectory(traj), args, None, grf
         )
-    return common.report(run_data_from_trajectory(traj), args, extra, controller, prosthesis)
+    # The plant node's verdict on the same counts (a diverged model, too many unanswered steps).
+    verdict = run_verdict(traj.stats, scenario.plant_options.max_unanswered_share, traj.diverged_ns)
+    if verdict is None:
+        return common.report(run_data_from_trajectory(traj), args, extra, controller, prosthesis)
+    print(f"exo sim: {verdict}", file=sys.stderr)
+    try:
+        common.report(run_data_from_trajectory(traj), args, extra, controller, prosthesis)
+    except ExoError as err:  # too little of the run to score
+        print(f"exo sim: no scores: {err}", file=sys.stderr)
+    return 3
 
 
 def add_parser(sub: Any) -> None:

@@ -8,6 +8,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from exo_core.config import MAX_STEPS
 from exo_core.errors import ParameterError
 from exo_core.units import NS_PER_S, FloatArray
 from exo_plant.models.base import Model, actuated_indices
@@ -28,9 +29,10 @@ class ControlLaw(Protocol):
         ...
 
 
-MAX_TABLE_STEPS = 5_000_000
-"""Control steps a law tabulates its reference on at most (about 1 GB for leg7; prosthesis3's
-30 s at 20 kHz is 600 000): a period or a span past it is refused, not allocated."""
+MAX_TABLE_STEPS = MAX_STEPS
+"""Control steps a law tabulates its reference on at most: a run's own bound
+(``exo_core.config.MAX_STEPS``; about 1 GB for leg7; prosthesis3's 30 s at 20 kHz is
+600 000). A period or a span past it is refused, not allocated."""
 
 
 @runtime_checkable

@@ -24,6 +24,9 @@ from exo_plant.models.base import Model
 from exo_plant.references.base import Reference
 
 _TOL = 1e-12
+MAX_WEIGHT = 1e12
+"""Largest weight entry: the papers' weights span 1e-3 to 1e4; a Riccati solution stops being
+computable in double precision well before weights 1e12 apart (``build_law`` says so)."""
 
 
 def weight_matrix(name: str, values: Sequence[float], n: int) -> FloatArray:
@@ -33,8 +36,8 @@ def weight_matrix(name: str, values: Sequence[float], n: int) -> FloatArray:
     triangle row by row, as the paper's eq. 20 numbers ``x1 ... x10`` for a 4 x 4 R.
     """
     v = np.asarray(values, dtype=float)
-    if not np.all(np.isfinite(v)):
-        raise ParameterError(name, list(values), "entries must be finite")
+    if not (v.size == 0 or float(np.abs(v).max()) <= MAX_WEIGHT):  # NaN is not
+        raise ParameterError(name, list(values), f"entries must be finite, within +-{MAX_WEIGHT:g}")
     if v.size == n:
         return np.diag(v)
     if v.size == n * n:

@@ -37,7 +37,15 @@ from rcl_interfaces.msg import (
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from exo_core.config import RANGE, convert_value, range_rule, unknown_key
+from exo_core import yaml_text
+from exo_core.config import (
+    INT64,
+    RANGE,
+    config_from_mapping,
+    convert_value,
+    range_rule,
+    unknown_key,
+)
 from exo_core.errors import ExoError, ParameterError
 
 Kind = Parameter.Type
@@ -52,7 +60,6 @@ _FIELD_TYPES: Mapping[Kind, type] = {
     **{kind: python for python, kind in _SCALAR_KINDS.items()},
     Kind.DOUBLE_ARRAY: tuple,
 }
-_INT64 = (-(2**63), 2**63 - 1)
 # A docstring entry: "name: text", "name (type): text" or "a, b: text".
 _ENTRY = re.compile(r"(?P<names>\w+(?:, \w+)*)(?: \([^)]*\))?: (?P<text>.*)")
 
@@ -136,23 +143,46 @@ def declare_typed(
     Raises:
         ParameterError: The override has the wrong type or is out of bounds.
     """
+    value = _given(node, name, kind, default)
+    if bounds is not None and not _within(value, bounds):
+        raise ParameterError(name, value, range_rule(*bounds))
+    _describe(node, name, kind, value, description, read_only, bounds)
+    return value
+
+
+def _given(node: Node, name: str, kind: Parameter.Type, default: object) -> Any:
+    """The value given for ``name`` (declared dynamically typed first), as a ``kind``."""
     given = node.declare_parameter(name, None, ParameterDescriptor(dynamic_typing=True)).value
-    value = coerce(name, kind, default if given is None else given)
+    return coerce(name, kind, default if given is None else given)
+
+
+def _within(value: object, bounds: tuple[float, float]) -> bool:
+    low, high = bounds
+    return bool(low <= value <= high)  # type: ignore[operator]  # NaN is not
+
+
+def _describe(
+    node: Node,
+    name: str,
+    kind: Parameter.Type,
+    value: object,
+    description: str,
+    read_only: bool,
+    bounds: tuple[float, float] | None,
+) -> None:
+    """Give the declared ``name`` its static type, its descriptor (with range) and ``value``."""
     descriptor = ParameterDescriptor(
         name=name, type=kind.value, description=description, read_only=read_only
     )
     if bounds is not None:
         low, high = bounds
-        if not low <= value <= high:  # type: ignore[operator]  # NaN fails too
-            raise ParameterError(name, value, range_rule(low, high))
         if kind == Kind.DOUBLE:
             descriptor.floating_point_range = [FloatingPointRange(from_value=low, to_value=high)]
         elif kind == Kind.INTEGER:
-            first = _INT64[0] if low == -math.inf else int(low)
-            last = _INT64[1] if high == math.inf else int(high)
+            first = INT64[0] if low == -math.inf else int(low)
+            last = INT64[1] if high == math.inf else int(high)
             descriptor.integer_range = [IntegerRange(from_value=first, to_value=last, step=1)]
     node.set_descriptor(name, descriptor, Parameter(name, kind, value).get_parameter_value())
-    return value
 
 
 def declare_fields(
@@ -169,6 +199,9 @@ def declare_fields(
     with the range of its ``bounded`` metadata. ``defaults`` replaces the dataclass's defaults
     of the fields it has; it is looked up field by field in that order, so a mapping may work
     a default out from parameters declared before it (``model`` comes first).
+
+    A value outside its field's range is refused with the dataclass's own rule where it has
+    one (``control_period_s`` "must be > 0", not the range's ">= 0"), else the range's.
     """
     hints = get_type_hints(cls)
     docs = docstring_entries(cls.__doc__, "Attributes")
@@ -179,16 +212,28 @@ def declare_fields(
         default = MISSING if defaults is None else defaults.get(f.name, MISSING)  # looked up once
         if default is MISSING:
             default = f.default if f.default_factory is MISSING else f.default_factory()
-        values[f.name] = declare_typed(
-            node,
-            f.name,
-            parameter_kind(hints[f.name]),
-            default,
-            docs.get(f.name, ""),
-            read_only=f.name not in live,
-            bounds=f.metadata.get(RANGE),
-        )
+        kind = parameter_kind(hints[f.name])
+        value = values[f.name] = _given(node, f.name, kind, default)
+        bounds = f.metadata.get(RANGE)
+        if bounds is not None and not _within(value, bounds):
+            raise _refusal(cls, values, f.name, bounds)
+        # Described at once: a default looked up later may read this value (``model``).
+        _describe(node, f.name, kind, value, docs.get(f.name, ""), f.name not in live, bounds)
     return values
+
+
+def _refusal(
+    cls: Any, values: Mapping[str, object], name: str, bounds: tuple[float, float]
+) -> ParameterError:
+    """The refusal of ``values[name]`` out of ``bounds``: the dataclass's rule, else the range's."""
+    try:
+        config_from_mapping(cls, values, cls.__name__)
+    except ParameterError as err:
+        if err.name == name:
+            return err
+    except ExoError:
+        pass
+    return ParameterError(name, values[name], range_rule(*bounds))
 
 
 def declare_config(
@@ -266,8 +311,6 @@ def given_parameters(node: Node, argv: Sequence[str]) -> dict[str, object]:
     namespace) and its ``-p`` overrides; ``/**`` is left out, since it holds keys for every
     node of a scenario.
     """
-    import yaml
-
     names = {node.get_name(), node.get_fully_qualified_name(), f"/{node.get_name()}"}
     given: dict[str, object] = {}
     ros = False
@@ -283,8 +326,8 @@ def given_parameters(node: Node, argv: Sequence[str]) -> dict[str, object]:
         value = tokens[i + 1]
         if token == "--params-file":
             try:
-                doc = yaml.safe_load(open(value, encoding="utf-8").read())  # noqa: SIM115
-            except (OSError, UnicodeDecodeError, yaml.YAMLError):
+                doc = yaml_text.load(open(value, encoding="utf-8").read(), value)  # noqa: SIM115
+            except (OSError, UnicodeDecodeError, ExoError):
                 continue  # rcl has refused it already, naming the file
             for section, body in (doc or {}).items() if isinstance(doc, dict) else ():
                 if section in names and isinstance(body, dict):

@@ -49,13 +49,14 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import BatteryState, JointState
 from std_msgs.msg import String
 
-from exo_core.errors import CommandError
+from exo_core.config import shown
+from exo_core.errors import CommandError, ParameterError
 from exo_core.joint_state_cdr import CdrError, JointStateEncoder, decode_joint_state
 from exo_core.ros.entry import run_node
 from exo_core.ros.messages import LOCKSTEP_QOS, diagnostic, ns_from_stamp, stamp_from_ns
 from exo_core.ros.params import declare_config, follow_config
 from exo_core.units import NS_PER_S
-from exo_plant.config import PlantConfig, PlantNodeOptions
+from exo_plant.config import PlantConfig, PlantNodeOptions, check_node_name
 from exo_plant.nodes.policy_defaults import PolicyDefaults
 from exo_plant.plant_core import Measurement, PlantCore
 from exo_plant.policy import ModelPolicy
@@ -65,6 +66,7 @@ COMMAND_STATUS = "plant/command"
 HIP_FORCE_STATUS = "plant/hip_force"
 CONTROLLER_STATUS = "plant/controller"
 FALL_STATUS = "plant/fall"
+DIVERGED_STATUS = "plant/diverged"
 BACKUP_STATUS = "plant/knee_backup"
 LIVE_OPTIONS = ("command_timeout_s", "real_time_factor", "wait_for_subscribers")
 """The ``PlantNodeOptions`` that ``ros2 param set`` may change during a run."""
@@ -86,6 +88,7 @@ class PlantNode(Node):
         self.on_finished: Callable[[], None] | None = None
         self.published = 0
         self.faults: dict[str, int] = {}
+        self._fault_reported: dict[str, int] = {}  # reason: the step it was last reported at
         self.diagnostics_published = 0
         self._names = list(self.core.joint_names)
         self._clock_msg = ClockMsg()
@@ -282,7 +285,22 @@ class PlantNode(Node):
 
     def _step(self, effort: object | None) -> None:
         self.core.advance(effort)  # type: ignore[arg-type]
-        self._publish_state()
+        diverged_ns = self.core.diverged_ns
+        if diverged_ns is None:
+            self._publish_state()
+            return
+        # No state is published past the last usable one; the verdict says why the run ended.
+        self.diagnostics_published += 1
+        self._diag_pub.publish(
+            diagnostic(
+                DIVERGED_STATUS,
+                DiagnosticStatus.ERROR,
+                f"the model diverged at t={diverged_ns} ns; run ended at the last usable state",
+                self.core.t_ns,
+                [("t_ns", str(diverged_ns)), ("last_step", str(self.core.step_index))],
+            )
+        )
+        self._finish()
 
     def _on_command(self, data: bytes) -> None:
         if not self._started or self.finished:
@@ -353,6 +371,17 @@ class PlantNode(Node):
     def _on_switch(self, msg: String) -> None:
         """Make ``msg.data`` the active controller from the next control step on."""
         target = msg.data.strip()
+        name = shown(target)
+        keeps = f"{self.active_controller or 'any controller'} keeps control"
+        try:
+            check_node_name("controller", target)
+        except ParameterError:
+            self._controller_status(
+                DiagnosticStatus.ERROR,
+                f"switch to {name!r} refused: not a node's name; {keeps}",
+                self.core.t_ns,
+            )
+            return
         # A running controller both takes the states and answers them.
         takes = {info.node_name for info in self.get_subscriptions_info_by_topic("/joint_states")}
         answers = {info.node_name for info in self.get_publishers_info_by_topic("/joint_commands")}
@@ -360,9 +389,8 @@ class PlantNode(Node):
         if not target or target not in running:
             self._controller_status(
                 DiagnosticStatus.ERROR,
-                f"switch to {target!r} refused: no such controller is running "
-                f"(running: {', '.join(sorted(running)) or 'none'}); "
-                f"{self.active_controller or 'any controller'} keeps control",
+                f"switch to {name!r} refused: no such controller is running "
+                f"(running: {', '.join(sorted(running)) or 'none'}); {keeps}",
                 self.core.t_ns,
             )
             return
@@ -389,9 +417,18 @@ class PlantNode(Node):
             self._fault(err.reason, f"hip force rejected: {err}", self.core.t_ns, HIP_FORCE_STATUS)
 
     def _fault(self, reason: str, detail: str, t_ns: int, status: str = COMMAND_STATUS) -> None:
+        """Count a fault; log it (throttled) and report it on ``/diagnostics``.
+
+        The report goes out once per reason and control step, with the count so far: a flood of
+        bad messages cannot flood ``/diagnostics`` too (and slow the plant until good answers
+        time out), and which reports a run has depends on sim time only.
+        """
         self.faults[reason] = self.faults.get(reason, 0) + 1
-        self.diagnostics_published += 1
         self.get_logger().warning(f"step t={t_ns} ns: {detail}", throttle_duration_sec=1.0)
+        if self._fault_reported.get(reason) == t_ns:
+            return
+        self._fault_reported[reason] = t_ns
+        self.diagnostics_published += 1
         self._diag_pub.publish(
             diagnostic(
                 status,

@@ -601,3 +601,83 @@ def test_a_diverging_model_ends_the_run_at_its_last_usable_state(
     assert all(math.isfinite(v) for s in states for v in (*s.position, *s.velocity))
     diagnostics = [m.msg for m in read_messages(bag, ["/diagnostics"])]
     assert any(s.name == "plant/diverged" for d in diagnostics for s in d.status)
+
+
+_EMPTY_SENDER = """
+import pathlib, sys
+import rclpy
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from exo_core.ros.messages import LOCKSTEP_QOS
+
+rclpy.init()
+node = Node("empty_sender")
+pubs = [node.create_publisher(JointState, t, LOCKSTEP_QOS) for t in ("/joint_commands", "/joint_states")]
+sent = pathlib.Path(sys.argv[1])
+
+
+def on_clock(msg):
+    if not sent.exists():  # the run has begun: its first state is out, not yet answered
+        for p in pubs:
+            p.publish(b"")  # a zero-length message: no CDR header at all
+        sent.write_text("sent")
+
+
+node.create_subscription(Clock, "/clock", on_clock, LOCKSTEP_QOS)
+while not pathlib.Path(sys.argv[2]).exists():
+    rclpy.spin_once(node, timeout_sec=0.05)
+"""
+
+
+def test_an_empty_message_from_another_process_disturbs_no_run(tmp_path: Path) -> None:
+    """A zero-length message on the lockstep topics in the middle of a run loses nothing.
+
+    Across processes Fast DDS delivers neither the empty message nor anything after it from
+    that publisher (measured, see docs/architecture.md): the sender silences itself. Were it
+    delivered, the plant would count it ``malformed`` and the controller refuse it. The
+    controller joins the executor only once the empty messages are out, after the plant sent
+    its first state, so they are sent mid-run on any machine.
+    """
+    import sys
+
+    from exo_bringup.graph import make_controller_node, make_plant_node
+    from exo_controllers.config import ControllerConfig
+    from exo_plant.config import PlantConfig
+
+    sent, stop = tmp_path / "sent", tmp_path / "stop"
+    script = tmp_path / "empty_sender.py"
+    script.write_text(_EMPTY_SENDER)
+    sender = subprocess.Popen([sys.executable, str(script), str(sent), str(stop)])
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    try:
+        plant = make_plant_node(context, PlantConfig(duration_s=0.05), command_timeout_s=600.0)
+        controller = make_controller_node(context, ControllerConfig.of())
+        executor = EventsExecutor(context=context)
+        executor.add_node(plant)
+        spin_until(
+            executor,
+            lambda: (
+                plant._clock_pub.get_subscription_count() >= 1  # the sender
+                and plant._state_pub.get_subscription_count() >= 1
+                and controller._cmd_pub.get_subscription_count() >= 1
+                and plant.count_publishers("/joint_commands") >= 2  # with the sender's
+                and controller.count_publishers("/joint_states") >= 2
+            ),
+        )
+        plant.start()
+        spin_until(executor, lambda: sent.exists())
+        executor.add_node(controller)
+        spin_until(executor, lambda: plant.finished)
+        assert plant.core.stats == {"answered": 50, "unanswered": 0, "saturated": 0}
+        assert set(plant.faults) <= {"malformed"} and sum(plant.faults.values()) <= 1
+        assert set(controller.refused) <= {"undecodable"} and controller.refused.total() <= 1
+        assert plant.verdict is None
+        executor.shutdown()
+        for node in (plant, controller):
+            node.destroy_node()
+    finally:
+        stop.write_text("stop")
+        sender.wait(timeout=30)
+        context.try_shutdown()

@@ -613,7 +613,8 @@ from exo_core.ros.messages import LOCKSTEP_QOS
 
 rclpy.init()
 node = Node("empty_sender")
-pubs = [node.create_publisher(JointState, t, LOCKSTEP_QOS) for t in ("/joint_commands", "/joint_states")]
+topics = ("/joint_commands", "/joint_states")
+pubs = [node.create_publisher(JointState, t, LOCKSTEP_QOS) for t in topics]
 sent = pathlib.Path(sys.argv[1])
 
 

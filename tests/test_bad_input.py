@@ -607,26 +607,24 @@ _EMPTY_SENDER = """
 import pathlib, sys
 import rclpy
 from rclpy.node import Node
-from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from exo_core.ros.messages import LOCKSTEP_QOS
 
+here = pathlib.Path(sys.argv[1])
+ready, go, sent, stop = (here / name for name in ("ready", "go", "sent", "stop"))
 rclpy.init()
 node = Node("empty_sender")
 topics = ("/joint_commands", "/joint_states")
 pubs = [node.create_publisher(JointState, t, LOCKSTEP_QOS) for t in topics]
-sent = pathlib.Path(sys.argv[1])
-
-
-def on_clock(msg):
-    if not sent.exists():  # the run has begun: its first state is out, not yet answered
-        for p in pubs:
-            p.publish(b"")  # a zero-length message: no CDR header at all
-        sent.write_text("sent")
-
-
-node.create_subscription(Clock, "/clock", on_clock, LOCKSTEP_QOS)
-while not pathlib.Path(sys.argv[2]).exists():
+while min(p.get_subscription_count() for p in pubs) < 1:
+    rclpy.spin_once(node, timeout_sec=0.05)
+ready.write_text("")
+while not go.exists():
+    rclpy.spin_once(node, timeout_sec=0.05)
+for p in pubs:
+    p.publish(b"")  # a zero-length message: no CDR header at all
+sent.write_text("")
+while not stop.exists():
     rclpy.spin_once(node, timeout_sec=0.05)
 """
 
@@ -636,9 +634,9 @@ def test_an_empty_message_from_another_process_disturbs_no_run(tmp_path: Path) -
 
     Across processes Fast DDS delivers neither the empty message nor anything after it from
     that publisher (measured, see docs/architecture.md): the sender silences itself. Were it
-    delivered, the plant would count it ``malformed`` and the controller refuse it. The
-    controller joins the executor only once the empty messages are out, after the plant sent
-    its first state, so they are sent mid-run on any machine.
+    delivered, the plant would count it ``malformed`` and the controller refuse it. The sender
+    sends once the plant has sent its first state, and the controller joins the executor only
+    after that, so the empty messages go out mid-run on any machine.
     """
     import sys
 
@@ -646,10 +644,9 @@ def test_an_empty_message_from_another_process_disturbs_no_run(tmp_path: Path) -
     from exo_controllers.config import ControllerConfig
     from exo_plant.config import PlantConfig
 
-    sent, stop = tmp_path / "sent", tmp_path / "stop"
     script = tmp_path / "empty_sender.py"
     script.write_text(_EMPTY_SENDER)
-    sender = subprocess.Popen([sys.executable, str(script), str(sent), str(stop)])
+    sender = subprocess.Popen([sys.executable, str(script), str(tmp_path)])
     context = rclpy.Context()
     rclpy.init(context=context)
     try:
@@ -660,7 +657,7 @@ def test_an_empty_message_from_another_process_disturbs_no_run(tmp_path: Path) -
         spin_until(
             executor,
             lambda: (
-                plant._clock_pub.get_subscription_count() >= 1  # the sender
+                (tmp_path / "ready").exists()  # the sender's publishers are matched
                 and plant._state_pub.get_subscription_count() >= 1
                 and controller._cmd_pub.get_subscription_count() >= 1
                 and plant.count_publishers("/joint_commands") >= 2  # with the sender's
@@ -668,7 +665,8 @@ def test_an_empty_message_from_another_process_disturbs_no_run(tmp_path: Path) -
             ),
         )
         plant.start()
-        spin_until(executor, lambda: sent.exists())
+        (tmp_path / "go").write_text("")
+        spin_until(executor, lambda: (tmp_path / "sent").exists())
         executor.add_node(controller)
         spin_until(executor, lambda: plant.finished)
         assert plant.core.stats == {"answered": 50, "unanswered": 0, "saturated": 0}
@@ -679,6 +677,6 @@ def test_an_empty_message_from_another_process_disturbs_no_run(tmp_path: Path) -
         for node in (plant, controller):
             node.destroy_node()
     finally:
-        stop.write_text("stop")
+        (tmp_path / "stop").write_text("")
         sender.wait(timeout=30)
         context.try_shutdown()

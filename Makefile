@@ -13,8 +13,8 @@ PY := $(VENV)/bin/python
 WS := $(ROOT)/ros_ws
 # What the build installs: the packages' tests (src/<pkg>/test) are not installed, so editing
 # them rebuilds nothing.
-SRC_FILES := $(shell find $(WS)/src -type f -not -name '*.pyc' -not -path '*/__pycache__/*' \
-  -not -path '$(WS)/src/*/test/*' 2>/dev/null)
+SRC_FILES := $(shell find $(WS)/src $(ROOT)/examples -type f -not -name '*.pyc' \
+  -not -path '*/__pycache__/*' -not -path '$(WS)/src/*/test/*' 2>/dev/null)
 PKGS := exo_core exo_plant exo_controllers exo_bag exo_scoring exo_sim exo_tuner exo_bringup
 
 .PHONY: all env build demo test lint unit integration bench clean
@@ -33,7 +33,7 @@ build: $(WS)/install/.stamp
 
 $(WS)/install/.stamp: $(VENV)/.stamp $(SRC_FILES)
 	cd $(WS) && PATH=$(VENV)/bin:$$PATH $(VENV)/bin/colcon --log-base log build \
-	  --base-paths src --build-base build --install-base install \
+	  --base-paths src ../examples --build-base build --install-base install \
 	  --event-handlers console_cohesion- status- summary+ >/dev/null
 	@touch $@
 
@@ -42,8 +42,8 @@ demo: build
 	./exo score bags/demo.mcap
 
 lint: env
-	$(VENV)/bin/ruff check ros_ws/src tests
-	$(VENV)/bin/ruff format --check ros_ws/src tests
+	$(VENV)/bin/ruff check ros_ws/src tests examples
+	$(VENV)/bin/ruff format --check ros_ws/src tests examples
 	$(VENV)/bin/mypy
 
 # Each package's unit tests (ros_ws/src/<pkg>/test) through colcon test, from fresh results only.

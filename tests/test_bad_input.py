@@ -504,9 +504,8 @@ def test_exo_score_says_what_it_found_in_the_bag(tmp_path: Path) -> None:
         )
 
     def refused(topic: str, index: int, data: bytes) -> bytes | None:
-        """States 10-12 unanswered, as a controller that refused them leaves them."""
-        answers = ("/reference", "/joint_commands")
-        return None if topic in answers and index in (10, 11, 12) else data
+        """No /reference for states 10-12, as in a bag of a controller that published it."""
+        return None if topic == "/reference" and index in (10, 11, 12) else data
 
     gaps = _copy(full, tmp_path / "gaps.mcap", lambda t: True, refused)
     proc = _exo("score", "--json", str(gaps))

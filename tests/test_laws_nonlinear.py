@@ -115,7 +115,7 @@ def test_reference_acceleration_on_and_off_the_grid(ssp4: tuple) -> None:
         assert np.allclose(direct.reference_acc_at(t_ns), expected, rtol=1e-12, atol=1e-9)
     # The extension keeps the tables of the reference and feedforward as they were.
     q, qd, u0 = table.reference_table
-    assert q.shape == qd.shape == u0.shape == table._acc_table.shape
+    assert q.shape == qd.shape == u0.shape == table.table._acc_table.shape
 
 
 @pytest.mark.parametrize("controller", ["ctc", "fl_lqr", "smc"])

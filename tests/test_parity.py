@@ -61,7 +61,7 @@ def _run_processes(scenario: Path, controller: str, bag: Path) -> None:
         )
         procs.append(recorder)
         procs.append(subprocess.Popen([executable("exo_controllers", controller), *args, *sim]))
-        wait_for_recorder(["/joint_commands", "/reference"])
+        wait_for_recorder(["/joint_commands"])
         plant = subprocess.Popen(
             [executable("exo_plant", "plant"), *args, *sim, "-p", "wait_for_subscribers:=2"]
         )

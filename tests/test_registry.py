@@ -1,6 +1,6 @@
 """Laws and models from another package join through entry points (``exostack.laws|models``).
 
-``fixtures/exo_test_law`` is such a package (``soft_pd``, a PD with soft gains and settings of
+``examples/exo_test_law`` is such a package (``soft_pd``, a PD with soft gains and settings of
 its own; ``bare_pd``, a bare builder; ``ssp4_heavy``, a model). It is installed
 for the test only, with pip into a temporary folder, never into the project's environment; the
 test then finds it by name everywhere a project law is found: the registry, a scenario, ``exo
@@ -34,7 +34,7 @@ from exo_core.errors import ExoError
 from exo_plant.registry import model_names
 from exo_plant.registry import refresh as refresh_models
 
-FIXTURE = Path(__file__).parent / "fixtures" / "exo_test_law"
+FIXTURE = Path(__file__).parents[1] / "examples" / "exo_test_law"
 LAW = "soft_pd"
 
 

@@ -240,7 +240,7 @@ def run_scenario(
             (plant._truth_pub, rec),
             (plant._diag_pub, rec),
             (controller._cmd_pub, 1 + rec),
-            (controller._ref_pub, rec),
+            (plant._ref_pub, rec),
         ]
         if perturber is not None:
             expected.append((perturber._pub, 1 + rec))
@@ -293,7 +293,7 @@ def run_scenario(
                 "/joint_states": plant.published,
                 "/ground_truth/joint_states": plant.published,
                 "/joint_commands": controller.answered,
-                "/reference": controller.answered,
+                "/reference": plant.published,
                 "/diagnostics": plant.diagnostics_published,
             }
             if perturber is not None:

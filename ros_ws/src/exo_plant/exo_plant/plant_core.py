@@ -38,6 +38,7 @@ from exo_plant.models.leg7 import Leg7Model, with_paper_friction
 from exo_plant.models.prosthesis3 import Prosthesis3Model
 from exo_plant.references.base import Reference
 from exo_plant.references.factory import make_reference
+from exo_plant.references.table import ReferenceTable
 from exo_plant.sensors import NO_DRIVE_INPUT, DriveInput, GroundReaction, KneeEnergy
 
 # Why a step did not use its command as sent, as reported on /diagnostics (status
@@ -113,6 +114,12 @@ class PlantCore:
             config.reference_period_s,
             config.gait,
         )
+        # What any controller tracks (/reference): the reference and its nominal effort on the
+        # plant's model as a controller sees it, without the joint friction that only the plant
+        # has (the papers' controllers do not know it). Tabulated when first asked for: the
+        # batch engines never do (prosthesis3's 10 s at 20 kHz take 0.7 s, measured).
+        self._frictionless = model
+        self._reference_table: ReferenceTable | None = None
         if config.friction and isinstance(model, Leg7Model) and model.friction is None:
             grid = self.reference.sample_many(
                 np.arange(0.0, self.reference.phase_duration_s, config.control_period_s)
@@ -170,6 +177,19 @@ class PlantCore:
         # A state past STATE_LIMIT or non-finite (a period the model cannot follow) ends the run
         # at the last usable state: the sim time of the first state that was not.
         self.diverged_ns: int | None = None
+
+    @property
+    def reference_table(self) -> ReferenceTable:
+        """The reference and its nominal effort on the control grid (built on first use)."""
+        if self._reference_table is None:
+            self._reference_table = ReferenceTable(
+                self._frictionless, self.reference, self.config.control_period_s
+            )
+        return self._reference_table
+
+    def reference_at(self, t_ns: int) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """The reference ``q0``, ``qd0`` and nominal effort ``u0`` (actuated joints) at ``t_ns``."""
+        return self.reference_table.at(t_ns)
 
     @property
     def t_ns(self) -> int:

@@ -251,9 +251,10 @@ def _unmatched(
 ) -> list[str]:
     """A note for each topic that lacks some of the states' stamps (those steps go unscored).
 
-    A controller answers a state with ``/reference`` and ``/joint_commands``; a state it refused
-    (``exo_controllers.state_check``) has neither, and a recording that ended first misses the
-    last ones. Such steps are left out of the scores, never guessed, and said here.
+    The plant publishes ``/reference`` with every state; a bag of another tool, or of an older
+    version of this one (where a controller published it with its answer, and a state it
+    refused had none), may lack some, and a recording that ended first misses the last ones.
+    Such steps are left out of the scores, never guessed, and said here.
     """
     notes = []
     for topic, samples in others.items():
@@ -263,8 +264,8 @@ def _unmatched(
         if missing:
             notes.append(
                 f"{len(missing)} of {len(states)} states have no {topic} sample (first at "
-                f"{missing[0] * 1e-9:.6f} s: a state the controller refused, or a recording that "
-                "ended first): those steps are left out of the scores"
+                f"{missing[0] * 1e-9:.6f} s: not published, or a recording that ended first): "
+                "those steps are left out of the scores"
             )
     return notes
 

@@ -52,7 +52,7 @@ def simulate(
             if ground is not None:
                 ground.set_ground_reaction(m.ground_reaction.fx_n, m.ground_reaction.fz_n)
         t_ns[k], q[k], qm[k], qd[k], eff[k] = m.t_ns, m.q_true, m.q_measured, m.qd, m.effort_applied
-        qr[k], qdr[k], uff[k] = law.reference_at(m.t_ns)
+        qr[k], qdr[k], uff[k] = plant.reference_at(m.t_ns)  # what /reference says
         if plant.done:
             cmd[k] = np.nan
             rows = k + 1  # a fall ends the run early

@@ -183,7 +183,7 @@ class ScheduledGainLaw(TrackingLaw):
         """``u0(t) - K(t) (x - x0(t))``."""
         k = self.grid_index(t_ns)
         if k >= 0:
-            q_t, qd_t, u_t = self._table
+            q_t, qd_t, u_t = self.reference_table
             gain = self.gain_table[k]
             u: FloatArray = (
                 u_t[k] - gain[:, : q.size] @ (q - q_t[k]) - gain[:, q.size :] @ (qd - qd_t[k])

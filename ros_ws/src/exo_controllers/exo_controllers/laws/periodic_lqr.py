@@ -47,6 +47,7 @@ from exo_core.errors import ParameterError
 from exo_core.units import FloatArray
 from exo_plant.models.base import Model
 from exo_plant.references.base import Reference
+from exo_plant.references.table import nominal_effort_many
 
 # The Riccati sweep: relative change of P_0 between sweeps that counts as converged, and the
 # most sweeps taken before giving up.
@@ -359,4 +360,5 @@ class PeriodicLqr(ScheduledGainLaw):
         self._set_schedule(times, np.concatenate((d.gains, d.gains[:1])))
 
     def _reference_feedforward(self, t_s: FloatArray) -> FloatArray:
-        return self._feedforward_many(t_s, self.reference.sample_many(t_s))
+        samples = self.reference.sample_many(t_s)
+        return nominal_effort_many(self.model, self.reference, t_s, samples)

@@ -1,4 +1,4 @@
-"""A controller node: answers each ``/joint_states`` with ``/joint_commands`` and ``/reference``.
+"""A controller node: answers each ``/joint_states`` with ``/joint_commands``.
 
 Every controller executable (``lqr``, ``pd``, ``fl_lqr``, ``pid``, ``ctc``, ``smc``) is this
 node with a different law, on the same topics, so controllers swap without touching the plant.
@@ -12,7 +12,9 @@ the model's policy (``exo_plant.policy``: prosthesis3's 20 kHz, walker9's cycles
 
   /joint_states   (sub)  sensor_msgs/JointState  measured q, qd at sim time t_k
   /joint_commands (pub)  sensor_msgs/JointState  name + effort (N m), stamp = t_k of the state
-  /reference      (pub)  sensor_msgs/JointState  desired q, qd and feedforward effort at t_k
+
+The law tracks its own copy of the reference, on its own model (``mass_scale``): the same
+positions and velocities as the plant's ``/reference``, which is what the scores use.
 
   /ground_reaction (sub) geometry_msgs/WrenchStamped  ``impedance`` only: the measured belt force;
                          a state is answered once the force of its stamp has arrived
@@ -84,14 +86,10 @@ class ControllerNode(Node):
         self.answered = 0
         self._active = False
         # JointStates are taken and sent as CDR handled here (joint_state_cdr: 2-3x faster).
-        self._encoder = JointStateEncoder(self._names)
-        # Commands name the actuated joints; /reference carries every coordinate, with the
-        # feedforward effort zero where nothing acts.
+        # Commands name the actuated joints.
         actuated = list(actuated_indices(self.law.model))  # type: ignore[attr-defined]
         self._cmd_encoder = JointStateEncoder([self._names[i] for i in actuated])
-        self._act = None if len(actuated) == len(self._names) else actuated
         self._cmd_pub = self.create_publisher(JointState, "/joint_commands", LOCKSTEP_QOS)
-        self._ref_pub = self.create_publisher(JointState, "/reference", LOCKSTEP_QOS)
         self.create_subscription(
             JointState, "/joint_states", self._on_state, LOCKSTEP_QOS, raw=True
         )
@@ -188,13 +186,6 @@ class ControllerNode(Node):
             self._refuse(Refusal("non_finite_effort", f"{u.tolist()} at {t_ns} ns"))
             self._reset_law()
             return
-        q0, qd0, u0 = self.law.reference_at(t_ns)
-        encode = self._encoder.encode
-        ff = u0
-        if self._act is not None:
-            ff = np.zeros(len(self._names))
-            ff[self._act] = u0
-        self._ref_pub.publish(encode(t_ns, q0.tolist(), qd0.tolist(), ff.tolist(), name))
         self._cmd_pub.publish(self._cmd_encoder.encode(t_ns, (), (), u.tolist(), name))
         self.answered += 1
 

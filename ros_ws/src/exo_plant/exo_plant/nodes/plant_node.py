@@ -2,6 +2,12 @@
 
 Topics (all reliable, keep-last 1000):
   /clock                      rosgraph_msgs/Clock       sim time t_k, published before each state
+  /reference                  sensor_msgs/JointState    what to track at t_k, before each state:
+                                                        position q0, velocity qd0, effort the
+                                                        nominal u0 (inverse dynamics of the
+                                                        plant's model without friction, or the
+                                                        gait's own inputs; zero where nothing
+                                                        acts), every coordinate
   /joint_states               sensor_msgs/JointState    measured q (with sensor noise), qd, and
                                                         the effort applied over the last period
   /ground_truth/joint_states  sensor_msgs/JointState    the true q, qd (for scoring)
@@ -39,6 +45,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 
+import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import WrenchStamped
@@ -95,6 +102,9 @@ class PlantNode(Node):
         # JointStates go out as CDR built here (see joint_state_cdr: 2x faster than rclpy).
         self._encoder = JointStateEncoder(self._names)
         self._clock_pub = self.create_publisher(ClockMsg, "/clock", LOCKSTEP_QOS)
+        self._ref_pub = self.create_publisher(JointState, "/reference", LOCKSTEP_QOS)
+        self._ref_effort = np.zeros(len(self._names))  # the nominal effort, every coordinate
+        self._actuated = list(self.core.actuated)
         self._state_pub = self.create_publisher(JointState, "/joint_states", LOCKSTEP_QOS)
         self._truth_pub = self.create_publisher(
             JointState, "/ground_truth/joint_states", LOCKSTEP_QOS
@@ -212,8 +222,12 @@ class PlantNode(Node):
             )
         if self._grf_pub is not None:
             self._publish_sensors(m)
-        qd, effort = m.qd.tolist(), m.effort_applied.tolist()
         encode = self._encoder.encode
+        q0, qd0, u0 = self.core.reference_at(m.t_ns)
+        ref_effort = self._ref_effort
+        ref_effort[self._actuated] = u0
+        self._ref_pub.publish(encode(m.t_ns, q0.tolist(), qd0.tolist(), ref_effort.tolist(), ""))
+        qd, effort = m.qd.tolist(), m.effort_applied.tolist()
         # header.frame_id addresses the state to the active controller ("": any controller).
         self._state_pub.publish(
             encode(m.t_ns, m.q_measured.tolist(), qd, effort, self.active_controller)
@@ -442,7 +456,7 @@ class PlantNode(Node):
     def wait_for_delivery(self, timeout_s: float) -> bool:
         """Block until every reliable subscriber acknowledged everything published (or timeout)."""
         timeout = Duration(seconds=timeout_s)
-        pubs = [self._clock_pub, self._state_pub, self._truth_pub, self._diag_pub]
+        pubs = [self._clock_pub, self._ref_pub, self._state_pub, self._truth_pub, self._diag_pub]
         if self._grf_pub is not None and self._cap_pub is not None:
             pubs += [self._grf_pub, self._cap_pub]
         return all(pub.wait_for_all_acked(timeout) for pub in pubs)

@@ -80,11 +80,14 @@ def test_stamp_from_cdr_both_endians() -> None:
         ({"topics": ["/a"], "types": ["not a type"]}, "types"),
         ({"chunk_size": 0}, "chunk_size"),
         ({"drain_period_s": 0.0}, "drain_period_s"),
+        ({"status_period_s": -1.0}, "status_period_s"),
+        ({"chunk_sise": 4096}, "chunk_sise"),
     ],
 )
-def test_bad_parameters_fail_naming_the_parameter(
+def test_bad_parameters_fail_naming_the_parameter_and_leave_no_file(
     ctx: Context, tmp_path: Path, overrides: dict[str, object], parameter: str
 ) -> None:
+    """Every parameter is checked before the bag is made: a refused one leaves no file."""
     values = {"bag_path": str(tmp_path / "x.mcap"), **overrides}
     if parameter == "bag_path":
         values.pop("bag_path")
@@ -92,6 +95,7 @@ def test_bad_parameters_fail_naming_the_parameter(
     with pytest.raises(ParameterError, match=parameter) as info:
         RecorderNode(context=ctx, parameter_overrides=params)
     assert "\n" not in str(info.value)
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_a_bag_that_cannot_be_created_is_a_one_line_error(ctx: Context, tmp_path: Path) -> None:

@@ -251,7 +251,13 @@ def test_signal_finishes_the_bag(make_rig: Callable[[list[str]], Rig], signum: i
     with AnyReader([rig.bag]) as reader:
         counts = {c.topic: c.msgcount for c in reader.connections}
     assert counts == {rig.clock_topic: 0, rig.topic: N_MESSAGES}
-    assert "finished" in rig.output()
+    # Quiet: the start's line, then one line of its own (no rosout complaint, no traceback).
+    lines = rig.output().strip().splitlines()
+    assert len(lines) == 2, lines
+    assert "recording 2 topics" in lines[0]
+    assert lines[1] == (
+        f"recorder: bag {rig.bag} finished ({rig.clock_topic}: 0, {rig.topic}: {N_MESSAGES})"
+    )
 
 
 def test_invalid_metadata_json_fails_at_startup(tmp_path: Path) -> None:
@@ -273,3 +279,27 @@ def test_invalid_metadata_json_fails_at_startup(tmp_path: Path) -> None:
     assert "metadata_json" in stderr
     assert "Traceback" not in stderr
     assert not (tmp_path / "never.mcap").exists()
+
+
+def test_an_unknown_parameter_is_refused_before_the_bag_is_made(tmp_path: Path) -> None:
+    """As the plant and controllers do: named, with the nearest known name, status 2, no file."""
+    bag = tmp_path / "never.mcap"
+    args = [
+        sys.executable,
+        "-m",
+        "exo_bag.nodes.recorder_node",
+        "--ros-args",
+        "-p",
+        f"bag_path:={bag}",
+        "-p",
+        "chunk_sise:=4096",
+    ]
+    done = subprocess.run(
+        args, check=False, env=_child_env(), capture_output=True, text=True, timeout=TIMEOUT_S
+    )
+    assert done.returncode == 2, done.stderr
+    line = done.stderr.strip().splitlines()[-1]
+    assert line.startswith("recorder: invalid parameter 'chunk_sise'"), done.stderr
+    assert "(did you mean 'chunk_size'?)" in line
+    assert "Traceback" not in done.stderr
+    assert not bag.exists()

@@ -74,9 +74,15 @@ from rclpy.utilities import try_shutdown
 from exo_bag.msgdefs import normalize_type_name, starts_with_stamp
 from exo_bag.writer import qos_profile_yaml
 from exo_bag.writer_process import TopicSpec, WriterProcess, WriterSpec
+from exo_core.config import unknown_key
 from exo_core.errors import BagError, ExoError, ParameterError
 from exo_core.ros.entry import init_or_exit
-from exo_core.ros.params import Kind, declare_typed, docstring_entries
+from exo_core.ros.params import (
+    Kind,
+    declare_typed,
+    docstring_entries,
+    refuse_unknown_parameters,
+)
 
 DEFAULT_TOPICS: Final = (
     "/clock",
@@ -127,6 +133,7 @@ class RecorderConfig:
         chunk_size: Bytes of messages per chunk.
         flush_period_s: Period of the crash-safety flush, s (0: never).
         drain_period_s: Period of taking the subscriptions' messages, s.
+        status_period_s: Period of the ``/recorder/status`` report, s (0: never).
     """
 
     bag_path: pathlib.Path
@@ -135,6 +142,7 @@ class RecorderConfig:
     chunk_size: int
     flush_period_s: float
     drain_period_s: float = DEFAULT_DRAIN_PERIOD_S
+    status_period_s: float = DEFAULT_STATUS_PERIOD_S
 
     @staticmethod
     def from_values(
@@ -145,6 +153,7 @@ class RecorderConfig:
         chunk_size: int,
         flush_period_s: float,
         drain_period_s: float = DEFAULT_DRAIN_PERIOD_S,
+        status_period_s: float = DEFAULT_STATUS_PERIOD_S,
     ) -> RecorderConfig:
         """Validate raw parameter values.
 
@@ -180,6 +189,8 @@ class RecorderConfig:
             raise ParameterError("flush_period_s", flush_period_s, "must be >= 0 (0 disables)")
         if not drain_period_s > 0.0:
             raise ParameterError("drain_period_s", drain_period_s, "must be > 0")
+        if not status_period_s >= 0.0:
+            raise ParameterError("status_period_s", status_period_s, "must be >= 0 (0 disables)")
         return RecorderConfig(
             bag_path=pathlib.Path(bag_path),
             topics=tuple(zip(topics, types, strict=True)),
@@ -187,6 +198,7 @@ class RecorderConfig:
             chunk_size=chunk_size,
             flush_period_s=flush_period_s,
             drain_period_s=drain_period_s,
+            status_period_s=status_period_s,
         )
 
 
@@ -216,13 +228,20 @@ class _Route:
 class RecorderNode(Node):
     """Subscribe to the configured topics (raw CDR) and write their messages to the bag.
 
+    Every parameter is checked before the bag is created, so a refused one leaves no file. A
+    parameter given to the recorder by name that it does not declare (in ``parameter_overrides``
+    or on the command line ``argv``) is a typo, refused naming the nearest known one, as the
+    plant and the controllers refuse theirs (ROS itself would ignore it).
+
     Args:
         context: The rclpy context (tests use their own).
         parameter_overrides: Parameter values, as for any node.
         cli_args: Node-specific command-line arguments.
+        argv: The process's command line, whose parameters for this node are checked
+            (``refuse_unknown_parameters``); empty in-process.
 
     Raises:
-        ParameterError: A parameter is missing or invalid.
+        ParameterError: A parameter is missing, invalid or unknown.
         BagError: The bag cannot be created.
     """
 
@@ -232,6 +251,7 @@ class RecorderNode(Node):
         context: Context | None = None,
         parameter_overrides: list[Parameter] | None = None,
         cli_args: list[str] | None = None,
+        argv: Sequence[str] = (),
     ) -> None:
         super().__init__(
             "recorder",
@@ -248,18 +268,25 @@ class RecorderNode(Node):
         self._failed = False
         self._status_pub = self.create_publisher(DiagnosticArray, STATUS_TOPIC, 10)
         try:
-            config = self._start()
+            config = self._start(argv, parameter_overrides or [])
         except BaseException:
             self.destroy_node()  # also closes a bag already created
             raise
-        self.get_logger().info(
+        self._log(
             f"recording {len(config.topics)} topics to {config.bag_path} "
             f"(chunks of {config.chunk_size} B, flushed every {config.flush_period_s} s)"
         )
 
-    def _start(self) -> RecorderConfig:
-        """Read the parameters, create the bag, subscribe and start the flush timer."""
+    def _start(self, argv: Sequence[str], overrides: Sequence[Parameter]) -> RecorderConfig:
+        """Check every parameter, then create the bag, subscribe and start the timers."""
         config = self._read_parameters()
+        refuse_unknown_parameters(self, argv)
+        declared = set(self.list_parameters([], 0).names)
+        for given in overrides:
+            if given.name not in declared:
+                raise unknown_key(
+                    given.name, given.value, declared, f"parameter of /{self.get_name()}"
+                )
         qos = QoSProfile(
             history=HistoryPolicy.KEEP_LAST,
             depth=TAP_DEPTH,
@@ -303,9 +330,8 @@ class RecorderNode(Node):
         self._routes.sort(key=lambda r: r.is_clock)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._drain_timer = self.create_timer(config.drain_period_s, self._drain, clock=steady)
-        status_period = self._declare("status_period_s", Kind.DOUBLE, DEFAULT_STATUS_PERIOD_S)
-        if status_period > 0.0:
-            self.create_timer(status_period, self._on_status, clock=steady)
+        if config.status_period_s > 0.0:
+            self.create_timer(config.status_period_s, self._on_status, clock=steady)
         return config
 
     def _on_status(self) -> None:
@@ -341,10 +367,19 @@ class RecorderNode(Node):
     def _declare(self, name: str, kind: Parameter.Type, default: object, low: float = 0.0) -> Any:
         """Declare one read-only parameter, described by the module docstring."""
         bounds = (low, math.inf) if kind in (Kind.DOUBLE, Kind.INTEGER) else None
-        try:
-            return declare_typed(self, name, kind, default, _DOCS[name], bounds=bounds)
-        except ExoError:
-            raise
+        return declare_typed(self, name, kind, default, _DOCS[name], bounds=bounds)
+
+    def _log(self, text: str, warning: bool = False) -> None:
+        """Log one line; once the context is down (SIGINT, SIGTERM), print it to stderr instead.
+
+        The node's logger also publishes on ``/rosout``, which fails once the context is shut
+        down and makes rcl print "Failed to publish log message to rosout" after the line.
+        """
+        if self.context.ok():
+            logger = self.get_logger()
+            (logger.warning if warning else logger.info)(text)
+        else:
+            print(f"recorder: {text}", file=sys.stderr, flush=True)
 
     def _read_parameters(self) -> RecorderConfig:
         """Declare the parameters and validate their values."""
@@ -356,6 +391,7 @@ class RecorderNode(Node):
             self._declare("chunk_size", Kind.INTEGER, DEFAULT_CHUNK_SIZE, low=1),
             self._declare("flush_period_s", Kind.DOUBLE, DEFAULT_FLUSH_PERIOD_S),
             self._declare("drain_period_s", Kind.DOUBLE, DEFAULT_DRAIN_PERIOD_S),
+            self._declare("status_period_s", Kind.DOUBLE, DEFAULT_STATUS_PERIOD_S),
         )
 
     def _drain(self) -> None:
@@ -373,9 +409,10 @@ class RecorderNode(Node):
             self._received[route.topic] += n
             if n >= TAP_DEPTH:
                 self._overflows += 1
-                self.get_logger().error(
+                self._log(
                     f"the queue of {route.topic} was full ({TAP_DEPTH} messages): older ones "
-                    "may have been lost; lower drain_period_s"
+                    "may have been lost; lower drain_period_s",
+                    warning=True,
                 )
         if batch:
             try:
@@ -386,7 +423,7 @@ class RecorderNode(Node):
     def _fail(self, exc: BagError) -> None:
         """Stop recording after a write error and end spinning; the bag is closed by main."""
         self._failed = True
-        self.get_logger().error(f"recording stopped: {exc}")
+        self._log(f"recording stopped: {exc}", warning=True)
         self.context.try_shutdown()
 
     @property
@@ -428,13 +465,12 @@ class RecorderNode(Node):
         self._drain()  # what arrived since the last drain
         self._bag.close()
         counts = ", ".join(f"{topic}: {n}" for topic, n in self._bag.message_counts.items())
-        self.get_logger().info(f"bag {self._bag.path} finished ({counts})")
+        line = f"bag {self._bag.path} finished ({counts})"
         dropped = self._bag.undecodable_counts
         if dropped:
             kept_out = ", ".join(f"{topic}: {n}" for topic, n in sorted(dropped.items()))
-            self.get_logger().warning(
-                f"messages that do not decode as their type were kept out of the bag ({kept_out})"
-            )
+            line += f"; messages that do not decode as their type were kept out ({kept_out})"
+        self._log(line, warning=bool(dropped))
 
     def destroy_node(self) -> None:
         """Finish the bag, then destroy the node, so that no way of ending forgets the file.
@@ -482,7 +518,7 @@ def main(args: list[str] | None = None) -> None:
     signal.signal(signal.SIGTERM, _request_shutdown)
     init_or_exit("recorder", args, signal_handler_options=SignalHandlerOptions.ALL)
     try:
-        node = RecorderNode()
+        node = RecorderNode(argv=sys.argv if args is None else args)
     except ExoError as exc:
         print(f"recorder: {exc}", file=sys.stderr)
         try_shutdown()

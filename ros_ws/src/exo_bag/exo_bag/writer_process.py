@@ -9,14 +9,21 @@ recorder closes it and equally when the recorder dies, even by SIGKILL.
 
 The child is started with its own session, so a Ctrl-C in a terminal (SIGINT to the foreground
 process group) reaches the recorder, which finishes properly, and not the writer in the middle
-of a record. SIGTERM sent to the writer itself finishes the bag too.
+of a record. SIGTERM sent to the writer itself finishes the bag too (the recorder then stops,
+saying so). A writer whose recorder died (its input ended and its reply finds no reader) has
+finished the bag all the same and says so in one line on its stderr, the recorder's.
 
 Protocol. Parent to child, on the child's stdin: frames of a 4-byte little-endian length and a
 pickle. The first frame is the ``WriterSpec``; every later one a batch: a list of ``(topic
 index, CDR bytes, source timestamp ns)``. The end of input finishes the bag. Child to parent, on
 its stdout, one line each: ``ready`` once the bag is created (or ``error: ...``), and at the end
-``done`` and the JSON message counts per topic (or ``error: ...``). The pipe's buffer gives back
-pressure: if the child falls behind, the recorder waits; nothing is dropped.
+``done`` (the input ended) or ``stopped`` (SIGTERM) and the JSON message counts per topic (or
+``error: ...``). The pipe's buffer gives back pressure: if the child falls behind, the recorder
+waits; nothing is dropped.
+
+Exit status of the child: 0 when it finished the bag (whether or not its recorder was still
+there to hear it), 1 when the bag could not be created or written, 2 when its input was not
+the protocol.
 """
 
 from __future__ import annotations
@@ -38,7 +45,7 @@ from collections import deque
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from types import FrameType
-from typing import IO, Final
+from typing import Final
 
 from exo_bag.msgdefs import stamp_from_cdr
 from exo_bag.writer import BagWriter
@@ -246,18 +253,43 @@ def _on_sigterm(signum: int, frame: FrameType | None) -> None:
     _stop_requested = True
 
 
-def _serve(fd: int, out: IO[str]) -> int:
-    """Run the writer: read the spec, then batches until the input ends. Returns the exit code."""
+def _reply(out: int, line: str) -> bool:
+    """Write one protocol line to the recorder; False when nobody reads it any more.
+
+    A raw write on the descriptor, not ``print``: a recorder killed with SIGKILL closes the
+    pipe, and a buffered ``sys.stdout`` would raise ``BrokenPipeError`` again at exit.
+    """
+    try:
+        os.write(out, f"{line}\n".encode())
+    except BrokenPipeError:
+        return False
+    return True
+
+
+def _say(text: str) -> None:
+    """One line on stderr (inherited from the recorder), if it can still be written."""
+    with contextlib.suppress(OSError):
+        os.write(sys.stderr.fileno(), f"exo_bag writer: {text}\n".encode())
+
+
+def _serve(fd: int, out: int) -> int:
+    """Run the writer: read the spec, then batches until the input ends. Returns the exit code.
+
+    ``fd`` is the input, ``out`` the descriptor of the replies.
+    """
     spec = _read_frame(fd)
     if not isinstance(spec, WriterSpec):
-        print("error: the first frame is not a WriterSpec", file=out, flush=True)
+        _reply(out, "error: the first frame is not a WriterSpec")
         return 2
     try:
         sink = _Sink(spec)
     except BagError as exc:
-        print(f"error: {exc}", file=out, flush=True)
+        _reply(out, f"error: {exc}")
         return 1
-    print("ready", file=out, flush=True)
+    if not _reply(out, "ready"):
+        sink.close()  # the recorder is gone already: an empty, finished bag
+        _say(f"the recorder stopped before the first message; {spec.path} finished, empty")
+        return 0
     period = spec.flush_period_s
     next_flush = time.monotonic() + period
     try:
@@ -274,13 +306,15 @@ def _serve(fd: int, out: IO[str]) -> int:
                 next_flush = time.monotonic() + period
         counts = sink.close()
     except BagError as exc:
-        print(f"error: {exc}", file=out, flush=True)
+        if not _reply(out, f"error: {exc}"):
+            _say(str(exc))
         return 1
-    print(
-        f"done {json.dumps({'counts': counts, 'undecodable': sink.undecodable})}",
-        file=out,
-        flush=True,
-    )
+    word = "stopped" if _stop_requested else "done"
+    if not _reply(out, f"{word} {json.dumps({'counts': counts, 'undecodable': sink.undecodable})}"):
+        total = sum(counts.values())
+        _say(
+            f"the recorder stopped without closing the bag; {spec.path} finished, {total} messages"
+        )
     return 0
 
 
@@ -288,7 +322,7 @@ def main() -> None:
     """The child's entry point (``python -m exo_bag.writer_process``)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the recorder decides when to finish
     signal.signal(signal.SIGTERM, _on_sigterm)
-    raise SystemExit(_serve(sys.stdin.fileno(), sys.stdout))
+    raise SystemExit(_serve(sys.stdin.fileno(), sys.stdout.fileno()))
 
 
 class WriterProcess:
@@ -379,7 +413,7 @@ class WriterProcess:
             self._proc.stdin.close()
         line = self._reply()
         code = self._proc.wait()
-        if not line.startswith("done "):
+        if not line.startswith(("done ", "stopped ")):
             raise BagError(self._error_text(line, code))
         reply = json.loads(line[5:])
         self._counts = {str(k): int(v) for k, v in reply["counts"].items()}
@@ -402,10 +436,27 @@ class WriterProcess:
         return self._proc.stdout.readline().decode("utf-8", errors="replace").strip()
 
     def _error_text(self, line: str, code: int | None = None) -> str:
+        """Why the writer is gone: its error, a SIGTERM (the bag finished), or how it died."""
         if line.startswith("error: "):
             return line[len("error: ") :]
+        path = self._spec.path
+        if line.startswith("stopped "):
+            total = sum(json.loads(line[len("stopped ") :])["counts"].values())
+            return (
+                f"the bag writer process for {path} stopped on SIGTERM; "
+                f"it finished the bag ({total} messages)"
+            )
         code = self._proc.poll() if code is None else code
-        return f"the bag writer process for {self._spec.path} stopped (exit status {code})"
+        if code is not None and code < 0:
+            try:
+                name = signal.Signals(-code).name
+            except ValueError:  # a signal without a name (a real-time one)
+                name = f"signal {-code}"
+            return (
+                f"the bag writer process for {path} stopped: killed by {name}; the bag has no "
+                "footer (exo bag repair rewrites it finished)"
+            )
+        return f"the bag writer process for {path} stopped (exit status {code})"
 
 
 if __name__ == "__main__":

@@ -2,12 +2,16 @@
 
 from __future__ import annotations
 
+import os
+import signal
 import struct
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
 
-from exo_bag.reader import read_messages, read_metadata, topic_counts
+from exo_bag.reader import is_complete, read_messages, read_metadata, topic_counts
 from exo_bag.writer import qos_profile_yaml
 from exo_bag.writer_process import SimTimeStamper, TopicSpec, WriterProcess, WriterSpec
 from exo_core.errors import BagError
@@ -90,3 +94,61 @@ def test_a_dead_writer_is_a_clear_error(tmp_path: Path) -> None:
     with pytest.raises(BagError, match="stopped"):
         for _ in range(100):  # the pipe takes a first write or two before it breaks
             writer.send([(TEXT, _text("x" * 1000), 1)])
+
+
+def test_a_writer_killed_from_outside_says_so(tmp_path: Path) -> None:
+    """SIGKILL of the writer: the error names the signal and that the bag has no footer."""
+    writer = WriterProcess(_spec(tmp_path / "w.mcap"))
+    os.kill(writer.pid, signal.SIGKILL)
+    writer._proc.wait()
+    with pytest.raises(BagError) as info:
+        for _ in range(100):  # the pipe takes a first write or two before it breaks
+            writer.send([(TEXT, _text("x" * 1000), 1)])
+    assert "killed by SIGKILL" in str(info.value) and "no footer" in str(info.value)
+
+
+def test_sigterm_of_the_writer_finishes_the_bag_and_the_recorder_hears_why(tmp_path: Path) -> None:
+    path = tmp_path / "w.mcap"
+    writer = WriterProcess(_spec(path))
+    writer.send([(TEXT, _text("a"), 1)])
+    os.kill(writer.pid, signal.SIGTERM)
+    writer._proc.wait()
+    assert writer._proc.returncode == 0
+    with pytest.raises(BagError) as info:
+        for _ in range(100):
+            writer.send([(TEXT, _text("x" * 1000), 1)])
+    assert "stopped on SIGTERM; it finished the bag" in str(info.value)
+    assert is_complete(path)
+    assert [m.msg.data for m in read_messages(path)] in ([], ["a"])  # what it had read
+
+
+# A recorder that starts a writer, hands it a batch and dies by SIGKILL, never closing it.
+_DYING_RECORDER = """
+import os, signal, sys
+from exo_bag.writer import qos_profile_yaml
+from exo_bag.writer_process import TopicSpec, WriterProcess, WriterSpec
+topics = (TopicSpec("/text", "std_msgs/msg/String", qos_profile_yaml(), False, False),)
+writer = WriterProcess(WriterSpec(sys.argv[1], {"seed": "4"}, 4096, 0.0, topics))
+raw = "a".encode() + b"\\0"
+writer.send([(0, b"\\0\\1\\0\\0" + len(raw).to_bytes(4, "little") + raw, 1)] * 3)
+os.kill(os.getpid(), signal.SIGKILL)
+"""
+
+
+def test_a_writer_whose_recorder_died_finishes_the_bag_in_one_line(tmp_path: Path) -> None:
+    """No BrokenPipeError traceback: the writer's reply finds no reader, and it says so."""
+    path = tmp_path / "orphan.mcap"
+    # run() reads the pipes to their end: the writer, which inherited stderr, has exited too.
+    done = subprocess.run(
+        [sys.executable, "-c", _DYING_RECORDER, str(path)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
+    assert done.returncode == -signal.SIGKILL
+    assert done.stderr.splitlines() == [
+        f"exo_bag writer: the recorder stopped without closing the bag; {path} finished, 3 messages"
+    ]
+    assert is_complete(path)
+    assert topic_counts(path) == {"/text": 3}

@@ -1,8 +1,9 @@
-"""Small helpers for tests that spin nodes in-process."""
+"""Small helpers for tests that spin nodes in-process or run the graph's processes."""
 
 from __future__ import annotations
 
 import os
+import subprocess
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -58,3 +59,35 @@ def wait_for_recorder(topics: list[str], joint_state_subscribers: int = 0) -> No
         probe.destroy_node()
     finally:
         context.try_shutdown()
+
+
+EXO = Path(__file__).resolve().parents[1] / "exo"
+HANG_S = 300.0  # bounds a hang only, never asserted on
+
+
+def start_exo_run(bag: Path, *args: str) -> subprocess.Popen[str]:
+    """``./exo run --bag BAG ARGS`` in the background, its output piped (text)."""
+    return subprocess.Popen(
+        [str(EXO), "run", "--bag", str(bag), *args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+
+
+def wait_until_bag_holds(proc: subprocess.Popen[str], bag: Path, size: int) -> None:
+    """Until ``bag`` has ``size`` bytes on disk (the run is stepping); fail if ``proc`` ends."""
+    deadline = time.monotonic() + HANG_S
+    while not (bag.exists() and bag.stat().st_size >= size):
+        if proc.poll() is not None:
+            raise AssertionError(f"exo run ended ({proc.returncode}) before its bag grew")
+        if time.monotonic() > deadline:
+            raise AssertionError("the bag never grew")
+        time.sleep(0.02)
+
+
+def writer_of(pid: int) -> int:
+    """The bag writer process that the recorder in process ``pid`` started (its only child)."""
+    children = Path(f"/proc/{pid}/task/{pid}/children").read_text().split()
+    assert len(children) == 1, children
+    return int(children[0])

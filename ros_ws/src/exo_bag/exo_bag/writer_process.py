@@ -355,8 +355,12 @@ class WriterProcess:
             )
         except OSError as exc:
             raise BagError(f"cannot start the bag writer process: {exc}") from None
-        self._send(spec)
-        line = self._reply()
+        try:
+            self._send(spec)
+            line = self._reply()
+        except BaseException:  # interrupted (KeyboardInterrupt): no orphan writer is left
+            self._abandon()
+            raise
         if line != "ready":
             self._closed = True
             self._proc.wait()
@@ -418,6 +422,16 @@ class WriterProcess:
         reply = json.loads(line[5:])
         self._counts = {str(k): int(v) for k, v in reply["counts"].items()}
         self._undecodable = {str(k): int(v) for k, v in reply["undecodable"].items()}
+
+    def _abandon(self) -> None:
+        """End the writer's input and reap it, without reading its answer as a reply."""
+        self._closed = True
+        assert self._proc.stdin is not None and self._proc.stdout is not None
+        with contextlib.suppress(OSError):
+            self._proc.stdin.close()
+        with contextlib.suppress(OSError):
+            self._proc.stdout.read()  # its lines, to its exit
+        self._proc.wait()
 
     def _send(self, obj: object) -> None:
         assert self._proc.stdin is not None

@@ -3,7 +3,9 @@
 Each command is a module of ``exo_bringup.commands``. A run is a scenario
 (``exo_bringup.scenario``): defaults < the model's policy < ``--scenario NAME|FILE`` (a ROS 2
 parameter file, one section per node) < flags. Errors a user can act on print one line and
-exit non-zero, without a traceback.
+exit non-zero, without a traceback: 1 a file that cannot be made, read or written (and a
+recording that stopped), 2 refused input, 3 a run that failed, 4 scores that cannot be
+computed, 130 and 143 SIGINT and SIGTERM (docs/tools.md).
 """
 
 from __future__ import annotations
@@ -11,30 +13,46 @@ from __future__ import annotations
 import argparse
 import sys
 from collections.abc import Sequence
+from types import ModuleType
 
-from exo_bringup.commands import bench, compare, gait, replay, run, score, sim, sweep, tune
 from exo_core.errors import ExoError
 
-COMMANDS = (run, sim, score, replay, compare, tune, gait, sweep, bench)
+
+def commands() -> tuple[ModuleType, ...]:
+    """The command modules, in ``exo --help``'s order.
+
+    Imported when the parser is built, inside ``main``'s guard: they import NumPy, SciPy and
+    the models (a second or two), and a Ctrl-C meanwhile is one line too, not a traceback.
+    """
+    from exo_bringup.commands import bench, compare, gait, replay, run, score, sim, sweep, tune
+
+    return (run, sim, score, replay, compare, tune, gait, sweep, bench)
 
 
 def build_parser() -> argparse.ArgumentParser:
     """The ``exo`` argument parser: each command module adds its own."""
     parser = argparse.ArgumentParser(prog="exo", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
-    for command in COMMANDS:
+    for command in commands():
         command.add_parser(sub)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; returns the exit code."""
-    args = build_parser().parse_args(argv)
+    try:
+        args = build_parser().parse_args(argv)
+    except KeyboardInterrupt:  # Ctrl-C while the commands are being imported
+        print("exo: interrupted (SIGINT)", file=sys.stderr)
+        return 130
     try:
         return int(args.func(args))
     except ExoError as err:
         print(f"exo {args.command}: {err}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:  # Ctrl-C (exo run stops its graph itself, saying where)
+        print(f"exo {args.command}: interrupted (SIGINT)", file=sys.stderr)
+        return 130
     except BrokenPipeError:  # output piped into `head` and the like
         sys.stderr.close()
         return 0

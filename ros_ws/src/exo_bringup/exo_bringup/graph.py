@@ -4,6 +4,9 @@ Each run gets its own rclpy ``Context`` (so runs never share state) in the proce
 ``ROS_DOMAIN_ID`` with discovery kept on this machine by the caller's environment. The plant is
 started only once every topic is matched (the recorder must not miss step 0), and the run ends
 once the recorder has received every message the nodes published.
+
+A run ends early, with its bag finished, when the recording stops (``RecordingError``: the
+writer died) or, under a ``SignalStop``, on SIGINT or SIGTERM (``RunInterrupted``).
 """
 
 from __future__ import annotations
@@ -15,24 +18,29 @@ import subprocess
 import sys
 import tempfile
 import time
-from collections.abc import Mapping
+from collections.abc import Callable, Iterator, Mapping
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
+from types import FrameType, TracebackType
+from typing import Self
 
 import rclpy
 import yaml
 from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.executors import Executor
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.task import Future
 
-from exo_bag.nodes.recorder_node import STATUS_TOPIC
+from exo_bag.nodes.recorder_node import STATUS_TOPIC, RecorderNode
 from exo_bringup.composition import NodeSpec, compose
 from exo_bringup.scenario import Scenario, flat_parameters
 from exo_controllers.config import ControllerConfig, ControllerNodeOptions
 from exo_controllers.laws.base import GroundReactionLaw
 from exo_controllers.nodes.controller_node import ControllerNode
+from exo_core.errors import BagError
 from exo_core.provenance import run_metadata
 from exo_core.ros.entry import keep_dds_local
 from exo_plant.config import PlantConfig, PlantNodeOptions
@@ -55,6 +63,113 @@ class GraphResult:
     faults: Mapping[str, int]
     wall_s: float
     verdict: str | None = None
+
+
+class RunInterrupted(Exception):  # noqa: N818 - what happened, as KeyboardInterrupt says it
+    """SIGINT or SIGTERM ended a graph run (under a ``SignalStop``); its bag was finished first.
+
+    Attributes:
+        signum: The signal.
+        step: The control steps the plant had completed (every one of them is in the bag).
+        n_steps: The steps of the whole run (0: stopped before the plant was built).
+        bag_path: The bag, finished (None: not recording, or stopped before it was made).
+        complete: Whether the bag holds every message the nodes had published (False: the
+            recorder did not take them all in time, or a second signal cut the wait short).
+    """
+
+    def __init__(
+        self, signum: int, step: int, n_steps: int, bag_path: Path | None, complete: bool
+    ) -> None:
+        super().__init__(signum, step, n_steps, bag_path, complete)
+        self.signum, self.step, self.n_steps = signum, step, n_steps
+        self.bag_path, self.complete = bag_path, complete
+
+    @property
+    def status(self) -> int:
+        """The exit status of a process ended by this signal: 128 + its number (130, 143)."""
+        return 128 + self.signum
+
+    def __str__(self) -> str:
+        name = signal.Signals(self.signum).name
+        where = f"at step {self.step} of {self.n_steps}" if self.n_steps else "while starting"
+        text = f"interrupted ({name}) {where}"
+        if self.bag_path is not None:
+            text += f"; bag {self.bag_path} kept, {self.step} steps"
+            if not self.complete:
+                text += " (the last messages published may be missing)"
+        return text
+
+
+class RecordingError(BagError):
+    """The recording stopped mid-run (the bag's writer died or could not write): the run ends."""
+
+
+class _Stopped(BaseException):
+    """A signal noted by a ``SignalStop``, on its way out of the run (never seen outside)."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signum)
+        self.signum = signum
+
+
+class SignalStop:
+    """SIGINT and SIGTERM end a graph run between two executor turns, never inside a callback.
+
+    Python runs a signal handler in the main thread between two bytecodes: by default SIGINT
+    raises ``KeyboardInterrupt`` inside whatever callback a node is running (a traceback from
+    the middle of a controller), and SIGTERM kills the process. Entered as a context manager
+    (in the main thread) and given to ``run_scenario``, this object's handlers only note the
+    signal; the run looks at it after each executor turn and stops there: it freezes the graph,
+    lets the recorder take every message published so far, finishes the bag and raises
+    ``RunInterrupted``. While the nodes are being built (a law's design may take seconds) no
+    callback runs, and the first signal stops the construction at once. A second signal cuts
+    the wait for the recorder short. Leaving the ``with`` block restores the previous handlers.
+    A signal the process was started ignoring (SIGINT in a shell's background job) stays
+    ignored, as Python itself leaves it.
+    """
+
+    def __init__(self) -> None:
+        self.signals: list[int] = []
+        self._armed = False
+        self._previous: dict[int, object] = {}
+
+    def __enter__(self) -> Self:
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            if signal.getsignal(sig) is not signal.SIG_IGN:
+                self._previous[sig] = signal.signal(sig, self._on_signal)
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        traceback: TracebackType | None,
+    ) -> None:
+        for sig, handler in self._previous.items():
+            signal.signal(sig, handler)  # type: ignore[arg-type]
+        self._previous.clear()
+
+    def _on_signal(self, signum: int, frame: FrameType | None) -> None:
+        del frame
+        self.signals.append(signum)
+        if self._armed and len(self.signals) == 1:
+            self._armed = False
+            raise _Stopped(signum)
+
+    @contextmanager
+    def armed(self) -> Iterator[None]:
+        """A stretch of the run's own code, outside any callback: a signal stops it at once."""
+        self.check()
+        self._armed = True
+        try:
+            yield
+        finally:
+            self._armed = False
+
+    def check(self) -> None:
+        """Stop here if a signal came (raises the private ``_Stopped``)."""
+        if self.signals:
+            raise _Stopped(self.signals[0])
 
 
 def as_parameters(values: Mapping[str, object]) -> list[Parameter]:
@@ -94,38 +209,32 @@ def _node_of(spec: NodeSpec, context: rclpy.Context) -> Node:
     )
 
 
-def _drain(executor: object, duration_s: float) -> None:
+def _drain(executor: Executor, duration_s: float) -> None:
     """Spin for ``duration_s``, ignoring further errors (best effort after a crash)."""
     end = time.monotonic() + duration_s
     while time.monotonic() < end:
         try:
-            executor.spin_once(timeout_sec=0.01)  # type: ignore[attr-defined]
+            executor.spin_once(timeout_sec=0.01)
         except Exception:
             continue
 
 
-def _wait(executor: object, condition: object, timeout_s: float, what: str) -> None:
-    deadline = time.monotonic() + timeout_s
-    while not condition():  # type: ignore[operator]
-        if time.monotonic() > deadline:
-            raise ExoTunerError(f"graph: {what} within {timeout_s} s")
-        executor.spin_once(timeout_sec=0.01)  # type: ignore[attr-defined]
-
-
 class _RecorderProcess:
-    """The recorder as a process of its own (as ``ros2 run exo_tuner recorder`` would be).
+    """The recorder as a process of its own (as ``ros2 run exo_bag recorder`` would be).
 
-    It is followed through its ``/recorder/status`` reports: the counts of every topic it has
-    written. ``close`` asks it to finish the bag (SIGINT) and waits for it.
+    It is followed through its ``/recorder/status`` reports, taken by a node of its own
+    (``watcher``): the counts of every topic it has written. ``close`` asks it to finish the bag
+    (SIGINT) and waits for it.
     """
 
-    def __init__(self, node: Node, parameters: Mapping[str, object], tmp: Path) -> None:
+    def __init__(self, context: rclpy.Context, parameters: Mapping[str, object], tmp: Path) -> None:
         params = tmp / "recorder.yaml"
         values = {**parameters, "status_period_s": 0.02}
         params.write_text(yaml.safe_dump({"recorder": {"ros__parameters": values}}))
         self.counts: dict[str, int] = {}
         self.publishers: dict[str, int] = {}
-        node.create_subscription(DiagnosticArray, STATUS_TOPIC, self._on_status, 10)
+        self.watcher = Node("recorder_watcher", context=context, start_parameter_services=False)
+        self.watcher.create_subscription(DiagnosticArray, STATUS_TOPIC, self._on_status, 10)
         self.proc = subprocess.Popen(
             [
                 sys.executable,
@@ -156,6 +265,14 @@ class _RecorderProcess:
     def received(self, topic: str) -> int:
         """Messages on ``topic`` the recorder last reported as written."""
         return self.counts.get(topic, 0)
+
+    @property
+    def failure(self) -> BagError | None:
+        """Why the recorder stopped before it was asked to (None while it runs)."""
+        code = self.proc.poll()
+        if code is None:
+            return None
+        return BagError(f"the recorder process exited with status {code}")
 
     def close(self) -> None:
         """Finish the bag; raise if the recorder failed."""
@@ -191,8 +308,98 @@ def run_graph(
     return run_scenario(scenario, bag_path, recorder_process)
 
 
+class _Run:
+    """One run's executor and nodes, turned an event at a time, with the checks between turns.
+
+    After each turn: a signal noted by the ``SignalStop`` stops the run (``_Stopped``), and so
+    does a recorder that stopped recording (``RecordingError``).
+    """
+
+    def __init__(self, stop: SignalStop) -> None:
+        self.stop = stop
+        self.executor: Executor | None = None
+        self.plant: PlantNode | None = None
+        self.controller: ControllerNode | None = None
+        self.perturber: PerturbationNode | None = None
+        self.recorder: RecorderNode | _RecorderProcess | None = None
+
+    def where(self) -> str:
+        """``step k of n`` of the plant."""
+        core = None if self.plant is None else self.plant.core
+        return (
+            "before the first step" if core is None else f"step {core.step_index} of {core.n_steps}"
+        )
+
+    def turn(self, timeout_s: float) -> None:
+        """One turn of the executor, then the checks."""
+        assert self.executor is not None
+        self.executor.spin_once(timeout_sec=timeout_s)
+        self.stop.check()
+        failure = None if self.recorder is None else self.recorder.failure
+        if failure is not None:
+            raise RecordingError(f"recording stopped at {self.where()}: {failure}")
+
+    def wait(self, condition: Callable[[], bool], timeout_s: float, what: str) -> None:
+        """Turn until ``condition()``; ``ExoTunerError`` naming ``what`` after ``timeout_s``."""
+        deadline = time.monotonic() + timeout_s
+        while not condition():
+            if time.monotonic() > deadline:
+                raise ExoTunerError(f"graph: {what} within {timeout_s} s")
+            self.turn(0.01)
+
+    def published(self) -> dict[str, int]:
+        """The messages the nodes have published so far, per recorded topic."""
+        plant, controller = self.plant, self.controller
+        assert plant is not None and controller is not None
+        want = {
+            "/clock": plant.published,
+            "/joint_states": plant.published,
+            "/ground_truth/joint_states": plant.published,
+            "/joint_commands": controller.answered,
+            "/reference": controller.answered,
+            "/diagnostics": plant.diagnostics_published,
+        }
+        if self.perturber is not None:
+            want["/hip_force"] = self.perturber.published
+        if plant._grf_pub is not None:
+            want["/ground_reaction"] = want["/capacitor"] = plant.published
+        return want
+
+    def recorded_all(self) -> bool:
+        """Whether the recorder has taken every message published so far."""
+        recorder = self.recorder
+        assert recorder is not None
+        return all(recorder.received(t) >= n for t, n in self.published().items())
+
+    def settle(self) -> bool:
+        """After a stop: freeze the graph and let the recorder take what was published.
+
+        The plant, controller and perturbation leave the executor, so nothing more is
+        published; the recorder keeps turning until it has every message (then the bag holds
+        the run up to the step it stopped at), ``DRAIN_TIMEOUT_S`` passes, or a second signal
+        comes. Returns whether it got everything.
+        """
+        executor, recorder = self.executor, self.recorder
+        if executor is None or recorder is None or self.plant is None or self.controller is None:
+            return True  # stopped while starting: nothing was published
+        for node in (self.plant, self.controller, self.perturber):
+            if node is not None:
+                executor.remove_node(node)
+        deadline = time.monotonic() + DRAIN_TIMEOUT_S
+        while not self.recorded_all():
+            if time.monotonic() > deadline or len(self.stop.signals) > 1:
+                return False
+            if recorder.failure is not None:
+                return False
+            executor.spin_once(timeout_sec=0.01)
+        return True
+
+
 def run_scenario(
-    scenario: Scenario, bag_path: Path | None = None, recorder_process: bool = False
+    scenario: Scenario,
+    bag_path: Path | None = None,
+    recorder_process: bool = False,
+    stop: SignalStop | None = None,
 ) -> GraphResult:
     """Run one scenario as a ROS graph in this process; record it if ``bag_path`` is given.
 
@@ -201,38 +408,51 @@ def run_scenario(
     of time as ``/clock`` advances. With ``recorder_process`` the recorder runs as a process
     of its own (on another core) and the run ends once its status reports every message; the
     bag is the same.
-    """
-    from exo_bag.nodes.recorder_node import RecorderNode
 
+    Raises:
+        RunInterrupted: SIGINT or SIGTERM under ``stop`` (an entered ``SignalStop``); the bag
+            holds every step the plant completed and is finished.
+        RecordingError: The recording stopped (its writer died or failed); the run ends
+            there, and the bag is what the writer left (finished when it was stopped by
+            SIGTERM, without footer when it was killed).
+    """
     keep_dds_local("exostack graph")
+    run = _Run(stop if stop is not None else SignalStop())
     context = rclpy.Context()
     rclpy.init(context=context)
     nodes: list[Node] = []
-    recorder: RecorderNode | _RecorderProcess | None = None
-    executor = None
     tmp = tempfile.TemporaryDirectory()
     plant_config, controller_config = scenario.plant, scenario.controller
     try:
-        specs = compose(scenario, bag_path)
-        made = {s.name: _node_of(s, context) for s in specs if s.package != "exo_bag"}
-        nodes.extend(made.values())
-        plant = made["plant"]
-        controller = made[controller_config.controller]
-        perturber = made.get("perturbation")
-        assert isinstance(plant, PlantNode) and isinstance(controller, ControllerNode)
-        assert perturber is None or isinstance(perturber, PerturbationNode)
+        with run.stop.armed():  # building: no callback runs yet, a signal stops it at once
+            specs = compose(scenario, bag_path)
+            made = {s.name: _node_of(s, context) for s in specs if s.package != "exo_bag"}
+            nodes.extend(made.values())
+            plant = made["plant"]
+            controller = made[controller_config.controller]
+            perturber = made.get("perturbation")
+            assert isinstance(plant, PlantNode) and isinstance(controller, ControllerNode)
+            assert perturber is None or isinstance(perturber, PerturbationNode)
+            run.plant, run.controller, run.perturber = plant, controller, perturber
+        # The recorder is made whole even when a signal comes (it is taken just after), so
+        # that a bag, once created, is always finished and named by the run's last line.
         if bag_path is not None:
             bag_path.parent.mkdir(parents=True, exist_ok=True)
             meta = run_metadata(plant_config, controller_config)
             values = {**specs[-1].parameters, "metadata_json": json.dumps(meta)}
             if recorder_process:
-                recorder = _RecorderProcess(plant, values, Path(tmp.name))
+                run.recorder = _RecorderProcess(context, values, Path(tmp.name))
+                nodes.append(run.recorder.watcher)
             else:
-                recorder = RecorderNode(context=context, parameter_overrides=as_parameters(values))
-                nodes.append(recorder)
-        executor = EventsExecutor(context=context)
+                run.recorder = RecorderNode(
+                    context=context, parameter_overrides=as_parameters(values)
+                )
+                nodes.append(run.recorder)
+        executor = run.executor = EventsExecutor(context=context)
         for node in nodes:
             executor.add_node(node)
+        run.stop.check()
+        recorder = run.recorder
         rec = 1 if recorder is not None else 0
         expected = [
             (plant._state_pub, 1 + rec),
@@ -247,8 +467,7 @@ def run_scenario(
         if plant._grf_pub is not None and plant._cap_pub is not None:
             uses_grf = isinstance(controller.law, GroundReactionLaw)
             expected += [(plant._grf_pub, int(uses_grf) + rec), (plant._cap_pub, rec)]
-        _wait(
-            executor,
+        run.wait(
             lambda: all(p.get_subscription_count() >= n for p, n in expected),
             MATCH_TIMEOUT_S,
             "topics not matched",
@@ -257,8 +476,7 @@ def run_scenario(
             # Discovery is asymmetric: the recorder must also have matched every publisher.
             topics = sorted({p.topic_name for p, _ in expected})
             rp = recorder
-            _wait(
-                executor,
+            run.wait(
                 lambda: rp.connected(topics),
                 MATCH_TIMEOUT_S,
                 "the recorder process did not discover every publisher",
@@ -266,58 +484,56 @@ def run_scenario(
         if perturber is not None:
             perturber.start()
             p = perturber
-            _wait(
-                executor,
+            run.wait(
                 lambda: plant.core.hip_forces_scheduled >= p.published,
                 MATCH_TIMEOUT_S,
                 "the first hip forces did not reach the plant",
             )
+        run.stop.check()
         wall0 = time.monotonic()
         finished = Future()
         plant.on_finished = lambda: finished.set_result(True)
         plant.start()
         while not finished.done():
-            executor.spin_once(timeout_sec=0.1)
+            run.turn(0.1)
         wall = time.monotonic() - wall0
         # The controller answers the final state too (the plant ignores it); wait for it so that
         # every bag of the scenario holds the same messages.
-        _wait(
-            executor,
+        run.wait(
             lambda: controller.answered >= plant.published,
             DRAIN_TIMEOUT_S,
             "controller did not answer the final state",
         )
         if recorder is not None:
-            want = {
-                "/clock": plant.published,
-                "/joint_states": plant.published,
-                "/ground_truth/joint_states": plant.published,
-                "/joint_commands": controller.answered,
-                "/reference": controller.answered,
-                "/diagnostics": plant.diagnostics_published,
-            }
-            if perturber is not None:
-                want["/hip_force"] = perturber.published
-            if plant._grf_pub is not None:
-                want["/ground_reaction"] = want["/capacitor"] = plant.published
-            _wait(
-                executor,
-                lambda: all(recorder.received(t) >= n for t, n in want.items()),
+            run.wait(
+                run.recorded_all,
                 DRAIN_TIMEOUT_S,
-                f"recorder did not receive every message ({want})",
+                f"recorder did not receive every message ({run.published()})",
             )
         return GraphResult(bag_path, plant.core.step_index, dict(plant.faults), wall, plant.verdict)
+    except _Stopped as stopped:
+        complete = run.settle()
+        core = None if run.plant is None else run.plant.core
+        raise RunInterrupted(
+            stopped.signum,
+            0 if core is None else core.step_index,
+            0 if core is None else core.n_steps,
+            None if run.recorder is None else bag_path,
+            complete,
+        ) from None
+    except RecordingError:
+        raise  # nothing more reaches the bag
     except BaseException:
         # A node raised: give the recorder what is already in flight, then finish the bag.
-        if executor is not None and recorder is not None:
-            _drain(executor, CRASH_DRAIN_S)
+        if run.executor is not None and run.recorder is not None:
+            _drain(run.executor, CRASH_DRAIN_S)
         raise
     finally:
         tmp.cleanup()
-        if recorder is not None:
-            recorder.close()
-        if executor is not None:
-            executor.shutdown()
+        if run.recorder is not None:
+            run.recorder.close()
+        if run.executor is not None:
+            run.executor.shutdown()
         for node in nodes:
             node.destroy_node()
         context.try_shutdown()

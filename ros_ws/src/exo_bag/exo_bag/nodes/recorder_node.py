@@ -10,6 +10,10 @@ written to the OS as soon as they are full, and finished every ``flush_period_s`
 the writer itself loses at most that much. SIGINT and SIGTERM finish the file properly (summary
 and index included).
 
+As an executable (``ros2 run exo_bag recorder``) it exits with 0 once SIGINT or SIGTERM has
+finished the bag, 1 when the recording stopped (its writer died or could not write; one line
+says why), 2 when a parameter is refused (one line, and no file is made).
+
 Messages are taken in batches, not one callback each. The raw subscriptions belong to a helper
 node (``<name>_taps``) that no executor spins; a steady-clock timer of the recorder takes
 everything they hold every ``drain_period_s`` (the ``/clock`` queue last, which the stamping
@@ -265,7 +269,7 @@ class RecorderNode(Node):
         self._routes: list[_Route] = []
         self._received: dict[str, int] = {}
         self._overflows = 0
-        self._failed = False
+        self._failure: BagError | None = None
         self._status_pub = self.create_publisher(DiagnosticArray, STATUS_TOPIC, 10)
         try:
             config = self._start(argv, parameter_overrides or [])
@@ -343,8 +347,8 @@ class RecorderNode(Node):
             publishers = {t: self.count_publishers(t) for t in self._received}
         except RuntimeError:  # rclpy's RCLError: the context went down since the check
             return
-        bad = self._failed or self._overflows > 0
-        if self._failed:
+        bad = self.failed or self._overflows > 0
+        if self.failed:
             message = "failed"
         elif self._overflows:
             message = f"recording; {self._overflows} full queue(s): messages may be missing"
@@ -396,7 +400,7 @@ class RecorderNode(Node):
 
     def _drain(self) -> None:
         """Take every message the subscriptions hold and send them to the writer in one batch."""
-        if self._bag is None or self._bag.closed or self._failed:
+        if self._bag is None or self._bag.closed or self._failure is not None:
             return
         batch: list[tuple[int, bytes, int]] = []
         for route in self._routes:
@@ -421,15 +425,22 @@ class RecorderNode(Node):
                 self._fail(exc)
 
     def _fail(self, exc: BagError) -> None:
-        """Stop recording after a write error and end spinning; the bag is closed by main."""
-        self._failed = True
-        self._log(f"recording stopped: {exc}", warning=True)
-        self.context.try_shutdown()
+        """Stop recording after a write error; whoever runs the node reports it (``failure``).
+
+        The context is left alone: in the in-process graph it is the other nodes' too, whose
+        callbacks would end in RCLError tracebacks; ``main`` stops spinning on its own.
+        """
+        self._failure = exc
 
     @property
     def failed(self) -> bool:
         """Whether a write error stopped the recording."""
-        return self._failed
+        return self._failure is not None
+
+    @property
+    def failure(self) -> BagError | None:
+        """The write error that stopped the recording (the writer died or failed), if any."""
+        return self._failure
 
     @property
     def overflows(self) -> int:
@@ -528,7 +539,7 @@ def main(args: list[str] | None = None) -> None:
     executor = EventsExecutor()
     executor.add_node(node)
     try:
-        while rclpy.ok():
+        while rclpy.ok() and node.failure is None:
             executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
@@ -539,7 +550,8 @@ def main(args: list[str] | None = None) -> None:
             print(f"recorder: {exc}", file=sys.stderr)
         node.destroy_node()
         try_shutdown()
-    if node.failed:
+    if node.failure is not None:
+        print(f"recorder: recording stopped: {node.failure}", file=sys.stderr)
         raise SystemExit(1)
 
 

@@ -11,14 +11,27 @@ from exo_bringup.commands import common
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    """The in-process ROS graph, recorded to a bag, then scored from the bag alone."""
+    """The in-process ROS graph, recorded to a bag, then scored from the bag alone.
+
+    Stopped early, it says so in one line, without scores: SIGINT or SIGTERM (status 130 or
+    143; the bag is finished and holds every step run), or a recording that stopped (status 1;
+    the bag is what its writer left).
+    """
     common.ensure_local_dds()
-    from exo_bringup.graph import run_scenario
+    from exo_bringup.graph import RecordingError, RunInterrupted, SignalStop, run_scenario
 
     scenario = common.scenario_from_args(args)
     plant, controller = scenario.plant, scenario.controller
     bag = Path(args.bag or str(scenario.recorder.get("bag_path") or "") or common.DEMO_BAG)
-    result = run_scenario(scenario, bag)
+    try:
+        with SignalStop() as stop:
+            result = run_scenario(scenario, bag, stop=stop)
+    except RunInterrupted as stopped:
+        print(f"exo run: {stopped}", file=sys.stderr)
+        return stopped.status
+    except RecordingError as failed:
+        print(f"exo run: {failed}", file=sys.stderr)
+        return 1
     extra: dict[str, object] = {
         "bag": str(bag),
         "model": plant.model,

@@ -3,8 +3,10 @@
 A finished file is read through its summary (index), in log-time order. A file without a
 usable summary, typically because the recorder was killed, is read front to back, record by
 record, up to the last record that is complete and intact; its messages come in the order they
-were written. Every failure becomes a one-line ``BagError``: callers (the command line, the
-scoring code) report bags, not ``mcap`` internals.
+were written. ``scan`` gives that front-to-back reading itself, every record and where and why
+it stopped, to rewrite such a file finished (``exo_bag.repair``). Every failure becomes a
+one-line ``BagError``: callers (the command line, the scoring code) report bags, not ``mcap``
+internals.
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ import io
 import pathlib
 import struct
 from collections.abc import Callable, Collection, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from functools import cached_property
 from types import SimpleNamespace
@@ -27,6 +30,9 @@ from mcap_ros2.decoder import DecoderFactory
 
 from exo_bag.writer import MESSAGE_ENCODING, METADATA_NAME, SCHEMA_ENCODING
 from exo_core.errors import BagError
+
+REPAIR_METADATA: Final = "exostack_repair"
+"""Name of the metadata record ``exo bag repair`` adds: the source's size, damage and where."""
 
 _MAGIC: Final = b"\x89MCAP0\r\n"
 _RECORD_HEADER: Final = struct.Struct("<BQ")
@@ -104,38 +110,61 @@ class BagMessage:
         return self.decoder(self.data)
 
 
-class _Scanner:
-    """Read a file without a usable summary front to back, stopping at the first damage.
+class Scanner:
+    """Read a file front to back, stopping at the first damage.
 
     Each top-level record is read whole before it is parsed; a record that runs past the end
     of the file (the cut of a killed writer) or fails its CRC ends the scan, so only complete,
     intact chunks contribute messages. The schemas, channels and metadata met on the way are
-    collected for the caller.
+    collected for the caller. Once the records are read, ``stop`` says why the scan ended and
+    ``end_offset`` where: the bytes before it were read intact.
+
+    Attributes:
+        path: The file.
+        size: Its size, bytes.
+        schemas, channels: Those met so far, by id.
+        metadata: The metadata records met so far.
+        complete: Whether the footer was reached.
+        chunks: The complete, intact chunks read.
+        end_offset: The end of the part read intact, bytes.
+        stop: Why the scan ended: ``footer`` (a finished file), ``end`` (the file ends between
+            two records, without a footer), ``cut`` (the record at ``end_offset`` runs past the
+            end of the file) or ``damaged`` (the record at ``end_offset`` fails its CRC or does
+            not parse); empty until the records are read.
     """
 
     def __init__(self, stream: BinaryIO, path: pathlib.Path) -> None:
         self._stream = stream
         self.path = path
+        self.size = stream.seek(0, io.SEEK_END)
         self.schemas: dict[int, Schema] = {}
         self.channels: dict[int, Channel] = {}
         self.metadata: list[Metadata] = []
         self.complete = False
         self.chunks = 0
         self.end_offset = len(_MAGIC)
+        self.stop = ""
 
-    def messages(self) -> Iterator[Message]:
-        """Yield the message records, in file order, collecting everything else."""
-        size = self._stream.seek(0, io.SEEK_END)
+    def records(self) -> Iterator[Schema | Channel | Message | Metadata]:
+        """Yield the schema, channel, message and metadata records, in file order.
+
+        A chunk's records come one by one; indexes, statistics and the summary's own copies of
+        the schemas and channels (already met) are not yielded.
+        """
+        size = self.size
         self._stream.seek(self.end_offset)
+        self.stop = "end"
         while self.end_offset + _RECORD_HEADER.size <= size:
             header = self._stream.read(_RECORD_HEADER.size)
             opcode, length = _RECORD_HEADER.unpack(header)
             if length > size - self.end_offset - _RECORD_HEADER.size:
+                self.stop = "cut"
                 return
             body = self._stream.read(length)
             try:
                 records = list(_parse_record(header + body))
             except _PARSE_ERRORS:
+                self.stop = "damaged"
                 return
             self.end_offset += _RECORD_HEADER.size + length
             if opcode == Opcode.CHUNK:
@@ -144,14 +173,39 @@ class _Scanner:
                 if isinstance(record, Message):
                     yield record
                 elif isinstance(record, Schema):
-                    self.schemas[record.id] = record
+                    if record.id not in self.schemas:
+                        self.schemas[record.id] = record
+                        yield record
                 elif isinstance(record, Channel):
-                    self.channels[record.id] = record
+                    if record.id not in self.channels:
+                        self.channels[record.id] = record
+                        yield record
                 elif isinstance(record, Metadata):
                     self.metadata.append(record)
-                elif isinstance(record, Footer):
-                    self.complete = True
+                    yield record
+                elif isinstance(record, Footer):  # finished, if the closing magic follows
+                    self.complete = self._stream.read(len(_MAGIC)) == _MAGIC
+                    self.stop = "footer" if self.complete else "cut"
                     return
+        if self.end_offset < size:
+            self.stop = "cut"  # a record header itself is cut
+
+    def messages(self) -> Iterator[Message]:
+        """Yield the message records, in file order, collecting everything else."""
+        for record in self.records():
+            if isinstance(record, Message):
+                yield record
+
+    @property
+    def damage(self) -> str | None:
+        """What ended the scan short of a footer, in words (None: the file is finished)."""
+        if self.stop == "footer":
+            return None
+        if self.stop == "end":
+            return f"no footer: it ends between two records, at byte {self.size}"
+        if self.stop == "cut":
+            return f"cut at byte {self.size}, inside the record at byte {self.end_offset}"
+        return f"damaged at byte {self.end_offset}: the record there fails its check (CRC)"
 
     def channel(self, message: Message) -> Channel:
         """The channel of a message; a message before its channel means damage."""
@@ -167,6 +221,18 @@ class _Scanner:
                 f"bag {self.path} is truncated or damaged at byte {self.end_offset} "
                 "and holds no complete chunk"
             )
+
+
+@contextmanager
+def scan(path: pathlib.Path | str) -> Iterator[Scanner]:
+    """A ``Scanner`` over ``path``, read front to back whatever its state; closed on exit.
+
+    Raises:
+        BagError: The file is missing or not MCAP.
+    """
+    bag = pathlib.Path(path)
+    with _open(bag) as stream:
+        yield Scanner(stream, bag)
 
 
 def _open(path: pathlib.Path) -> BinaryIO:
@@ -291,7 +357,7 @@ def read_messages(
                     return
                 _schema, channel, message = item
                 yield _message(bag, summary.schemas, channel, message, decoders, factory)
-        scanner = _Scanner(stream, bag)
+        scanner = Scanner(stream, bag)
         for record in scanner.messages():
             channel = scanner.channel(record)
             if topics is None or channel.topic in topics:
@@ -318,7 +384,7 @@ def read_metadata(path: pathlib.Path | str) -> dict[str, str]:
             except _PARSE_ERRORS as exc:
                 raise BagError(f"bag {bag} is damaged: {exc}") from None
         else:
-            scanner = _Scanner(stream, bag)
+            scanner = Scanner(stream, bag)
             for _record in scanner.messages():
                 pass
             records = scanner.metadata
@@ -329,15 +395,23 @@ def read_metadata(path: pathlib.Path | str) -> dict[str, str]:
 
 
 def is_complete(path: pathlib.Path | str) -> bool:
-    """Whether the bag was finished (footer and summary).
+    """Whether the bag holds its recording whole: finished by its writer (footer and summary).
 
-    False: it was cut off, and is read up to its last complete chunk.
+    False: the recording was cut off. A cut file is read up to its last complete chunk; one
+    rewritten finished by ``exo bag repair`` is read whole, but says it was cut (its
+    ``exostack_repair`` metadata record, ``REPAIR_METADATA``).
 
     Raises:
         BagError: The file is missing or not MCAP.
     """
     with _open(pathlib.Path(path)) as stream:
-        return _indexed_reader(stream) is not None
+        reader = _indexed_reader(stream)
+        if reader is None:
+            return False
+        try:
+            return not any(m.name == REPAIR_METADATA for m in reader.iter_metadata())
+        except _PARSE_ERRORS:
+            return False
 
 
 def topic_counts(path: pathlib.Path | str) -> dict[str, int]:
@@ -365,7 +439,7 @@ def topic_counts(path: pathlib.Path | str) -> dict[str, int]:
                         raise BagError(f"bag {bag} is damaged: statistics name an unknown channel")
                     counts[channel.topic] += count
                 return counts
-        scanner = _Scanner(stream, bag)
+        scanner = Scanner(stream, bag)
         per_channel: dict[int, int] = {}
         for record in scanner.messages():
             channel = scanner.channel(record)

@@ -73,6 +73,17 @@ DEFAULT_QOS: Final = qos_profile_yaml()
 """Reliable, volatile, keep_last(1000): the profile the exostack nodes publish with."""
 
 
+def _check_metadata(metadata: Mapping[str, str]) -> None:
+    """Refuse metadata that is not str to str (MCAP stores strings only)."""
+    bad = [
+        repr(key)
+        for key, value in metadata.items()
+        if not isinstance(key, str) or not isinstance(value, str)
+    ]
+    if bad:
+        raise BagError(f"bag metadata must map str to str; bad entries: {', '.join(bad)}")
+
+
 class _PassThroughFile:
     """A write-only file that hands every write straight to the operating system.
 
@@ -116,7 +127,8 @@ class BagWriter:
 
     Args:
         path: The ``.mcap`` file to create.
-        metadata: Key/value pairs describing the run, stored as the ``exostack`` metadata record.
+        metadata: Key/value pairs describing the run, stored as the ``exostack`` metadata record
+            (None: no such record; a copy of a bag adds the records it had, ``add_metadata``).
         chunk_size: Uncompressed size in bytes above which a chunk is finished and written. It
             bounds what a killed process can lose.
 
@@ -127,18 +139,13 @@ class BagWriter:
     def __init__(
         self,
         path: pathlib.Path,
-        metadata: Mapping[str, str],
+        metadata: Mapping[str, str] | None,
         chunk_size: int = 256 * 1024,
     ) -> None:
         if chunk_size <= 0:
             raise BagError(f"chunk_size must be positive, got {chunk_size}")
-        bad = [
-            repr(key)
-            for key, value in metadata.items()
-            if not isinstance(key, str) or not isinstance(value, str)
-        ]
-        if bad:
-            raise BagError(f"bag metadata must map str to str; bad entries: {', '.join(bad)}")
+        if metadata is not None:
+            _check_metadata(metadata)
         self._path = pathlib.Path(path)
         try:
             raw = open(self._path, "wb", buffering=0)  # noqa: SIM115 - closed by close()
@@ -155,7 +162,8 @@ class BagWriter:
         self._closed = False
         try:
             self._writer.start(profile=PROFILE, library=LIBRARY)
-            self._writer.add_metadata(METADATA_NAME, dict(metadata))
+            if metadata is not None:
+                self._writer.add_metadata(METADATA_NAME, dict(metadata))
         except OSError as exc:
             self._file.close()
             self._closed = True
@@ -179,6 +187,8 @@ class BagWriter:
     def add_topic(self, topic: str, type_name: str, qos: str = DEFAULT_QOS) -> None:
         """Register a topic (an MCAP channel) and, once per type, its schema.
 
+        The schema is the type's complete definition, from the message files installed here.
+
         Args:
             topic: The topic name, e.g. ``/joint_states``.
             type_name: ``pkg/msg/Type`` of the messages.
@@ -190,19 +200,41 @@ class BagWriter:
         self._check_open()
         if topic in self._channels:
             raise BagError(f"topic {topic} is already registered in {self._path}")
+        definition = b"" if type_name in self._schemas else message_definition(type_name).encode()
+        self.add_channel(topic, type_name, definition, {"offered_qos_profiles": qos})
+
+    def add_channel(
+        self, topic: str, type_name: str, definition: bytes, metadata: Mapping[str, str]
+    ) -> None:
+        """Register a topic with the schema text and channel metadata given (a copied bag's).
+
+        Args:
+            topic: The topic name.
+            type_name: ``pkg/msg/Type`` of the messages: the schema's name.
+            definition: The ``ros2msg`` schema text; the first one given for a type is its
+                schema, later ones are not looked at.
+            metadata: The channel's metadata (rosbag2's ``offered_qos_profiles``, ...).
+
+        Raises:
+            BagError: The bag is closed, the topic is already registered, or the file cannot
+                be written.
+        """
+        self._check_open()
+        if topic in self._channels:
+            raise BagError(f"topic {topic} is already registered in {self._path}")
+        _check_metadata(metadata)
         schema_id = self._schemas.get(type_name)
         try:
             if schema_id is None:
-                definition = message_definition(type_name)
                 schema_id = self._writer.register_schema(
-                    name=type_name, encoding=SCHEMA_ENCODING, data=definition.encode("utf-8")
+                    name=type_name, encoding=SCHEMA_ENCODING, data=bytes(definition)
                 )
                 self._schemas[type_name] = schema_id
             channel_id = self._writer.register_channel(
                 topic=topic,
                 message_encoding=MESSAGE_ENCODING,
                 schema_id=schema_id,
-                metadata={"offered_qos_profiles": qos},
+                metadata=dict(metadata),
             )
         except OSError as exc:
             raise BagError(f"cannot write bag {self._path}: {exc.strerror or exc}") from None
@@ -210,12 +242,27 @@ class BagWriter:
         self._types[topic] = type_name
         self._counts[topic] = 0
 
+    def add_metadata(self, name: str, metadata: Mapping[str, str]) -> None:
+        """Add a metadata record (key/value pairs under ``name``), as a copied bag had it.
+
+        Raises:
+            BagError: The bag is closed, an entry is not str to str, or the file cannot be
+                written.
+        """
+        self._check_open()
+        _check_metadata(metadata)
+        try:
+            self._writer.add_metadata(name, dict(metadata))
+        except OSError as exc:
+            raise BagError(f"cannot write bag {self._path}: {exc.strerror or exc}") from None
+
     def write(
         self,
         topic: str,
         data: bytes,
         log_time_ns: int,
         publish_time_ns: int | None = None,
+        sequence: int | None = None,
     ) -> None:
         """Append one serialized message.
 
@@ -224,6 +271,7 @@ class BagWriter:
             data: The CDR bytes, encapsulation header included (as rclpy serializes them).
             log_time_ns: The message's time in the bag (the simulation time it belongs to).
             publish_time_ns: When it was published; defaults to ``log_time_ns``.
+            sequence: Its sequence number; defaults to its count on the topic (1, 2, ...).
 
         Raises:
             BagError: The bag is closed, the topic is not registered, a time is negative, or the
@@ -236,18 +284,18 @@ class BagWriter:
         publish = log_time_ns if publish_time_ns is None else publish_time_ns
         if log_time_ns < 0 or publish < 0:
             raise BagError(f"negative time for a message on {topic}: {log_time_ns} ns")
-        sequence = self._counts[topic] + 1
+        count = self._counts[topic] + 1
         try:
             self._writer.add_message(
                 channel_id=channel_id,
                 log_time=log_time_ns,
                 data=bytes(data),
                 publish_time=publish,
-                sequence=sequence,
+                sequence=count if sequence is None else sequence,
             )
         except OSError as exc:
             raise BagError(f"cannot write bag {self._path}: {exc.strerror or exc}") from None
-        self._counts[topic] = sequence
+        self._counts[topic] = count
 
     def flush(self) -> None:
         """Finish the chunk in progress so that everything written so far survives a crash.

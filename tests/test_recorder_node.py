@@ -221,3 +221,15 @@ def test_the_scenario_knows_the_recorders_parameters() -> None:
     from exo_core.ros.params import docstring_entries
 
     assert set(docstring_entries(recorder_node.__doc__, "Parameters")) == set(RECORDER_KEYS)
+
+
+def test_chunks_are_small_and_flushed_often_by_default(ctx: Context, tmp_path: Path) -> None:
+    """What a kill of the writer can lose: one 16 KiB chunk, or 0.1 s of messages."""
+    recorder = RecorderNode(
+        context=ctx, parameter_overrides=[Parameter("bag_path", value=str(tmp_path / "d.mcap"))]
+    )
+    try:
+        assert recorder.get_parameter("chunk_size").value == 16 * 1024
+        assert recorder.get_parameter("flush_period_s").value == 0.1
+    finally:
+        recorder.destroy_node()

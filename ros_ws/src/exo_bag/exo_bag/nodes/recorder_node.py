@@ -35,8 +35,10 @@ Parameters:
     topics (string[]): Topics to record.
     types (string[]): ``pkg/msg/Type`` of each topic, same length as ``topics``.
     metadata_json (string): A JSON object of strings, stored as the bag's metadata record.
-    chunk_size (int): Bytes of messages per chunk, 64 KiB by default.
-    flush_period_s (double): Period of the crash-safety flush, s; 0 disables it.
+    chunk_size (int): Bytes of messages per chunk, 16 KiB by default: what a kill of the
+        writer can lose at most (about 15 steps of ssp4).
+    flush_period_s (double): Period of the crash-safety flush, s (0.1 by default; 0 disables
+        it): a chunk in progress is finished at least this often, for slow runs.
     drain_period_s (double): Period of taking the subscriptions' messages, s (0.01 by default;
         must be > 0).
     status_period_s (double): Period of the ``/recorder/status`` report, s (0.1 by default; 0
@@ -120,8 +122,13 @@ TAP_DEPTH: Final = 5000
 """History depth of each recording subscription: what it holds between two drains. Fast DDS
 keeps at most 5000 samples per reader by default (its resource limits), whatever the depth."""
 DEFAULT_DRAIN_PERIOD_S: Final = 0.01  # s
-DEFAULT_CHUNK_SIZE: Final = 64 * 1024  # bytes
-DEFAULT_FLUSH_PERIOD_S: Final = 0.5  # s
+# What a kill of the writer loses: at most a chunk, or a flush period of messages. Measured
+# (SIGKILL of the writer in exo run, 5 kills each, the bag repaired): 64 KiB and 0.5 s lost 43
+# to 95 steps, 16 KiB and 0.1 s 13 to 31 (counting the steps run until the recorder noticed);
+# the cost is 1 % more file (chunk and message indexes), the writer's time per message within
+# the noise of the measurement; 8 KiB saves little more and costs 2.4 %.
+DEFAULT_CHUNK_SIZE: Final = 16 * 1024  # bytes
+DEFAULT_FLUSH_PERIOD_S: Final = 0.1  # s
 DEFAULT_STATUS_PERIOD_S: Final = 0.1  # s
 _DOCS: Final = docstring_entries(__doc__, "Parameters")
 

@@ -198,6 +198,13 @@ def test_sigkill_of_the_recorder_still_finishes_the_bag(
     _assert_prefix(rig, N_MESSAGES)
     assert topic_counts(rig.bag) == {rig.clock_topic: 0, rig.topic: N_MESSAGES}
     assert read_metadata(rig.bag) == {"test": "recorder"}
+    # The writer says so on the recorder's stderr, in one line (no BrokenPipeError traceback).
+    last = rig.output().strip().splitlines()[-1]
+    assert last == (
+        f"exo_bag writer: the recorder stopped without closing the bag; {rig.bag} finished, "
+        f"{N_MESSAGES} messages"
+    )
+    assert "Traceback" not in rig.output()
 
 
 def test_sigkill_of_the_writer_after_flush_keeps_every_message(

@@ -417,7 +417,7 @@ class WriterProcess:
             self._proc.stdin.close()
         line = self._reply()
         code = self._proc.wait()
-        if not line.startswith(("done ", "stopped ")):
+        if not line.startswith("done "):  # a writer stopped by SIGTERM may have lost the rest
             raise BagError(self._error_text(line, code))
         reply = json.loads(line[5:])
         self._counts = {str(k): int(v) for k, v in reply["counts"].items()}

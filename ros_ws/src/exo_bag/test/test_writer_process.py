@@ -120,6 +120,12 @@ def test_sigterm_of_the_writer_finishes_the_bag_and_the_recorder_hears_why(tmp_p
     assert "stopped on SIGTERM; it finished the bag" in str(info.value)
     assert is_complete(path)
     assert [m.msg.data for m in read_messages(path)] in ([], ["a"])  # what it had read
+    # Closed after such a stop, without a send in between: the same error, not a success.
+    other = WriterProcess(_spec(tmp_path / "other.mcap"))
+    os.kill(other.pid, signal.SIGTERM)
+    other._proc.wait()
+    with pytest.raises(BagError, match="stopped on SIGTERM; it finished the bag"):
+        other.close()
 
 
 # A recorder that starts a writer, hands it a batch and dies by SIGKILL, never closing it.

@@ -104,6 +104,10 @@ class RecordingError(BagError):
     """The recording stopped mid-run (the bag's writer died or could not write): the run ends."""
 
 
+_Handler = Callable[[int, FrameType | None], object] | int | signal.Handlers | None
+"""What ``signal.signal`` takes and gives back."""
+
+
 class _Stopped(BaseException):
     """A signal noted by a ``SignalStop``, on its way out of the run (never seen outside)."""
 
@@ -131,7 +135,7 @@ class SignalStop:
     def __init__(self) -> None:
         self.signals: list[int] = []
         self._armed = False
-        self._previous: dict[int, object] = {}
+        self._previous: dict[int, _Handler] = {}
 
     def __enter__(self) -> Self:
         for sig in (signal.SIGINT, signal.SIGTERM):
@@ -146,7 +150,7 @@ class SignalStop:
         traceback: TracebackType | None,
     ) -> None:
         for sig, handler in self._previous.items():
-            signal.signal(sig, handler)  # type: ignore[arg-type]
+            signal.signal(sig, handler)
         self._previous.clear()
 
     def _on_signal(self, signum: int, frame: FrameType | None) -> None:

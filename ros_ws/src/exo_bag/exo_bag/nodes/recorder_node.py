@@ -69,6 +69,7 @@ from rclpy.clock_type import ClockType
 from rclpy.context import Context
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
+from rclpy.logging import LoggingSeverity
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -380,15 +381,21 @@ class RecorderNode(Node):
         bounds = (low, math.inf) if kind in (Kind.DOUBLE, Kind.INTEGER) else None
         return declare_typed(self, name, kind, default, _DOCS[name], bounds=bounds)
 
-    def _log(self, text: str, warning: bool = False) -> None:
+    def _log(self, text: str, severity: LoggingSeverity = LoggingSeverity.INFO) -> None:
         """Log one line; once the context is down (SIGINT, SIGTERM), print it to stderr instead.
 
         The node's logger also publishes on ``/rosout``, which fails once the context is shut
         down and makes rcl print "Failed to publish log message to rosout" after the line.
         """
         if self.context.ok():
+            # One call site per severity: rclpy refuses a call site whose severity changes.
             logger = self.get_logger()
-            (logger.warning if warning else logger.info)(text)
+            if severity == LoggingSeverity.ERROR:
+                logger.error(text)
+            elif severity == LoggingSeverity.WARN:
+                logger.warning(text)
+            else:
+                logger.info(text)
         else:
             print(f"recorder: {text}", file=sys.stderr, flush=True)
 
@@ -423,7 +430,7 @@ class RecorderNode(Node):
                 self._log(
                     f"the queue of {route.topic} was full ({TAP_DEPTH} messages): older ones "
                     "may have been lost; lower drain_period_s",
-                    warning=True,
+                    LoggingSeverity.ERROR,
                 )
         if batch:
             try:
@@ -488,7 +495,7 @@ class RecorderNode(Node):
         if dropped:
             kept_out = ", ".join(f"{topic}: {n}" for topic, n in sorted(dropped.items()))
             line += f"; messages that do not decode as their type were kept out ({kept_out})"
-        self._log(line, warning=bool(dropped))
+        self._log(line, LoggingSeverity.WARN if dropped else LoggingSeverity.INFO)
 
     def destroy_node(self) -> None:
         """Finish the bag, then destroy the node, so that no way of ending forgets the file.

@@ -35,6 +35,22 @@ at (``exo_plant.plant_core``)."""
 INT64 = (-(2**63), 2**63 - 1)
 """The range of a ROS integer parameter, and so of every integer of a configuration."""
 
+RATE_RANGE = (1e-3, 1e3)
+"""A pace, as a multiple of wall-clock speed (0 aside: as fast as possible). Below 1e-3 one
+simulated second takes over a quarter of an hour; above 1e3 a 1 ms step is due every 1 us,
+which no graph keeps: both are typos (``--rate 1e-9`` would take 12 days a step)."""
+
+
+def check_rate(key: str, rate: float) -> None:
+    """``rate`` must be 0 (as fast as possible) or within ``RATE_RANGE``."""
+    if not (rate == 0.0 or RATE_RANGE[0] <= rate <= RATE_RANGE[1]):  # NaN is neither
+        raise ParameterError(
+            key,
+            rate,
+            f"must be 0 (as fast as possible) or within [{RATE_RANGE[0]:g}, {RATE_RANGE[1]:g}]",
+        )
+
+
 RANGE = "range"
 """Field metadata key of a config field's inclusive ``(low, high)`` bounds (see ``bounded``)."""
 

@@ -58,3 +58,12 @@ def test_invalid_yaml_is_one_line_with_its_line(text: str) -> None:
 def test_a_document_at_the_depth_bound_loads() -> None:
     depth = yaml_text.MAX_DEPTH
     assert yaml_text.load("[" * depth + "]" * depth, "f") is not None
+
+
+@pytest.mark.parametrize("rate", [1e-9, 5e3, -1.0, math.nan, math.inf])
+def test_a_pace_no_run_keeps_is_refused(rate: float) -> None:
+    """``--rate 1e-9`` (exo run's pace, exo replay's) was taken: twelve days a step."""
+    from exo_core.config import check_rate
+
+    with pytest.raises(ParameterError, match=r"must be 0 \(as fast as possible\) or within"):
+        check_rate("rate", rate)

@@ -7,7 +7,16 @@ import re
 from collections.abc import Mapping
 from dataclasses import dataclass
 
-from exo_core.config import MAX_PHASES, MAX_STEPS, MAX_SUBSTEPS, bounded, config_from_mapping, shown
+from exo_core.config import (
+    MAX_PHASES,
+    MAX_STEPS,
+    MAX_SUBSTEPS,
+    RATE_RANGE,
+    bounded,
+    check_rate,
+    config_from_mapping,
+    shown,
+)
 from exo_core.errors import ParameterError
 from exo_core.units import NS_PER_S
 from exo_plant.registry import check_model
@@ -28,22 +37,6 @@ def check_steps(key: str, duration_s: float, control_period_s: float) -> int:
             f"({MAX_STEPS * control_period_s:g} s at this period)",
         )
     return max(1, round(steps))
-
-
-RATE_RANGE = (1e-3, 1e3)
-"""A pace, as a multiple of wall-clock speed (0 aside: as fast as possible). Below 1e-3 one
-simulated second takes over a quarter of an hour; above 1e3 a 1 ms step is due every 1 us,
-which no graph keeps: both are typos (``--rate 1e-9`` would take 12 days a step)."""
-
-
-def check_rate(key: str, rate: float) -> None:
-    """``rate`` must be 0 (as fast as possible) or within ``RATE_RANGE``."""
-    if not (rate == 0.0 or RATE_RANGE[0] <= rate <= RATE_RANGE[1]):  # NaN is neither
-        raise ParameterError(
-            key,
-            rate,
-            f"must be 0 (as fast as possible) or within [{RATE_RANGE[0]:g}, {RATE_RANGE[1]:g}]",
-        )
 
 
 _NODE_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")  # rcl's rule for a node's base name

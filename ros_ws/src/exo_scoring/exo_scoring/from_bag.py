@@ -277,7 +277,8 @@ def _notes(
     notes = []
     if not is_complete(path):
         notes.append(
-            f"the bag was cut off (no summary): read up to its last complete chunk, {steps} steps"
+            "the bag was cut off (no summary, or rebuilt from a cut one by exo bag repair): "
+            f"read up to its last complete chunk, {steps} steps"
         )
     if not truth:
         notes.append(f"no {TRUTH_TOPIC}: the measured states are taken as the true ones")

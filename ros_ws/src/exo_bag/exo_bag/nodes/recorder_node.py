@@ -10,6 +10,10 @@ written to the OS as soon as they are full, and finished every ``flush_period_s`
 the writer itself loses at most that much. SIGINT and SIGTERM finish the file properly (summary
 and index included).
 
+As an executable (``ros2 run exo_bag recorder``) it exits with 0 once SIGINT or SIGTERM has
+finished the bag, 1 when the recording stopped (its writer died or could not write; one line
+says why), 2 when a parameter is refused (one line, and no file is made).
+
 Messages are taken in batches, not one callback each. The raw subscriptions belong to a helper
 node (``<name>_taps``) that no executor spins; a steady-clock timer of the recorder takes
 everything they hold every ``drain_period_s`` (the ``/clock`` queue last, which the stamping
@@ -31,8 +35,10 @@ Parameters:
     topics (string[]): Topics to record.
     types (string[]): ``pkg/msg/Type`` of each topic, same length as ``topics``.
     metadata_json (string): A JSON object of strings, stored as the bag's metadata record.
-    chunk_size (int): Bytes of messages per chunk, 64 KiB by default.
-    flush_period_s (double): Period of the crash-safety flush, s; 0 disables it.
+    chunk_size (int): Bytes of messages per chunk, 16 KiB by default: what a kill of the
+        writer can lose at most (about 15 steps of ssp4).
+    flush_period_s (double): Period of the crash-safety flush, s (0.1 by default; 0 disables
+        it): a chunk in progress is finished at least this often, for slow runs.
     drain_period_s (double): Period of taking the subscriptions' messages, s (0.01 by default;
         must be > 0).
     status_period_s (double): Period of the ``/recorder/status`` report, s (0.1 by default; 0
@@ -63,6 +69,7 @@ from rclpy.clock_type import ClockType
 from rclpy.context import Context
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
+from rclpy.logging import LoggingSeverity
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -74,9 +81,15 @@ from rclpy.utilities import try_shutdown
 from exo_bag.msgdefs import normalize_type_name, starts_with_stamp
 from exo_bag.writer import qos_profile_yaml
 from exo_bag.writer_process import TopicSpec, WriterProcess, WriterSpec
+from exo_core.config import unknown_key
 from exo_core.errors import BagError, ExoError, ParameterError
 from exo_core.ros.entry import init_or_exit
-from exo_core.ros.params import Kind, declare_typed, docstring_entries
+from exo_core.ros.params import (
+    Kind,
+    declare_typed,
+    docstring_entries,
+    refuse_unknown_parameters,
+)
 
 DEFAULT_TOPICS: Final = (
     "/clock",
@@ -110,8 +123,13 @@ TAP_DEPTH: Final = 5000
 """History depth of each recording subscription: what it holds between two drains. Fast DDS
 keeps at most 5000 samples per reader by default (its resource limits), whatever the depth."""
 DEFAULT_DRAIN_PERIOD_S: Final = 0.01  # s
-DEFAULT_CHUNK_SIZE: Final = 64 * 1024  # bytes
-DEFAULT_FLUSH_PERIOD_S: Final = 0.5  # s
+# What a kill of the writer loses: at most a chunk, or a flush period of messages. Measured
+# (SIGKILL of the writer in exo run, 5 kills each, the bag repaired): 64 KiB and 0.5 s lost 43
+# to 95 steps, 16 KiB and 0.1 s 13 to 31 (counting the steps run until the recorder noticed);
+# the cost is 1 % more file (chunk and message indexes), the writer's time per message within
+# the noise of the measurement; 8 KiB saves little more and costs 2.4 %.
+DEFAULT_CHUNK_SIZE: Final = 16 * 1024  # bytes
+DEFAULT_FLUSH_PERIOD_S: Final = 0.1  # s
 DEFAULT_STATUS_PERIOD_S: Final = 0.1  # s
 _DOCS: Final = docstring_entries(__doc__, "Parameters")
 
@@ -127,6 +145,7 @@ class RecorderConfig:
         chunk_size: Bytes of messages per chunk.
         flush_period_s: Period of the crash-safety flush, s (0: never).
         drain_period_s: Period of taking the subscriptions' messages, s.
+        status_period_s: Period of the ``/recorder/status`` report, s (0: never).
     """
 
     bag_path: pathlib.Path
@@ -135,6 +154,7 @@ class RecorderConfig:
     chunk_size: int
     flush_period_s: float
     drain_period_s: float = DEFAULT_DRAIN_PERIOD_S
+    status_period_s: float = DEFAULT_STATUS_PERIOD_S
 
     @staticmethod
     def from_values(
@@ -145,6 +165,7 @@ class RecorderConfig:
         chunk_size: int,
         flush_period_s: float,
         drain_period_s: float = DEFAULT_DRAIN_PERIOD_S,
+        status_period_s: float = DEFAULT_STATUS_PERIOD_S,
     ) -> RecorderConfig:
         """Validate raw parameter values.
 
@@ -180,6 +201,8 @@ class RecorderConfig:
             raise ParameterError("flush_period_s", flush_period_s, "must be >= 0 (0 disables)")
         if not drain_period_s > 0.0:
             raise ParameterError("drain_period_s", drain_period_s, "must be > 0")
+        if not status_period_s >= 0.0:
+            raise ParameterError("status_period_s", status_period_s, "must be >= 0 (0 disables)")
         return RecorderConfig(
             bag_path=pathlib.Path(bag_path),
             topics=tuple(zip(topics, types, strict=True)),
@@ -187,6 +210,7 @@ class RecorderConfig:
             chunk_size=chunk_size,
             flush_period_s=flush_period_s,
             drain_period_s=drain_period_s,
+            status_period_s=status_period_s,
         )
 
 
@@ -216,13 +240,20 @@ class _Route:
 class RecorderNode(Node):
     """Subscribe to the configured topics (raw CDR) and write their messages to the bag.
 
+    Every parameter is checked before the bag is created, so a refused one leaves no file. A
+    parameter given to the recorder by name that it does not declare (in ``parameter_overrides``
+    or on the command line ``argv``) is a typo, refused naming the nearest known one, as the
+    plant and the controllers refuse theirs (ROS itself would ignore it).
+
     Args:
         context: The rclpy context (tests use their own).
         parameter_overrides: Parameter values, as for any node.
         cli_args: Node-specific command-line arguments.
+        argv: The process's command line, whose parameters for this node are checked
+            (``refuse_unknown_parameters``); empty in-process.
 
     Raises:
-        ParameterError: A parameter is missing or invalid.
+        ParameterError: A parameter is missing, invalid or unknown.
         BagError: The bag cannot be created.
     """
 
@@ -232,6 +263,7 @@ class RecorderNode(Node):
         context: Context | None = None,
         parameter_overrides: list[Parameter] | None = None,
         cli_args: list[str] | None = None,
+        argv: Sequence[str] = (),
     ) -> None:
         super().__init__(
             "recorder",
@@ -245,21 +277,28 @@ class RecorderNode(Node):
         self._routes: list[_Route] = []
         self._received: dict[str, int] = {}
         self._overflows = 0
-        self._failed = False
+        self._failure: BagError | None = None
         self._status_pub = self.create_publisher(DiagnosticArray, STATUS_TOPIC, 10)
         try:
-            config = self._start()
+            config = self._start(argv, parameter_overrides or [])
         except BaseException:
             self.destroy_node()  # also closes a bag already created
             raise
-        self.get_logger().info(
+        self._log(
             f"recording {len(config.topics)} topics to {config.bag_path} "
             f"(chunks of {config.chunk_size} B, flushed every {config.flush_period_s} s)"
         )
 
-    def _start(self) -> RecorderConfig:
-        """Read the parameters, create the bag, subscribe and start the flush timer."""
+    def _start(self, argv: Sequence[str], overrides: Sequence[Parameter]) -> RecorderConfig:
+        """Check every parameter, then create the bag, subscribe and start the timers."""
         config = self._read_parameters()
+        refuse_unknown_parameters(self, argv)
+        declared = set(self.list_parameters([], 0).names)
+        for given in overrides:
+            if given.name not in declared:
+                raise unknown_key(
+                    given.name, given.value, declared, f"parameter of /{self.get_name()}"
+                )
         qos = QoSProfile(
             history=HistoryPolicy.KEEP_LAST,
             depth=TAP_DEPTH,
@@ -303,9 +342,8 @@ class RecorderNode(Node):
         self._routes.sort(key=lambda r: r.is_clock)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._drain_timer = self.create_timer(config.drain_period_s, self._drain, clock=steady)
-        status_period = self._declare("status_period_s", Kind.DOUBLE, DEFAULT_STATUS_PERIOD_S)
-        if status_period > 0.0:
-            self.create_timer(status_period, self._on_status, clock=steady)
+        if config.status_period_s > 0.0:
+            self.create_timer(config.status_period_s, self._on_status, clock=steady)
         return config
 
     def _on_status(self) -> None:
@@ -317,8 +355,8 @@ class RecorderNode(Node):
             publishers = {t: self.count_publishers(t) for t in self._received}
         except RuntimeError:  # rclpy's RCLError: the context went down since the check
             return
-        bad = self._failed or self._overflows > 0
-        if self._failed:
+        bad = self.failed or self._overflows > 0
+        if self.failed:
             message = "failed"
         elif self._overflows:
             message = f"recording; {self._overflows} full queue(s): messages may be missing"
@@ -341,10 +379,25 @@ class RecorderNode(Node):
     def _declare(self, name: str, kind: Parameter.Type, default: object, low: float = 0.0) -> Any:
         """Declare one read-only parameter, described by the module docstring."""
         bounds = (low, math.inf) if kind in (Kind.DOUBLE, Kind.INTEGER) else None
-        try:
-            return declare_typed(self, name, kind, default, _DOCS[name], bounds=bounds)
-        except ExoError:
-            raise
+        return declare_typed(self, name, kind, default, _DOCS[name], bounds=bounds)
+
+    def _log(self, text: str, severity: LoggingSeverity = LoggingSeverity.INFO) -> None:
+        """Log one line; once the context is down (SIGINT, SIGTERM), print it to stderr instead.
+
+        The node's logger also publishes on ``/rosout``, which fails once the context is shut
+        down and makes rcl print "Failed to publish log message to rosout" after the line.
+        """
+        if self.context.ok():
+            # One call site per severity: rclpy refuses a call site whose severity changes.
+            logger = self.get_logger()
+            if severity == LoggingSeverity.ERROR:
+                logger.error(text)
+            elif severity == LoggingSeverity.WARN:
+                logger.warning(text)
+            else:
+                logger.info(text)
+        else:
+            print(f"recorder: {text}", file=sys.stderr, flush=True)
 
     def _read_parameters(self) -> RecorderConfig:
         """Declare the parameters and validate their values."""
@@ -356,11 +409,12 @@ class RecorderNode(Node):
             self._declare("chunk_size", Kind.INTEGER, DEFAULT_CHUNK_SIZE, low=1),
             self._declare("flush_period_s", Kind.DOUBLE, DEFAULT_FLUSH_PERIOD_S),
             self._declare("drain_period_s", Kind.DOUBLE, DEFAULT_DRAIN_PERIOD_S),
+            self._declare("status_period_s", Kind.DOUBLE, DEFAULT_STATUS_PERIOD_S),
         )
 
     def _drain(self) -> None:
         """Take every message the subscriptions hold and send them to the writer in one batch."""
-        if self._bag is None or self._bag.closed or self._failed:
+        if self._bag is None or self._bag.closed or self._failure is not None:
             return
         batch: list[tuple[int, bytes, int]] = []
         for route in self._routes:
@@ -373,9 +427,10 @@ class RecorderNode(Node):
             self._received[route.topic] += n
             if n >= TAP_DEPTH:
                 self._overflows += 1
-                self.get_logger().error(
+                self._log(
                     f"the queue of {route.topic} was full ({TAP_DEPTH} messages): older ones "
-                    "may have been lost; lower drain_period_s"
+                    "may have been lost; lower drain_period_s",
+                    LoggingSeverity.ERROR,
                 )
         if batch:
             try:
@@ -384,15 +439,22 @@ class RecorderNode(Node):
                 self._fail(exc)
 
     def _fail(self, exc: BagError) -> None:
-        """Stop recording after a write error and end spinning; the bag is closed by main."""
-        self._failed = True
-        self.get_logger().error(f"recording stopped: {exc}")
-        self.context.try_shutdown()
+        """Stop recording after a write error; whoever runs the node reports it (``failure``).
+
+        The context is left alone: in the in-process graph it is the other nodes' too, whose
+        callbacks would end in RCLError tracebacks; ``main`` stops spinning on its own.
+        """
+        self._failure = exc
 
     @property
     def failed(self) -> bool:
         """Whether a write error stopped the recording."""
-        return self._failed
+        return self._failure is not None
+
+    @property
+    def failure(self) -> BagError | None:
+        """The write error that stopped the recording (the writer died or failed), if any."""
+        return self._failure
 
     @property
     def overflows(self) -> int:
@@ -428,13 +490,12 @@ class RecorderNode(Node):
         self._drain()  # what arrived since the last drain
         self._bag.close()
         counts = ", ".join(f"{topic}: {n}" for topic, n in self._bag.message_counts.items())
-        self.get_logger().info(f"bag {self._bag.path} finished ({counts})")
+        line = f"bag {self._bag.path} finished ({counts})"
         dropped = self._bag.undecodable_counts
         if dropped:
             kept_out = ", ".join(f"{topic}: {n}" for topic, n in sorted(dropped.items()))
-            self.get_logger().warning(
-                f"messages that do not decode as their type were kept out of the bag ({kept_out})"
-            )
+            line += f"; messages that do not decode as their type were kept out ({kept_out})"
+        self._log(line, LoggingSeverity.WARN if dropped else LoggingSeverity.INFO)
 
     def destroy_node(self) -> None:
         """Finish the bag, then destroy the node, so that no way of ending forgets the file.
@@ -482,7 +543,7 @@ def main(args: list[str] | None = None) -> None:
     signal.signal(signal.SIGTERM, _request_shutdown)
     init_or_exit("recorder", args, signal_handler_options=SignalHandlerOptions.ALL)
     try:
-        node = RecorderNode()
+        node = RecorderNode(argv=sys.argv if args is None else args)
     except ExoError as exc:
         print(f"recorder: {exc}", file=sys.stderr)
         try_shutdown()
@@ -492,7 +553,7 @@ def main(args: list[str] | None = None) -> None:
     executor = EventsExecutor()
     executor.add_node(node)
     try:
-        while rclpy.ok():
+        while rclpy.ok() and node.failure is None:
             executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
@@ -503,7 +564,8 @@ def main(args: list[str] | None = None) -> None:
             print(f"recorder: {exc}", file=sys.stderr)
         node.destroy_node()
         try_shutdown()
-    if node.failed:
+    if node.failure is not None:
+        print(f"recorder: recording stopped: {node.failure}", file=sys.stderr)
         raise SystemExit(1)
 
 

@@ -13,8 +13,8 @@ read-only.
 
 Parameters:
     bag_path (string): The bag to replay (required).
-    rate (double): 0 publishes as fast as the executor allows; r > 0 paces the frames at r
-        times the recorded speed.
+    rate (double): 0 publishes as fast as the executor allows; r in [0.001, 1000] paces the
+        frames at r times the recorded speed.
     topics (string[]): The topics to replay; empty: every topic of the bag.
     autostart (bool): Start by itself once wait_for_subscribers are matched; false waits for
         start().
@@ -42,6 +42,7 @@ from rclpy.serialization import serialize_message
 from rosgraph_msgs.msg import Clock as ClockMsg
 
 from exo_bag.reader import read_messages
+from exo_core.config import RATE_RANGE, check_rate
 from exo_core.errors import BagError, ExoError, ParameterError
 from exo_core.ros.entry import init_or_exit, keep_dds_local
 from exo_core.ros.messages import LOCKSTEP_QOS, stamp_from_ns
@@ -67,7 +68,8 @@ class ReplayNode(Node):
     def __init__(self, **kwargs: Any) -> None:
         super().__init__("replay", **kwargs)
         path = Path(self._declare("bag_path", Kind.STRING, ""))
-        self.rate: float = self._declare("rate", Kind.DOUBLE, 0.0, (0.0, math.inf))
+        self.rate: float = self._declare("rate", Kind.DOUBLE, 0.0, (0.0, RATE_RANGE[1]))
+        check_rate("rate", self.rate)  # 1e-9 would take twelve days a step
         only = {t for t in self._declare("topics", Kind.STRING_ARRAY, ()) if t}
         self.autostart: bool = self._declare("autostart", Kind.BOOL, True)
         self.wait_for: int = self._declare("wait_for_subscribers", Kind.INTEGER, 0, (0, math.inf))

@@ -59,8 +59,13 @@ def test_a_signal_stops_exo_run_in_one_line_and_the_bag_is_finished(
     counts = topic_counts(bag)
     # Every step the plant completed is in the bag: its state and its command, and the state
     # it stopped at (answered or not).
-    assert counts["/joint_states"] == counts["/ground_truth/joint_states"] == steps + 1
-    assert steps <= counts["/joint_commands"] == counts["/reference"] <= steps + 1
+    assert (
+        counts["/joint_states"]
+        == counts["/ground_truth/joint_states"]
+        == counts["/reference"]  # the plant's, with every state
+        == steps + 1
+    )
+    assert steps <= counts["/joint_commands"] <= steps + 1
     assert _rosbags_counts(bag) == counts
 
 

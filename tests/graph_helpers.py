@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import signal
 import subprocess
 import time
 from collections.abc import Callable
@@ -22,6 +23,18 @@ def spin_until(executor: Any, condition: Callable[[], bool], timeout_s: float = 
         if time.monotonic() > deadline:
             raise AssertionError("condition not reached while spinning")
         executor.spin_once(timeout_sec=0.01)
+
+
+def stop_all(procs: list[subprocess.Popen[Any]]) -> None:
+    """SIGINT each process still running, as Ctrl-C would; kill what does not end in 20 s."""
+    for proc in procs:
+        if proc.poll() is None:
+            proc.send_signal(signal.SIGINT)
+            try:
+                proc.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait()
 
 
 def executable(package: str, name: str) -> str:

@@ -18,7 +18,7 @@ from pathlib import Path
 import pytest
 import yaml
 from ament_index_python.packages import get_package_share_directory
-from graph_helpers import executable, wait_for_recorder
+from graph_helpers import executable, stop_all, wait_for_recorder
 
 from exo_bringup.cli import main
 from exo_bringup.scenario import find_scenario
@@ -47,14 +47,7 @@ def _processes(scenario: Path, gains: Path, bag: Path) -> None:
         procs[0].send_signal(signal.SIGINT)
         assert procs[0].wait(timeout=60) == 0
     finally:
-        for proc in procs:
-            if proc.poll() is None:
-                proc.send_signal(signal.SIGINT)
-                try:
-                    proc.wait(timeout=20)
-                except subprocess.TimeoutExpired:
-                    proc.kill()
-                    proc.wait()
+        stop_all(procs)
 
 
 @pytest.mark.parametrize("model", sorted(CASES))

@@ -20,7 +20,7 @@ from pathlib import Path
 import pytest
 import rclpy
 import yaml
-from graph_helpers import executable, wait_for_recorder
+from graph_helpers import executable, stop_all, wait_for_recorder
 
 from exo_bag.reader import read_messages
 from exo_bringup.cli import main
@@ -71,14 +71,7 @@ def _run_processes(scenario: Path, controller: str, bag: Path) -> None:
         recorder.send_signal(signal.SIGINT)
         assert recorder.wait(timeout=60) == 0
     finally:
-        for proc in procs:
-            if proc.poll() is None:
-                proc.send_signal(signal.SIGINT)
-                try:
-                    proc.wait(timeout=20)
-                except subprocess.TimeoutExpired:
-                    proc.kill()
-                    proc.wait()
+        stop_all(procs)
 
 
 def _payload(bag: Path) -> dict[str, list[bytes]]:

@@ -7,7 +7,7 @@ import subprocess
 import time
 from pathlib import Path
 
-from graph_helpers import executable, wait_for_recorder
+from graph_helpers import executable, stop_all, wait_for_recorder
 
 from exo_bag.reader import read_messages
 
@@ -65,14 +65,7 @@ def test_three_processes_in_lockstep(tmp_path: Path) -> None:
             break
         assert recorder.wait(timeout=60) == 0
     finally:
-        for proc in procs:
-            if proc.poll() is None:
-                proc.send_signal(signal.SIGINT)
-                try:
-                    proc.wait(timeout=20)
-                except subprocess.TimeoutExpired:
-                    proc.kill()
-                    proc.wait()
+        stop_all(procs)
     counts: dict[str, int] = {}
     for m in read_messages(bag):
         counts[m.topic] = counts.get(m.topic, 0) + 1

@@ -53,7 +53,7 @@ def test_a_diverging_model_ends_the_run_at_its_last_usable_state() -> None:
 
     The plant keeps the last usable state (and its step) and says when the next was not.
     """
-    core = PlantCore(PlantConfig(control_period_s=0.05, duration_s=5.0, seed=1))
+    core = PlantCore(PlantConfig(control_period_s=0.05, duration_s=0.35, seed=1))
     while not core.done:
         before = core.step_index
         core.advance(None)

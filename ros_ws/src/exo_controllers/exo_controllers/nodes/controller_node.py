@@ -51,6 +51,7 @@ from exo_core.joint_state_cdr import CdrError, JointStateEncoder, decode_joint_s
 from exo_core.ros.entry import run_node
 from exo_core.ros.messages import LOCKSTEP_QOS, ns_from_stamp
 from exo_core.ros.params import declare_config, declare_fields
+from exo_core.ros.throttle import Throttle
 from exo_plant.models.base import actuated_indices
 from exo_plant.nodes.policy_defaults import PolicyDefaults
 from exo_plant.policy import ModelPolicy
@@ -109,6 +110,7 @@ class ControllerNode(Node):
         # Refusals by reason (state_check.REASONS, plus "undecodable"), reported on a steady
         # clock: the sim clock stops when the plant does.
         self.refused: Counter[str] = Counter()
+        self._refusal_log = Throttle(1.0)
         self._reported: Counter[str] = Counter()
         self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         self.create_timer(1.0, self._report, clock=Clock(clock_type=ClockType.STEADY_TIME))
@@ -120,10 +122,11 @@ class ControllerNode(Node):
     def _refuse(self, refusal: Refusal) -> None:
         """Count a refusal and log it, at most once a second."""
         self.refused[refusal.reason] += 1
+        if not self._refusal_log.due():  # at most once a second, decided cheaply (throttle.py)
+            return
         what = REASONS.get(refusal.reason, refusal.reason)
         self.get_logger().error(
-            f"state not answered: {what}: {refusal.detail} ({self.refused[refusal.reason]} so far)",
-            throttle_duration_sec=1.0,
+            f"state not answered: {what}: {refusal.detail} ({self.refused[refusal.reason]} so far)"
         )
 
     def _report(self) -> None:

@@ -42,6 +42,7 @@ params file and ``-p``, as every other entry point has them.
 
 from __future__ import annotations
 
+import sys
 import time
 from collections.abc import Callable
 
@@ -62,6 +63,7 @@ from exo_core.joint_state_cdr import CdrError, JointStateEncoder, decode_joint_s
 from exo_core.ros.entry import run_node
 from exo_core.ros.messages import LOCKSTEP_QOS, diagnostic, ns_from_stamp, stamp_from_ns
 from exo_core.ros.params import declare_config, follow_config
+from exo_core.ros.throttle import Throttle
 from exo_core.units import NS_PER_S
 from exo_plant.config import PlantConfig, PlantNodeOptions, check_node_name
 from exo_plant.nodes.policy_defaults import PolicyDefaults
@@ -96,6 +98,7 @@ class PlantNode(Node):
         self.published = 0
         self.faults: dict[str, int] = {}
         self._fault_reported: dict[str, int] = {}  # reason: the step it was last reported at
+        self._fault_log = Throttle(1.0)
         self.diagnostics_published = 0
         self._names = list(self.core.joint_names)
         self._clock_msg = ClockMsg()
@@ -438,7 +441,8 @@ class PlantNode(Node):
         time out), and which reports a run has depends on sim time only.
         """
         self.faults[reason] = self.faults.get(reason, 0) + 1
-        self.get_logger().warning(f"step t={t_ns} ns: {detail}", throttle_duration_sec=1.0)
+        if self._fault_log.due():  # at most once a second, decided cheaply (throttle.py)
+            self.get_logger().warning(f"step t={t_ns} ns: {detail}")
         if self._fault_reported.get(reason) == t_ns:
             return
         self._fault_reported[reason] = t_ns
@@ -463,9 +467,9 @@ class PlantNode(Node):
 
     def _finish(self) -> None:
         self.finished = True
+        # Said once, by whoever ran the plant: its process at exit (``main``), ``exo run`` after
+        # the bag is scored; /diagnostics has each fault as it happened.
         self.verdict = self.core.verdict(self.options.max_unanswered_share)
-        if self.verdict is not None:
-            self.get_logger().error(self.verdict)
         self.diagnostics_published += 1
         stats = self.core.stats
         self._diag_pub.publish(
@@ -497,6 +501,14 @@ def _exit_when_done(node: PlantNode) -> None:
     node.on_finished = finish
 
 
+def _verdict_status(node: PlantNode) -> int:
+    """The plant process's exit status: 3 and the verdict's one line when the run failed."""
+    if node.verdict is None:
+        return 0
+    print(f"plant: {node.verdict}", file=sys.stderr)
+    return 3
+
+
 def main(args: list[str] | None = None) -> None:
     """``ros2 run exo_plant plant``.
 
@@ -508,7 +520,7 @@ def main(args: list[str] | None = None) -> None:
         PlantNode,
         args,
         prepare=_exit_when_done,
-        status=lambda node: 3 if node.verdict is not None else 0,
+        status=_verdict_status,
         done=lambda node: node.finished,
     )
 

@@ -108,3 +108,12 @@ def test_a_resumed_run_equals_an_uninterrupted_one(tmp_path: Path) -> None:
     junk.write_bytes(b"not a checkpoint")
     with pytest.raises(ParameterError, match="resume"):
         tune_lqr_weights("paper", seed=9, pop_size=20, generations=12, resume=junk)
+
+
+def test_progress_counts_the_generations_done() -> None:
+    """It said "gen 2/2" after the first population and ended at "gen 3/2" (pymoo's n_gen)."""
+    seen: list[tuple[int, int]] = []
+    tune_lqr_weights(
+        "paper", seed=1, pop_size=8, generations=3, progress=lambda g, n, _: seen.append((g, n))
+    )
+    assert seen == [(1, 8), (2, 16), (3, 24)]

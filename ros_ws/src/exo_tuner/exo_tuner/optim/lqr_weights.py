@@ -348,7 +348,9 @@ def _tune(
         if progress is not None:
             front = algorithm.opt.get("F")
             best = np.min(front, axis=0) if len(front) else np.full(3, np.nan)
-            progress(int(algorithm.n_gen), int(algorithm.evaluator.n_eval), best)
+            # pymoo counts the generation under way: n_gen - 1 are done (the first, the
+            # initial population, is generation 1 of ``generations``).
+            progress(int(algorithm.n_gen) - 1, int(algorithm.evaluator.n_eval), best)
         if checkpoint is not None:
             save_checkpoint(checkpoint, algorithm, settings)
     res = algorithm.result()

@@ -222,7 +222,7 @@ class PlantCore:
             self.q + self._noise,
             self.q.copy(),
             self.qd.copy(),
-            self._generalized_effort(),
+            self.on_every_coordinate(self._effort),
             *self._own_sensors(),
         )
 
@@ -233,12 +233,16 @@ class PlantCore:
         ground, knee = self._sensors(self._x)
         return ground, knee, self._drive_info
 
-    def _generalized_effort(self) -> FloatArray:
-        """The applied effort on every coordinate (zero where nothing acts)."""
+    def on_every_coordinate(self, u: FloatArray) -> FloatArray:
+        """An effort on the actuated joints as one on every coordinate (zero where none acts).
+
+        What ``/joint_states`` and ``/reference`` carry in ``effort``: the applied effort and
+        the reference's nominal one.
+        """
         if len(self.actuated) == self.model.nq:
-            return self._effort.copy()
+            return u.copy()
         out = np.zeros(self.model.nq)
-        out[list(self.actuated)] = self._effort
+        out[list(self.actuated)] = u
         return out
 
     def verdict(self, max_unanswered_share: float) -> str | None:

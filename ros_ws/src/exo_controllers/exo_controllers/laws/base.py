@@ -85,8 +85,16 @@ class TrackingLaw:
         self.actuated = actuated_indices(model)
         self.command_names = tuple(self.joint_names[i] for i in self.actuated)
         self.table = ReferenceTable(model, reference, control_period_s)
-        self.grid_ns = self.table.grid_ns
-        self.grid_steps = self.table.grid_steps
+
+    @property
+    def grid_ns(self) -> int:
+        """The control grid's period, ns (0: no grid); the table's."""
+        return self.table.grid_ns
+
+    @property
+    def grid_steps(self) -> int:
+        """Rows of the control grid over the reference (0: no grid); the table's."""
+        return self.table.grid_steps
 
     @property
     def reference_table(self) -> tuple[FloatArray, FloatArray, FloatArray]:

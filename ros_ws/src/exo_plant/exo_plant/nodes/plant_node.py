@@ -46,7 +46,6 @@ import sys
 import time
 from collections.abc import Callable
 
-import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import WrenchStamped
@@ -106,8 +105,6 @@ class PlantNode(Node):
         self._encoder = JointStateEncoder(self._names)
         self._clock_pub = self.create_publisher(ClockMsg, "/clock", LOCKSTEP_QOS)
         self._ref_pub = self.create_publisher(JointState, "/reference", LOCKSTEP_QOS)
-        self._ref_effort = np.zeros(len(self._names))  # the nominal effort, every coordinate
-        self._actuated = list(self.core.actuated)
         self._state_pub = self.create_publisher(JointState, "/joint_states", LOCKSTEP_QOS)
         self._truth_pub = self.create_publisher(
             JointState, "/ground_truth/joint_states", LOCKSTEP_QOS
@@ -227,9 +224,8 @@ class PlantNode(Node):
             self._publish_sensors(m)
         encode = self._encoder.encode
         q0, qd0, u0 = self.core.reference_at(m.t_ns)
-        ref_effort = self._ref_effort
-        ref_effort[self._actuated] = u0
-        self._ref_pub.publish(encode(m.t_ns, q0.tolist(), qd0.tolist(), ref_effort.tolist(), ""))
+        u0_all = self.core.on_every_coordinate(u0).tolist()
+        self._ref_pub.publish(encode(m.t_ns, q0.tolist(), qd0.tolist(), u0_all, ""))
         qd, effort = m.qd.tolist(), m.effort_applied.tolist()
         # header.frame_id addresses the state to the active controller ("": any controller).
         self._state_pub.publish(

@@ -50,7 +50,6 @@ Parameters:
 
 from __future__ import annotations
 
-import contextlib
 import importlib
 import json
 import math
@@ -517,24 +516,26 @@ def _never_called(data: bytes) -> None:
     raise AssertionError("the recorder's subscriptions are drained, never spun")
 
 
+_stop_signals: list[int] = []
+"""The SIGINT/SIGTERM received by this process's recorder (``main``), in order."""
+
+
 def _request_shutdown(signum: int, frame: FrameType | None) -> None:
-    """End spinning on SIGINT/SIGTERM without raising into the middle of a bag write.
+    """Note SIGINT/SIGTERM; ``main``'s loop sees it within one spin slice and finishes the bag.
 
-    rclpy's own handlers, installed after this one, run first and chain to it; they shut the
-    context down, which wakes the executor so that spinning ends with
-    ``ExternalShutdownException``. This Python-level handler runs between two bytecodes of the
-    main thread and does the same, so the signals finish the bag even when rclpy's handlers
-    are absent, and SIGINT no longer raises ``KeyboardInterrupt`` inside a write.
-
-    It must never raise itself: it runs inside whatever the main thread was doing (a timer
-    callback publishing the status, a bag write). When rclpy's handler has just shut the
-    context down, ``try_shutdown`` can still raise "rcl_shutdown already called" (seen in
-    ``tests/test_ros2_run.py``: the exception surfaced in the status timer and the recorder
-    exited 1 with its bag finished); that only means the shutdown is done.
+    It only appends to a list. Python runs this handler in the main thread between two
+    bytecodes, wherever that thread is, including inside rclpy's ``Context.ok()`` or
+    ``get_default_context()``, which hold a plain (non-reentrant) ``threading.Lock``. An earlier
+    version called ``try_shutdown`` here, which takes those same locks: a signal that came while
+    the loop was asking ``rclpy.ok()`` deadlocked the recorder for good (CI, 2026-12-17,
+    ``tests/test_ros2_run.py``: the recorder ignored SIGINT for 60 s and was killed, the writer
+    finished its bag alone). rclpy's own handlers (``SignalHandlerOptions.ALL``) shut the context
+    down from their own thread, which wakes the executor; without them the loop's 0.1 s slices
+    see the note. It never raises either, so SIGINT no longer raises ``KeyboardInterrupt``
+    inside a bag write.
     """
-    del signum, frame
-    with contextlib.suppress(Exception):  # already shut down: nothing left to do
-        try_shutdown()
+    del frame
+    _stop_signals.append(signum)
 
 
 def main(args: list[str] | None = None) -> None:
@@ -553,7 +554,7 @@ def main(args: list[str] | None = None) -> None:
     executor = EventsExecutor()
     executor.add_node(node)
     try:
-        while rclpy.ok() and node.failure is None:
+        while not _stop_signals and rclpy.ok() and node.failure is None:
             executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

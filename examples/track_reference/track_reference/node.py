@@ -24,8 +24,8 @@ QOS = QoSProfile(
 class Track(Node):
     """The controller ``track``: ``kp``, ``kd`` one per actuated joint (``config/MODEL.yaml``)."""
 
-    def __init__(self) -> None:
-        super().__init__("track")
+    def __init__(self, **kwargs: object) -> None:  # kwargs: rclpy Node's, as context=
+        super().__init__("track", **kwargs)
         self.kp = self.declare_parameter("kp", Parameter.Type.DOUBLE_ARRAY).value
         self.kd = self.declare_parameter("kd", Parameter.Type.DOUBLE_ARRAY).value
         if self.kp is None or self.kd is None:

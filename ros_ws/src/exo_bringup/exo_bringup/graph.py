@@ -5,12 +5,16 @@ Each run gets its own rclpy ``Context`` (so runs never share state) in the proce
 started only once every topic is matched (the recorder must not miss step 0), and the run ends
 once the recorder has received every message the nodes published.
 
+A controller of the user's own, any rclpy node made in the run's context, can take the place of
+the scenario's (``run_scenario``'s ``controller``; ``exo_bringup.testing`` wraps it for tests).
+
 A run ends early, with its bag finished, when the recording stops (``RecordingError``: the
 writer died) or, under a ``SignalStop``, on SIGINT or SIGTERM (``RunInterrupted``).
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import signal
@@ -18,6 +22,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections import Counter
 from collections.abc import Callable, Iterator, Mapping
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -32,13 +37,13 @@ from rclpy.executors import Executor
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.publisher import Publisher
 from rclpy.task import Future
 
-from exo_bag.nodes.recorder_node import STATUS_TOPIC, RecorderNode
+from exo_bag.nodes.recorder_node import DEFAULT_TOPICS, STATUS_TOPIC, RecorderNode
 from exo_bringup.composition import NodeSpec, compose
 from exo_bringup.scenario import Scenario, flat_parameters
 from exo_controllers.config import ControllerConfig, ControllerNodeOptions
-from exo_controllers.laws.base import GroundReactionLaw
 from exo_controllers.nodes.controller_node import ControllerNode
 from exo_core.errors import BagError
 from exo_core.provenance import run_metadata
@@ -201,10 +206,23 @@ def make_controller_node(context: rclpy.Context, config: ControllerConfig) -> Co
     )
 
 
-def _node_of(spec: NodeSpec, context: rclpy.Context) -> Node:
-    """The in-process node of ``spec`` (the recorder is made apart: it may be a process)."""
+OWN_NODES = frozenset({"plant", "perturbation", "recorder", "recorder_watcher"})
+"""The graph's own node names, which a controller of the user's cannot take."""
+
+ControllerFactory = Callable[[rclpy.Context], Node]
+"""Makes a controller node in the context given (``rclpy.node.Node(name, context=context)``)."""
+
+
+def _node_of(spec: NodeSpec, context: rclpy.Context, addressed: str | None = None) -> Node:
+    """The in-process node of ``spec`` (the recorder is made apart: it may be a process).
+
+    ``addressed``: the name of the controller the plant addresses its states to, when it is not
+    the scenario's.
+    """
     if spec.executable == "plant":
         values = {**spec.parameters, **IN_PROCESS_PLANT}
+        if addressed is not None:
+            values["controller"] = addressed
         return PlantNode(context=context, parameter_overrides=as_parameters(values))
     if spec.executable == "perturbation":
         return PerturbationNode(context=context, parameter_overrides=as_parameters(spec.parameters))
@@ -323,7 +341,7 @@ class _Run:
         self.stop = stop
         self.executor: Executor | None = None
         self.plant: PlantNode | None = None
-        self.controller: ControllerNode | None = None
+        self.controller: Node | None = None
         self.perturber: PerturbationNode | None = None
         self.recorder: RecorderNode | _RecorderProcess | None = None
 
@@ -359,7 +377,7 @@ class _Run:
             "/clock": plant.published,
             "/joint_states": plant.published,
             "/ground_truth/joint_states": plant.published,
-            "/joint_commands": controller.answered,
+            "/joint_commands": self.commands_published(),
             "/reference": plant.published,
             "/diagnostics": plant.diagnostics_published,
         }
@@ -368,6 +386,27 @@ class _Run:
         if plant._grf_pub is not None:
             want["/ground_reaction"] = want["/capacitor"] = plant.published
         return want
+
+    def commands_published(self) -> int:
+        """The controller's answers so far: its own count, or the plant's of what arrived.
+
+        A controller of the user's own keeps no count; the plant counts every message on
+        ``/joint_commands``. Once the answer to the final state has arrived that is all of
+        them (a reliable writer's messages arrive in order), which ``answered_all`` waits for.
+        """
+        plant, controller = self.plant, self.controller
+        assert plant is not None
+        if isinstance(controller, ControllerNode):
+            return controller.answered
+        return plant.commands_received
+
+    def answered_all(self) -> bool:
+        """Whether the controller has answered (or, this project's, refused) the final state."""
+        plant, controller = self.plant, self.controller
+        assert plant is not None
+        if isinstance(controller, ControllerNode):
+            return controller.answered + controller.refused.total() >= plant.published
+        return plant.final_answered
 
     def recorded_all(self) -> bool:
         """Whether the recorder has taken every message published so far."""
@@ -399,15 +438,54 @@ class _Run:
         return True
 
 
+def _own_controller(factory: ControllerFactory, context: rclpy.Context) -> Node:
+    """The user's controller node, made by ``factory`` in ``context``, on sim time."""
+    node = factory(context)
+    if not isinstance(node, Node) or node.context is not context:
+        raise ExoTunerError(
+            "graph: the controller factory must return an rclpy Node made with the context it "
+            "is given (Node(name, context=context))"
+        )
+    if node.get_name() in OWN_NODES:
+        raise ExoTunerError(
+            f"graph: the controller node is named {node.get_name()!r}, a node of the graph's own"
+        )
+    node.set_parameters([Parameter("use_sim_time", value=True)])
+    return node
+
+
+def _expected_matches(publishing: list[Node], recorded: list[str]) -> list[tuple[Publisher, int]]:
+    """Each publisher of ``publishing`` with the subscriptions it must have matched first.
+
+    Counted from the nodes themselves: every subscription of theirs on its topic (their sim-time
+    clocks' on ``/clock`` too) and the recorder's, one on each of ``recorded``. Publishers no
+    one here takes (``/parameter_events``) need none.
+    """
+    takers: Counter[str] = Counter(recorded)
+    for node in publishing:
+        takers.update(sub.topic_name for sub in node.subscriptions)
+    return [
+        (pub, takers[pub.topic_name])
+        for node in publishing
+        for pub in node.publishers
+        if takers[pub.topic_name] > 0
+    ]
+
+
 def run_scenario(
     scenario: Scenario,
     bag_path: Path | None = None,
     recorder_process: bool = False,
     stop: SignalStop | None = None,
+    controller: ControllerFactory | None = None,
 ) -> GraphResult:
     """Run one scenario as a ROS graph in this process; record it if ``bag_path`` is given.
 
-    The nodes are those of ``compose(scenario)``, with its parameters. With a perturbation,
+    The nodes are those of ``compose(scenario)``, with its parameters. ``controller`` makes a
+    node of the user's own in place of the scenario's controller: it is put on sim time, the
+    plant addresses its states to the node's name, and the run waits for the answer to the
+    final state at most ``command_timeout_s`` (an answer it never sends is not an error here;
+    the plant counts each step it missed). With a perturbation,
     the forces of its first lead interval reach the plant before step 0, the rest go out ahead
     of time as ``/clock`` advances. With ``recorder_process`` the recorder runs as a process
     of its own (on another core) and the run ends once its status reports every message; the
@@ -430,19 +508,29 @@ def run_scenario(
     try:
         with run.stop.armed():  # building: no callback runs yet, a signal stops it at once
             specs = compose(scenario, bag_path)
-            made = {s.name: _node_of(s, context) for s in specs if s.package != "exo_bag"}
+            own = None if controller is None else _own_controller(controller, context)
+            addressed = None if own is None else own.get_name()
+            skip = {"exo_bag", "exo_controllers"} if own is not None else {"exo_bag"}
+            made = {s.name: _node_of(s, context, addressed) for s in specs if s.package not in skip}
+            if own is not None:
+                made[own.get_name()] = own
             nodes.extend(made.values())
             plant = made["plant"]
-            controller = made[controller_config.controller]
+            ctrl = made[addressed or controller_config.controller]
             perturber = made.get("perturbation")
-            assert isinstance(plant, PlantNode) and isinstance(controller, ControllerNode)
+            assert isinstance(plant, PlantNode)
             assert perturber is None or isinstance(perturber, PerturbationNode)
-            run.plant, run.controller, run.perturber = plant, controller, perturber
+            run.plant, run.controller, run.perturber = plant, ctrl, perturber
         # The recorder is made whole even when a signal comes (it is taken just after), so
         # that a bag, once created, is always finished and named by the run's last line.
         if bag_path is not None:
             bag_path.parent.mkdir(parents=True, exist_ok=True)
             meta = run_metadata(plant_config, controller_config)
+            if addressed is not None:  # the scenario's controller did not run: say whose did
+                meta["controller"] = addressed
+                described = json.loads(meta["scenario"])
+                described["controller"] = {"controller": addressed, "outside": True}
+                meta["scenario"] = json.dumps(described, sort_keys=True)
             values = {**specs[-1].parameters, "metadata_json": json.dumps(meta)}
             if recorder_process:
                 run.recorder = _RecorderProcess(context, values, Path(tmp.name))
@@ -457,20 +545,12 @@ def run_scenario(
             executor.add_node(node)
         run.stop.check()
         recorder = run.recorder
-        rec = 1 if recorder is not None else 0
-        expected = [
-            (plant._state_pub, 1 + rec),
-            (plant._clock_pub, 2 + rec),  # + the sim-time clocks of plant and controller
-            (plant._truth_pub, rec),
-            (plant._diag_pub, rec),
-            (controller._cmd_pub, 1 + rec),
-            (plant._ref_pub, rec),
-        ]
-        if perturber is not None:
-            expected.append((perturber._pub, 1 + rec))
-        if plant._grf_pub is not None and plant._cap_pub is not None:
-            uses_grf = isinstance(controller.law, GroundReactionLaw)
-            expected += [(plant._grf_pub, int(uses_grf) + rec), (plant._cap_pub, rec)]
+        recorded: list[str] = []
+        if recorder is not None:
+            topics = specs[-1].parameters.get("topics")
+            recorded = [str(t) for t in topics] if isinstance(topics, list | tuple) else []
+            recorded = recorded or list(DEFAULT_TOPICS)
+        expected = _expected_matches([plant, ctrl, *([perturber] if perturber else [])], recorded)
         run.wait(
             lambda: all(p.get_subscription_count() >= n for p, n in expected),
             MATCH_TIMEOUT_S,
@@ -503,11 +583,11 @@ def run_scenario(
         wall = time.monotonic() - wall0
         # The controller answers the final state too (the plant ignores it); wait for it so that
         # every bag of the scenario holds the same messages. A state it refused has no answer.
-        run.wait(
-            lambda: controller.answered + controller.refused.total() >= plant.published,
-            DRAIN_TIMEOUT_S,
-            "controller did not answer the final state",
-        )
+        if isinstance(ctrl, ControllerNode):
+            run.wait(run.answered_all, DRAIN_TIMEOUT_S, "controller did not answer the final state")
+        else:  # a controller of the user's own may not answer it: wait as a step would
+            with contextlib.suppress(ExoTunerError):
+                run.wait(run.answered_all, scenario.plant_options.command_timeout_s, "")
         if recorder is not None:
             run.wait(
                 run.recorded_all,

@@ -298,6 +298,7 @@ def load_scenario(
     overrides: Mapping[str, object] | None = None,
     controller: str | None = None,
     impedance: str | None = None,
+    replaced_controller: bool = False,
 ) -> Scenario:
     """The scenario of a file (a path or an installed name) with ``overrides`` over it.
 
@@ -309,6 +310,10 @@ def load_scenario(
         controller: the controller to run; None: the plant's ``controller`` parameter, else the
             file's only controller section, else the model's own (``ModelPolicy.controller``).
         impedance: ``impedance``'s parameters: a preset name or a parameter file of them.
+        replaced_controller: a node of the user's own replaces the scenario's controller
+            (``exo_bringup.testing``): the file's controller sections do not run, and the
+            scenario takes the model's own controller (``ModelPolicy.controller``) as a
+            placeholder, so that a file with several sections needs no choice.
     """
     overrides = dict(overrides or {})
     unknown = sorted(set(overrides) - _all_keys())
@@ -322,6 +327,10 @@ def load_scenario(
         where = str(path)
         sections = read_sections(path)
     plant = _plant(_node_values(sections, PLANT, overrides))
+    if replaced_controller:
+        if controller is not None:
+            raise ScenarioError("a replaced controller takes no --controller")
+        controller = model_policy(plant[0].model).controller
     name = _controller_name(sections, controller, plant)
     ctrl_values = _node_values(sections, name, overrides)
     if impedance is not None:

@@ -95,6 +95,8 @@ class PlantNode(Node):
         self.verdict: str | None = None  # why the run failed (PlantCore.verdict), once finished
         self.on_finished: Callable[[], None] | None = None
         self.published = 0
+        self.commands_received = 0  # every message on /joint_commands, used or not
+        self.final_answered = False  # the addressed controller answered the final state
         self.faults: dict[str, int] = {}
         self._fault_reported: dict[str, int] = {}  # reason: the step it was last reported at
         self._fault_log = Throttle(1.0)
@@ -316,7 +318,11 @@ class PlantNode(Node):
         self._finish()
 
     def _on_command(self, data: bytes) -> None:
-        if not self._started or self.finished:
+        self.commands_received += 1
+        if self.finished:
+            self._note_final_answer(data)
+            return
+        if not self._started:
             return
         now = self.core.t_ns
         # Only a decodable answer, signed by the addressed controller, for this step is the
@@ -350,6 +356,20 @@ class PlantNode(Node):
             self._answer(None)
             return
         self._answer(effort)
+
+    def _note_final_answer(self, data: bytes) -> None:
+        """Note an answer to the final state.
+
+        The plant ignores it (the run is over); the graph waits for it, so that every bag of a
+        scenario holds the same messages.
+        """
+        try:
+            msg = decode_joint_state(data)
+        except CdrError:
+            return
+        addressed = self.active_controller
+        if msg.t_ns == self.core.t_ns and (not addressed or msg.frame_id == addressed):
+            self.final_answered = True
 
     def _answer(self, effort: object | None) -> None:
         if self.rtf == 0.0:

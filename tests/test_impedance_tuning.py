@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 import yaml
 
+from exo_bringup import progress
 from exo_bringup.cli import main
 from exo_bringup.scenario import load_scenario
 from exo_controllers.config import ControllerConfig
@@ -195,9 +196,13 @@ def test_the_parameter_file_loads_into_the_controller(
 
 
 def test_cli_tunes_writes_and_the_file_reproduces_the_chosen_scores(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    """At the paper's 20 kHz: ``exo sim --impedance FILE`` walks exactly the scored walk."""
+    """At the paper's 20 kHz: ``exo sim --impedance FILE`` walks exactly the scored walk.
+
+    Its progress is drawn as on a terminal (``progress.wanted``), so that its text is checked.
+    """
+    monkeypatch.setattr(progress, "wanted", lambda args, stream=None: True)
     out, png = tmp_path / "knee.yaml", tmp_path / "front.png"
     args = ["tune", "impedance", "--pop", "4", "--gen", "2", "--walk", "0.02", "--seed", "2"]
     assert main([*args, "--out", str(out), "--plot", str(png), "--json"]) == 0

@@ -191,6 +191,7 @@ def test_describe_gives_each_plant_parameter_its_own_descriptor(plant: Remote) -
     assert {n for n, d in described.items() if not d.read_only} == {
         "command_timeout_s",
         "real_time_factor",
+        "controller",  # the switch (tests/test_switch.py)
     }
     assert described["control_period_s"].description == PLANT_DOCS["control_period_s"]
     assert described["control_period_s"].description.startswith("control period, s;")

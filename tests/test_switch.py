@@ -9,9 +9,12 @@ import numpy as np
 import pytest
 import rclpy
 from graph_helpers import spin_until
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.parameter_client import AsyncParameterClient
+from rclpy.task import Future
 from std_msgs.msg import String
 
 from exo_bag.nodes.recorder_node import RecorderNode
@@ -26,12 +29,19 @@ PLANT = PlantConfig(model="leg7", duration_s=0.6, sensor_noise_std_rad=0.0, seed
 
 
 class Switcher(Node):
-    """Asks for ``target`` once the plant's clock passes ``at_ns`` (as a user would)."""
+    """Asks for ``target`` once the plant's clock passes ``at_ns`` (as a user would).
 
-    def __init__(self, context: rclpy.Context, target: str, at_ns: int) -> None:
+    ``via``: "parameter" sets the plant's ``controller`` (``ros2 param set /plant controller
+    NAME``, through the same service) and keeps the answer; "topic" publishes the name on
+    ``/controller_switch``.
+    """
+
+    def __init__(self, context: rclpy.Context, target: str, at_ns: int, via: str) -> None:
         super().__init__("switcher", context=context)
         self.pub = self.create_publisher(String, "/controller_switch", LOCKSTEP_QOS)
-        self.target, self.at_ns, self.sent = target, at_ns, False
+        self.client = AsyncParameterClient(self, "plant")
+        self.target, self.at_ns, self.via, self.sent = target, at_ns, via, False
+        self.answer: Future | None = None
         from rosgraph_msgs.msg import Clock
 
         self.create_subscription(Clock, "/clock", self._on_clock, LOCKSTEP_QOS)
@@ -39,11 +49,27 @@ class Switcher(Node):
     def _on_clock(self, msg: object) -> None:
         t = msg.clock.sec * 1_000_000_000 + msg.clock.nanosec  # type: ignore[attr-defined]
         if not self.sent and t >= self.at_ns:
-            self.pub.publish(String(data=self.target))
+            if self.via == "parameter":
+                self.answer = self.client.set_parameters(
+                    [Parameter("controller", value=self.target)]
+                )
+            else:
+                self.pub.publish(String(data=self.target))
             self.sent = True
 
+    def result(self) -> SetParametersResult:
+        """The plant's answer to the parameter set."""
+        assert self.answer is not None and self.answer.done()
+        return self.answer.result().results[0]  # type: ignore[no-any-return, union-attr]
 
-def _run(tmp_path: Path, target: str) -> Path:
+
+def _run(
+    tmp_path: Path, target: str, via: str = "topic", inactive: bool = False
+) -> tuple[Path, Switcher]:
+    """A leg7 run under pd, asked at 0.3 s to hand control to ``target``.
+
+    ``inactive``: ``fl_lqr`` is configured but not active (it takes states, does not answer).
+    """
     bag = tmp_path / "switch.mcap"  # one run a test
     context = rclpy.Context()
     rclpy.init(context=context)
@@ -53,8 +79,11 @@ def _run(tmp_path: Path, target: str) -> Path:
         # reference), so that the hand-over has something to recover.
         soft = ControllerConfig.of(controller="pd", model="leg7", kp=(5.0,) * 7, kd=(0.5,) * 7)
         pd = make_controller_node(context, soft)
-        lqr = make_controller_node(context, ControllerConfig.of(controller="fl_lqr", model="leg7"))
-        switcher = Switcher(context, target, SWITCH_AT_NS)
+        lqr_config = ControllerConfig.of(controller="fl_lqr", model="leg7")
+        lqr = make_controller_node(context, lqr_config, autostart=not inactive)
+        if inactive:
+            lqr.trigger_configure()
+        switcher = Switcher(context, target, SWITCH_AT_NS, via)
         recorder = RecorderNode(
             context=context,
             parameter_overrides=[
@@ -70,14 +99,18 @@ def _run(tmp_path: Path, target: str) -> Path:
             executor,
             lambda: (
                 plant._state_pub.get_subscription_count() >= 3
+                and pd._cmd_pub is not None
                 and pd._cmd_pub.get_subscription_count() >= 2
-                and lqr._cmd_pub.get_subscription_count() >= 2
+                and (inactive or (lqr._cmd_pub and lqr._cmd_pub.get_subscription_count() >= 2))
                 and switcher.pub.get_subscription_count() >= 2
+                and switcher.client.services_are_ready()
                 and plant._diag_pub.get_subscription_count() >= 1
             ),
         )
         plant.start()
         spin_until(executor, lambda: plant.finished)
+        if via == "parameter":
+            spin_until(executor, lambda: switcher.answer is not None and switcher.answer.done())
         n = plant.published
         spin_until(executor, lambda: recorder.received("/joint_commands") >= n)
         spin_until(executor, lambda: recorder.received("/joint_states") >= n)
@@ -88,7 +121,7 @@ def _run(tmp_path: Path, target: str) -> Path:
             node.destroy_node()
     finally:
         context.try_shutdown()
-    return bag
+    return bag, switcher
 
 
 def _commands(bag: Path) -> dict[int, tuple[str, np.ndarray]]:
@@ -101,8 +134,11 @@ def _commands(bag: Path) -> dict[int, tuple[str, np.ndarray]]:
     return out
 
 
-def test_switch_from_pd_to_fl_lqr_mid_run(tmp_path: Path) -> None:
-    bag = _run(tmp_path, "fl_lqr")
+@pytest.mark.parametrize("via", ["parameter", "topic"])
+def test_switch_from_pd_to_fl_lqr_mid_run(tmp_path: Path, via: str) -> None:
+    bag, switcher = _run(tmp_path, "fl_lqr", via)
+    if via == "parameter":
+        assert switcher.result().successful
     cmds = _commands(bag)
     states = [m.msg for m in read_messages(bag) if m.topic == "/ground_truth/joint_states"]
     assert sorted(cmds) == [
@@ -152,7 +188,7 @@ def test_switch_to_a_controller_not_running_is_refused(tmp_path: Path, target: s
     (the recorder's taps, the switcher): a running controller takes states and answers them.
     What is no node's name at all (``/pd``, 100 000 characters) is refused as such, and the
     refusal shows at most 64 of its characters."""
-    bag = _run(tmp_path, target)
+    bag, _ = _run(tmp_path, target)
     cmds = _commands(bag)
     assert {who for who, _ in cmds.values()} == {"pd"}  # pd kept control, every step
     messages = [
@@ -163,3 +199,21 @@ def test_switch_to_a_controller_not_running_is_refused(tmp_path: Path, target: s
         f"switch to {shown!r} refused" in msg and "pd keeps control" in msg for msg in messages
     )
     assert max(len(msg) for msg in messages) < 500
+
+
+@pytest.mark.parametrize(
+    ("target", "inactive", "reason"),
+    [
+        ("mpc", False, "no such controller is running (running: fl_lqr, pd)"),
+        ("fl_lqr", True, "fl_lqr is running but not active"),
+    ],
+)
+def test_a_parameter_switch_answers_no_with_the_reason(
+    tmp_path: Path, target: str, inactive: bool, reason: str
+) -> None:
+    """``ros2 param set /plant controller NAME`` is refused, with why, and pd keeps control."""
+    bag, switcher = _run(tmp_path, target, "parameter", inactive)
+    answer = switcher.result()
+    assert not answer.successful
+    assert reason in answer.reason and "pd keeps control" in answer.reason
+    assert {who for who, _ in _commands(bag).values()} == {"pd"}

@@ -55,7 +55,18 @@ def compose(scenario: Scenario, bag_path: str | Path | None = None) -> list[Node
     name = scenario.controller.controller
     sim = {"use_sim_time": True}
     waits = max(scenario.plant_options.wait_for_subscribers, 1 + int(recording))
-    plant = {**params[PLANT], **sim, "wait_for_subscribers": waits}
+    # The plant starts once each of the scenario's other nodes is connected to it.
+    others = [
+        name,
+        *([PERTURBATION] if PERTURBATION in params else []),
+        *([RECORDER] if recording else []),
+    ]
+    plant = {
+        **params[PLANT],
+        **sim,
+        "wait_for_subscribers": waits,
+        "wait_for_nodes": sorted({*scenario.plant_options.wait_for_nodes, *others}),
+    }
     specs = [
         NodeSpec("exo_plant", "plant", PLANT, plant),
         # The project's laws have an executable each; another package's runs in the generic one.

@@ -25,7 +25,7 @@ import time
 from collections import Counter
 from collections.abc import Callable, Iterator, Mapping
 from contextlib import contextmanager
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from types import FrameType, TracebackType
 from typing import Self
@@ -197,9 +197,11 @@ def make_plant_node(context: rclpy.Context, config: PlantConfig, **extra: object
     return PlantNode(context=context, parameter_overrides=as_parameters(values))
 
 
-def make_controller_node(context: rclpy.Context, config: ControllerConfig) -> ControllerNode:
-    """The controller node of ``config`` on sim time."""
-    values = {**flat_parameters(config), "use_sim_time": True}
+def make_controller_node(
+    context: rclpy.Context, config: ControllerConfig, **extra: object
+) -> ControllerNode:
+    """The controller node of ``config`` on sim time (``extra``: its node options)."""
+    values = {**flat_parameters(config), "use_sim_time": True, **extra}
     del values["controller"]
     return ControllerNode(
         config.controller, context=context, parameter_overrides=as_parameters(values)
@@ -213,16 +215,10 @@ ControllerFactory = Callable[[rclpy.Context], Node]
 """Makes a controller node in the context given (``rclpy.node.Node(name, context=context)``)."""
 
 
-def _node_of(spec: NodeSpec, context: rclpy.Context, addressed: str | None = None) -> Node:
-    """The in-process node of ``spec`` (the recorder is made apart: it may be a process).
-
-    ``addressed``: the name of the controller the plant addresses its states to, when it is not
-    the scenario's.
-    """
+def _node_of(spec: NodeSpec, context: rclpy.Context) -> Node:
+    """The in-process node of ``spec`` (the recorder is made apart: it may be a process)."""
     if spec.executable == "plant":
         values = {**spec.parameters, **IN_PROCESS_PLANT}
-        if addressed is not None:
-            values["controller"] = addressed
         return PlantNode(context=context, parameter_overrides=as_parameters(values))
     if spec.executable == "perturbation":
         return PerturbationNode(context=context, parameter_overrides=as_parameters(spec.parameters))
@@ -361,12 +357,18 @@ class _Run:
         if failure is not None:
             raise RecordingError(f"recording stopped at {self.where()}: {failure}")
 
-    def wait(self, condition: Callable[[], bool], timeout_s: float, what: str) -> None:
-        """Turn until ``condition()``; ``ExoTunerError`` naming ``what`` after ``timeout_s``."""
+    def wait(
+        self, condition: Callable[[], bool], timeout_s: float, what: str | Callable[[], str]
+    ) -> None:
+        """Turn until ``condition()``; ``ExoTunerError`` naming ``what`` after ``timeout_s``.
+
+        ``what`` may be a function, asked at the timeout (to say what is missing then).
+        """
         deadline = time.monotonic() + timeout_s
         while not condition():
             if time.monotonic() > deadline:
-                raise ExoTunerError(f"graph: {what} within {timeout_s} s")
+                said = what() if callable(what) else what
+                raise ExoTunerError(f"graph: {said} within {timeout_s} s")
             self.turn(0.01)
 
     def published(self) -> dict[str, int]:
@@ -454,6 +456,31 @@ def _own_controller(factory: ControllerFactory, context: rclpy.Context) -> Node:
     return node
 
 
+def _readdressed(spec: NodeSpec, scenario_controller: str, own: str) -> NodeSpec:
+    """The plant's ``spec`` addressing the user's controller ``own`` instead of the scenario's."""
+    if spec.executable != "plant":
+        return spec
+    waits = spec.parameters.get("wait_for_nodes", [])
+    assert isinstance(waits, list)
+    return replace(
+        spec,
+        parameters={
+            **spec.parameters,
+            "controller": own,
+            "wait_for_nodes": [own if n == scenario_controller else n for n in waits],
+        },
+    )
+
+
+def _shortfalls(expected: list[tuple[Publisher, int]]) -> list[str]:
+    """The publishers of ``expected`` that have not matched their subscriptions yet."""
+    return [
+        f"{p.topic_name}: {p.get_subscription_count()} of {n} subscriptions matched"
+        for p, n in expected
+        if p.get_subscription_count() < n
+    ]
+
+
 def _expected_matches(publishing: list[Node], recorded: list[str]) -> list[tuple[Publisher, int]]:
     """Each publisher of ``publishing`` with the subscriptions it must have matched first.
 
@@ -478,6 +505,7 @@ def run_scenario(
     recorder_process: bool = False,
     stop: SignalStop | None = None,
     controller: ControllerFactory | None = None,
+    progress: Callable[[int, int], None] | None = None,
 ) -> GraphResult:
     """Run one scenario as a ROS graph in this process; record it if ``bag_path`` is given.
 
@@ -485,7 +513,8 @@ def run_scenario(
     node of the user's own in place of the scenario's controller: it is put on sim time, the
     plant addresses its states to the node's name, and the run waits for the answer to the
     final state at most ``command_timeout_s`` (an answer it never sends is not an error here;
-    the plant counts each step it missed). With a perturbation,
+    the plant counts each step it missed). ``progress(step, steps)`` is told the plant's
+    position now and then (every 1024 executor turns, a few times a second). With a perturbation,
     the forces of its first lead interval reach the plant before step 0, the rest go out ahead
     of time as ``/clock`` advances. With ``recorder_process`` the recorder runs as a process
     of its own (on another core) and the run ends once its status reports every message; the
@@ -510,8 +539,10 @@ def run_scenario(
             specs = compose(scenario, bag_path)
             own = None if controller is None else _own_controller(controller, context)
             addressed = None if own is None else own.get_name()
+            if addressed is not None:
+                specs = [_readdressed(s, controller_config.controller, addressed) for s in specs]
             skip = {"exo_bag", "exo_controllers"} if own is not None else {"exo_bag"}
-            made = {s.name: _node_of(s, context, addressed) for s in specs if s.package not in skip}
+            made = {s.name: _node_of(s, context) for s in specs if s.package not in skip}
             if own is not None:
                 made[own.get_name()] = own
             nodes.extend(made.values())
@@ -551,10 +582,14 @@ def run_scenario(
             recorded = [str(t) for t in topics] if isinstance(topics, list | tuple) else []
             recorded = recorded or list(DEFAULT_TOPICS)
         expected = _expected_matches([plant, ctrl, *([perturber] if perturber else [])], recorded)
+        # Both checks: the plant's own, as it makes it started alone (exo_plant.connection),
+        # and this one, which sees the matches of every node's publishers here.
         run.wait(
-            lambda: all(p.get_subscription_count() >= n for p, n in expected),
+            lambda: not _shortfalls(expected) and not plant.unconnected(),
             MATCH_TIMEOUT_S,
-            "topics not matched",
+            lambda: (
+                "nodes not connected: " + "; ".join(plant.unconnected() + _shortfalls(expected))
+            ),
         )
         if isinstance(recorder, _RecorderProcess):
             # Discovery is asymmetric: the recorder must also have matched every publisher.
@@ -578,8 +613,14 @@ def run_scenario(
         finished = Future()
         plant.on_finished = lambda: finished.set_result(True)
         plant.start()
+        turns = 0
         while not finished.done():
             run.turn(0.1)
+            turns += 1
+            if progress is not None and turns % 1024 == 0:
+                progress(plant.core.step_index, plant.core.n_steps)
+        if progress is not None:
+            progress(plant.core.step_index, plant.core.n_steps)
         wall = time.monotonic() - wall0
         # The controller answers the final state too (the plant ignores it); wait for it so that
         # every bag of the scenario holds the same messages. A state it refused has no answer.

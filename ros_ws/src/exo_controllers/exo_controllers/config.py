@@ -138,9 +138,13 @@ class ControllerNodeOptions:
     Attributes:
         duration_s: the run's simulated time, s (shared with the plant, 0: the whole
             reference); with the model's policy it sizes a repeated reference (walker9).
+        autostart: configure (design the law) and activate at start-up; false: the node
+            stays unconfigured until a lifecycle transition (``ros2 lifecycle set /NAME
+            configure``, then ``activate``) or a lifecycle manager asks.
     """
 
     duration_s: float = bounded(0.0, low=0.0)
+    autostart: bool = True
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.duration_s) and self.duration_s >= 0.0):

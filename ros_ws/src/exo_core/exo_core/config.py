@@ -11,6 +11,7 @@ import difflib
 import math
 from collections.abc import Collection, Mapping
 from dataclasses import field, fields
+from typing import get_type_hints
 
 from exo_core.errors import ParameterError
 
@@ -97,10 +98,14 @@ def config_from_mapping[T](cls: type[T], values: Mapping[str, object], what: str
     """
     defaults = cls()
     known = [f.name for f in fields(cls)]  # type: ignore[arg-type]
+    hints = get_type_hints(cls)
     kwargs: dict[str, object] = {}
     for key, value in values.items():
         if key not in known:
             raise unknown_key(key, value, known, f"{what} parameter")
+        if hints[key] == STRINGS:
+            kwargs[key] = convert_strings(key, value)
+            continue
         kwargs[key] = convert_value(key, value, type(getattr(defaults, key)))
     config = cls(**kwargs)
     check_ranges(config)
@@ -126,6 +131,17 @@ def check_ranges(config: object) -> None:
         low, high = bounds
         if not low <= value <= high:
             raise ParameterError(f.name, value, range_rule(low, high))
+
+
+STRINGS = tuple[str, ...]
+"""The annotation of a field that is a list of strings (a ROS string array)."""
+
+
+def convert_strings(key: str, value: object) -> tuple[str, ...]:
+    """A list of strings as a field's tuple, or a ``ParameterError`` naming the key."""
+    if isinstance(value, (list, tuple)) and all(isinstance(v, str) for v in value):
+        return tuple(value)
+    raise ParameterError(key, value, "must be a list of strings")
 
 
 def convert_value(key: str, value: object, kind: type) -> object:

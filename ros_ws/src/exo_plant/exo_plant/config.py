@@ -164,10 +164,17 @@ class PlantNodeOptions:
             the simulation at r times wall-clock speed (a factor set during a run paces it from
             that step on).
         wait_for_subscribers: ``/joint_states`` subscribers to wait for before step 0.
+        wait_for_nodes: the nodes to wait for before step 0, each connected to the plant on
+            every topic it has in common with it (``exo_plant.connection``); ``exo run`` and
+            the launch file list the scenario's controller, perturbation and recorder.
+        start_timeout_s: wall-clock s to wait for them (and ``wait_for_subscribers``); then the
+            plant says what is missing and exits with status 4. 0: wait for ever.
         exit_when_done: shut down after the last step.
         autostart: start by itself once ``wait_for_subscribers`` are there (the in-process graph
             sets it false and starts the plant when every topic is matched).
-        controller: the node name of the first active controller ("" addresses any).
+        controller: the node name of the active controller ("" addresses any); live:
+            ``ros2 param set /plant controller NAME`` hands control to NAME at the next step
+            if it runs and is active, else says why not.
         max_unanswered_share: the share of steps that may go without a valid command (zero
             effort: rejected, missing or late answers) before the run counts as failed: the
             plant says so and exits with status 3 (exo run too), in [0, 1].
@@ -176,6 +183,8 @@ class PlantNodeOptions:
     command_timeout_s: float = bounded(2.0, low=0.0)
     real_time_factor: float = bounded(0.0, low=0.0, high=RATE_RANGE[1])
     wait_for_subscribers: int = bounded(1, low=0)
+    wait_for_nodes: tuple[str, ...] = ()
+    start_timeout_s: float = bounded(60.0, low=0.0)
     exit_when_done: bool = True
     autostart: bool = True
     controller: str = ""
@@ -188,6 +197,16 @@ class PlantNodeOptions:
         if self.wait_for_subscribers < 0:
             raise ParameterError("wait_for_subscribers", self.wait_for_subscribers, "must be >= 0")
         check_node_name("controller", self.controller)
+        for name in self.wait_for_nodes:
+            if not name:
+                raise ParameterError(
+                    "wait_for_nodes", list(self.wait_for_nodes), "has an empty name"
+                )
+            check_node_name("wait_for_nodes", name)
+        if not 0.0 <= self.start_timeout_s < math.inf:  # NaN fails too
+            raise ParameterError(
+                "start_timeout_s", self.start_timeout_s, "must be >= 0 and finite (0: no limit)"
+            )
         if not 0.0 <= self.max_unanswered_share <= 1.0:  # NaN fails too
             raise ParameterError(
                 "max_unanswered_share", self.max_unanswered_share, "must be within [0, 1]"

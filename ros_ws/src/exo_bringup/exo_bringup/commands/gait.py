@@ -7,6 +7,8 @@ import json
 from pathlib import Path
 from typing import Any
 
+from exo_bringup import progress as bar
+
 
 def cmd_gait_optimize(args: argparse.Namespace) -> int:
     """walker9's optimal periodic gait by direct collocation (Nataraj 2017, section 2.2)."""
@@ -19,7 +21,9 @@ def cmd_gait_optimize(args: argparse.Namespace) -> int:
         max_iter=args.max_iter,
         solver=args.solver,
     )
-    result = optimize_gait(settings)
+    title = f"gait optimize (at most {args.max_iter} iterations)"
+    with bar.progress(title, args.max_iter, bar.wanted(args)) as update:
+        result = optimize_gait(settings, progress=lambda it: update(it, f"iteration {it}"))
     out = Path(args.out)
     write_gait(result, out)
     if args.plot:
@@ -68,4 +72,5 @@ def add_parser(sub: Any) -> None:
     t.add_argument("--out", default="bags/walker9_gait.csv", help="CSV of the half cycle")
     t.add_argument("--plot", help="PNG: joint angles against Winter +- SD, stick figures")
     t.add_argument("--json", action="store_true", help="machine-readable output")
+    bar.add_quiet_flag(t)
     t.set_defaults(func=cmd_gait_optimize)

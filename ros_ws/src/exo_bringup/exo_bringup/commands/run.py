@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from exo_bringup import progress as bar
 from exo_bringup.commands import common
 
 
@@ -24,8 +25,14 @@ def cmd_run(args: argparse.Namespace) -> int:
     plant, controller = scenario.plant, scenario.controller
     bag = Path(args.bag or str(scenario.recorder.get("bag_path") or "") or common.DEMO_BAG)
     try:
-        with SignalStop() as stop:
-            result = run_scenario(scenario, bag, stop=stop)
+        title = f"exo run {plant.model} {controller.controller}"
+        with SignalStop() as stop, bar.progress(title, 1.0, bar.wanted(args)) as update:
+            result = run_scenario(
+                scenario,
+                bag,
+                stop=stop,
+                progress=lambda k, n: update(k / max(n, 1), f"step {k}/{n}"),
+            )
     except RunInterrupted as stopped:
         print(f"exo run: {stopped}", file=sys.stderr)
         return stopped.status
@@ -58,4 +65,5 @@ def add_parser(sub: Any) -> None:
         "--rate", type=float, help="real-time factor; 0 = as fast as possible (the default)"
     )
     common.add_prosthesis_output(p)
+    bar.add_quiet_flag(p)
     p.set_defaults(func=cmd_run)

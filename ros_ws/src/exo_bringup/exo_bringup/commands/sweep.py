@@ -9,6 +9,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from exo_bringup import progress as bar
+
 
 def cmd_sweep_qr(args: argparse.Namespace) -> int:
     """Nataraj & van den Bogert's Q/R study: periodic LQR against its PD, Fig. 7."""
@@ -31,12 +33,14 @@ def cmd_sweep_qr(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
 
-    def progress(done: int, total: int) -> None:
-        if not args.json:
-            print(f"  {done}/{total} runs, {time.perf_counter() - start:.0f} s", file=sys.stderr)
-
     start = time.perf_counter()
-    results = sweep.run_sweep(runs, workers, progress, 1 if args.single else args.batch)
+    with bar.progress("sweep qr", len(runs), bar.wanted(args)) as update:
+        results = sweep.run_sweep(
+            runs,
+            workers,
+            lambda done, total: update(done, f"{done}/{total} runs"),
+            1 if args.single else args.batch,
+        )
     wall = time.perf_counter() - start
     rows = sweep.summarize(results)
     if args.plot:
@@ -88,4 +92,5 @@ def add_parser(sub: Any) -> None:
     )
     t.add_argument("--plot", help="PNG of Fig. 7")
     t.add_argument("--json", action="store_true", help="machine-readable output")
+    bar.add_quiet_flag(t)
     t.set_defaults(func=cmd_sweep_qr)

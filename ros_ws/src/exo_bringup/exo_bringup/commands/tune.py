@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import yaml
 
+from exo_bringup import progress as bar
 from exo_bringup.commands import common
 from exo_plant.config import PlantConfig
 from exo_tuner.errors import ExoTunerError
@@ -26,29 +26,23 @@ def cmd_tune_lqr_weights(args: argparse.Namespace) -> int:
         raise ExoTunerError(f"tune lqr-weights tunes lqr, not {scenario.controller.controller}")
 
     def progress(gen: int, evaluations: int, best: Any) -> None:
-        done = int(30 * gen / args.gen)
-        bar = "#" * done + "." * (30 - done)
         best_text = " ".join(f"{v:.3f}" for v in best)
-        print(
-            f"\r[{bar}] gen {gen}/{args.gen}  evals {evaluations}  best R1 R2 R3 [%] {best_text}",
-            end="" if gen < args.gen else "\n",
-            file=sys.stderr,
-            flush=True,
-        )
+        update(gen, f"gen {gen}/{args.gen}  evals {evaluations}  best R1 R2 R3 [%] {best_text}")
 
-    result = tune_lqr_weights(
-        args.route,
-        args.seed or 0,
-        args.pop,
-        args.gen,
-        scenario.plant,
-        progress=progress,
-        checkpoint=Path(args.checkpoint) if args.checkpoint else None,
-        resume=Path(args.resume) if args.resume else None,
-        workers=args.workers,
-        scheduler=args.scheduler,
-        controller=scenario.controller,
-    )
+    with bar.progress("tune lqr-weights", args.gen, bar.wanted(args)) as update:
+        result = tune_lqr_weights(
+            args.route,
+            args.seed or 0,
+            args.pop,
+            args.gen,
+            scenario.plant,
+            progress=progress,
+            checkpoint=Path(args.checkpoint) if args.checkpoint else None,
+            resume=Path(args.resume) if args.resume else None,
+            workers=args.workers,
+            scheduler=args.scheduler,
+            controller=scenario.controller,
+        )
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     chosen = [round(float(v), 6) for v in result.x[result.chosen]]
@@ -138,23 +132,19 @@ def cmd_tune_impedance(args: argparse.Namespace) -> int:
     )
 
     def progress(p: TuneProgress) -> None:
-        done = int(30 * p.generation / p.generations)
-        bar = "#" * done + "." * (30 - done)
-        print(
-            f"\r[{bar}] gen {p.generation}/{p.generations}  evals {p.evaluations}  "
-            f"best f1 {p.best_f1_rad:.5f} rad  best energy change {p.best_energy_change_j:+.2f} J"
-            f"  {p.wall_time_s:.0f} s",
-            end="" if p.generation < p.generations else "\n",
-            file=sys.stderr,
-            flush=True,
+        update(
+            p.generation,
+            f"gen {p.generation}/{p.generations}  evals {p.evaluations}  "
+            f"best f1 {p.best_f1_rad:.5f} rad  best energy change {p.best_energy_change_j:+.2f} J",
         )
 
-    result = tune_impedance(
-        config,
-        progress=progress,
-        checkpoint=Path(args.checkpoint) if args.checkpoint else None,
-        resume=Path(args.resume) if args.resume else None,
-    )
+    with bar.progress("tune impedance", config.generations, bar.wanted(args)) as update:
+        result = tune_impedance(
+            config,
+            progress=progress,
+            checkpoint=Path(args.checkpoint) if args.checkpoint else None,
+            resume=Path(args.resume) if args.resume else None,
+        )
     out = Path(args.out)
     write_parameter_file(result.chosen_params, out)
     summary = report(result, out)
@@ -286,6 +276,7 @@ def add_parser(sub: Any) -> None:
     t.add_argument("--checkpoint", help="save the search after every generation to this file")
     t.add_argument("--resume", help="continue a search from a --checkpoint file")
     common.add_where(t)
+    bar.add_quiet_flag(t)
     t.set_defaults(func=cmd_tune_lqr_weights)
     t = tune.add_parser(
         "impedance", help="NSBBO over prosthesis3's knee impedance and gains (Khademi eq. 28)"
@@ -360,6 +351,7 @@ def add_parser(sub: Any) -> None:
     t.add_argument("--checkpoint", help="save the search after every generation to this file")
     t.add_argument("--resume", help="continue a search from a --checkpoint file")
     t.add_argument("--json", action="store_true", help="machine-readable output")
+    bar.add_quiet_flag(t)
     t.set_defaults(func=cmd_tune_impedance)
     t = tune.add_parser(
         "compare", help="Table VII: two 'tune impedance' fronts (e.g. constant, spline) compared"

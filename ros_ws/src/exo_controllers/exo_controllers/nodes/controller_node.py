@@ -29,6 +29,16 @@ and a law that gave a non-finite answer is reset, so its memory (PID's integral)
 non-finite value.
 
   /diagnostics    (pub)  diagnostic_msgs/DiagnosticArray  refused states and answers by reason
+
+Lifecycle (``rclpy.lifecycle``, as ``ros2 lifecycle`` and lifecycle managers drive it): the node
+is created unconfigured with its parameters checked; ``configure`` designs the law and takes
+``/joint_states`` (a design that fails leaves it unconfigured, with one line saying why);
+``activate`` creates the ``/joint_commands`` publisher, and the node answers; ``deactivate``
+removes the publisher, so that the plant sees at once (``ros2 param set /plant controller``)
+that it no longer answers; ``cleanup`` drops the law and the subscriptions. With
+``autostart`` (the default) the node configures and activates itself at start-up, so that
+``ros2 run`` runs a controller as before; a failed design then ends the process with one line
+and status 2.
 """
 
 from __future__ import annotations
@@ -39,14 +49,16 @@ import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import WrenchStamped
 from rclpy.clock import Clock, ClockType
-from rclpy.node import Node
+from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
+from rclpy.publisher import Publisher
+from rclpy.subscription import Subscription
 from sensor_msgs.msg import JointState
 
 from exo_controllers.config import ControllerConfig, ControllerNodeOptions, build_law
-from exo_controllers.laws.base import AdvisoryLaw, GroundReactionLaw, StatefulLaw
+from exo_controllers.laws.base import AdvisoryLaw, ControlLaw, GroundReactionLaw, StatefulLaw
 from exo_controllers.registry import law_names, law_spec
 from exo_controllers.state_check import REASONS, Refusal, finite, usable_state
-from exo_core.errors import ParameterError
+from exo_core.errors import ExoError, ParameterError
 from exo_core.joint_state_cdr import CdrError, JointStateEncoder, decode_joint_state
 from exo_core.ros.entry import run_node
 from exo_core.ros.messages import LOCKSTEP_QOS, ns_from_stamp
@@ -57,8 +69,8 @@ from exo_plant.nodes.policy_defaults import PolicyDefaults
 from exo_plant.policy import ModelPolicy
 
 
-class ControllerNode(Node):
-    """Thin adapter around a ``ControlLaw``."""
+class ControllerNode(LifecycleNode):
+    """Thin adapter around a ``ControlLaw``, as a lifecycle node (module docstring)."""
 
     def __init__(
         self, controller: str | None, node_name: str | None = None, **kwargs: object
@@ -81,32 +93,18 @@ class ControllerNode(Node):
         )
         own = declare_fields(self, spec.settings)
         self.config = ControllerConfig.from_mapping({**shared, **own, "controller": controller})
-        self.law = build_law(self.config)
-        self._names = list(self.law.joint_names)
-        self._index = {n: i for i, n in enumerate(self._names)}
+        self._law: ControlLaw | None = None
+        self.configure_error: ExoError | None = None  # why the last configure failed
+        self._cmd_pub: Publisher | None = None
+        self._subs: list[Subscription] = []
         self.answered = 0
         self._active = False
-        # JointStates are taken and sent as CDR handled here (joint_state_cdr: 2-3x faster).
-        # Commands name the actuated joints.
-        actuated = list(actuated_indices(self.law.model))  # type: ignore[attr-defined]
-        self._cmd_encoder = JointStateEncoder([self._names[i] for i in actuated])
-        self._cmd_pub = self.create_publisher(JointState, "/joint_commands", LOCKSTEP_QOS)
-        self.create_subscription(
-            JointState, "/joint_states", self._on_state, LOCKSTEP_QOS, raw=True
-        )
-        if isinstance(self.law, AdvisoryLaw):
-            for warning in self.law.warnings():
-                self.get_logger().warning(warning)
         # Laws that feed back the measured ground reaction (impedance) answer a state only with
         # the force of the same stamp; either may arrive first.
         self._grf: dict[int, tuple[float, float]] = {}
         self._waiting: bytes | None = None
         self._waiting_t_ns = -1
-        self._ground = self.law if isinstance(self.law, GroundReactionLaw) else None
-        if self._ground is not None:
-            self.create_subscription(
-                WrenchStamped, "/ground_reaction", self._on_ground_reaction, LOCKSTEP_QOS
-            )
+        self._ground: GroundReactionLaw | None = None
         # Refusals by reason (state_check.REASONS, plus "undecodable"), reported on a steady
         # clock: the sim clock stops when the plant does.
         self.refused: Counter[str] = Counter()
@@ -114,10 +112,87 @@ class ControllerNode(Node):
         self._reported: Counter[str] = Counter()
         self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         self.create_timer(1.0, self._report, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        if self.options.autostart:
+            if self.trigger_configure() != TransitionCallbackReturn.SUCCESS:
+                assert self.configure_error is not None
+                raise self.configure_error
+            self.trigger_activate()
+
+    @property
+    def law(self) -> ControlLaw:
+        """The law, once configured."""
+        if self._law is None:
+            raise RuntimeError(f"{self.get_name()} is not configured: it has no law")
+        return self._law
+
+    @property
+    def active(self) -> bool:
+        """Whether the node answers states (lifecycle state ``active``)."""
+        return self._cmd_pub is not None
+
+    def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
+        """Design the law and take the states; a design that fails says why in one line."""
+        try:
+            law = build_law(self.config)
+        except ExoError as err:
+            self.configure_error = err
+            self.get_logger().error(f"configure failed: {err}")
+            return TransitionCallbackReturn.FAILURE
+        self.configure_error = None
+        self._law = law
+        self._names = list(law.joint_names)
+        # JointStates are taken and sent as CDR handled here (joint_state_cdr: 2-3x faster).
+        # Commands name the actuated joints.
+        actuated = list(actuated_indices(law.model))  # type: ignore[attr-defined]
+        self._cmd_encoder = JointStateEncoder([self._names[i] for i in actuated])
+        if isinstance(law, AdvisoryLaw):
+            for warning in law.warnings():
+                self.get_logger().warning(warning)
+        self._ground = law if isinstance(law, GroundReactionLaw) else None
+        self._subs = [
+            self.create_subscription(
+                JointState, "/joint_states", self._on_state, LOCKSTEP_QOS, raw=True
+            )
+        ]
+        if self._ground is not None:
+            self._subs.append(
+                self.create_subscription(
+                    WrenchStamped, "/ground_reaction", self._on_ground_reaction, LOCKSTEP_QOS
+                )
+            )
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
+        """Answer states from now on: the command publisher exists while the node is active."""
+        self._cmd_pub = self.create_publisher(JointState, "/joint_commands", LOCKSTEP_QOS)
+        self._active = False  # the first state addressed here starts the law afresh
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_deactivate(self, state: LifecycleState) -> TransitionCallbackReturn:
+        """Stop answering; the publisher goes, so the graph shows the node no longer answers."""
+        if self._cmd_pub is not None:
+            self.destroy_publisher(self._cmd_pub)
+            self._cmd_pub = None
+        self._waiting = None
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_cleanup(self, state: LifecycleState) -> TransitionCallbackReturn:
+        """Drop the law and the subscriptions (back to unconfigured)."""
+        for sub in self._subs:
+            self.destroy_subscription(sub)
+        self._subs = []
+        self._law = self._ground = None
+        self._grf.clear()
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_shutdown(self, state: LifecycleState) -> TransitionCallbackReturn:
+        """Leave the graph: nothing is answered from here on."""
+        self.on_deactivate(state)
+        return TransitionCallbackReturn.SUCCESS
 
     def _reset_law(self) -> None:
-        if isinstance(self.law, StatefulLaw):
-            self.law.reset()
+        if isinstance(self._law, StatefulLaw):
+            self._law.reset()
 
     def _refuse(self, refusal: Refusal) -> None:
         """Count a refusal and log it, at most once a second."""
@@ -159,6 +234,9 @@ class ControllerNode(Node):
             self._on_state(data)
 
     def _on_state(self, data: bytes) -> None:
+        pub = self._cmd_pub
+        if pub is None:
+            return  # configured, not active: states are not answered
         try:
             msg = decode_joint_state(data)
         except CdrError as err:
@@ -184,12 +262,14 @@ class ControllerNode(Node):
                 self._waiting, self._waiting_t_ns = data, t_ns  # its force is on the way
                 return
             self._ground.set_ground_reaction(*force)
-        u = self.law.command(t_ns, q, qd)
+        law = self._law
+        assert law is not None  # active implies configured
+        u = law.command(t_ns, q, qd)
         if not finite(u):
             self._refuse(Refusal("non_finite_effort", f"{u.tolist()} at {t_ns} ns"))
             self._reset_law()
             return
-        self._cmd_pub.publish(self._cmd_encoder.encode(t_ns, (), (), u.tolist(), name))
+        pub.publish(self._cmd_encoder.encode(t_ns, (), (), u.tolist(), name))
         self.answered += 1
 
 

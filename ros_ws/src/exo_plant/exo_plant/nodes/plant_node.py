@@ -22,22 +22,26 @@ Topics (all reliable, keep-last 1000):
   /hip_force       (sub)      geometry_msgs/WrenchStamped  force.x fore-aft, N, held from its stamp
   /controller_switch (sub)    std_msgs/String           the controller to hand control to
 
-Controller switching (like ros2_control's switch_controller, with standard messages only):
+Controller switching (like ros2_control's switch_controller, with standard interfaces only):
 several controller nodes may run at once; the plant addresses each state to the active one by
 its node name in ``header.frame_id`` and only that controller answers (each answer carries the
 answering controller's name in its own ``frame_id``, so the bag records who answered every
-step). A name on ``/controller_switch`` takes effect at the next state the plant publishes, so
-no step goes unanswered or is answered twice; a name with no running controller is refused on
-``/diagnostics`` (``plant/controller``) and the active controller keeps control. The
-``controller`` parameter names the first active controller ("" addresses any controller).
+step). The active controller is the live parameter ``controller`` ("" addresses any):
+``ros2 param set /plant controller NAME`` is accepted only when NAME runs (takes
+``/joint_states``) and is active (publishes ``/joint_commands``; the project's lifecycle
+controllers hold that publisher only while active), else refused with the reason, and an
+accepted one takes effect at the next state the plant publishes, so no step goes unanswered or
+is answered twice. A name on ``/controller_switch`` sets the same parameter; its refusal goes to
+``/diagnostics`` (``plant/controller``), as a topic cannot answer.
 
 Parameters: every field of ``exo_plant.config.PlantConfig`` (what is simulated; read-only)
 and of ``exo_plant.config.PlantNodeOptions`` (how the node runs); ``ros2 param describe
 /plant NAME`` gives each one's description from those docstrings. ``command_timeout_s``,
-``real_time_factor`` and ``wait_for_subscribers`` are live: ``ros2 param set`` takes effect at
-once. The defaults of ``PlantConfig`` are the model's own policy (``exo_plant.policy``:
-prosthesis3 at 20 kHz with exact sensors, walker9's cycles over ``duration_s``), under the
-params file and ``-p``, as every other entry point has them.
+``real_time_factor``, ``wait_for_subscribers`` and ``controller`` are live: ``ros2 param set``
+takes effect at once (``controller`` at the next step). The defaults of ``PlantConfig`` are
+the model's own policy (``exo_plant.policy``: prosthesis3 at 20 kHz with exact sensors,
+walker9's cycles over ``duration_s``), under the params file and ``-p``, as every other entry
+point has them.
 """
 
 from __future__ import annotations
@@ -49,9 +53,11 @@ from collections.abc import Callable
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import WrenchStamped
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import BatteryState, JointState
 from std_msgs.msg import String
@@ -65,6 +71,7 @@ from exo_core.ros.params import declare_config, follow_config
 from exo_core.ros.throttle import Throttle
 from exo_core.units import NS_PER_S
 from exo_plant.config import PlantConfig, PlantNodeOptions, check_node_name
+from exo_plant.connection import GraphView, unmatched
 from exo_plant.nodes.policy_defaults import PolicyDefaults
 from exo_plant.plant_core import Measurement, PlantCore
 from exo_plant.policy import ModelPolicy
@@ -76,7 +83,7 @@ CONTROLLER_STATUS = "plant/controller"
 FALL_STATUS = "plant/fall"
 DIVERGED_STATUS = "plant/diverged"
 BACKUP_STATUS = "plant/knee_backup"
-LIVE_OPTIONS = ("command_timeout_s", "real_time_factor", "wait_for_subscribers")
+LIVE_OPTIONS = ("command_timeout_s", "real_time_factor", "wait_for_subscribers", "controller")
 """The ``PlantNodeOptions`` that ``ros2 param set`` may change during a run."""
 
 
@@ -135,6 +142,9 @@ class PlantNode(Node):
         self.create_subscription(String, "/controller_switch", self._on_switch, LOCKSTEP_QOS)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._started = False
+        self._created = time.monotonic()
+        self._waiting_log = Throttle(5.0)
+        self.start_failure: str | None = None  # why step 0 never came (start_timeout_s)
         self._waiting_since = 0.0
         self._pending: object | None = None  # effort accepted for the current step (paced mode)
         self._wall0 = 0.0
@@ -149,6 +159,7 @@ class PlantNode(Node):
             autostart=self.rtf > 0.0,
         )
         follow_config(self, lambda: self.options, self._apply_options)
+        self.add_on_set_parameters_callback(self._check_switch)  # runs before follow_config's
 
     # -- options ------------------------------------------------------------------------------
     @property
@@ -187,6 +198,17 @@ class PlantNode(Node):
             self._watchdog.reset()
         if options.real_time_factor != old.real_time_factor:
             self._repace()
+        if options.controller != old.controller:  # _check_switch accepted it
+            self._pending_switch = options.controller
+
+    def _check_switch(self, parameters: list[Parameter]) -> SetParametersResult:
+        """Accept a new ``controller`` only if it names a running, active controller."""
+        for parameter in parameters:
+            if parameter.name == "controller" and parameter.value != self.options.controller:
+                refusal = self._switch_refusal(parameter.value)
+                if refusal is not None:
+                    return SetParametersResult(successful=False, reason=refusal)
+        return SetParametersResult(successful=True)
 
     def _repace(self) -> None:
         """Pace the run at the current ``real_time_factor`` from the current step on."""
@@ -390,8 +412,8 @@ class PlantNode(Node):
         if self.finished:
             return
         if not self._started:
-            if self.autostart and self._state_pub.get_subscription_count() >= self.wait_for:
-                self.start()
+            if self.autostart:
+                self._start_when_connected()
             return
         if self._pending is None and time.monotonic() - self._waiting_since > self.timeout_s:
             self._fault(
@@ -401,33 +423,90 @@ class PlantNode(Node):
             )
             self._answer(None)
 
+    def graph_view(self) -> GraphView:
+        """What this node sees of the graph: nodes, endpoints by topic, its own matches."""
+        own_pubs = {p.topic_name: p for p in self.publishers}
+        own_subs = {s.topic_name: s for s in self.subscriptions}
+        topics = sorted(set(own_pubs) | set(own_subs))
+        return GraphView(
+            nodes=frozenset(self.get_node_names()),
+            subscribers={
+                t: [i.node_name for i in self.get_subscriptions_info_by_topic(t)] for t in topics
+            },
+            publishers={
+                t: [i.node_name for i in self.get_publishers_info_by_topic(t)] for t in topics
+            },
+            matched_subscriptions={t: p.get_subscription_count() for t, p in own_pubs.items()},
+            matched_publishers={t: s.get_publisher_count() for t, s in own_subs.items()},
+        )
+
+    def unconnected(self) -> list[str]:
+        """What keeps step 0 back (``exo_plant.connection``); empty when all is connected."""
+        missing = unmatched(
+            self.graph_view(), self.options.wait_for_nodes, self.active_controller, self.get_name()
+        )
+        have = self._state_pub.get_subscription_count()
+        if have < self.wait_for:
+            missing.append(f"/joint_states: {have} of {self.wait_for} subscribers")
+        return missing
+
+    def _start_when_connected(self) -> None:
+        """Start once everything is connected; say what is missing, and give up on time."""
+        missing = self.unconnected()
+        if not missing:
+            self.start()
+            return
+        waited = time.monotonic() - self._created
+        limit = self.options.start_timeout_s
+        if limit > 0.0 and waited > limit:
+            self.start_failure = f"not started after {limit:g} s: waiting for {'; '.join(missing)}"
+            self.finished = True
+            rclpy.try_shutdown(context=self.context)
+            return
+        if self._waiting_log.due():
+            self.get_logger().info(f"waiting for {'; '.join(missing)}")
+
     def _on_switch(self, msg: String) -> None:
-        """Make ``msg.data`` the active controller from the next control step on."""
+        """``/controller_switch``: set the ``controller`` parameter to ``msg.data``.
+
+        The same check and the same hand-over as ``ros2 param set /plant controller NAME``; a
+        topic cannot answer, so a refusal goes to ``/diagnostics`` and the log only.
+        """
         target = msg.data.strip()
-        name = shown(target)
+        result = self.set_parameters([Parameter("controller", value=target)])[0]
+        if not result.successful:
+            self._controller_status(DiagnosticStatus.ERROR, result.reason, self.core.t_ns)
+
+    def _switch_refusal(self, target: object) -> str | None:
+        """Why control cannot go to ``target`` now (None: it can).
+
+        A controller is running when its node takes ``/joint_states`` and active when it also
+        publishes ``/joint_commands``: the project's controllers are lifecycle nodes that hold
+        that publisher only while active (``exo_controllers.nodes.controller_node``), and a
+        controller of the user's own answers as long as it runs.
+        """
         keeps = f"{self.active_controller or 'any controller'} keeps control"
+        name = shown(str(target))
+        if not isinstance(target, str):
+            return f"switch to {name!r} refused: not a node's name; {keeps}"
         try:
             check_node_name("controller", target)
         except ParameterError:
-            self._controller_status(
-                DiagnosticStatus.ERROR,
-                f"switch to {name!r} refused: not a node's name; {keeps}",
-                self.core.t_ns,
-            )
-            return
-        # A running controller both takes the states and answers them.
+            return f"switch to {name!r} refused: not a node's name; {keeps}"
         takes = {info.node_name for info in self.get_subscriptions_info_by_topic("/joint_states")}
         answers = {info.node_name for info in self.get_publishers_info_by_topic("/joint_commands")}
         running = takes & answers
-        if not target or target not in running:
-            self._controller_status(
-                DiagnosticStatus.ERROR,
-                f"switch to {name!r} refused: no such controller is running "
-                f"(running: {', '.join(sorted(running)) or 'none'}); {keeps}",
-                self.core.t_ns,
+        if target in running:
+            return None
+        if target and target in takes and target in self.get_node_names():
+            return (
+                f"switch to {name!r} refused: {name} is running but not active (activate it: "
+                f"ros2 lifecycle set /{name} activate); {keeps}"
             )
-            return
-        self._pending_switch = target
+        return (
+            f"switch to {name!r} refused: no such controller is running "
+            f"(running: {', '.join(sorted(running)) or 'none'}); {keeps}"
+        )
 
     def _controller_status(self, level: bytes, message: str, t_ns: int) -> None:
         if level != DiagnosticStatus.OK:
@@ -518,7 +597,14 @@ def _exit_when_done(node: PlantNode) -> None:
 
 
 def _verdict_status(node: PlantNode) -> int:
-    """The plant process's exit status: 3 and the verdict's one line when the run failed."""
+    """The plant process's exit status and its last line.
+
+    3 and the verdict when the run failed; 4 and what was missing when it never started
+    (``start_timeout_s``).
+    """
+    if node.start_failure is not None:
+        print(f"plant: {node.start_failure}", file=sys.stderr)
+        return 4
     if node.verdict is None:
         return 0
     print(f"plant: {node.verdict}", file=sys.stderr)
@@ -528,7 +614,8 @@ def _verdict_status(node: PlantNode) -> int:
 def main(args: list[str] | None = None) -> None:
     """``ros2 run exo_plant plant``.
 
-    Status 3 when the run failed (``max_unanswered_share``); 130 or 143 when SIGINT or SIGTERM
+    Status 3 when the run failed (``max_unanswered_share``); 4 when the scenario's nodes never
+    all connected (``start_timeout_s``); 130 or 143 when SIGINT or SIGTERM
     stopped it before its last step.
     """
     run_node(

@@ -42,6 +42,7 @@ from __future__ import annotations
 import csv
 import io
 import time
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -308,8 +309,14 @@ def kkt_residual(problem: GaitProblem, z: FloatArray) -> float:
     return float(np.abs(g + a.T @ lam).max())
 
 
-def optimize_gait(settings: GaitSettings, z0: FloatArray | None = None) -> GaitResult:
+def optimize_gait(
+    settings: GaitSettings,
+    z0: FloatArray | None = None,
+    progress: Callable[[int], None] | None = None,
+) -> GaitResult:
     """Solve the problem from the original gait (or ``z0``) with ``settings.solver``.
+
+    ``progress`` gets the number of iterations done after each one (scipy's ``callback``).
 
     ``slsqp`` (default): scipy's SLSQP, sequential quadratic programming with a dense BFGS
     Hessian of the Lagrangian; the sparse Jacobian is handed over densified (900 x 1200 at the
@@ -319,6 +326,13 @@ def optimize_gait(settings: GaitSettings, z0: FloatArray | None = None) -> GaitR
     """
     problem = GaitProblem(settings)
     start = problem.initial_guess() if z0 is None else z0
+    iterations = [0]
+
+    def callback(*_: object) -> None:
+        iterations[0] += 1
+        if progress is not None:
+            progress(iterations[0])
+
     t0 = time.perf_counter()
     if settings.solver == "slsqp":
         res = scipy.optimize.minimize(
@@ -334,6 +348,7 @@ def optimize_gait(settings: GaitSettings, z0: FloatArray | None = None) -> GaitR
                 }
             ],
             options={"maxiter": settings.max_iter, "ftol": settings.tol},
+            callback=callback,
         )
         solver = "scipy.optimize.minimize(method='SLSQP'), dense BFGS SQP, analytic Jacobian"
     else:
@@ -348,6 +363,7 @@ def optimize_gait(settings: GaitSettings, z0: FloatArray | None = None) -> GaitR
             constraints=[constraint],
             method="trust-constr",
             options={"maxiter": settings.max_iter, "gtol": settings.tol, "xtol": 1e-12},
+            callback=callback,
         )
         solver = "scipy.optimize.minimize(method='trust-constr'), sparse constraint Jacobian, BFGS"
     wall = time.perf_counter() - t0

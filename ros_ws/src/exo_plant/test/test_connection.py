@@ -1,0 +1,60 @@
+"""``exo_plant.connection``: when the plant may start, and what it names when it may not."""
+
+from __future__ import annotations
+
+from exo_plant.connection import GraphView, unmatched
+
+NODES = frozenset({"plant", "pd", "recorder", "recorder_taps"})
+SUBS = {
+    "/clock": ["plant", "pd", "recorder_taps"],
+    "/joint_states": ["pd", "recorder_taps"],
+    "/joint_commands": ["plant", "recorder_taps"],
+}
+PUBS = {"/clock": ["plant"], "/joint_states": ["plant"], "/joint_commands": ["pd"]}
+
+
+def _view(**changes: object) -> GraphView:
+    values: dict[str, object] = {
+        "nodes": NODES,
+        "subscribers": SUBS,
+        "publishers": PUBS,
+        "matched_subscriptions": {"/clock": 3, "/joint_states": 2},
+        "matched_publishers": {"/joint_commands": 1},
+    }
+    values.update(changes)
+    return GraphView(**values)  # type: ignore[arg-type]
+
+
+def test_everything_connected_starts() -> None:
+    assert unmatched(_view(), ["pd", "recorder"], controller="pd") == []
+
+
+def test_a_node_not_running_is_named() -> None:
+    view = _view(nodes=frozenset({"plant", "pd"}))
+    assert "recorder is not running" in unmatched(view, ["pd", "recorder"], controller="pd")
+
+
+def test_the_recorder_owns_its_taps_and_a_short_match_is_named() -> None:
+    view = _view(matched_subscriptions={"/clock": 3, "/joint_states": 1})
+    assert unmatched(view, ["pd", "recorder"]) == [
+        "/joint_states: 1 of 2 subscriptions matched (pd, recorder)"
+    ]
+
+
+def test_a_controller_that_does_not_answer_is_named() -> None:
+    view = _view(
+        publishers={"/clock": ["plant"], "/joint_states": ["plant"]},
+        matched_publishers={"/joint_commands": 0},
+    )
+    assert unmatched(view, ["pd", "recorder"], controller="pd") == [
+        "pd does not publish /joint_commands"
+    ]
+
+
+def test_a_node_with_no_endpoint_yet_and_strangers_do_not_count() -> None:
+    view = _view(
+        nodes=NODES | {"perturbation", "echo"},
+        subscribers={**SUBS, "/joint_states": ["pd", "recorder_taps", "echo"]},
+    )
+    missing = unmatched(view, ["pd", "recorder", "perturbation"])
+    assert missing == ["perturbation has no endpoint on the plant's topics yet"]

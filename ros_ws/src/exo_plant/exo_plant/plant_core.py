@@ -197,6 +197,28 @@ class PlantCore:
         return self.step_index * self.dt_ns
 
     @property
+    def past_reference(self) -> str | None:
+        """A note when the run is longer than the reference, else None.
+
+        The reference is defined on ``[0, duration_s]``; past its end ``reference_at`` holds
+        the final sample (pose, zero velocity). A model with no support of its own there (ssp4
+        in single support) falls away from it and the scores grow without bound, so a run
+        that goes past the end says so, once, where it starts (the plant node's log, ``exo
+        sim``), rather than scoring the held pose silently. More than one control period past
+        the end counts; ``phases`` (or a repeating reference) gives more of it.
+        """
+        run_s = self.n_steps * self.dt_ns / NS_PER_S
+        end_s = self.reference.duration_s
+        if run_s <= end_s + self.dt_ns / NS_PER_S:
+            return None
+        return (
+            f"duration_s {run_s:g} s is past the end of {self.config.model}'s reference "
+            f"({end_s:.4g} s, {self.config.phases} phase(s)): its last {run_s - end_s:.4g} s "
+            "track the reference's final pose, held (more phases, or a shorter duration_s, "
+            "keep the run on the reference)"
+        )
+
+    @property
     def done(self) -> bool:
         """True once the last control period has been integrated, the model fell or diverged."""
         return (

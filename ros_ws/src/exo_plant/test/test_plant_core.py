@@ -122,3 +122,12 @@ def test_unknown_and_mistyped_plant_parameters() -> None:
     with pytest.raises(ParameterError, match=r"'substeps'.*int"):
         PlantConfig.from_mapping({"substeps": 1.5})
     assert PlantConfig.from_mapping({"duration_s": 2}).duration_s == 2.0
+
+
+def test_a_run_past_the_end_of_the_reference_says_so() -> None:
+    """ssp4's one single support lasts 0.394 s; a 3 s run holds its last pose for 2.6 s."""
+    long = PlantCore(PlantConfig(model="ssp4", duration_s=3.0)).past_reference
+    assert long is not None and "past the end of ssp4's reference (0.3942 s" in long
+    assert PlantCore(PlantConfig(model="ssp4")).past_reference is None  # the whole reference
+    assert PlantCore(PlantConfig(model="ssp4", duration_s=0.3)).past_reference is None
+    assert PlantCore(PlantConfig(model="ssp4", duration_s=0.78, phases=2)).past_reference is None

@@ -21,7 +21,10 @@ def cmd_sim(args: argparse.Namespace) -> int:
     scenario = common.scenario_from_args(args)
     plant, controller, pert = scenario.plant, scenario.controller, scenario.perturbation
     common.warn_impedance(controller)
-    duration = PlantCore(plant).n_steps * plant.control_period_s
+    core = PlantCore(plant)
+    if (note := core.past_reference) is not None:
+        print(f"exo sim: {note}", file=sys.stderr)
+    duration = core.n_steps * plant.control_period_s
     # exact: the headless run promises the graph's numbers (parity), bit for bit.
     run = Run(plant, controller, tuple(schedule(pert, duration)))
     (traj,) = engine_for([run], exact=True).run([run])

@@ -98,6 +98,8 @@ class PlantNode(Node):
         self.active_controller = self.options.controller
         self._pending_switch: str | None = None
         self.core = PlantCore(self.config)
+        if (note := self.core.past_reference) is not None:
+            self.get_logger().warning(note)
         self.finished = False
         self.verdict: str | None = None  # why the run failed (PlantCore.verdict), once finished
         self.on_finished: Callable[[], None] | None = None

@@ -216,7 +216,9 @@ def test_sigkill_of_the_writer_after_flush_keeps_every_message(
     _kill_writer(_writer_pid(rig), rig)
     assert not rig.bag.read_bytes().endswith(MAGIC)  # never finished: no summary, no footer
     _assert_prefix(rig, N_MESSAGES)
-    assert topic_counts(rig.bag) == {rig.clock_topic: 0, rig.topic: N_MESSAGES}
+    # A channel is written with its topic's first publisher or message (so that it carries
+    # the publishers' QoS); the clock had neither, and the bag was never finished.
+    assert topic_counts(rig.bag) == {rig.topic: N_MESSAGES}
     assert read_metadata(rig.bag) == {"test": "recorder"}
     # The recorder notices at its next batch: it says why and exits with an error.
     rig.publisher.publish(rig.sent[0])

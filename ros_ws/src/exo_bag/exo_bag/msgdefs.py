@@ -14,6 +14,7 @@ found through the ament index when it is configured and under ``sys.prefix/share
 
 from __future__ import annotations
 
+import json
 import re
 import struct
 import sys
@@ -198,6 +199,40 @@ def message_definition(type_name: str) -> str:
         return result
 
     return append(f"{package}/{name}", 0)
+
+
+_TYPE_HASH_RE = re.compile(r"^RIHS01_[0-9a-f]{64}$")
+
+
+def type_description_hash(type_name: str) -> str:
+    """The type description hash of a message type, ``RIHS01_<64 hex>`` (REP 2011).
+
+    It is the ``topic_type_hash`` rosbag2 stores per channel, the hash a publisher of the type
+    announces in the graph. Jazzy's rclpy has no call that gives it for a type (only the graph's
+    endpoint infos carry it, so it would need a publisher); rosidl generates it, with the type
+    description, into ``share/<pkg>/msg/<Type>.json`` beside the ``.msg`` file, and compiles the
+    same value into the type support. This reads it from there: the hash of the type installed
+    here, whose definition the bag's schema holds.
+
+    Raises:
+        BagError: The type's ``.json`` is not installed or holds no hash for it.
+    """
+    package, name = normalize_type_name(type_name)
+    full = f"{package}/msg/{name}"
+    path = _share_directory(package) / "msg" / f"{name}.json"
+    try:
+        description = json.loads(path.read_bytes())
+    except FileNotFoundError:
+        raise BagError(f"no type description of {full} is installed ({path.name})") from None
+    except (OSError, ValueError) as exc:
+        raise BagError(f"cannot read the type description of {full}: {exc}") from None
+    hashes = description.get("type_hashes") if isinstance(description, dict) else None
+    for entry in hashes if isinstance(hashes, list) else []:
+        if isinstance(entry, dict) and entry.get("type_name") == full:
+            value = entry.get("hash_string")
+            if isinstance(value, str) and _TYPE_HASH_RE.match(value):
+                return value
+    raise BagError(f"the type description of {full} holds no RIHS01 hash for it")
 
 
 def starts_with_stamp(type_name: str) -> bool:

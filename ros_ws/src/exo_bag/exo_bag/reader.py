@@ -1,4 +1,9 @@
-"""Read rosbag2 MCAP files, including files whose writer was killed before finishing them.
+"""Read rosbag2 MCAP bags, including those whose writer was killed before finishing them.
+
+A bag is one ``.mcap`` file or a rosbag2 folder (``metadata.yaml`` beside the ``.mcap``, as
+``ros2 bag record -s mcap`` makes it); every function here takes either, and reads a folder's
+storage file (``exo_bag.rosbag2.find_storage_file``), which a killed recording leaves without
+its ``metadata.yaml``.
 
 A finished file is read through its summary (index), in log-time order. A file without a
 usable summary, typically because the recorder was killed, is read front to back, record by
@@ -19,7 +24,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field
 from functools import cached_property
 from types import SimpleNamespace
-from typing import BinaryIO, Final
+from typing import Any, BinaryIO, Final
 
 from mcap.exceptions import EndOfFile, McapError
 from mcap.opcode import Opcode
@@ -28,6 +33,7 @@ from mcap.records import Channel, Footer, McapRecord, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 from mcap_ros2.decoder import DecoderFactory
 
+from exo_bag import rosbag2
 from exo_bag.writer import MESSAGE_ENCODING, METADATA_NAME, SCHEMA_ENCODING
 from exo_core.errors import BagError
 
@@ -235,8 +241,19 @@ def scan(path: pathlib.Path | str) -> Iterator[Scanner]:
         yield Scanner(stream, bag)
 
 
+def storage_path(path: pathlib.Path | str) -> pathlib.Path:
+    """The MCAP file of a bag: ``path`` itself, or the storage file of a rosbag2 folder.
+
+    Raises:
+        BagError: ``path`` is a folder that holds no readable bag.
+    """
+    bag = pathlib.Path(path)
+    return rosbag2.find_storage_file(bag) if bag.is_dir() else bag
+
+
 def _open(path: pathlib.Path) -> BinaryIO:
-    """Open ``path`` and check the MCAP magic, so later failures are about damage, not format."""
+    """Open a bag's MCAP file and check its magic, so later failures are about damage."""
+    path = storage_path(path)
     try:
         stream = open(path, "rb")  # noqa: SIM115 - returned to the caller, who closes it
     except FileNotFoundError:
@@ -325,7 +342,7 @@ def read_messages(
     complete chunk.
 
     Args:
-        path: The ``.mcap`` file.
+        path: The ``.mcap`` file or rosbag2 folder.
         topics: Only these topics (None: all); other messages are skipped without parsing.
 
     Yields:
@@ -369,29 +386,54 @@ def read_metadata(path: pathlib.Path | str) -> dict[str, str]:
     """Return the ``exostack`` metadata record of a bag.
 
     Args:
-        path: The ``.mcap`` file.
+        path: The ``.mcap`` file or rosbag2 folder.
 
     Raises:
         BagError: The file is unreadable or has no ``exostack`` metadata record.
     """
     bag = pathlib.Path(path)
     with _open(bag) as stream:
-        reader = _indexed_reader(stream)
-        records: list[Metadata]
-        if reader is not None:
-            try:
-                records = list(reader.iter_metadata())
-            except _PARSE_ERRORS as exc:
-                raise BagError(f"bag {bag} is damaged: {exc}") from None
-        else:
-            scanner = Scanner(stream, bag)
-            for _record in scanner.messages():
-                pass
-            records = scanner.metadata
+        records = _metadata_records(stream, bag)
     for record in records:
         if record.name == METADATA_NAME:
             return dict(record.metadata)
     raise BagError(f"bag {bag} has no {METADATA_NAME!r} metadata record")
+
+
+def _metadata_records(stream: BinaryIO, bag: pathlib.Path) -> list[Metadata]:
+    """The metadata records of a bag: from its index, else read front to back."""
+    reader = _indexed_reader(stream)
+    if reader is not None:
+        try:
+            return list(reader.iter_metadata())
+        except _PARSE_ERRORS as exc:
+            raise BagError(f"bag {bag} is damaged: {exc}") from None
+    scanner = Scanner(stream, bag)
+    for _record in scanner.messages():
+        pass
+    return scanner.metadata
+
+
+def read_rosbag2_metadata(path: pathlib.Path | str) -> dict[str, Any]:
+    """Return the ``BagMetadata`` of a bag's ``rosbag2`` record (the last one, as rosbag2 reads).
+
+    Args:
+        path: The ``.mcap`` file or rosbag2 folder.
+
+    Raises:
+        BagError: The bag is unreadable, has no ``rosbag2`` record (its writer was killed), or
+            the record is not rosbag2's.
+    """
+    bag = pathlib.Path(path)
+    with _open(bag) as stream:
+        records = _metadata_records(stream, bag)
+    found = [r for r in records if r.name == rosbag2.RECORD_NAME]
+    if not found:
+        raise BagError(f"bag {bag} has no {rosbag2.RECORD_NAME!r} metadata record")
+    text = found[-1].metadata.get(rosbag2.RECORD_KEY)
+    if text is None:
+        raise BagError(f"the {rosbag2.RECORD_NAME!r} record of {bag} has no {rosbag2.RECORD_KEY}")
+    return rosbag2.parse_metadata(text, f"the {rosbag2.RECORD_NAME!r} record of {bag}")
 
 
 def is_complete(path: pathlib.Path | str) -> bool:
@@ -421,7 +463,7 @@ def topic_counts(path: pathlib.Path | str) -> dict[str, int]:
     complete chunk.
 
     Args:
-        path: The ``.mcap`` file.
+        path: The ``.mcap`` file or rosbag2 folder.
 
     Raises:
         BagError: The file is missing, not MCAP or damaged beyond recovery.

@@ -10,8 +10,14 @@ reader (rosbags, ``ros2 bag``, Foxglove) opens it. A metadata record of its own
 (``REPAIR_METADATA``) says what was wrong with the source and where, so the repaired bag still
 says it was cut (``is_complete`` is False for it, and ``exo score`` notes it).
 
-The output is written beside its final name and renamed into place once finished, so an
-interrupted repair leaves no half-written bag; the source is never written.
+The ``rosbag2`` record is not copied: the repaired bag gets its own, of the messages it holds
+(a killed source had none), keeping the final offered QoS profiles of a finished source's
+record. Source and output may each be one ``.mcap`` file or a rosbag2 folder (a path not ending
+in ``.mcap``, ``exo_bag.rosbag2.is_folder_bag``), so a folder is repaired into a folder.
+
+The output's file is written beside its final place and moved there once finished (with a
+folder's ``metadata.yaml`` after it), so an interrupted repair leaves no half-written bag; the
+source is never written.
 """
 
 from __future__ import annotations
@@ -20,9 +26,11 @@ import contextlib
 import os
 import pathlib
 from dataclasses import dataclass
+from typing import Any
 
 from mcap.records import Channel, Message, Metadata, Schema
 
+from exo_bag import rosbag2
 from exo_bag.reader import REPAIR_METADATA, scan
 from exo_bag.writer import MESSAGE_ENCODING, SCHEMA_ENCODING, BagWriter
 from exo_core.errors import BagError
@@ -71,7 +79,12 @@ class RepairReport:
 
 
 def repaired_path(source: pathlib.Path) -> pathlib.Path:
-    """The default output: ``run.mcap`` gives ``run.repaired.mcap`` (``run`` too)."""
+    """The default output: ``run.mcap`` gives ``run.repaired.mcap``; a folder, ``run.repaired``.
+
+    A file not ending in ``.mcap`` (``run``) gives ``run.repaired.mcap`` too.
+    """
+    if source.is_dir():
+        return source.with_name(source.name + ".repaired")
     stem = source.name[: -len(".mcap")] if source.name.endswith(".mcap") else source.name
     return source.with_name(stem + REPAIRED_SUFFIX)
 
@@ -84,9 +97,9 @@ def repair_bag(
     A finished source is rewritten whole (a copy; no repair record is added).
 
     Args:
-        source: The bag to repair; it is only read.
-        target: The finished bag to write (replaced if it exists); default
-            ``repaired_path(source)``.
+        source: The bag to repair (a ``.mcap`` file or a rosbag2 folder); it is only read.
+        target: The finished bag to write (replaced if it exists): a rosbag2 folder unless it
+            ends in ``.mcap``; default ``repaired_path(source)``.
 
     Returns:
         What was kept, and where the damage was.
@@ -99,10 +112,16 @@ def repair_bag(
     dst = repaired_path(src) if target is None else pathlib.Path(target)
     if dst.resolve() == src.resolve() or (dst.exists() and src.exists() and dst.samefile(src)):
         raise BagError(f"the repaired bag must be another file than {src}")
+    folder = rosbag2.is_folder_bag(dst)
+    storage_name = rosbag2.storage_file(dst).name if folder else dst.name
     partial = dst.with_name(f".{dst.name}.partial")
     try:
-        report = _rewrite(src, dst, partial)
-        os.replace(partial, dst)
+        report, metadata = _rewrite(src, dst, partial, storage_name)
+        if folder:
+            os.replace(partial, rosbag2.prepare_folder(dst))
+            rosbag2.write_metadata_file(dst, metadata)
+        else:
+            os.replace(partial, dst)
     except OSError as exc:
         _remove(partial)
         raise BagError(f"cannot write {dst}: {exc.strerror or exc}") from None
@@ -112,11 +131,20 @@ def repair_bag(
     return report
 
 
-def _rewrite(src: pathlib.Path, dst: pathlib.Path, partial: pathlib.Path) -> RepairReport:
-    """Copy the intact part of ``src`` into ``partial``; the report names ``dst``."""
-    with scan(src) as scanner, BagWriter(partial, None) as writer:
+def _rewrite(
+    src: pathlib.Path, dst: pathlib.Path, partial: pathlib.Path, storage_name: str
+) -> tuple[RepairReport, dict[str, Any]]:
+    """Copy the intact part of ``src`` into ``partial``; the report names ``dst``.
+
+    Returns the report and the ``BagMetadata`` of the ``rosbag2`` record written.
+    """
+    with (
+        scan(src) as scanner,
+        BagWriter(partial, None, storage_name=storage_name) as writer,
+    ):
         topics: dict[int, str] = {}  # channel id -> topic
         counts: dict[str, int] = {}
+        source_record: str | None = None
         for record in scanner.records():
             if isinstance(record, Message):
                 topic = topics.get(record.channel_id)
@@ -131,12 +159,16 @@ def _rewrite(src: pathlib.Path, dst: pathlib.Path, partial: pathlib.Path) -> Rep
                 counts.setdefault(record.topic, 0)
                 _copy_channel(writer, scanner.schemas, record, src)
             elif isinstance(record, Metadata):
-                writer.add_metadata(record.name, record.metadata)
+                if record.name == rosbag2.RECORD_NAME:  # the output gets its own
+                    source_record = record.metadata.get(rosbag2.RECORD_KEY, source_record)
+                else:
+                    writer.add_metadata(record.name, record.metadata)
         if not scanner.complete and scanner.chunks == 0:
             raise BagError(
                 f"bag {src} is truncated or damaged at byte {scanner.end_offset} and holds no "
                 "complete chunk: nothing to repair"
             )
+        _keep_final_offers(writer, source_record, src)
         damage = scanner.damage
         if damage is not None:
             writer.add_metadata(
@@ -148,7 +180,24 @@ def _rewrite(src: pathlib.Path, dst: pathlib.Path, partial: pathlib.Path) -> Rep
                     "damage": damage,
                 },
             )
-        return RepairReport(src, dst, scanner.size, scanner.end_offset, damage, counts)
+        report = RepairReport(src, dst, scanner.size, scanner.end_offset, damage, counts)
+    return report, writer.bag_metadata()
+
+
+def _keep_final_offers(writer: BagWriter, record: str | None, src: pathlib.Path) -> None:
+    """Carry a finished source's final offered profiles (its ``rosbag2`` record) over.
+
+    A record that does not parse is left behind: the channels' own profiles stand.
+    """
+    if record is None:
+        return
+    try:
+        offers = rosbag2.offered_qos_by_topic(rosbag2.parse_metadata(record, str(src)), str(src))
+    except BagError:
+        return
+    for topic, offered in offers.items():
+        if topic in writer.topics:
+            writer.offer(topic, offered)
 
 
 def _copy_channel(

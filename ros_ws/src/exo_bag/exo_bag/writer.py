@@ -1,15 +1,18 @@
 """Write rosbag2-compatible MCAP files from serialized (CDR) ROS 2 messages.
 
 The files follow what ``ros2 bag record -s mcap`` writes in Jazzy closely enough for
-``ros2 bag``, ``rosbags``, ``mcap_ros2`` and Foxglove to read them: profile ``ros2``, one
-``ros2msg`` schema per message type holding the complete definition, channels with message
-encoding ``cdr`` and an ``offered_qos_profiles`` entry in rosbag2's YAML.
+``ros2 bag``, ``rosbags``, ``mcap_ros2`` and Foxglove to read them as their own: profile
+``ros2``, one ``ros2msg`` schema per message type holding the complete definition, channels with
+message encoding ``cdr``, the ``offered_qos_profiles`` of their publishers and the
+``topic_type_hash`` of their type, and, when the file is finished, rosbag2's ``rosbag2``
+metadata record (``exo_bag.rosbag2``) beside the run's own ``exostack`` one.
 
 Crash safety is the reason for two choices here. Chunks are not compressed: the ``zstandard``
 module that ``mcap`` needs for zstd is not part of this environment, and uncompressed chunks keep
 a killed file readable by any tool. And every record goes to the operating system as soon as
 ``mcap`` emits it (messages are emitted a whole chunk at a time), so a process killed with
-SIGKILL leaves a file that can be read up to its last complete chunk.
+SIGKILL leaves a file that can be read up to its last complete chunk (it has no ``rosbag2``
+record then, as rosbag2's own killed files have only the one written at their start).
 """
 
 from __future__ import annotations
@@ -17,13 +20,15 @@ from __future__ import annotations
 import io
 import os
 import pathlib
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from types import TracebackType
-from typing import BinaryIO, Final, Self, cast
+from typing import Any, BinaryIO, Final, Self, cast
 
 from mcap.writer import CompressionType, Writer
 
-from exo_bag.msgdefs import message_definition
+from exo_bag import rosbag2
+from exo_bag.msgdefs import message_definition, type_description_hash
 from exo_core.errors import BagError
 
 METADATA_NAME: Final = "exostack"
@@ -33,44 +38,6 @@ PROFILE: Final = "ros2"
 SCHEMA_ENCODING: Final = "ros2msg"
 MESSAGE_ENCODING: Final = "cdr"
 LIBRARY: Final = "exostack exo_bag.writer 0.1.0 (mcap-python)"
-
-_INFINITE_SEC: Final = 9223372036
-_INFINITE_NSEC: Final = 854775807
-
-
-def qos_profile_yaml(
-    *, depth: int = 1000, reliability: str = "reliable", durability: str = "volatile"
-) -> str:
-    """Render one offered QoS profile as rosbag2 (Jazzy, metadata version 9) stores it.
-
-    rosbag2 replays a topic with the QoS recorded here, so the profile states what the
-    recorder's publishers offer. Durations are the "infinite" value the Jazzy RMWs report for
-    unset deadline, lifespan and lease duration.
-
-    Args:
-        depth: History depth of the keep_last policy.
-        reliability: ``reliable`` or ``best_effort``.
-        durability: ``volatile`` or ``transient_local``.
-
-    Returns:
-        The YAML text (a one-element sequence, no trailing newline, like yaml-cpp's dump).
-    """
-    infinite = f"\n    sec: {_INFINITE_SEC}\n    nsec: {_INFINITE_NSEC}"
-    return (
-        "- history: keep_last\n"
-        f"  depth: {depth}\n"
-        f"  reliability: {reliability}\n"
-        f"  durability: {durability}\n"
-        f"  deadline:{infinite}\n"
-        f"  lifespan:{infinite}\n"
-        "  liveliness: automatic\n"
-        f"  liveliness_lease_duration:{infinite}\n"
-        "  avoid_ros_namespace_conventions: false"
-    )
-
-
-DEFAULT_QOS: Final = qos_profile_yaml()
-"""Reliable, volatile, keep_last(1000): the profile the exostack nodes publish with."""
 
 
 def _check_metadata(metadata: Mapping[str, str]) -> None:
@@ -119,6 +86,16 @@ class _PassThroughFile:
         self._raw.close()
 
 
+@dataclass
+class _Topic:
+    """What the ``rosbag2`` record says of one registered topic."""
+
+    type_name: str
+    offered: tuple[rosbag2.OfferedQos, ...]
+    type_hash: str
+    count: int = 0
+
+
 class BagWriter:
     """Record serialized ROS 2 messages into one MCAP file.
 
@@ -128,9 +105,13 @@ class BagWriter:
     Args:
         path: The ``.mcap`` file to create.
         metadata: Key/value pairs describing the run, stored as the ``exostack`` metadata record
-            (None: no such record; a copy of a bag adds the records it had, ``add_metadata``).
+            and as the ``rosbag2`` record's ``custom_data`` (None: no such record; a copy of a
+            bag adds the records it had, ``add_metadata``).
         chunk_size: Uncompressed size in bytes above which a chunk is finished and written. It
             bounds what a killed process can lose.
+        storage_name: The file's name in the ``rosbag2`` record (``relative_file_paths``,
+            ``files``); default the name of ``path``. A file written under a temporary name,
+            or as a folder's ``DIR_0.mcap``, gives its final name here.
 
     Raises:
         BagError: The file cannot be created, or the arguments are invalid.
@@ -141,12 +122,14 @@ class BagWriter:
         path: pathlib.Path,
         metadata: Mapping[str, str] | None,
         chunk_size: int = 256 * 1024,
+        storage_name: str | None = None,
     ) -> None:
         if chunk_size <= 0:
             raise BagError(f"chunk_size must be positive, got {chunk_size}")
         if metadata is not None:
             _check_metadata(metadata)
         self._path = pathlib.Path(path)
+        self._storage_name = self._path.name if storage_name is None else storage_name
         try:
             raw = open(self._path, "wb", buffering=0)  # noqa: SIM115 - closed by close()
         except OSError as exc:
@@ -157,8 +140,11 @@ class BagWriter:
         )
         self._schemas: dict[str, int] = {}
         self._channels: dict[str, int] = {}
-        self._types: dict[str, str] = {}
-        self._counts: dict[str, int] = {}
+        self._topics: dict[str, _Topic] = {}
+        self._custom_data: dict[str, str] = dict(metadata or {})
+        self._first_ns: int | None = None
+        self._last_ns: int | None = None
+        self._bag_metadata: dict[str, Any] | None = None
         self._closed = False
         try:
             self._writer.start(profile=PROFILE, library=LIBRARY)
@@ -182,17 +168,33 @@ class BagWriter:
     @property
     def message_counts(self) -> dict[str, int]:
         """Messages written so far, per registered topic (a copy)."""
-        return dict(self._counts)
+        return {topic: info.count for topic, info in self._topics.items()}
 
-    def add_topic(self, topic: str, type_name: str, qos: str = DEFAULT_QOS) -> None:
+    @property
+    def topics(self) -> tuple[str, ...]:
+        """The registered topics, in channel order."""
+        return tuple(self._topics)
+
+    def add_topic(
+        self,
+        topic: str,
+        type_name: str,
+        offered: Sequence[rosbag2.OfferedQos] = (),
+        type_hash: str | None = None,
+    ) -> None:
         """Register a topic (an MCAP channel) and, once per type, its schema.
 
         The schema is the type's complete definition, from the message files installed here.
+        The channel's metadata is fixed from here on (MCAP has no way to change it); a later
+        answer on the publishers goes to the ``rosbag2`` record (``offer``).
 
         Args:
             topic: The topic name, e.g. ``/joint_states``.
             type_name: ``pkg/msg/Type`` of the messages.
-            qos: The ``offered_qos_profiles`` YAML stored with the channel.
+            offered: The profiles the topic's publishers offered, one each, known now: the
+                channel's ``offered_qos_profiles`` (none known: ``[]``, as rosbag2 writes it).
+            type_hash: The channel's ``topic_type_hash``; default the installed type's
+                (``msgdefs.type_description_hash``).
 
         Raises:
             BagError: The bag is closed, the topic is already registered, or the type is unknown.
@@ -201,12 +203,25 @@ class BagWriter:
         if topic in self._channels:
             raise BagError(f"topic {topic} is already registered in {self._path}")
         definition = b"" if type_name in self._schemas else message_definition(type_name).encode()
-        self.add_channel(topic, type_name, definition, {"offered_qos_profiles": qos})
+        digest = type_description_hash(type_name) if type_hash is None else type_hash
+        self.add_channel(
+            topic,
+            type_name,
+            definition,
+            {
+                rosbag2.QOS_KEY: rosbag2.qos_profiles_yaml(offered),
+                rosbag2.TYPE_HASH_KEY: digest,
+            },
+        )
 
     def add_channel(
         self, topic: str, type_name: str, definition: bytes, metadata: Mapping[str, str]
     ) -> None:
         """Register a topic with the schema text and channel metadata given (a copied bag's).
+
+        The ``rosbag2`` record takes the topic's offered profiles and type hash from that
+        metadata; profiles it cannot read (a foreign writer's) are left out of the record, the
+        channel keeps them as they are.
 
         Args:
             topic: The topic name.
@@ -238,23 +253,50 @@ class BagWriter:
             )
         except OSError as exc:
             raise BagError(f"cannot write bag {self._path}: {exc.strerror or exc}") from None
+        try:
+            offered = rosbag2.parse_qos_profiles(metadata.get(rosbag2.QOS_KEY, ""))
+        except BagError:
+            offered = ()
         self._channels[topic] = channel_id
-        self._types[topic] = type_name
-        self._counts[topic] = 0
+        self._topics[topic] = _Topic(type_name, offered, metadata.get(rosbag2.TYPE_HASH_KEY, ""))
+
+    def offer(self, topic: str, offered: Sequence[rosbag2.OfferedQos]) -> None:
+        """Set the profiles of every publisher the topic had, for the ``rosbag2`` record.
+
+        The final answer, once publishers that came after the channel was written are known.
+
+        Raises:
+            BagError: The bag is closed or the topic is not registered.
+        """
+        self._check_open()
+        info = self._topics.get(topic)
+        if info is None:
+            raise BagError(f"topic {topic} is not registered in {self._path}")
+        info.offered = tuple(offered)
 
     def add_metadata(self, name: str, metadata: Mapping[str, str]) -> None:
         """Add a metadata record (key/value pairs under ``name``), as a copied bag had it.
 
+        An ``exostack`` record also becomes the ``rosbag2`` record's ``custom_data``. A
+        ``rosbag2`` record is refused: the writer writes its own when it finishes the file.
+
         Raises:
-            BagError: The bag is closed, an entry is not str to str, or the file cannot be
-                written.
+            BagError: The bag is closed, the record is a ``rosbag2`` one, an entry is not str
+                to str, or the file cannot be written.
         """
         self._check_open()
+        if name == rosbag2.RECORD_NAME:
+            raise BagError(
+                f"the {rosbag2.RECORD_NAME!r} metadata record of {self._path} is written when "
+                "it is finished, from its own counts"
+            )
         _check_metadata(metadata)
         try:
             self._writer.add_metadata(name, dict(metadata))
         except OSError as exc:
             raise BagError(f"cannot write bag {self._path}: {exc.strerror or exc}") from None
+        if name == METADATA_NAME:
+            self._custom_data = dict(metadata)
 
     def write(
         self,
@@ -284,7 +326,8 @@ class BagWriter:
         publish = log_time_ns if publish_time_ns is None else publish_time_ns
         if log_time_ns < 0 or publish < 0:
             raise BagError(f"negative time for a message on {topic}: {log_time_ns} ns")
-        count = self._counts[topic] + 1
+        info = self._topics[topic]
+        count = info.count + 1
         try:
             self._writer.add_message(
                 channel_id=channel_id,
@@ -295,7 +338,23 @@ class BagWriter:
             )
         except OSError as exc:
             raise BagError(f"cannot write bag {self._path}: {exc.strerror or exc}") from None
-        self._counts[topic] = count
+        info.count = count
+        if self._first_ns is None or log_time_ns < self._first_ns:
+            self._first_ns = log_time_ns
+        if self._last_ns is None or log_time_ns > self._last_ns:
+            self._last_ns = log_time_ns
+
+    def bag_metadata(self) -> dict[str, Any]:
+        """rosbag2's ``BagMetadata`` of what is written so far (the ``rosbag2`` record's)."""
+        if self._bag_metadata is not None:
+            return self._bag_metadata
+        topics = [
+            rosbag2.TopicInfo(topic, info.type_name, info.offered, info.type_hash, info.count)
+            for topic, info in self._topics.items()
+        ]
+        return rosbag2.bag_metadata(
+            self._storage_name, topics, self._first_ns, self._last_ns, self._custom_data
+        )
 
     def flush(self) -> None:
         """Finish the chunk in progress so that everything written so far survives a crash.
@@ -310,23 +369,28 @@ class BagWriter:
             raise BagError(f"cannot write bag {self._path}: {exc.strerror or exc}") from None
 
     def close(self) -> None:
-        """Write the last chunk, the summary and the footer, and close the file.
+        """Write the ``rosbag2`` record, the last chunk, the summary and the footer; close.
 
-        Calling it again does nothing.
+        Calling it again does nothing; ``bag_metadata`` then gives the record written.
 
         Raises:
             BagError: The file cannot be written (it is closed anyway).
         """
         if self._closed:
             return
+        metadata = self.bag_metadata()
         self._closed = True
         try:
+            self._writer.add_metadata(
+                rosbag2.RECORD_NAME, {rosbag2.RECORD_KEY: rosbag2.serialized_metadata(metadata)}
+            )
             self._writer.finish()
             self._file.fsync()
         except OSError as exc:
             raise BagError(f"cannot finish bag {self._path}: {exc.strerror or exc}") from None
         finally:
             self._file.close()
+        self._bag_metadata = metadata
 
     def _check_open(self) -> None:
         if self._closed:

@@ -15,7 +15,17 @@ finished the bag all the same and says so in one line on its stderr, the recorde
 
 Protocol. Parent to child, on the child's stdin: frames of a 4-byte little-endian length and a
 pickle. The first frame is the ``WriterSpec``; every later one a batch: a list of ``(topic
-index, CDR bytes, source timestamp ns)``. The end of input finishes the bag. Child to parent, on
+index, CDR bytes, source timestamp ns)``, or a ``TopicOffer``: the QoS profiles of every
+publisher seen so far on one topic. The end of input finishes the bag.
+
+A topic's channel is written when the first offer or the first message for it comes, whichever
+is first, so that its ``offered_qos_profiles`` are those of the publishers the recorder knew by
+then (as ``ros2 bag record``, which subscribes when it discovers a publisher); a topic that
+never had either gets its channel when the bag is finished. MCAP fixes a channel's metadata
+when it is written, so offers that come later go to the ``rosbag2`` record's
+``topics_with_message_count`` (and ``metadata.yaml``): the final answer, every publisher seen.
+In the folder layout (``WriterSpec.folder``) the bag is ``DIR/DIR_0.mcap``, and
+``DIR/metadata.yaml`` is written once the file is finished. Child to parent, on
 its stdout, one line each: ``ready`` once the bag is created (or ``error: ...``), and at the end
 ``done`` (the input ended) or ``stopped`` (SIGTERM) and the JSON message counts per topic (or
 ``error: ...``). The pipe's buffer gives back pressure: if the child falls behind, the recorder
@@ -47,7 +57,8 @@ from dataclasses import dataclass
 from types import FrameType
 from typing import Final
 
-from exo_bag.msgdefs import stamp_from_cdr
+from exo_bag import rosbag2
+from exo_bag.msgdefs import message_definition, stamp_from_cdr, type_description_hash
 from exo_bag.writer import BagWriter
 from exo_core.errors import BagError
 
@@ -66,16 +77,29 @@ class TopicSpec:
     Attributes:
         topic: The topic name.
         type_name: ``pkg/msg/Type``.
-        qos: The ``offered_qos_profiles`` YAML of its channel.
         stamped: Whether the type starts with a ``builtin_interfaces/Time`` (``starts_with_stamp``).
         is_clock: Whether it is a ``rosgraph_msgs/msg/Clock`` topic (the sim time of the others).
+        offered: The offered profiles known before any ``TopicOffer`` (none: ``[]``).
     """
 
     topic: str
     type_name: str
-    qos: str
     stamped: bool
     is_clock: bool
+    offered: tuple[rosbag2.OfferedQos, ...] = ()
+
+
+@dataclass(frozen=True)
+class TopicOffer:
+    """The profiles of every publisher seen so far on one topic (one per publisher).
+
+    Attributes:
+        index: The topic's index in ``WriterSpec.topics``.
+        offered: The profiles, in the order the publishers were seen.
+    """
+
+    index: int
+    offered: tuple[rosbag2.OfferedQos, ...]
 
 
 @dataclass(frozen=True)
@@ -83,12 +107,14 @@ class WriterSpec:
     """What the writer process writes.
 
     Attributes:
-        path: The ``.mcap`` file (replaced if it exists).
+        path: The bag: the ``.mcap`` file, or with ``folder`` the rosbag2 folder (an existing
+            one is replaced; ``rosbag2.prepare_folder``).
         metadata: The bag's metadata record.
         chunk_size: Bytes of messages per chunk.
         flush_period_s: The longest a written message stays in memory, s (0: until its chunk
             is full); bounds what a kill of the writer itself loses.
         topics: The topics, in the order of the batches' topic indices.
+        folder: Whether ``path`` is a rosbag2 folder.
     """
 
     path: str
@@ -96,6 +122,7 @@ class WriterSpec:
     chunk_size: int
     flush_period_s: float
     topics: tuple[TopicSpec, ...]
+    folder: bool = False
 
 
 class SimTimeStamper:
@@ -186,22 +213,40 @@ def decodable_check(type_name: str) -> Callable[[bytes], bool] | None:
 
 
 class _Sink:
-    """The child's side: a ``BagWriter`` fed stamped batches, flushed on time."""
+    """The child's side: a ``BagWriter`` fed stamped batches and offers, flushed on time."""
 
     def __init__(self, spec: WriterSpec) -> None:
         self._spec = spec
-        self._bag = BagWriter(pathlib.Path(spec.path), spec.metadata, spec.chunk_size)
-        try:
-            for topic in spec.topics:
-                self._bag.add_topic(topic.topic, topic.type_name, topic.qos)
-        except BagError:
-            self._bag.close()
-            raise
+        for topic in spec.topics:  # channels come later: refuse an unknown type before any file
+            message_definition(topic.type_name)
+            type_description_hash(topic.type_name)
+        self._folder = pathlib.Path(spec.path) if spec.folder else None
+        if self._folder is not None:
+            target = rosbag2.prepare_folder(self._folder)
+        else:
+            target = pathlib.Path(spec.path)
+        self._bag = BagWriter(target, spec.metadata, spec.chunk_size)
         self._names = [t.topic for t in spec.topics]
+        self._offered = [t.offered for t in spec.topics]
+        self._made = [False] * len(spec.topics)
         self._checks = [decodable_check(t.type_name) for t in spec.topics]
         self.undecodable: dict[str, int] = {}
         self._stamper = SimTimeStamper(spec.topics)
         self._dirty = False
+
+    def _channel(self, index: int) -> None:
+        """Write the channel of topic ``index`` if it is not written yet."""
+        if not self._made[index]:
+            topic = self._spec.topics[index]
+            self._bag.add_topic(topic.topic, topic.type_name, self._offered[index])
+            self._made[index] = True
+
+    def offer(self, offer: TopicOffer) -> None:
+        self._offered[offer.index] = offer.offered
+        if self._made[offer.index]:
+            self._bag.offer(self._names[offer.index], offer.offered)
+        else:
+            self._channel(offer.index)
 
     def write(self, batch: Batch) -> None:
         for log_time, index, data in self._stamper.stamp(batch):
@@ -210,6 +255,7 @@ class _Sink:
                 topic = self._names[index]
                 self.undecodable[topic] = self.undecodable.get(topic, 0) + 1
                 continue
+            self._channel(index)
             self._bag.write(self._names[index], data, log_time)
         self._dirty = self._dirty or bool(batch)
 
@@ -219,8 +265,19 @@ class _Sink:
             self._dirty = False
 
     def close(self) -> dict[str, int]:
-        self._bag.close()
-        return self._bag.message_counts
+        """Finish the bag (every topic has its channel) and, in a folder, its metadata.yaml.
+
+        Returns the message counts, in the spec's topic order.
+        """
+        try:
+            for index in range(len(self._made)):
+                self._channel(index)
+        finally:
+            self._bag.close()
+        if self._folder is not None:
+            rosbag2.write_metadata_file(self._folder, self._bag.bag_metadata())
+        counts = self._bag.message_counts
+        return {name: counts.get(name, 0) for name in self._names}
 
 
 def _read_exact(fd: int, n: int) -> bytes | None:
@@ -297,10 +354,13 @@ def _serve(fd: int, out: int) -> int:
             timeout = max(0.0, next_flush - time.monotonic()) if period > 0.0 else 0.5
             readable, _, _ = select.select([fd], [], [], timeout)
             if readable:
-                batch = _read_frame(fd)
-                if batch is None:
+                frame = _read_frame(fd)
+                if frame is None:
                     break
-                sink.write(batch)  # type: ignore[arg-type]
+                if isinstance(frame, TopicOffer):
+                    sink.offer(frame)
+                else:
+                    sink.write(frame)  # type: ignore[arg-type]
             if period > 0.0 and time.monotonic() >= next_flush:
                 sink.flush()
                 next_flush = time.monotonic() + period
@@ -400,6 +460,16 @@ class WriterProcess:
         if self._closed:
             raise BagError(f"bag {self._spec.path} is already closed")
         self._send(batch)
+
+    def offer(self, index: int, offered: tuple[rosbag2.OfferedQos, ...]) -> None:
+        """Tell the writer every publisher's profile seen so far on topic ``index``.
+
+        Raises:
+            BagError: The writer has stopped (its error, when it gave one).
+        """
+        if self._closed:
+            raise BagError(f"bag {self._spec.path} is already closed")
+        self._send(TopicOffer(index, tuple(offered)))
 
     def close(self) -> None:
         """End the input, so that the writer finishes the bag, and wait for it.

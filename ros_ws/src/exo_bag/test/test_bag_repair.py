@@ -20,16 +20,24 @@ from rclpy.serialization import serialize_message
 from rosbags.highlevel import AnyReader
 from std_msgs.msg import String
 
-from exo_bag import repair
-from exo_bag.reader import REPAIR_METADATA, is_complete, read_messages, scan, topic_counts
+from exo_bag import repair, rosbag2
+from exo_bag.reader import (
+    REPAIR_METADATA,
+    is_complete,
+    read_messages,
+    read_rosbag2_metadata,
+    scan,
+    topic_counts,
+)
 from exo_bag.repair import RepairReport, repair_bag, repaired_path
-from exo_bag.writer import BagWriter, qos_profile_yaml
+from exo_bag.rosbag2 import OfferedQos
+from exo_bag.writer import BagWriter
 from exo_core.errors import BagError
 from exo_core.joint_state_cdr import JointStateEncoder
 
 N_STATES = 300
 STEP_NS = 1_000_000
-BEST_EFFORT = qos_profile_yaml(depth=7, reliability="best_effort")
+BEST_EFFORT = (OfferedQos("keep_last", 7, "best_effort", "volatile"),)
 
 
 @pytest.fixture(scope="module")
@@ -113,8 +121,21 @@ def _check_repaired(source: Path, repaired: Path, report: RepairReport) -> None:
     assert got_messages == messages
     assert got_channels == channels
     repair_records = [values for name, values in got_metadata if name == REPAIR_METADATA]
-    assert [m for m in got_metadata if m[0] != REPAIR_METADATA] == metadata
+    own = (REPAIR_METADATA, rosbag2.RECORD_NAME)  # the output's own records
+    assert [m for m in got_metadata if m[0] not in own] == [
+        m for m in metadata if m[0] != rosbag2.RECORD_NAME
+    ]
     assert topic_counts(repaired) == report.counts
+    # One rosbag2 record, of the repaired bag's own messages.
+    assert [name for name, _ in got_metadata].count(rosbag2.RECORD_NAME) == 1
+    record = read_rosbag2_metadata(repaired)
+    counts = {
+        t["topic_metadata"]["name"]: t["message_count"] for t in record["topics_with_message_count"]
+    }
+    assert counts == report.counts
+    assert record["message_count"] == sum(report.counts.values())
+    assert record["relative_file_paths"] == [repaired.name]
+    assert record["custom_data"] == {"run": "repair-test"}
     with AnyReader([repaired]) as reader:
         for connection, _, raw in reader.messages():
             reader.deserialize(raw, connection.msgtype)

@@ -26,6 +26,7 @@ from sensor_msgs.msg import JointState
 
 from exo_bag.msgdefs import message_definition
 from exo_bag.reader import read_messages, read_metadata, topic_counts
+from exo_bag.rosbag2 import OfferedQos
 from exo_bag.writer import BagWriter
 from exo_core.errors import BagError
 
@@ -38,6 +39,7 @@ TYPES = {
 N_STEPS = 120
 STEP_NS = 5_000_000  # 200 Hz
 METADATA = {"scenario": "walk", "seed": "7", "note": "ünïcode ok"}
+OFFERED = (OfferedQos("keep_last", 1000, "reliable", "volatile"),)
 
 
 def _stamp(msg_stamp: object, t_ns: int) -> None:
@@ -88,7 +90,7 @@ def recorded(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, list[tuple
     written: list[tuple[str, int, bytes]] = []
     with BagWriter(path, METADATA, chunk_size=4096) as bag:
         for topic, type_name in TYPES.items():
-            bag.add_topic(topic, type_name)
+            bag.add_topic(topic, type_name, OFFERED)
         for topic, t, msg in _messages():
             data = serialize_message(msg)
             bag.write(topic, data, t)

@@ -12,14 +12,13 @@ from pathlib import Path
 import pytest
 
 from exo_bag.reader import is_complete, read_messages, read_metadata, topic_counts
-from exo_bag.writer import qos_profile_yaml
 from exo_bag.writer_process import SimTimeStamper, TopicSpec, WriterProcess, WriterSpec
 from exo_core.errors import BagError
 
 TOPICS = (
-    TopicSpec("/clock", "rosgraph_msgs/msg/Clock", qos_profile_yaml(), True, True),
-    TopicSpec("/text", "std_msgs/msg/String", qos_profile_yaml(), False, False),
-    TopicSpec("/js", "sensor_msgs/msg/JointState", qos_profile_yaml(), True, False),
+    TopicSpec("/clock", "rosgraph_msgs/msg/Clock", True, True),
+    TopicSpec("/text", "std_msgs/msg/String", False, False),
+    TopicSpec("/js", "sensor_msgs/msg/JointState", True, False),
 )
 CLOCK, TEXT, STATE = range(3)
 
@@ -131,9 +130,8 @@ def test_sigterm_of_the_writer_finishes_the_bag_and_the_recorder_hears_why(tmp_p
 # A recorder that starts a writer, hands it a batch and dies by SIGKILL, never closing it.
 _DYING_RECORDER = """
 import os, signal, sys
-from exo_bag.writer import qos_profile_yaml
 from exo_bag.writer_process import TopicSpec, WriterProcess, WriterSpec
-topics = (TopicSpec("/text", "std_msgs/msg/String", qos_profile_yaml(), False, False),)
+topics = (TopicSpec("/text", "std_msgs/msg/String", False, False),)
 writer = WriterProcess(WriterSpec(sys.argv[1], {"seed": "4"}, 4096, 0.0, topics))
 raw = "a".encode() + b"\\0"
 writer.send([(0, b"\\0\\1\\0\\0" + len(raw).to_bytes(4, "little") + raw, 1)] * 3)

@@ -1,14 +1,33 @@
-"""Recorder node: writes the exostack topics into a rosbag2-compatible MCAP file.
+"""Recorder node: writes the exostack topics into a rosbag2 MCAP bag, one file or a folder.
 
-It does what ``ros2 bag record`` would, with two differences that the scoring needs. Messages
-are stamped with simulation time: the ``header.stamp`` of stamped messages (read straight from
-the CDR bytes, nothing is deserialized), else the ``/clock`` that was latest when the message was
-published (``SimTimeStamper``). And the recording survives a crash: the file is written by a
-process of its own (``exo_bag.writer_process``), which finishes it when the recorder
-closes its input and equally when the recorder dies, even by SIGKILL; its chunks are small,
+It does what ``ros2 bag record -s mcap`` would, with two differences that the scoring needs.
+Messages are stamped with simulation time: the ``header.stamp`` of stamped messages (read
+straight from the CDR bytes, nothing is deserialized), else the ``/clock`` that was latest when
+the message was published (``SimTimeStamper``). And the recording survives a crash: the file
+is written by a process of its own (``exo_bag.writer_process``), which finishes it when the
+recorder closes its input and equally when the recorder dies, even by SIGKILL; its chunks are small,
 written to the OS as soon as they are full, and finished every ``flush_period_s``, so a kill of
 the writer itself loses at most that much. SIGINT and SIGTERM finish the file properly (summary
 and index included).
+
+The bag is what rosbag2 writes (``exo_bag.rosbag2``): ``bag_path`` ending in ``.mcap`` is one
+MCAP file; any other path is a rosbag2 folder, ``PATH/metadata.yaml`` beside ``PATH/<name>_0.mcap``
+(``<name>`` the folder's own name), as ``ros2 bag record -s mcap -o PATH`` makes it, which
+``ros2 bag`` and rosbags open as their own and every ``exo`` command reads as well. The file
+carries rosbag2's ``rosbag2`` metadata record (written when the bag is finished, with the
+counts and times), each channel's ``topic_type_hash`` and the QoS each publisher actually
+offered. The type hash is the installed type's (``msgdefs.type_description_hash``), the same a
+publisher of it announces, so it needs no publisher; a publisher announcing another is logged.
+The offered profiles come from the graph (``get_publishers_info_by_topic``), one per publisher,
+as DDS discovery reports them (``history: unknown``, ``depth: 0``: discovery does not carry
+them; rosbag2 records the same). A topic's channel is written when its first publisher is seen
+or its first message taken, with the publishers known then (rosbag2 subscribes on discovery,
+which is the same moment); MCAP fixes a channel's metadata when it is written, so the publishers
+seen after that (watched on each status report, when a topic's publisher count changes) are
+added to the ``rosbag2`` record's ``topics_with_message_count`` (and ``metadata.yaml``): the
+final answer, every publisher the recorder saw. A publisher that comes and goes between two
+status reports is not seen; with ``status_period_s`` 0 the publishers are only looked at when
+a topic's first message comes and when the bag is finished.
 
 As an executable (``ros2 run exo_bag recorder``) it exits with 0 once SIGINT or SIGTERM has
 finished the bag, 1 when the recording stopped (its writer died or could not write; one line
@@ -31,7 +50,10 @@ sim time stops), and a sim-time clock would cost one more ``/clock`` callback pe
 The parameters are read-only (``ros2 param describe /recorder NAME`` shows each one's entry here).
 
 Parameters:
-    bag_path (string): The ``.mcap`` file to write (required); an existing file is replaced.
+    bag_path (string): The bag to write (required): a path ending in ``.mcap`` is one MCAP
+        file (an existing file is replaced); any other path is a rosbag2 folder holding
+        ``metadata.yaml`` and ``<name>_0.mcap`` (an existing folder is replaced when it holds a
+        bag alone).
     topics (string[]): Topics to record.
     types (string[]): ``pkg/msg/Type`` of each topic, same length as ``topics``.
     metadata_json (string): A JSON object of strings, stored as the bag's metadata record.
@@ -77,8 +99,8 @@ from rclpy.subscription import Subscription
 from rclpy.timer import Timer
 from rclpy.utilities import try_shutdown
 
-from exo_bag.msgdefs import normalize_type_name, starts_with_stamp
-from exo_bag.writer import qos_profile_yaml
+from exo_bag import rosbag2
+from exo_bag.msgdefs import normalize_type_name, starts_with_stamp, type_description_hash
 from exo_bag.writer_process import TopicSpec, WriterProcess, WriterSpec
 from exo_core.config import unknown_key
 from exo_core.errors import BagError, ExoError, ParameterError
@@ -116,8 +138,6 @@ DEFAULT_TYPES: Final = (
 )
 CLOCK_TYPE: Final = "rosgraph_msgs/msg/Clock"
 STATUS_TOPIC: Final = "/recorder/status"
-QOS_DEPTH: Final = 1000
-"""History depth the exostack publishers offer (stored in the bag's ``offered_qos_profiles``)."""
 TAP_DEPTH: Final = 5000
 """History depth of each recording subscription: what it holds between two drains. Fast DDS
 keeps at most 5000 samples per reader by default (its resource limits), whatever the depth."""
@@ -138,7 +158,8 @@ class RecorderConfig:
     """The recorder's validated parameters.
 
     Attributes:
-        bag_path: The file to write.
+        bag_path: The bag to write.
+        folder: Whether it is a rosbag2 folder (``bag_path`` does not end in ``.mcap``).
         topics: ``(topic, pkg/msg/Type)`` pairs to record.
         metadata: Key/value pairs for the bag's metadata record.
         chunk_size: Bytes of messages per chunk.
@@ -148,6 +169,7 @@ class RecorderConfig:
     """
 
     bag_path: pathlib.Path
+    folder: bool
     topics: tuple[tuple[str, str], ...]
     metadata: tuple[tuple[str, str], ...]
     chunk_size: int
@@ -172,7 +194,9 @@ class RecorderConfig:
             ParameterError: A value is unusable; the message names the parameter and the rule.
         """
         if not bag_path:
-            raise ParameterError("bag_path", bag_path, "is required (the .mcap file to write)")
+            raise ParameterError(
+                "bag_path", bag_path, "is required (a .mcap file, or a rosbag2 folder to write)"
+            )
         if len(topics) != len(types):
             raise ParameterError(
                 "types", list(types), f"must have as many entries as topics ({len(topics)})"
@@ -204,6 +228,7 @@ class RecorderConfig:
             raise ParameterError("status_period_s", status_period_s, "must be >= 0 (0 disables)")
         return RecorderConfig(
             bag_path=pathlib.Path(bag_path),
+            folder=rosbag2.is_folder_bag(bag_path),
             topics=tuple(zip(topics, types, strict=True)),
             metadata=tuple(sorted(metadata.items())),
             chunk_size=chunk_size,
@@ -277,6 +302,11 @@ class RecorderNode(Node):
         self._received: dict[str, int] = {}
         self._overflows = 0
         self._failure: BagError | None = None
+        self._indices: dict[str, int] = {}
+        self._type_hashes: dict[str, str] = {}
+        self._offers: dict[str, dict[tuple[int, ...], rosbag2.OfferedQos]] = {}
+        self._publisher_counts: dict[str, int] = {}
+        self._warned: set[str] = set()
         self._status_pub = self.create_publisher(DiagnosticArray, STATUS_TOPIC, 10)
         try:
             config = self._start(argv, parameter_overrides or [])
@@ -305,16 +335,15 @@ class RecorderNode(Node):
             durability=DurabilityPolicy.VOLATILE,
         )
         classes = [_message_class(type_name) for _, type_name in config.topics]
-        offered = qos_profile_yaml(depth=QOS_DEPTH)
         try:
             topics = tuple(
-                TopicSpec(
-                    topic, type_name, offered, starts_with_stamp(type_name), type_name == CLOCK_TYPE
-                )
+                TopicSpec(topic, type_name, starts_with_stamp(type_name), type_name == CLOCK_TYPE)
                 for topic, type_name in config.topics
             )
+            self._type_hashes = {t: type_description_hash(name) for t, name in config.topics}
         except BagError as exc:
             raise ParameterError("types", [t for _, t in config.topics], str(exc)) from None
+        self._indices = {spec.topic: index for index, spec in enumerate(topics)}
         self._bag = WriterProcess(
             WriterSpec(
                 path=str(config.bag_path),
@@ -322,6 +351,7 @@ class RecorderNode(Node):
                 chunk_size=config.chunk_size,
                 flush_period_s=config.flush_period_s,
                 topics=topics,
+                folder=config.folder,
             )
         )
         # Spun by no executor: its queues are emptied by _drain, a batch at a time.
@@ -343,6 +373,7 @@ class RecorderNode(Node):
         self._drain_timer = self.create_timer(config.drain_period_s, self._drain, clock=steady)
         if config.status_period_s > 0.0:
             self.create_timer(config.status_period_s, self._on_status, clock=steady)
+        self._watch_publishers()  # those already there (the in-process graph's)
         return config
 
     def _on_status(self) -> None:
@@ -350,9 +381,8 @@ class RecorderNode(Node):
         self._drain()
         if not self.context.ok():
             return  # shutting down (SIGINT): the graph can no longer be asked
-        try:
-            publishers = {t: self.count_publishers(t) for t in self._received}
-        except RuntimeError:  # rclpy's RCLError: the context went down since the check
+        publishers = self._watch_publishers()
+        if publishers is None:  # rclpy's RCLError: the context went down since the check
             return
         bad = self.failed or self._overflows > 0
         if self.failed:
@@ -374,6 +404,64 @@ class RecorderNode(Node):
             self._status_pub.publish(DiagnosticArray(status=[status]))
         except RuntimeError:  # the context went down in between: nobody is listening
             return
+
+    def _watch_publishers(self) -> dict[str, int] | None:
+        """Count each topic's publishers; look at those of a topic whose count changed.
+
+        Returns the counts (None: the context is down, the graph cannot be asked).
+        """
+        try:
+            counts = {t: self.count_publishers(t) for t in self._received}
+        except RuntimeError:  # rclpy's RCLError: the context is down
+            return None
+        for topic, count in counts.items():
+            if count != self._publisher_counts.get(topic, 0):
+                self._publisher_counts[topic] = count
+                self._look_at_publishers(topic)
+        return counts
+
+    def _look_at_publishers(self, topic: str) -> None:
+        """Note the publishers of ``topic`` not seen before; send the writer every profile seen.
+
+        Sent only when there is a new one, before any batch that follows (the pipe keeps the
+        order), so a channel written after this carries them.
+        """
+        try:
+            infos = self.get_publishers_info_by_topic(topic)
+        except RuntimeError:  # the context is down
+            return
+        seen = self._offers.setdefault(topic, {})
+        new = False
+        for info in infos:
+            gid = tuple(info.endpoint_gid)
+            if gid in seen:
+                continue
+            try:
+                seen[gid] = offered_qos(info.qos_profile)
+            except BagError as exc:
+                self._warn_once(
+                    topic, f"a publisher on {topic} offers QoS the bag cannot hold: {exc}"
+                )
+                continue
+            new = True
+            announced = info.topic_type_hash
+            expected = self._type_hashes[topic]
+            if announced.version > 0 and str(announced) != expected:
+                self._warn_once(
+                    topic,
+                    f"a publisher on {topic} announces type hash {announced}, the installed type "
+                    f"has {expected} (the bag's schema): its messages may not decode as recorded",
+                )
+        if new and self._bag is not None and not self._bag.closed and self._failure is None:
+            try:
+                self._bag.offer(self._indices[topic], tuple(seen.values()))
+            except BagError as exc:
+                self._fail(exc)
+
+    def _warn_once(self, topic: str, text: str) -> None:
+        if topic not in self._warned:
+            self._warned.add(topic)
+            self._log(text, LoggingSeverity.WARN)
 
     def _declare(self, name: str, kind: Parameter.Type, default: object, low: float = 0.0) -> Any:
         """Declare one read-only parameter, described by the module docstring."""
@@ -416,6 +504,7 @@ class RecorderNode(Node):
         if self._bag is None or self._bag.closed or self._failure is not None:
             return
         batch: list[tuple[int, bytes, int]] = []
+        first: list[str] = []  # topics whose first messages these are
         for route in self._routes:
             sub = route.subscription
             take, cls, index = sub.handle.take_message, sub.msg_type, route.index
@@ -423,6 +512,8 @@ class RecorderNode(Node):
             while (item := take(cls, True)) is not None:
                 batch.append((index, item[0], item[1]["source_timestamp"]))
             n = len(batch) - before
+            if n and not self._received[route.topic]:
+                first.append(route.topic)
             self._received[route.topic] += n
             if n >= TAP_DEPTH:
                 self._overflows += 1
@@ -431,7 +522,9 @@ class RecorderNode(Node):
                     "may have been lost; lower drain_period_s",
                     LoggingSeverity.ERROR,
                 )
-        if batch:
+        for topic in first:  # their publishers are known by now: their channels carry them
+            self._look_at_publishers(topic)
+        if batch and self._failure is None:
             try:
                 self._bag.send(batch)
             except BagError as exc:
@@ -487,6 +580,8 @@ class RecorderNode(Node):
         if self._bag is None or self._bag.closed:
             return
         self._drain()  # what arrived since the last drain
+        if self.context.ok() and self._failure is None:
+            self._watch_publishers()  # the last publishers, for the rosbag2 record
         self._bag.close()
         counts = ", ".join(f"{topic}: {n}" for topic, n in self._bag.message_counts.items())
         line = f"bag {self._bag.path} finished ({counts})"
@@ -509,6 +604,27 @@ class RecorderNode(Node):
                 self._taps.destroy_node()
                 self._taps = None
             super().destroy_node()
+
+
+def offered_qos(qos: QoSProfile) -> rosbag2.OfferedQos:
+    """A publisher's profile, as its endpoint info reports it, in plain data for the bag.
+
+    The policy names are rclpy's short keys, which are rmw's names (rosbag2's YAML).
+
+    Raises:
+        BagError: A value the bag cannot hold.
+    """
+    return rosbag2.OfferedQos(
+        history=qos.history.short_key,
+        depth=qos.depth,
+        reliability=qos.reliability.short_key,
+        durability=qos.durability.short_key,
+        deadline_ns=qos.deadline.nanoseconds,
+        lifespan_ns=qos.lifespan.nanoseconds,
+        liveliness=qos.liveliness.short_key,
+        liveliness_lease_duration_ns=qos.liveliness_lease_duration.nanoseconds,
+        avoid_ros_namespace_conventions=qos.avoid_ros_namespace_conventions,
+    )
 
 
 def _never_called(data: bytes) -> None:

@@ -34,7 +34,7 @@ from mcap.stream_reader import StreamReader
 from mcap_ros2.decoder import DecoderFactory
 
 from exo_bag import rosbag2
-from exo_bag.writer import MESSAGE_ENCODING, METADATA_NAME, SCHEMA_ENCODING
+from exo_bag.writer import MESSAGE_ENCODING, METADATA_NAME, OFFERED_METADATA, SCHEMA_ENCODING
 from exo_core.errors import BagError
 
 REPAIR_METADATA: Final = "exostack_repair"
@@ -434,6 +434,41 @@ def read_rosbag2_metadata(path: pathlib.Path | str) -> dict[str, Any]:
     if text is None:
         raise BagError(f"the {rosbag2.RECORD_NAME!r} record of {bag} has no {rosbag2.RECORD_KEY}")
     return rosbag2.parse_metadata(text, f"the {rosbag2.RECORD_NAME!r} record of {bag}")
+
+
+def read_offered_qos(path: pathlib.Path | str) -> dict[str, tuple[rosbag2.OfferedQos, ...]]:
+    """Every publisher's offered QoS per topic: the ``exostack_offered_qos`` record's.
+
+    A bag without that record (its writer was killed, or another tool wrote it) answers with
+    its channels' ``offered_qos_profiles``: the publishers known when each was written.
+
+    Raises:
+        BagError: The bag is unreadable, or the profiles are not rosbag2's YAML.
+    """
+    bag = pathlib.Path(path)
+    with _open(bag) as stream:
+        records = _metadata_records(stream, bag)
+        final = [r for r in records if r.name == OFFERED_METADATA]
+        if final:
+            texts = dict(final[-1].metadata)
+        else:
+            reader = _indexed_reader(stream)
+            summary = None if reader is None else reader.get_summary()
+            if summary is not None:
+                channels = list(summary.channels.values())
+            else:
+                scanner = Scanner(stream, bag)
+                for _record in scanner.messages():
+                    pass
+                channels = list(scanner.channels.values())
+            texts = {c.topic: c.metadata.get(rosbag2.QOS_KEY, "") for c in channels}
+    out = {}
+    for topic, text in texts.items():
+        try:
+            out[topic] = rosbag2.parse_qos_profiles(text)
+        except BagError as exc:
+            raise BagError(f"bag {bag}, topic {topic}: {exc}") from None
+    return out
 
 
 def is_complete(path: pathlib.Path | str) -> bool:

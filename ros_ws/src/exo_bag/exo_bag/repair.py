@@ -10,10 +10,11 @@ reader (rosbags, ``ros2 bag``, Foxglove) opens it. A metadata record of its own
 (``REPAIR_METADATA``) says what was wrong with the source and where, so the repaired bag still
 says it was cut (``is_complete`` is False for it, and ``exo score`` notes it).
 
-The ``rosbag2`` record is not copied: the repaired bag gets its own, of the messages it holds
-(a killed source had none), keeping the final offered QoS profiles of a finished source's
-record. Source and output may each be one ``.mcap`` file or a rosbag2 folder (a path not ending
-in ``.mcap``, ``exo_bag.rosbag2.is_folder_bag``), so a folder is repaired into a folder.
+The ``rosbag2`` and ``exostack_offered_qos`` records are not copied: the repaired bag gets
+its own, of the messages it holds (a killed source had neither), keeping every publisher's
+profile that a finished source's ``exostack_offered_qos`` named. Source and output may each
+be one ``.mcap`` file or a rosbag2 folder (a path not ending in ``.mcap``,
+``exo_bag.rosbag2.is_folder_bag``), so a folder is repaired into a folder.
 
 The output's file is written beside its final place and moved there once finished (with a
 folder's ``metadata.yaml`` after it), so an interrupted repair leaves no half-written bag; the
@@ -32,7 +33,7 @@ from mcap.records import Channel, Message, Metadata, Schema
 
 from exo_bag import rosbag2
 from exo_bag.reader import REPAIR_METADATA, scan
-from exo_bag.writer import MESSAGE_ENCODING, SCHEMA_ENCODING, BagWriter
+from exo_bag.writer import MESSAGE_ENCODING, OFFERED_METADATA, SCHEMA_ENCODING, BagWriter
 from exo_core.errors import BagError
 
 REPAIRED_SUFFIX = ".repaired.mcap"
@@ -144,7 +145,7 @@ def _rewrite(
     ):
         topics: dict[int, str] = {}  # channel id -> topic
         counts: dict[str, int] = {}
-        source_record: str | None = None
+        offered: dict[str, str] = {}
         for record in scanner.records():
             if isinstance(record, Message):
                 topic = topics.get(record.channel_id)
@@ -159,16 +160,16 @@ def _rewrite(
                 counts.setdefault(record.topic, 0)
                 _copy_channel(writer, scanner.schemas, record, src)
             elif isinstance(record, Metadata):
-                if record.name == rosbag2.RECORD_NAME:  # the output gets its own
-                    source_record = record.metadata.get(rosbag2.RECORD_KEY, source_record)
-                else:
+                if record.name == OFFERED_METADATA:  # the output gets its own of these two
+                    offered = dict(record.metadata)
+                elif record.name != rosbag2.RECORD_NAME:
                     writer.add_metadata(record.name, record.metadata)
         if not scanner.complete and scanner.chunks == 0:
             raise BagError(
                 f"bag {src} is truncated or damaged at byte {scanner.end_offset} and holds no "
                 "complete chunk: nothing to repair"
             )
-        _keep_final_offers(writer, source_record, src)
+        _keep_final_offers(writer, offered)
         damage = scanner.damage
         if damage is not None:
             writer.add_metadata(
@@ -184,20 +185,18 @@ def _rewrite(
     return report, writer.bag_metadata()
 
 
-def _keep_final_offers(writer: BagWriter, record: str | None, src: pathlib.Path) -> None:
-    """Carry a finished source's final offered profiles (its ``rosbag2`` record) over.
+def _keep_final_offers(writer: BagWriter, offered: dict[str, str]) -> None:
+    """Carry a finished source's ``exostack_offered_qos`` over to the copy.
 
-    A record that does not parse is left behind: the channels' own profiles stand.
+    Profiles that do not parse are left behind: the channel's own stand for that topic.
     """
-    if record is None:
-        return
-    try:
-        offers = rosbag2.offered_qos_by_topic(rosbag2.parse_metadata(record, str(src)), str(src))
-    except BagError:
-        return
-    for topic, offered in offers.items():
-        if topic in writer.topics:
-            writer.offer(topic, offered)
+    for topic, text in offered.items():
+        if topic not in writer.topics:
+            continue
+        try:
+            writer.offer(topic, rosbag2.parse_qos_profiles(text))
+        except BagError:
+            continue
 
 
 def _copy_channel(

@@ -9,7 +9,9 @@ one of their own:
 - a metadata record named ``rosbag2`` whose one key, ``serialized_metadata``, holds the bag's
   ``BagMetadata`` in YAML (``bag_metadata``, ``serialized_metadata``). rosbag2 writes one when it
   opens the file and another when it closes it, and its reader keeps the last; the project's
-  writer writes only the last one, when the counts and times are known;
+  writer writes only the last one, when the counts and times are known. Its topics are
+  described as their channels are (rosbag2 fills both from one ``TopicMetadata``, and rosbags
+  relies on it);
 - in the folder layout, ``DIR/metadata.yaml`` (the same ``BagMetadata`` under
   ``rosbag2_bagfile_information``) beside the one storage file ``DIR/DIR_0.mcap``.
 

@@ -7,6 +7,15 @@ message encoding ``cdr``, the ``offered_qos_profiles`` of their publishers and t
 ``topic_type_hash`` of their type, and, when the file is finished, rosbag2's ``rosbag2``
 metadata record (``exo_bag.rosbag2``) beside the run's own ``exostack`` one.
 
+A channel's metadata is fixed when it is written (MCAP cannot change it), and the ``rosbag2``
+record must describe each topic as its channel does: rosbags' reader of rosbag2 folders
+matches ``metadata.yaml``'s topics to the storage's channels by their QoS too, and drops the
+messages of a topic whose profiles differ (measured with rosbags 0.11.9), and rosbag2 never
+makes them differ. So the profiles of publishers that come after a topic's channel was written
+(``offer``) go to a record of the project's own, ``exostack_offered_qos`` (``OFFERED_METADATA``):
+per topic, every publisher seen, in the same YAML; ``exo_bag.reader.read_offered_qos`` gives
+them.
+
 Crash safety is the reason for two choices here. Chunks are not compressed: the ``zstandard``
 module that ``mcap`` needs for zstd is not part of this environment, and uncompressed chunks keep
 a killed file readable by any tool. And every record goes to the operating system as soon as
@@ -33,6 +42,8 @@ from exo_core.errors import BagError
 
 METADATA_NAME: Final = "exostack"
 """Name of the metadata record that holds the run's key/value description."""
+OFFERED_METADATA: Final = "exostack_offered_qos"
+"""Name of the record of every publisher's offered QoS per topic, written at the end."""
 
 PROFILE: Final = "ros2"
 SCHEMA_ENCODING: Final = "ros2msg"
@@ -91,9 +102,10 @@ class _Topic:
     """What the ``rosbag2`` record says of one registered topic."""
 
     type_name: str
-    offered: tuple[rosbag2.OfferedQos, ...]
+    offered: tuple[rosbag2.OfferedQos, ...]  # the channel's
     type_hash: str
     count: int = 0
+    seen: tuple[rosbag2.OfferedQos, ...] | None = None  # every publisher's (None: the channel's)
 
 
 class BagWriter:
@@ -186,7 +198,7 @@ class BagWriter:
 
         The schema is the type's complete definition, from the message files installed here.
         The channel's metadata is fixed from here on (MCAP has no way to change it); a later
-        answer on the publishers goes to the ``rosbag2`` record (``offer``).
+        answer on the publishers goes to the ``exostack_offered_qos`` record (``offer``).
 
         Args:
             topic: The topic name, e.g. ``/joint_states``.
@@ -220,8 +232,8 @@ class BagWriter:
         """Register a topic with the schema text and channel metadata given (a copied bag's).
 
         The ``rosbag2`` record takes the topic's offered profiles and type hash from that
-        metadata; profiles it cannot read (a foreign writer's) are left out of the record, the
-        channel keeps them as they are.
+        metadata; profiles it cannot read (a foreign writer's) are left out of the records,
+        the channel keeps them as they are.
 
         Args:
             topic: The topic name.
@@ -261,9 +273,10 @@ class BagWriter:
         self._topics[topic] = _Topic(type_name, offered, metadata.get(rosbag2.TYPE_HASH_KEY, ""))
 
     def offer(self, topic: str, offered: Sequence[rosbag2.OfferedQos]) -> None:
-        """Set the profiles of every publisher the topic had, for the ``rosbag2`` record.
+        """Set the profiles of every publisher the topic had, for ``exostack_offered_qos``.
 
-        The final answer, once publishers that came after the channel was written are known.
+        The final answer, once publishers that came after the channel was written are known;
+        the channel and the ``rosbag2`` record keep the profiles it was written with.
 
         Raises:
             BagError: The bag is closed or the topic is not registered.
@@ -272,23 +285,24 @@ class BagWriter:
         info = self._topics.get(topic)
         if info is None:
             raise BagError(f"topic {topic} is not registered in {self._path}")
-        info.offered = tuple(offered)
+        info.seen = tuple(offered)
 
     def add_metadata(self, name: str, metadata: Mapping[str, str]) -> None:
         """Add a metadata record (key/value pairs under ``name``), as a copied bag had it.
 
         An ``exostack`` record also becomes the ``rosbag2`` record's ``custom_data``. A
-        ``rosbag2`` record is refused: the writer writes its own when it finishes the file.
+        ``rosbag2`` or ``exostack_offered_qos`` record is refused: the writer writes its own
+        when it finishes the file (a copy passes the latter's profiles to ``offer``).
 
         Raises:
-            BagError: The bag is closed, the record is a ``rosbag2`` one, an entry is not str
-                to str, or the file cannot be written.
+            BagError: The bag is closed, the record is one the writer writes, an entry is not
+                str to str, or the file cannot be written.
         """
         self._check_open()
-        if name == rosbag2.RECORD_NAME:
+        if name in (rosbag2.RECORD_NAME, OFFERED_METADATA):
             raise BagError(
-                f"the {rosbag2.RECORD_NAME!r} metadata record of {self._path} is written when "
-                "it is finished, from its own counts"
+                f"the {name!r} metadata record of {self._path} is written when it is "
+                "finished, from what it holds"
             )
         _check_metadata(metadata)
         try:
@@ -368,8 +382,17 @@ class BagWriter:
         except OSError as exc:
             raise BagError(f"cannot write bag {self._path}: {exc.strerror or exc}") from None
 
+    def offered_qos(self) -> dict[str, tuple[rosbag2.OfferedQos, ...]]:
+        """Every publisher's profile per topic, as ``exostack_offered_qos`` holds it."""
+        return {
+            topic: info.offered if info.seen is None else info.seen
+            for topic, info in self._topics.items()
+        }
+
     def close(self) -> None:
-        """Write the ``rosbag2`` record, the last chunk, the summary and the footer; close.
+        """Write the closing records, the last chunk, the summary and the footer; close the file.
+
+        The closing records are ``exostack_offered_qos`` and ``rosbag2``.
 
         Calling it again does nothing; ``bag_metadata`` then gives the record written.
 
@@ -380,7 +403,9 @@ class BagWriter:
             return
         metadata = self.bag_metadata()
         self._closed = True
+        offered = {t: rosbag2.qos_profiles_yaml(q) for t, q in self.offered_qos().items()}
         try:
+            self._writer.add_metadata(OFFERED_METADATA, offered)
             self._writer.add_metadata(
                 rosbag2.RECORD_NAME, {rosbag2.RECORD_KEY: rosbag2.serialized_metadata(metadata)}
             )

@@ -22,8 +22,9 @@ A topic's channel is written when the first offer or the first message for it co
 is first, so that its ``offered_qos_profiles`` are those of the publishers the recorder knew by
 then (as ``ros2 bag record``, which subscribes when it discovers a publisher); a topic that
 never had either gets its channel when the bag is finished. MCAP fixes a channel's metadata
-when it is written, so offers that come later go to the ``rosbag2`` record's
-``topics_with_message_count`` (and ``metadata.yaml``): the final answer, every publisher seen.
+when it is written, and the ``rosbag2`` record (and ``metadata.yaml``) must say what the
+channel says, so offers that come later go to the ``exostack_offered_qos`` record
+(``exo_bag.writer``): the final answer, every publisher seen.
 In the folder layout (``WriterSpec.folder``) the bag is ``DIR/DIR_0.mcap``, and
 ``DIR/metadata.yaml`` is written once the file is finished. Child to parent, on
 its stdout, one line each: ``ready`` once the bag is created (or ``error: ...``), and at the end

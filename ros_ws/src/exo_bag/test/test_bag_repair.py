@@ -31,7 +31,7 @@ from exo_bag.reader import (
 )
 from exo_bag.repair import RepairReport, repair_bag, repaired_path
 from exo_bag.rosbag2 import OfferedQos
-from exo_bag.writer import BagWriter
+from exo_bag.writer import OFFERED_METADATA, BagWriter
 from exo_core.errors import BagError
 from exo_core.joint_state_cdr import JointStateEncoder
 
@@ -121,10 +121,8 @@ def _check_repaired(source: Path, repaired: Path, report: RepairReport) -> None:
     assert got_messages == messages
     assert got_channels == channels
     repair_records = [values for name, values in got_metadata if name == REPAIR_METADATA]
-    own = (REPAIR_METADATA, rosbag2.RECORD_NAME)  # the output's own records
-    assert [m for m in got_metadata if m[0] not in own] == [
-        m for m in metadata if m[0] != rosbag2.RECORD_NAME
-    ]
+    own = (REPAIR_METADATA, rosbag2.RECORD_NAME, OFFERED_METADATA)  # the output's own records
+    assert [m for m in got_metadata if m[0] not in own] == [m for m in metadata if m[0] not in own]
     assert topic_counts(repaired) == report.counts
     # One rosbag2 record, of the repaired bag's own messages.
     assert [name for name, _ in got_metadata].count(rosbag2.RECORD_NAME) == 1

@@ -22,10 +22,12 @@ The offered profiles come from the graph (``get_publishers_info_by_topic``), one
 as DDS discovery reports them (``history: unknown``, ``depth: 0``: discovery does not carry
 them; rosbag2 records the same). A topic's channel is written when its first publisher is seen
 or its first message taken, with the publishers known then (rosbag2 subscribes on discovery,
-which is the same moment); MCAP fixes a channel's metadata when it is written, so the publishers
-seen after that (watched on each status report, when a topic's publisher count changes) are
-added to the ``rosbag2`` record's ``topics_with_message_count`` (and ``metadata.yaml``): the
-final answer, every publisher the recorder saw. A publisher that comes and goes between two
+which is the same moment). MCAP fixes a channel's metadata when it is written, and the
+``rosbag2`` record and ``metadata.yaml`` describe each topic as its channel does (rosbags'
+folder reader drops the messages of a topic whose profiles differ between the two), so the
+publishers seen after that (watched on each status report, when a topic's publisher count
+changes) go to the bag's ``exostack_offered_qos`` record: the final answer, every publisher
+the recorder saw (``exo_bag.reader.read_offered_qos``). A publisher that comes and goes between two
 status reports is not seen; with ``status_period_s`` 0 the publishers are only looked at when
 a topic's first message comes and when the bag is finished.
 

@@ -147,3 +147,38 @@ def test_impedance_on_another_model_is_one_line(
     assert main(["sim", "--model", model, "--controller", "impedance", "--duration", "0.01"]) == 2
     err = capsys.readouterr().err
     assert "impedance control is for prosthesis3" in err and "Traceback" not in err
+
+
+def test_run_records_a_rosbag2_folder_that_score_repair_and_rosbags_read(
+    tmp_path: Path, capfd: pytest.CaptureFixture[str]
+) -> None:
+    """``--bag DIR`` (no ``.mcap``): ``DIR/metadata.yaml`` and ``DIR/DIR_0.mcap``, as
+    ``ros2 bag record -s mcap -o DIR`` makes them; the same path is the recorder's."""
+    from rosbags.rosbag2 import Reader as Rosbag2Reader
+    from rosbags.typesys import Stores, get_typestore
+
+    from exo_bag.reader import read_rosbag2_metadata, topic_counts
+
+    bag = tmp_path / "walk"
+    flags = ["--duration", "0.05", "--json"]
+    assert main(["run", *flags, "--bag", str(bag)]) == 0
+    run = json.loads(capfd.readouterr().out)
+    assert run["bag"] == str(bag)
+    assert sorted(p.name for p in bag.iterdir()) == ["metadata.yaml", "walk_0.mcap"]
+    assert main(["score", str(bag), "--json"]) == 0
+    assert json.loads(capfd.readouterr().out)["scores"] == run["scores"]
+    counts = topic_counts(bag)
+    assert counts["/joint_states"] == 51
+    assert read_rosbag2_metadata(bag)["message_count"] == sum(counts.values())
+    typestore = get_typestore(Stores.ROS2_JAZZY)
+    with Rosbag2Reader(bag) as reader:
+        assert {c.topic: c.msgcount for c in reader.connections} == counts
+        assert all(c.digest.startswith("RIHS01_") for c in reader.connections)
+        states = [
+            typestore.deserialize_cdr(raw, c.msgtype)
+            for c, _, raw in reader.messages()
+            if c.topic == "/joint_states"
+        ]
+    assert len(states) == 51 and len(states[-1].position) == 4
+    assert main(["bag", "repair", str(bag)]) == 0
+    assert topic_counts(tmp_path / "walk.repaired") == counts

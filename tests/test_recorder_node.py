@@ -15,7 +15,10 @@ from pathlib import Path
 
 import pytest
 import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from mcap.reader import make_reader
 from rclpy.context import Context
+from rclpy.duration import Duration
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rclpy.publisher import Publisher
@@ -233,3 +236,117 @@ def test_chunks_are_small_and_flushed_often_by_default(ctx: Context, tmp_path: P
         assert recorder.get_parameter("flush_period_s").value == 0.1
     finally:
         recorder.destroy_node()
+
+
+LATCHED = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=1,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
+WATCHED = QoSProfile(  # reliable, as the recorder's subscriptions are, but with a deadline
+    history=HistoryPolicy.KEEP_LAST,
+    depth=10,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+    deadline=Duration(seconds=2.5),
+)
+
+
+@pytest.mark.parametrize("layout", ["file", "folder"])
+def test_the_bag_holds_the_qos_each_publisher_offered_and_the_types_hash(
+    ctx: Context, tmp_path: Path, layout: str
+) -> None:
+    """A transient_local depth-1 publisher before the first message, one with a deadline after.
+
+    The channel (and the rosbag2 record, and metadata.yaml) carry the first, as the graph
+    reported it; the bag's exostack_offered_qos record carries both. The type hash is the one
+    the publishers announce. The folder layout opens in rosbags, every message decoded.
+    """
+    from rosbags.interfaces import QosDurability, QosReliability
+    from rosbags.rosbag2 import Reader as Rosbag2Reader
+    from rosbags.typesys import Stores, get_typestore
+
+    from exo_bag import rosbag2
+    from exo_bag.nodes.recorder_node import STATUS_TOPIC, offered_qos
+    from exo_bag.reader import read_offered_qos, read_rosbag2_metadata
+
+    topic = f"/exo_rec_{uuid.uuid4().hex[:8]}/latched"
+    bag = tmp_path / ("qos.mcap" if layout == "file" else "qos")
+    recorder = RecorderNode(
+        context=ctx,
+        parameter_overrides=[
+            Parameter("bag_path", value=str(bag)),
+            Parameter("topics", value=[topic]),
+            Parameter("types", value=["std_msgs/msg/String"]),
+            Parameter("status_period_s", value=0.05),
+        ],
+    )
+    publisher_node = rclpy.create_node(f"qos_pub_{os.getpid()}", context=ctx)
+    status: dict[str, str] = {}
+    publisher_node.create_subscription(
+        DiagnosticArray,
+        STATUS_TOPIC,
+        lambda m: status.update({kv.key: kv.value for s in m.status for kv in s.values}),
+        10,
+    )
+    executor = SingleThreadedExecutor(context=ctx)
+    executor.add_node(recorder)
+    executor.add_node(publisher_node)
+    try:
+        latched = publisher_node.create_publisher(String, topic, LATCHED)
+        _spin_until(executor, _subscribed(latched))
+        [info] = publisher_node.get_publishers_info_by_topic(topic)
+        announced_hash = str(info.topic_type_hash)
+        first = offered_qos(info.qos_profile)
+        latched.publish(String(data="first"))
+        _spin_until(executor, lambda: recorder.received(topic) == 1)
+        watched = publisher_node.create_publisher(String, topic, WATCHED)
+        _spin_until(executor, lambda: status.get(f"publishers {topic}") == "2")
+        second = next(
+            offered_qos(i.qos_profile)
+            for i in publisher_node.get_publishers_info_by_topic(topic)
+            if i.qos_profile.durability == DurabilityPolicy.VOLATILE
+        )
+        _spin_until(executor, _subscribed(watched))
+        watched.publish(String(data="second"))
+        _spin_until(executor, lambda: recorder.received(topic) == 2)
+    finally:
+        executor.shutdown()
+        publisher_node.destroy_node()
+        recorder.destroy_node()
+
+    # What DDS discovery reports of a publisher: no history or depth (rosbag2 records the same).
+    assert (first.history, first.depth) == ("unknown", 0)
+    assert (first.reliability, first.durability) == ("reliable", "transient_local")
+    assert (second.reliability, second.durability) == ("reliable", "volatile")
+    assert second.deadline_ns == 2_500_000_000 and first.deadline_ns == rosbag2.INFINITE_NS
+    storage = bag if layout == "file" else bag / "qos_0.mcap"
+    with storage.open("rb") as stream:
+        summary = make_reader(stream).get_summary()
+    assert summary is not None
+    [channel] = summary.channels.values()
+    assert rosbag2.parse_qos_profiles(channel.metadata["offered_qos_profiles"]) == (first,)
+    assert channel.metadata["topic_type_hash"] == announced_hash
+    assert announced_hash.startswith("RIHS01_")
+    record = read_rosbag2_metadata(bag)
+    assert rosbag2.offered_qos_by_topic(record, "record") == {topic: (first,)}
+    [entry] = record["topics_with_message_count"]
+    assert entry["message_count"] == 2 == record["message_count"]
+    assert entry["topic_metadata"]["type_description_hash"] == announced_hash
+    assert read_offered_qos(bag) == {topic: (first, second)}
+    if layout == "folder":
+        assert sorted(p.name for p in bag.iterdir()) == ["metadata.yaml", "qos_0.mcap"]
+        typestore = get_typestore(Stores.ROS2_JAZZY)
+        with Rosbag2Reader(bag) as reader:
+            [connection] = reader.connections
+            [qos] = connection.ext.offered_qos_profiles
+            assert (qos.reliability, qos.durability) == (
+                QosReliability.RELIABLE,
+                QosDurability.TRANSIENT_LOCAL,
+            )
+            assert connection.digest == announced_hash
+            texts = [
+                typestore.deserialize_cdr(raw, c.msgtype).data for c, _, raw in reader.messages()
+            ]
+        assert texts == ["first", "second"]

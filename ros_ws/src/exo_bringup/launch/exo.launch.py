@@ -5,7 +5,8 @@
 
 Arguments: ``scenario`` (an installed scenario's name or a parameter file; empty: the
 defaults), ``model``, ``controller`` and ``duration`` (s; over the scenario), ``bag`` (record
-to this MCAP file; empty: the scenario's ``recorder: bag_path``, else no recording). The nodes
+to this bag: a ``.mcap`` file, or any other path a rosbag2 folder; empty: the scenario's
+``recorder: bag_path``, else no recording). The nodes
 and their parameters are ``exo_bringup.composition.compose`` of the scenario, the function
 ``exo run`` uses in-process. The run ends when the plant is done: its exit shuts the launch
 down, and the recorder, on SIGINT, finishes the bag.
@@ -26,7 +27,8 @@ ARGUMENTS = {
     "scenario": "an installed scenario's name or a parameter file (empty: the defaults)",
     "model": "the plant model, over the scenario's (empty: the scenario's)",
     "controller": "the controller, over the scenario's (empty: the scenario's)",
-    "bag": "record to this MCAP file (empty: the scenario's recorder bag_path, else none)",
+    "bag": "record to this bag: a .mcap file, else a rosbag2 folder (empty: the scenario's "
+    "recorder bag_path, else none)",
     "duration": "simulated seconds, over the scenario's (empty: the scenario's)",
 }
 

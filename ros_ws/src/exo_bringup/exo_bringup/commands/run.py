@@ -52,7 +52,8 @@ def add_parser(sub: Any) -> None:
     common.add_scenario_flags(p)
     p.add_argument(
         "--bag",
-        help=f"output MCAP bag (default: the scenario's recorder bag_path, else {common.DEMO_BAG})",
+        help="output bag: a .mcap file, any other path a rosbag2 folder (DIR/metadata.yaml, "
+        f"DIR/DIR_0.mcap; default: the scenario's recorder bag_path, else {common.DEMO_BAG})",
     )
     p.add_argument(
         "--rate", type=float, help="real-time factor; 0 = as fast as possible (the default)"

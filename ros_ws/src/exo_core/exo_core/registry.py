@@ -15,6 +15,21 @@ from importlib.metadata import EntryPoint, entry_points
 from exo_core.errors import ParameterError
 
 
+@functools.cache
+def _exostack_points() -> Mapping[str, tuple[EntryPoint, ...]]:
+    """Every entry point of an ``exostack.*`` group, by group, from one scan.
+
+    Finding entry points reads every installed distribution's metadata (about 0.1 s with the
+    ROS wheels here), whatever the group: the laws' and the models' registries share one scan,
+    so that ``exo --help``, which lists both, pays it once.
+    """
+    found: dict[str, list[EntryPoint]] = {}
+    for ep in entry_points():
+        if ep.group.startswith("exostack."):
+            found.setdefault(ep.group, []).append(ep)
+    return {group: tuple(eps) for group, eps in found.items()}
+
+
 class Registry[T]:
     """Names to ``T`` through the entry-point group ``group``.
 
@@ -45,11 +60,12 @@ class Registry[T]:
 
     def _points(self) -> Mapping[str, EntryPoint]:
         if self._entry_points is None:
-            self._entry_points = {ep.name: ep for ep in entry_points(group=self.group)}
+            self._entry_points = {ep.name: ep for ep in _exostack_points().get(self.group, ())}
         return self._entry_points
 
     def refresh(self) -> None:
         """Look the entry points up again (after installing a package in this process)."""
+        _exostack_points.cache_clear()
         self._entry_points = None
         self.get.cache_clear()
 

@@ -26,8 +26,7 @@ import numpy as np
 from exo_core.config import bounded, config_from_mapping
 from exo_core.errors import ParameterError
 from exo_core.units import NS_PER_S
-
-KINDS = ("none", "type1", "type2", "step", "impulse")
+from exo_plant.perturbation_kinds import KINDS
 
 
 @dataclass(frozen=True)

@@ -12,18 +12,14 @@ from functools import partial
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from exo_bringup.scenario import (
-    Scenario,
-    load_scenario,
-)
-from exo_controllers.config import ControllerConfig
 from exo_controllers.registry import law_names
 from exo_core.errors import ScenarioError
-from exo_plant.perturbation import KINDS
-from exo_plant.references.walker9 import CYCLE_S as WALKER9_CYCLE_S
+from exo_plant.perturbation_kinds import KINDS
 from exo_plant.registry import model_names
 
-if TYPE_CHECKING:
+if TYPE_CHECKING:  # imported where used: ``exo --help`` imports no NumPy (test_cli_imports.py)
+    from exo_bringup.scenario import Scenario
+    from exo_controllers.config import ControllerConfig
     from exo_core.records import RunData
 
 DEMO_BAG = "bags/demo.mcap"
@@ -130,6 +126,8 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
     if scenario and params:
         raise ScenarioError("--scenario and --params name the same thing: give one")
     source = scenario or params
+    from exo_bringup.scenario import load_scenario
+
     return load_scenario(source, overrides, args.controller, getattr(args, "impedance", None))
 
 
@@ -195,6 +193,7 @@ def walker9_report(
     if controller is not None:
         gain = feedback_gain(controller, run.t_s[:-1])  # the samples commands answered
         if controller.gait:
+            from exo_plant.references.walker9 import CYCLE_S as WALKER9_CYCLE_S
             from exo_plant.references.walker9 import Walker9Reference
 
             cycles = max(1, math.ceil(float(run.t_s[-1]) / WALKER9_CYCLE_S - 1e-9))

@@ -8,11 +8,6 @@ from pathlib import Path
 from typing import Any
 
 from exo_bringup.commands import common
-from exo_bringup.scenario import (
-    controller_names_in,
-    find_scenario,
-    read_sections,
-)
 from exo_controllers.registry import law_names
 from exo_tuner.errors import ExoTunerError
 
@@ -25,6 +20,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
     spec = args.controllers
     if spec is None:  # the scenario's controller sections, else Table 5's four
         source = args.scenario or args.params
+        from exo_bringup.scenario import controller_names_in, find_scenario, read_sections
+
         present = controller_names_in(read_sections(find_scenario(source))) if source else []
         spec = ",".join(present) or "fl_lqr,pid,ctc,smc"
     names = [n.strip() for n in spec.split(",") if n.strip()]

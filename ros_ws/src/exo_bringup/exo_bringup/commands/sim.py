@@ -9,13 +9,13 @@ from typing import Any
 
 from exo_bringup.commands import common
 from exo_core.errors import ExoError
-from exo_plant.perturbation import schedule
-from exo_plant.plant_core import PlantCore, run_verdict
 
 
 def cmd_sim(args: argparse.Namespace) -> int:
     """Headless run (no ROS): the same cores in a plain loop."""
     from exo_core.records import run_data_from_trajectory
+    from exo_plant.perturbation import schedule
+    from exo_plant.plant_core import PlantCore, run_verdict
     from exo_sim.engine import Run, engine_for
 
     scenario = common.scenario_from_args(args)

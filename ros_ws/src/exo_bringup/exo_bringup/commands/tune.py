@@ -5,15 +5,16 @@ from __future__ import annotations
 import argparse
 import json
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import numpy as np
 import yaml
 
 from exo_bringup import progress as bar
 from exo_bringup.commands import common
-from exo_plant.config import PlantConfig
 from exo_tuner.errors import ExoTunerError
+
+if TYPE_CHECKING:  # imported where used: ``exo --help`` imports no NumPy
+    from exo_plant.config import PlantConfig
 
 
 def cmd_tune_lqr_weights(args: argparse.Namespace) -> int:
@@ -96,6 +97,8 @@ def cmd_tune_lqr_weights(args: argparse.Namespace) -> int:
             f"R^2 {', '.join(f'{v:.4f}' for v in result.doe.r2)}; adjusted "
             f"{', '.join(f'{v:.4f}' for v in result.doe.adjusted_r2)}"
         )
+        import numpy as np
+
         gap = np.abs(result.resimulated - result.f).max(axis=0)
         print(f"surrogate vs re-simulated, max |difference| [%]: {np.round(gap, 3).tolist()}")
     print(f"chosen R written to {out} (use: ./exo run --params {out})")
@@ -104,6 +107,8 @@ def cmd_tune_lqr_weights(args: argparse.Namespace) -> int:
 
 def cmd_tune_impedance(args: argparse.Namespace) -> int:
     """NSBBO over prosthesis3's knee impedance (Khademi eq. 28); writes the chosen point."""
+    import numpy as np
+
     from exo_tuner.impedance.report import plot_front, report, write_parameter_file
     from exo_tuner.impedance.search import TuneProgress, tune_impedance
     from exo_tuner.impedance.settings import GENERATIONS, ImpedanceTuningConfig

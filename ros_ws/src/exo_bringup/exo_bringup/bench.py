@@ -1,15 +1,22 @@
 """``exo bench``: real-time factors of the headless loop and of the graph, and the per-step split.
 
 A benchmark prints numbers; nothing here asserts. Each figure is the best of ``repeats`` runs
-(the least disturbed by the rest of the machine).
+(the least disturbed by the rest of the machine). Machines here vary 2-3x in speed from hour
+to hour, so the graph's step is also given as a multiple of a floor timed in the same run:
+rclpy's own round trip of a raw 4-joint JointState between two nodes on one EventsExecutor,
+the least a lockstep step through rclpy can cost (``rclpy_floor_us``).
+
+The report is a list of ``Figure``: a stable snake_case key with its unit in the name (what
+``exo bench --json`` prints, for machines) and a label (the table, for people).
 """
 
 from __future__ import annotations
 
+import statistics
 import tempfile
 import time
 from collections.abc import Callable
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from functools import partial
 from pathlib import Path
 
@@ -101,10 +108,92 @@ def _loop(engine: Engine, scoring: ScoringEngine, runs: list[Run]) -> Callable[[
     return partial(engine.run, runs)
 
 
+@dataclass(frozen=True)
+class Figure:
+    """One figure of the report.
+
+    Attributes:
+        key: snake_case, its unit at the end (``_us``, ``_ms``, ``_pct``, ``_rtf``, ``_hz``,
+            ``_s``); stable across versions, for machines (``--json``).
+        label: what the table shows, for people.
+        value: a number, a string, or None where it does not apply (no compiled model).
+    """
+
+    key: str
+    label: str
+    value: float | int | str | None
+
+
+FLOOR_TOPICS = ("/exo_bench_floor/state", "/exo_bench_floor/command")
+
+
+def rclpy_floor_us(round_trips: int = 2000, warmup: int = 200) -> float:
+    """Median round trip, us, of rclpy's own lockstep: the floor of a graph step.
+
+    Two nodes in one process on one EventsExecutor; one publishes a 4-joint JointState
+    (pre-serialized bytes), the other answers each with one (raw subscriptions both ways): a
+    state/command ping-pong with no model, no law and no conversion, on the graph's QoS.
+    """
+    import rclpy
+    from rclpy.experimental import EventsExecutor
+    from rclpy.serialization import serialize_message
+    from sensor_msgs.msg import JointState
+
+    from exo_core.ros.messages import LOCKSTEP_QOS
+
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    try:
+        plant = rclpy.create_node("exo_bench_floor_plant", context=context)
+        controller = rclpy.create_node("exo_bench_floor_controller", context=context)
+        names = [f"j{i}" for i in range(4)]
+        state = serialize_message(
+            JointState(name=names, position=[0.1] * 4, velocity=[0.2] * 4, effort=[0.0] * 4)
+        )
+        command = serialize_message(JointState(name=names, effort=[1.0] * 4))
+        state_pub = plant.create_publisher(JointState, FLOOR_TOPICS[0], LOCKSTEP_QOS)
+        command_pub = controller.create_publisher(JointState, FLOOR_TOPICS[1], LOCKSTEP_QOS)
+        times: list[float] = []
+        sent = [0.0]
+
+        def on_state(data: bytes) -> None:
+            command_pub.publish(command)
+
+        def on_command(data: bytes) -> None:
+            now = time.perf_counter()
+            times.append(now - sent[0])
+            if len(times) < warmup + round_trips:
+                sent[0] = time.perf_counter()
+                state_pub.publish(state)
+
+        controller.create_subscription(
+            JointState, FLOOR_TOPICS[0], on_state, LOCKSTEP_QOS, raw=True
+        )
+        plant.create_subscription(JointState, FLOOR_TOPICS[1], on_command, LOCKSTEP_QOS, raw=True)
+        executor = EventsExecutor(context=context)
+        executor.add_node(plant)
+        executor.add_node(controller)
+        deadline = time.monotonic() + 30.0
+        while not (state_pub.get_subscription_count() and command_pub.get_subscription_count()):
+            if time.monotonic() > deadline:
+                raise RuntimeError("bench: the floor's two nodes did not match within 30 s")
+            executor.spin_once(timeout_sec=0.01)
+        sent[0] = time.perf_counter()
+        state_pub.publish(state)
+        while len(times) < warmup + round_trips:
+            executor.spin_once(timeout_sec=1.0)
+        executor.shutdown()
+        plant.destroy_node()
+        controller.destroy_node()
+    finally:
+        context.try_shutdown()
+    return statistics.median(times[warmup:]) * 1e6
+
+
 def run_bench(
     plant_config: PlantConfig, controller_config: ControllerConfig, repeats: int = 3
-) -> dict[str, object]:
-    """Measure and return the report (keys are human-readable, values numbers or strings)."""
+) -> list[Figure]:
+    """Measure and return the report (``Figure``: a stable key, a label, a value)."""
     sim_s = PlantCore(plant_config).n_steps * plant_config.control_period_s
     headless = []
     for _ in range(repeats):
@@ -156,46 +245,102 @@ def run_bench(
     steps = splits[0][2]
     per_step_graph = g / steps
     core = PlantCore(plant_config)
-    extra: dict[str, object] = {}
+    design_text = None
     if periodic:
         from exo_controllers.builtin import periodic_design
 
         d = periodic_design(controller_config)
-        extra["periodic LQR design"] = (
+        design_text = (
             f"{len(d.node_times_s)} nodes, {d.sweeps} Riccati sweeps, change {d.change:.1e}, "
             f"residual {d.residual:.1e}, monodromy spectral radius {d.spectral_radius:.3f}, "
             f"worst cond(I - h A) {d.max_condition:.2e} at node {d.max_condition_node}"
         )
-    return {
-        "scenario": f"{plant_config.model}/{controller_config.controller}, "
-        f"{1.0 / plant_config.control_period_s:.0f} Hz control, {sim_s:.3f} s simulated, "
-        f"{int(steps)} steps",
-        "integrator": f"RK4, {core.substeps} substep(s) per control period",
-        **extra,
-        "headless real-time factor (incl. setup)": _sig(sim_s / min(headless)),
-        "headless real-time factor (loop only)": round(
-            plant_config.control_period_s / (dyn + law), 1
+    floor = min(rclpy_floor_us() for _ in range(repeats))
+    graph_us = per_step_graph * 1e6
+    figures = [
+        Figure(
+            "scenario",
+            "scenario",
+            f"{plant_config.model}/{controller_config.controller}, "
+            f"{1.0 / plant_config.control_period_s:.0f} Hz control, {sim_s:.3f} s simulated, "
+            f"{int(steps)} steps",
         ),
-        "headless compiled (the tuners' kernels), one scenario": (
-            _sig(sim_s / min(compiled_one)) if compiled_one else "no compiled model"
+        Figure("model", "model", plant_config.model),
+        Figure("controller", "controller", controller_config.controller),
+        Figure("control_rate_hz", "control rate (Hz)", round(1.0 / plant_config.control_period_s)),
+        Figure("simulated_s", "simulated (s)", round(sim_s, 6)),
+        Figure("steps", "steps", int(steps)),
+        Figure("integrator", "integrator", f"RK4, {core.substeps} substep(s) per control period"),
+    ]
+    if design_text is not None:
+        figures.append(Figure("periodic_lqr_design", "periodic LQR design", design_text))
+    figures += [
+        Figure(
+            "headless_rtf",
+            "headless real-time factor (incl. setup)",
+            _sig(sim_s / min(headless)),
         ),
-        f"headless batched, {batch_size} scenarios: aggregate real-time factor (loop)": (
-            _sig(batch_size * sim_s / min(batch_loop)) if batch_loop else "no batched model"
+        Figure(
+            "headless_loop_rtf",
+            "headless real-time factor (loop only)",
+            round(plant_config.control_period_s / (dyn + law), 1),
         ),
-        "controller design (gains + tables) per scenario (ms)": round(design_s * 1e3, 1),
+        Figure(
+            "headless_compiled_rtf",
+            "headless compiled (the tuners' kernels), one scenario",
+            _sig(sim_s / min(compiled_one)) if compiled_one else None,
+        ),
+        Figure("batch_size", "batched scenarios", batch_size),
+        Figure(
+            "headless_batched_rtf",
+            f"headless batched, {batch_size} scenarios: aggregate real-time factor (loop)",
+            _sig(batch_size * sim_s / min(batch_loop)) if batch_loop else None,
+        ),
+        Figure(
+            "design_ms",
+            "controller design (gains + tables) per scenario (ms)",
+            round(design_s * 1e3, 1),
+        ),
         # Three significant digits: a slow machine's 0.03x is not 0.
-        "graph real-time factor, no recorder": _sig(sim_s / g),
-        "graph real-time factor, with recorder": _sig(sim_s / gr),
-        "recorder overhead (% of graph wall time)": round(100.0 * (gr - g) / g, 1),
-        "graph real-time factor, recorder in its own process": _sig(sim_s / go),
-        "recorder overhead, own process (% of graph wall time)": round(100.0 * (go - g) / g, 1),
-        "per step: dynamics (us)": round(dyn * 1e6, 1),
-        "per step: control law (us)": round(law * 1e6, 1),
-        "per step: messaging and executor (us)": round((per_step_graph - dyn - law) * 1e6, 1),
-        "per step: graph total (us)": round(per_step_graph * 1e6, 1),
-        "repeats": repeats,
-        "numpy": np.__version__,
-    }
+        Figure("graph_rtf", "graph real-time factor, no recorder", _sig(sim_s / g)),
+        Figure("graph_recorded_rtf", "graph real-time factor, with recorder", _sig(sim_s / gr)),
+        Figure(
+            "recorder_overhead_pct",
+            "recorder overhead (% of graph wall time)",
+            round(100.0 * (gr - g) / g, 1),
+        ),
+        Figure(
+            "graph_recorder_process_rtf",
+            "graph real-time factor, recorder in its own process",
+            _sig(sim_s / go),
+        ),
+        Figure(
+            "recorder_process_overhead_pct",
+            "recorder overhead, own process (% of graph wall time)",
+            round(100.0 * (go - g) / g, 1),
+        ),
+        Figure("dynamics_step_us", "per step: dynamics (us)", round(dyn * 1e6, 1)),
+        Figure("law_step_us", "per step: control law (us)", round(law * 1e6, 1)),
+        Figure(
+            "messaging_step_us",
+            "per step: messaging and executor (us)",
+            round((per_step_graph - dyn - law) * 1e6, 1),
+        ),
+        Figure("graph_step_us", "per step: graph total (us)", round(graph_us, 1)),
+        Figure(
+            "floor_round_trip_us",
+            "rclpy floor: raw 4-joint JointState round trip, one executor (us, median)",
+            round(floor, 1),
+        ),
+        Figure(
+            "graph_step_floor_multiple",
+            "graph step as a multiple of the rclpy floor",
+            round(graph_us / floor, 2),
+        ),
+        Figure("repeats", "repeats", repeats),
+        Figure("numpy_version", "numpy", np.__version__),
+    ]
+    return figures
 
 
 def _sig(value: float, digits: int = 3) -> float:

@@ -17,17 +17,22 @@ def cmd_bench(args: argparse.Namespace) -> int:
     scenario = common.scenario_from_args(args)
     plant, controller = scenario.plant, scenario.controller
     report = run_bench(plant, controller, repeats=args.repeats)
-    if args.json:
-        print(json.dumps(report, indent=2))
+    if args.json:  # stable snake_case keys, units in the names (exo_bringup.bench.Figure)
+        print(json.dumps({f.key: f.value for f in report}, indent=2))
     else:
-        for key, value in report.items():
-            print(f"{key:<40} {value}")
+        width = max(len(f.label) for f in report)
+        for f in report:
+            value = "n/a (no such engine for this scenario)" if f.value is None else f.value
+            print(f"{f.label:<{width}}  {value}")
     return 0
 
 
 def add_parser(sub: Any) -> None:
     """Register ``bench`` on the ``exo`` subparsers ``sub``."""
-    p = sub.add_parser("bench", help="real-time factors and per-step costs")
+    p = sub.add_parser(
+        "bench",
+        help="real-time factors and per-step costs (--json: stable keys with units, for machines)",
+    )
     common.add_scenario_flags(p)
     p.add_argument("--repeats", type=int, default=3, help="runs per measurement (best is kept)")
     p.set_defaults(func=cmd_bench)

@@ -73,7 +73,7 @@ def test_nodes_that_never_come_are_named_in_one_line_and_status_4() -> None:
     )
     assert proc.returncode == 4, proc.stderr
     last = proc.stderr.strip().splitlines()[-1]
-    assert last.startswith("plant: not started after 1 s: waiting for ")
+    assert last.startswith("plant: not started after 1 s: waiting for: ")
     assert "my_controller is not running" in last and "recorder is not running" in last
     assert "Traceback" not in proc.stderr
 

@@ -64,12 +64,14 @@ class Switcher(Node):
 
 
 def _run(
-    tmp_path: Path, target: str, via: str = "topic", inactive: bool = False
+    tmp_path: Path, target: str, via: str = "topic", lqr_state: str = "active"
 ) -> tuple[Path, Switcher]:
     """A leg7 run under pd, asked at 0.3 s to hand control to ``target``.
 
-    ``inactive``: ``fl_lqr`` is configured but not active (it takes states, does not answer).
+    ``lqr_state``: the lifecycle state ``fl_lqr`` is left in: "inactive" takes the states and
+    does not answer them, "unconfigured" has no endpoints.
     """
+    inactive = lqr_state != "active"
     bag = tmp_path / "switch.mcap"  # one run a test
     context = rclpy.Context()
     rclpy.init(context=context)
@@ -81,7 +83,7 @@ def _run(
         pd = make_controller_node(context, soft)
         lqr_config = ControllerConfig.of(controller="fl_lqr", model="leg7")
         lqr = make_controller_node(context, lqr_config, autostart=not inactive)
-        if inactive:
+        if lqr_state == "inactive":
             lqr.trigger_configure()
         switcher = Switcher(context, target, SWITCH_AT_NS, via)
         recorder = RecorderNode(
@@ -98,7 +100,8 @@ def _run(
         spin_until(
             executor,
             lambda: (
-                plant._state_pub.get_subscription_count() >= 3
+                plant._state_pub.get_subscription_count()
+                >= (2 if lqr_state == "unconfigured" else 3)
                 and pd._cmd_pub is not None
                 and pd._cmd_pub.get_subscription_count() >= 2
                 and (inactive or (lqr._cmd_pub and lqr._cmd_pub.get_subscription_count() >= 2))
@@ -202,17 +205,22 @@ def test_switch_to_a_controller_not_running_is_refused(tmp_path: Path, target: s
 
 
 @pytest.mark.parametrize(
-    ("target", "inactive", "reason"),
+    ("target", "lqr_state", "reason"),
     [
-        ("mpc", False, "no such controller is running (running: fl_lqr, pd)"),
-        ("fl_lqr", True, "fl_lqr is running but not active"),
+        ("mpc", "active", "no such controller is running (running: fl_lqr, pd)"),
+        ("fl_lqr", "inactive", "fl_lqr is running but not active"),
+        ("fl_lqr", "unconfigured", "fl_lqr is not configured (ros2 lifecycle set /fl_lqr"),
+        ("recorder_taps", "active", "recorder_taps takes the states but does not answer"),
+        ("", "active", "name the controller to hand control to"),
+        ("/pd", "active", "no namespace (did you mean 'pd'?)"),
     ],
+    ids=["not running", "inactive", "unconfigured", "not a controller", "empty", "namespace"],
 )
 def test_a_parameter_switch_answers_no_with_the_reason(
-    tmp_path: Path, target: str, inactive: bool, reason: str
+    tmp_path: Path, target: str, lqr_state: str, reason: str
 ) -> None:
     """``ros2 param set /plant controller NAME`` is refused, with why, and pd keeps control."""
-    bag, switcher = _run(tmp_path, target, "parameter", inactive)
+    bag, switcher = _run(tmp_path, target, "parameter", lqr_state)
     answer = switcher.result()
     assert not answer.successful
     assert reason in answer.reason and "pd keeps control" in answer.reason

@@ -23,8 +23,8 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
-            "recorder = exo_bag.nodes.recorder_node:main",
-            "replay = exo_bag.nodes.replay_node:main",
+            "recorder = exo_bag.executables:recorder",
+            "replay = exo_bag.executables:replay",
         ],
     },
 )

@@ -26,16 +26,16 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
-            "lqr = exo_controllers.nodes.lqr_node:main",
-            "pd = exo_controllers.nodes.pd_node:main",
-            "fl_lqr = exo_controllers.nodes.fl_lqr_node:main",
-            "pid = exo_controllers.nodes.pid_node:main",
-            "ctc = exo_controllers.nodes.ctc_node:main",
-            "smc = exo_controllers.nodes.smc_node:main",
-            "impedance = exo_controllers.nodes.impedance_node:main",
-            "periodic_lqr = exo_controllers.nodes.periodic_lqr_node:main",
+            "lqr = exo_controllers.executables:lqr",
+            "pd = exo_controllers.executables:pd",
+            "fl_lqr = exo_controllers.executables:fl_lqr",
+            "pid = exo_controllers.executables:pid",
+            "ctc = exo_controllers.executables:ctc",
+            "smc = exo_controllers.executables:smc",
+            "impedance = exo_controllers.executables:impedance",
+            "periodic_lqr = exo_controllers.executables:periodic_lqr",
             # any law, the one the node's name names (ros2 run ... -r __node:=NAME)
-            "controller = exo_controllers.nodes.controller_node:main",
+            "controller = exo_controllers.executables:controller",
         ],
         # The project's own laws, found as any other package's are (exo_controllers.registry).
         "exostack.laws": [

@@ -23,8 +23,8 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
-            "plant = exo_plant.nodes.plant_node:main",
-            "perturbation = exo_plant.nodes.perturbation_node:main",
+            "plant = exo_plant.executables:plant",
+            "perturbation = exo_plant.executables:perturbation",
         ],
         # The project's own models, found as any other package's are (exo_plant.registry).
         "exostack.models": [

@@ -51,7 +51,8 @@ def check_node_name(key: str, name: str) -> None:
     """
     if name and not (len(name) <= MAX_NODE_NAME and _NODE_NAME.fullmatch(name)):
         base = name.rsplit("/", 1)[-1]
-        hint = f" (did you mean {base!r}?)" if _NODE_NAME.fullmatch(base) else ""
+        fits = base != name and len(base) <= MAX_NODE_NAME and _NODE_NAME.fullmatch(base)
+        hint = f" (did you mean {base!r}?)" if fits else ""
         raise ParameterError(
             key,
             shown(name),

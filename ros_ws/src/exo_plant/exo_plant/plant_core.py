@@ -201,11 +201,12 @@ class PlantCore:
         """A note when the run is longer than the reference, else None.
 
         The reference is defined on ``[0, duration_s]``; past its end ``reference_at`` holds
-        the final sample (pose, zero velocity). A model with no support of its own there (ssp4
-        in single support) falls away from it and the scores grow without bound, so a run
-        that goes past the end says so, once, where it starts (the plant node's log, ``exo
-        sim``), rather than scoring the held pose silently. More than one control period past
-        the end counts; ``phases`` (or a repeating reference) gives more of it.
+        the final sample (pose, zero velocity). The papers' controllers are designed along the
+        gait, not for a held pose: ssp4's lqr, whose gains are scheduled over the reference,
+        lets the model fall away from it (a new user's trial: 83 rad RMS at the shank over
+        3 s), so a run that goes past the end says so, once, where it starts (the plant
+        node's log, ``exo sim``), rather than scoring the held pose silently. More than one
+        control period past the end counts; ``phases`` (or a repeating reference) gives more.
         """
         run_s = self.n_steps * self.dt_ns / NS_PER_S
         end_s = self.reference.duration_s
@@ -213,9 +214,10 @@ class PlantCore:
             return None
         return (
             f"duration_s {run_s:g} s is past the end of {self.config.model}'s reference "
-            f"({end_s:.4g} s, {self.config.phases} phase(s)): its last {run_s - end_s:.4g} s "
-            "track the reference's final pose, held (more phases, or a shorter duration_s, "
-            "keep the run on the reference)"
+            f"({end_s:.4g} s, {self.config.phases} phase(s)): for its last {run_s - end_s:.4g} s "
+            "the reference holds its final pose, which the gait's controllers were not "
+            "designed to hold (lqr's gains are scheduled over the gait), so the scores of that "
+            "part say little; more phases, or a shorter duration_s, keep the run on the gait"
         )
 
     @property

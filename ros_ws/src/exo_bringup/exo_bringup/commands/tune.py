@@ -28,7 +28,9 @@ def cmd_tune_lqr_weights(args: argparse.Namespace) -> int:
 
     def progress(gen: int, evaluations: int, best: Any) -> None:
         best_text = " ".join(f"{v:.3f}" for v in best)
-        update(gen, f"gen {gen}/{args.gen}  evals {evaluations}  best R1 R2 R3 [%] {best_text}")
+        update(
+            gen, f"gen {gen}/{args.gen}  evals {evaluations}  best of each R1 R2 R3 [%] {best_text}"
+        )
 
     with bar.progress("tune lqr-weights", args.gen, bar.wanted(args)) as update:
         result = tune_lqr_weights(

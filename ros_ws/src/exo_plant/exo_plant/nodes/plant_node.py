@@ -418,9 +418,12 @@ class PlantNode(Node):
                 self._start_when_connected()
             return
         if self._pending is None and time.monotonic() - self._waiting_since > self.timeout_s:
+            # Why, when the addressed controller no longer answers (deactivated, gone).
+            why = self._not_answering(self.active_controller) if self.active_controller else None
             self._fault(
                 "timeout",
-                f"controller timeout: no command within {self.timeout_s} s",
+                f"controller timeout: no command within {self.timeout_s} s"
+                + (f" ({why})" if why else ""),
                 self.core.t_ns,
             )
             self._answer(None)
@@ -456,17 +459,22 @@ class PlantNode(Node):
         """Start once everything is connected; say what is missing, and give up on time."""
         missing = self.unconnected()
         if not missing:
+            if self.options.wait_for_nodes:
+                self.get_logger().info(
+                    f"connected: {', '.join(self.options.wait_for_nodes)}; step 0 at t=0"
+                )
             self.start()
             return
         waited = time.monotonic() - self._created
         limit = self.options.start_timeout_s
         if limit > 0.0 and waited > limit:
-            self.start_failure = f"not started after {limit:g} s: waiting for {'; '.join(missing)}"
+            what = "; ".join(missing)
+            self.start_failure = f"not started after {limit:g} s: waiting for: {what}"
             self.finished = True
             rclpy.try_shutdown(context=self.context)
             return
         if self._waiting_log.due():
-            self.get_logger().info(f"waiting for {'; '.join(missing)}")
+            self.get_logger().info(f"waiting for: {'; '.join(missing)}")
 
     def _on_switch(self, msg: String) -> None:
         """``/controller_switch``: set the ``controller`` parameter to ``msg.data``.
@@ -483,32 +491,55 @@ class PlantNode(Node):
         """Why control cannot go to ``target`` now (None: it can).
 
         A controller is running when its node takes ``/joint_states`` and active when it also
-        publishes ``/joint_commands``: the project's controllers are lifecycle nodes that hold
-        that publisher only while active (``exo_controllers.nodes.controller_node``), and a
-        controller of the user's own answers as long as it runs.
+        publishes ``/joint_commands``: the project's controllers are lifecycle nodes that take
+        the states once configured and hold that publisher only while active
+        (``exo_controllers.nodes.controller_node``), and a controller of the user's own answers
+        as long as it runs. "" (any controller) is a start-up value only: handed over to
+        mid-run, every controller running would answer.
         """
         keeps = f"{self.active_controller or 'any controller'} keeps control"
         name = shown(str(target))
-        if not isinstance(target, str):
-            return f"switch to {name!r} refused: not a node's name; {keeps}"
+        if not isinstance(target, str) or not target:
+            return (
+                f"switch to {name!r} refused: name the controller to hand control to ('' "
+                f"addresses any controller, at start-up only); {keeps}"
+            )
         try:
             check_node_name("controller", target)
-        except ParameterError:
-            return f"switch to {name!r} refused: not a node's name; {keeps}"
+        except ParameterError as err:
+            return f"switch to {name!r} refused: {err.rule}; {keeps}"
+        why = self._not_answering(target)
+        return None if why is None else f"switch to {name!r} refused: {why}; {keeps}"
+
+    def _not_answering(self, target: str) -> str | None:
+        """Why the controller ``target`` does not answer states now (None: it does)."""
         takes = {info.node_name for info in self.get_subscriptions_info_by_topic("/joint_states")}
         answers = {info.node_name for info in self.get_publishers_info_by_topic("/joint_commands")}
         running = takes & answers
         if target in running:
             return None
-        if target and target in takes and target in self.get_node_names():
+        name = shown(target)
+        if target not in self.get_node_names():
             return (
-                f"switch to {name!r} refused: {name} is running but not active (activate it: "
-                f"ros2 lifecycle set /{name} activate); {keeps}"
+                f"no such controller is running (running: {', '.join(sorted(running)) or 'none'})"
             )
-        return (
-            f"switch to {name!r} refused: no such controller is running "
-            f"(running: {', '.join(sorted(running)) or 'none'}); {keeps}"
-        )
+        if not self._is_lifecycle_node(target):
+            what = "takes the states but does not answer" if target in takes else "takes no states"
+            return f"{name} {what}: not a controller"
+        if target in takes:
+            return (
+                f"{name} is running but not active (activate it: ros2 lifecycle set /{name} "
+                "activate)"
+            )
+        return f"{name} is not configured (ros2 lifecycle set /{name} configure, then activate)"
+
+    def _is_lifecycle_node(self, name: str) -> bool:
+        """Whether the node ``name`` (in this namespace) offers the lifecycle services."""
+        try:
+            services = self.get_service_names_and_types_by_node(name, self.get_namespace())
+        except RuntimeError:  # rclpy's NodeNameNonExistentError: it left meanwhile
+            return False
+        return any(s.endswith(f"/{name}/change_state") for s, _ in services)
 
     def _controller_status(self, level: bytes, message: str, t_ns: int) -> None:
         if level != DiagnosticStatus.OK:

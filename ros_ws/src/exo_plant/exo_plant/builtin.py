@@ -18,6 +18,12 @@ from exo_plant.references.prosthesis3 import DEFAULT_STRIDE_S, Prosthesis3Refere
 from exo_plant.references.ssp4 import Ssp4Reference
 from exo_plant.references.walker9 import Walker9Reference
 from exo_plant.registry import ModelSpec
+from exo_plant.skeleton import (
+    leg7_skeleton,
+    prosthesis3_skeleton,
+    ssp4_skeleton,
+    walker9_skeleton,
+)
 
 
 def _make_ssp4(mass_scale: float, subject: tuple[float, float] | None) -> Model:
@@ -113,10 +119,15 @@ def _leg7_reference(
         raise ParameterError(name.get(err.name, err.name), err.value, err.rule) from None
 
 
-SSP4 = ModelSpec(_make_ssp4, _ssp4_reference, MODEL_POLICIES["ssp4"])
-LEG7 = ModelSpec(_make_leg7, _leg7_reference, MODEL_POLICIES["leg7"])
-WALKER9 = ModelSpec(_make_walker9, _walker9_reference, MODEL_POLICIES["walker9"])
-PROSTHESIS3 = ModelSpec(_make_prosthesis3, _prosthesis3_reference, MODEL_POLICIES["prosthesis3"])
+SSP4 = ModelSpec(_make_ssp4, _ssp4_reference, MODEL_POLICIES["ssp4"], ssp4_skeleton)
+LEG7 = ModelSpec(_make_leg7, _leg7_reference, MODEL_POLICIES["leg7"], leg7_skeleton)
+WALKER9 = ModelSpec(_make_walker9, _walker9_reference, MODEL_POLICIES["walker9"], walker9_skeleton)
+PROSTHESIS3 = ModelSpec(
+    _make_prosthesis3,
+    _prosthesis3_reference,
+    MODEL_POLICIES["prosthesis3"],
+    prosthesis3_skeleton,
+)
 
 BUILTIN_SPECS: Mapping[str, ModelSpec] = {
     "ssp4": SSP4,

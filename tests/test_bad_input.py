@@ -232,6 +232,8 @@ def test_an_answer_signed_by_another_controller_is_not_the_steps() -> None:
         ([Parameter("sensor_noise_std_rad", value=1e300)], r"sensor_noise_std_rad.*\[0, 1\] rad"),
         ([Parameter("seed", value=1e20)], r"seed.*must be an integer within \["),
         ([Parameter("controller", value="/pd")], "controller.*did you mean 'pd'"),
+        ([Parameter("skeleton_period_s", value=-0.02)], r"skeleton_period_s.*\(0: no skeleton\)$"),
+        ([Parameter("skeleton_period_s", value=math.nan)], r"skeleton_period_s.*\[0, 1e\+06\] s"),
     ],
 )
 def test_invalid_plant_parameters_fail_at_start_up(overrides: list[Parameter], name: str) -> None:

@@ -16,6 +16,7 @@
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>
+  <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <!-- pip key (python.yaml has no system package for it); mcap itself has no rosdep key: pip `mcap` (mcap-ros2-support pulls it in) -->
   <exec_depend>mcap-ros2-support</exec_depend>

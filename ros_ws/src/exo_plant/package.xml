@@ -17,6 +17,7 @@
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>
+  <exec_depend>visualization_msgs</exec_depend>
   <!-- pinocchio: released into jazzy (ros-jazzy-pinocchio); the venv has the pip wheel `pin` -->
   <exec_depend>pinocchio</exec_depend>
   <!-- Python libraries (keys: rosdep/python.yaml) -->

@@ -385,6 +385,7 @@ class _Run:
             want["/hip_force"] = self.perturber.published
         if plant._grf_pub is not None:
             want["/ground_reaction"] = want["/capacitor"] = plant.published
+        want["/skeleton"] = plant.skeletons_published
         return want
 
     def commands_published(self) -> int:

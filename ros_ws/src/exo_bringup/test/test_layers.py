@@ -33,7 +33,15 @@ ALLOWED: dict[str, set[str]] = {
     },
 }
 # ROS-free: the cores (models, laws, metrics, engines, optimisers); the nodes are adapters.
-ROS = ("rclpy", "sensor_msgs", "geometry_msgs", "rosgraph_msgs", "diagnostic_msgs", "std_msgs")
+ROS = (
+    "rclpy",
+    "sensor_msgs",
+    "geometry_msgs",
+    "rosgraph_msgs",
+    "diagnostic_msgs",
+    "std_msgs",
+    "visualization_msgs",
+)
 PURE = ("exo_core", "exo_plant", "exo_controllers", "exo_scoring", "exo_sim", "exo_tuner")
 ADAPTERS = ("nodes", "ros")
 

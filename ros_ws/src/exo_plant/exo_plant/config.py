@@ -26,6 +26,11 @@ MAX_STD_RAD = 1.0
 hundredths; at 1 rad (57 deg) a measured angle no longer says where the joint is."""
 
 
+MAX_SKELETON_PERIOD_S = 1e6
+"""Longest ``skeleton_period_s``, s (11.6 days of sim time): a run shorter than the period gets
+one skeleton, at t = 0."""
+
+
 def check_steps(key: str, duration_s: float, control_period_s: float) -> int:
     """The control steps in ``duration_s``; a run past ``MAX_STEPS`` is refused under ``key``."""
     steps = duration_s / control_period_s
@@ -171,6 +176,10 @@ class PlantNodeOptions:
         max_unanswered_share: the share of steps that may go without a valid command (zero
             effort: rejected, missing or late answers) before the run counts as failed: the
             plant says so and exits with status 3 (exo run too), in [0, 1].
+        skeleton_period_s: sim s between two ``/skeleton`` messages (the model's skeleton as a
+            ``visualization_msgs/MarkerArray``, ``exo_plant.skeleton``): one goes out with the
+            first state at or after each multiple of it; 0 publishes none; at most
+            ``MAX_SKELETON_PERIOD_S``. Default 0.02 (50 Hz).
     """
 
     command_timeout_s: float = bounded(2.0, low=0.0)
@@ -180,6 +189,7 @@ class PlantNodeOptions:
     autostart: bool = True
     controller: str = ""
     max_unanswered_share: float = bounded(0.1, low=0.0, high=1.0)
+    skeleton_period_s: float = bounded(0.02, low=0.0, high=MAX_SKELETON_PERIOD_S)
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.command_timeout_s) and self.command_timeout_s > 0.0):
@@ -192,6 +202,19 @@ class PlantNodeOptions:
             raise ParameterError(
                 "max_unanswered_share", self.max_unanswered_share, "must be within [0, 1]"
             )
+        if not 0.0 <= self.skeleton_period_s <= MAX_SKELETON_PERIOD_S:  # NaN fails too
+            raise ParameterError(
+                "skeleton_period_s",
+                self.skeleton_period_s,
+                f"must be within [0, {MAX_SKELETON_PERIOD_S:g}] s (0: no skeleton)",
+            )
+
+    @property
+    def skeleton_period_ns(self) -> int:
+        """``skeleton_period_s`` in ns (at least 1 when it is not 0)."""
+        if self.skeleton_period_s == 0.0:
+            return 0
+        return max(1, round(self.skeleton_period_s * NS_PER_S))
 
     @classmethod
     def from_mapping(cls, values: Mapping[str, object]) -> PlantNodeOptions:

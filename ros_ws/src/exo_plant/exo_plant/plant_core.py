@@ -40,6 +40,7 @@ from exo_plant.references.base import Reference
 from exo_plant.references.factory import make_reference
 from exo_plant.references.table import ReferenceTable
 from exo_plant.sensors import NO_DRIVE_INPUT, DriveInput, GroundReaction, KneeEnergy
+from exo_plant.skeleton import Skeleton, SkeletonPose, make_skeleton
 
 # Why a step did not use its command as sent, as reported on /diagnostics (status
 # ``plant/command``, key ``reason``) and counted by the scoring.
@@ -177,6 +178,25 @@ class PlantCore:
         # A state past STATE_LIMIT or non-finite (a period the model cannot follow) ends the run
         # at the last usable state: the sim time of the first state that was not.
         self.diverged_ns: int | None = None
+        self._skeleton: Skeleton | None = None
+        self._skeleton_built = False
+
+    @property
+    def skeleton(self) -> Skeleton | None:
+        """The model's skeleton (``exo_plant.skeleton``; None: the model defines none).
+
+        Built on first use: only the plant node draws it.
+        """
+        if not self._skeleton_built:
+            self._skeleton, self._skeleton_built = make_skeleton(self.model), True
+        return self._skeleton
+
+    def skeleton_pose(self) -> SkeletonPose | None:
+        """The skeleton at the current true state, with the hip force held from now on."""
+        skeleton = self.skeleton
+        if skeleton is None:
+            return None
+        return skeleton.pose(self.q, self.qd, self.hip_force_at(self.t_ns))
 
     @property
     def reference_table(self) -> ReferenceTable:

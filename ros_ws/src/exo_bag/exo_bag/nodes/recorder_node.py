@@ -101,6 +101,7 @@ DEFAULT_TOPICS: Final = (
     "/controller_switch",
     "/ground_reaction",
     "/capacitor",
+    "/skeleton",
 )
 DEFAULT_TYPES: Final = (
     "rosgraph_msgs/msg/Clock",
@@ -113,6 +114,7 @@ DEFAULT_TYPES: Final = (
     "std_msgs/msg/String",
     "geometry_msgs/msg/WrenchStamped",
     "sensor_msgs/msg/BatteryState",
+    "visualization_msgs/msg/MarkerArray",
 )
 CLOCK_TYPE: Final = "rosgraph_msgs/msg/Clock"
 STATUS_TOPIC: Final = "/recorder/status"

@@ -18,6 +18,11 @@ Topics (all reliable, keep-last 1000):
                                                         (voltage V, current A into it, charge
                                                         and capacity Ah, percentage of the
                                                         initial energy); both before /joint_states
+  /skeleton                   visualization_msgs/MarkerArray  the model's skeleton at the true
+                                                        state in frame ``world``, every
+                                                        ``skeleton_period_s`` of sim time, after
+                                                        the state (exo_plant.skeleton,
+                                                        nodes/skeleton_markers.py)
   /joint_commands  (sub)      sensor_msgs/JointState    name + effort, stamp = the state answered
   /hip_force       (sub)      geometry_msgs/WrenchStamped  force.x fore-aft, N, held from its stamp
   /controller_switch (sub)    std_msgs/String           the controller to hand control to
@@ -55,6 +60,7 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import BatteryState, JointState
 from std_msgs.msg import String
+from visualization_msgs.msg import MarkerArray
 
 from exo_core.config import shown
 from exo_core.errors import CommandError, ParameterError
@@ -66,8 +72,10 @@ from exo_core.ros.throttle import Throttle
 from exo_core.units import NS_PER_S
 from exo_plant.config import PlantConfig, PlantNodeOptions, check_node_name
 from exo_plant.nodes.policy_defaults import PolicyDefaults
+from exo_plant.nodes.skeleton_markers import SkeletonMarkers
 from exo_plant.plant_core import Measurement, PlantCore
 from exo_plant.policy import ModelPolicy
+from exo_plant.skeleton import next_due_ns
 
 ACK_TIMEOUT_S = 10.0  # s, at exit: how long subscribers get to acknowledge the last messages
 COMMAND_STATUS = "plant/command"
@@ -128,6 +136,15 @@ class PlantNode(Node):
             self._cap_msg.present = True
             self._cap_msg.power_supply_technology = BatteryState.POWER_SUPPLY_TECHNOLOGY_UNKNOWN
             self._cap_prev: tuple[int, float] | None = None
+        # The skeleton, every skeleton_period_s of sim time (none for a model without one).
+        self.skeletons_published = 0
+        self._skeleton_pub = None
+        self._skeleton_period_ns = self.options.skeleton_period_ns
+        self._skeleton_due_ns = 0
+        skeleton = self.core.skeleton if self._skeleton_period_ns else None
+        if skeleton is not None:
+            self._skeleton_markers = SkeletonMarkers(skeleton.layout)
+            self._skeleton_pub = self.create_publisher(MarkerArray, "/skeleton", LOCKSTEP_QOS)
         self.create_subscription(
             JointState, "/joint_commands", self._on_command, LOCKSTEP_QOS, raw=True
         )
@@ -234,6 +251,8 @@ class PlantNode(Node):
             encode(m.t_ns, m.q_measured.tolist(), qd, effort, self.active_controller)
         )
         self._truth_pub.publish(encode(m.t_ns, m.q_true.tolist(), qd, effort))
+        if self._skeleton_pub is not None and m.t_ns >= self._skeleton_due_ns:
+            self._publish_skeleton(m.t_ns)
         self.published += 1
         self._waiting_since = time.monotonic()
         if self.core.done:
@@ -249,6 +268,16 @@ class PlantNode(Node):
                     )
                 )
             self._finish()
+
+    def _publish_skeleton(self, t_ns: int) -> None:
+        """``/skeleton`` at the current state; the next one is due a period later."""
+        pose = self.core.skeleton_pose()
+        if pose is None:
+            return
+        msg = self._skeleton_markers.update(pose, stamp_from_ns(t_ns))
+        self._skeleton_pub.publish(msg)  # type: ignore[union-attr]
+        self.skeletons_published += 1
+        self._skeleton_due_ns = next_due_ns(t_ns, self._skeleton_period_ns)
 
     def _publish_sensors(self, m: Measurement) -> None:
         """``/ground_reaction`` and ``/capacitor`` of the current step."""
@@ -479,6 +508,8 @@ class PlantNode(Node):
         pubs = [self._clock_pub, self._ref_pub, self._state_pub, self._truth_pub, self._diag_pub]
         if self._grf_pub is not None and self._cap_pub is not None:
             pubs += [self._grf_pub, self._cap_pub]
+        if self._skeleton_pub is not None:
+            pubs.append(self._skeleton_pub)
         return all(pub.wait_for_all_acked(timeout) for pub in pubs)
 
     def _finish(self) -> None:

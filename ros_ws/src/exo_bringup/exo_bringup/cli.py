@@ -1,4 +1,4 @@
-"""``exo``: run, simulate, score, replay and benchmark exostack scenarios; repair bags.
+"""``exo``: run, simulate, score, replay and benchmark exostack scenarios; plot and repair bags.
 
 Each command is a module of ``exo_bringup.commands``. A run is a scenario
 (``exo_bringup.scenario``): defaults < the model's policy < ``--scenario NAME|FILE`` (a ROS 2
@@ -24,9 +24,21 @@ def commands() -> tuple[ModuleType, ...]:
     Imported when the parser is built, inside ``main``'s guard: they import NumPy, SciPy and
     the models (a second or two), and a Ctrl-C meanwhile is one line too, not a traceback.
     """
-    from exo_bringup.commands import bag, bench, compare, gait, replay, run, score, sim, sweep, tune
+    from exo_bringup.commands import (
+        bag,
+        bench,
+        compare,
+        gait,
+        plot,
+        replay,
+        run,
+        score,
+        sim,
+        sweep,
+        tune,
+    )
 
-    return (run, sim, score, replay, bag, compare, tune, gait, sweep, bench)
+    return (run, sim, score, plot, replay, bag, compare, tune, gait, sweep, bench)
 
 
 def build_parser() -> argparse.ArgumentParser:

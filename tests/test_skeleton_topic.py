@@ -91,6 +91,33 @@ def test_each_models_bag_holds_its_skeleton_as_rosbags_decodes_it(
     assert HIP_FORCE_M_PER_N > 0.0
 
 
+@pytest.mark.parametrize("model", sorted(CASES))
+def test_the_skeletons_cdr_written_in_place_decodes_to_the_same_message(model: str) -> None:
+    from rclpy.serialization import deserialize_message, serialize_message
+    from visualization_msgs.msg import MarkerArray
+
+    from exo_plant.nodes.skeleton_markers import SkeletonMarkers, cdr
+
+    robot = make_model(model)
+    skeleton = make_skeleton(robot)
+    assert skeleton is not None
+    markers = SkeletonMarkers(skeleton.layout)
+    rng = np.random.default_rng(3)
+    start = {"walker9": [0.0, 0.9], "prosthesis3": [0.01, 1.5]}.get(model, [])
+    for k, hip_force in enumerate((0.0, 40.0, -15.0)):
+        q = rng.normal(0.0, 0.2, robot.nq)
+        q[: len(start)] += start
+        pose = skeleton.pose(q, rng.normal(0.0, 0.5, robot.nq), hip_force)
+        t_ns = 1_500_000_000 * k + 20_000_000
+        data = markers.encode(pose, t_ns)
+        slow = markers.message(pose, t_ns)
+        # rclpy's bytes of the same message decode the same (float32 colours rounded alike).
+        expected = deserialize_message(serialize_message(slow), MarkerArray)
+        assert deserialize_message(data, MarkerArray) == expected
+        assert data == cdr(slow)  # padding and all: the same bytes every time
+    assert markers.count == CASES[model][2]
+
+
 def test_the_scenario_sets_the_skeletons_rate_and_0_turns_it_off(tmp_path: Path) -> None:
     fast = tmp_path / "fast.mcap"
     run_scenario(load_scenario(None, {"duration_s": 0.02, "skeleton_period_s": 0.005}), fast)
@@ -144,3 +171,43 @@ def test_a_bad_skeleton_period_stops_the_plant_and_exo_run_in_one_line(
         assert len(lines) == 1, proc.stderr
         assert "skeleton_period_s" in lines[0]
         assert re.search(rule, lines[0]), lines[0]
+
+
+def test_the_foxglove_layout_shows_the_skeleton_and_plots_recorded_fields() -> None:
+    """The installed layout: a 3D panel following ``world`` on ``/skeleton``, and plots of
+    fields the bag's messages have; every panel is placed and every placed panel configured."""
+    import json
+
+    from ament_index_python.packages import get_package_share_directory
+
+    from exo_bag.nodes.recorder_node import DEFAULT_TOPICS, DEFAULT_TYPES
+
+    share = Path(get_package_share_directory("exo_bringup"))
+    layout = json.loads((share / "config" / "foxglove" / "exostack.json").read_text())
+    panels = layout["configById"]
+    three_d = panels["3D!skeleton"]
+    assert three_d["followTf"] == "world" and three_d["topics"]["/skeleton"]["visible"]
+    types = dict(zip(DEFAULT_TOPICS, DEFAULT_TYPES, strict=True))
+    fields = {
+        "sensor_msgs/msg/JointState": {"position", "velocity", "effort"},
+        "sensor_msgs/msg/BatteryState": {"voltage"},
+    }
+    plotted = set()
+    for name, config in panels.items():
+        if not name.startswith("Plot!"):
+            continue
+        for path in config["paths"]:
+            match = re.fullmatch(r"(/[a-z_/]+)\.([a-z_]+)(\[\d\])?", path["value"])
+            assert match is not None, path
+            topic, field = match[1], match[2]
+            assert field in fields[types[topic]], path
+            plotted.add(topic)
+    assert plotted == {"/joint_states", "/reference", "/capacitor"}
+
+    def placed(node: object) -> set[str]:
+        if isinstance(node, str):
+            return {node}
+        assert isinstance(node, dict)
+        return placed(node["first"]) | placed(node["second"])
+
+    assert placed(layout["layout"]) == set(panels)

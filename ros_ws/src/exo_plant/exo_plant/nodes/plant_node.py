@@ -274,8 +274,8 @@ class PlantNode(Node):
         pose = self.core.skeleton_pose()
         if pose is None:
             return
-        msg = self._skeleton_markers.update(pose, stamp_from_ns(t_ns))
-        self._skeleton_pub.publish(msg)  # type: ignore[union-attr]
+        # Serialized in place (skeleton_markers): rclpy's own conversion costs as much as a step.
+        self._skeleton_pub.publish(self._skeleton_markers.encode(pose, t_ns))  # type: ignore[union-attr]
         self.skeletons_published += 1
         self._skeleton_due_ns = next_due_ns(t_ns, self._skeleton_period_ns)
 

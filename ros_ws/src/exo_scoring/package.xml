@@ -14,7 +14,7 @@
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
-  <!-- pillow: matplotlib's PillowWriter writes exo plot --animate's GIF -->
+  <!-- pillow: matplotlib's PillowWriter writes the skeleton's GIF (exo plot) -->
   <exec_depend>python3-pil</exec_depend>
 
   <test_depend>python3-pytest</test_depend>

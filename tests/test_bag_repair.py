@@ -61,6 +61,12 @@ def _check_repair(cut: Path) -> dict[str, int]:
     assert _rosbags_counts(repaired) == recovered
     assert not is_complete(repaired)  # finished, but it says it was cut
     score = _exo("score", "--json", str(repaired))
+    if not recovered["/joint_states"]:
+        # The first chunk holds every schema (the MarkerArray's definition alone is 9 KB) and
+        # the first /clock: a cut inside the second keeps no state to score, and says so.
+        assert score.returncode == 2
+        assert score.stderr.strip() == f"exo score: bag {repaired} has no /joint_states messages"
+        return recovered
     assert score.returncode == 0, score.stderr
     notes = json.loads(score.stdout)["notes"]
     steps = recovered["/joint_states"]

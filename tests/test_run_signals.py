@@ -16,7 +16,7 @@ from rosbags.highlevel import AnyReader
 
 from exo_bag.reader import is_complete, topic_counts
 
-LONG_RUN = ("--duration", "60")  # far longer than any test lets it go: it is always stopped
+LONG_RUN = ("--duration", "60", "--phases", "153")  # always stopped long before; on the gait
 STEPPING = 100_000  # bytes on disk: more than one chunk, so the run is stepping
 
 

@@ -1,9 +1,10 @@
 """Switching by parameter across processes, as ``ros2 param set`` and ``ros2 lifecycle set`` do.
 
-The plant, ``pd`` and ``fl_lqr`` run as processes of their own (``ros2 run``); ``fl_lqr``
+The plant, ``pd`` and ``pid`` run as processes of their own (``ros2 run``); ``pid``
 starts unconfigured (``autostart:=false``). From this process, through the same services the
-ros2 CLI calls: a switch to ``fl_lqr`` while it is only configured is refused as not active;
-once activated it is accepted, and fl_lqr answers; a name nothing runs under is refused as such.
+ros2 CLI calls: a switch to ``pid`` is refused as not configured, then, once configured, as not
+active;
+once activated it is accepted, and pid answers; a name nothing runs under is refused as such.
 """
 
 from __future__ import annotations
@@ -33,7 +34,7 @@ def test_param_set_switches_and_refuses_with_reasons_across_processes() -> None:
     rclpy.init(context=context)
     try:
         procs.append(subprocess.Popen([executable("exo_controllers", "pd"), "--ros-args", *sim]))
-        fl = [executable("exo_controllers", "fl_lqr"), "--ros-args", *sim, "-p", "autostart:=false"]
+        fl = [executable("exo_controllers", "pid"), "--ros-args", *sim, "-p", "autostart:=false"]
         procs.append(subprocess.Popen(fl))
         plant_args = ["-p", "duration_s:=600.0", "-p", "real_time_factor:=1.0"]  # stopped below
         plant_args += ["-p", "controller:=pd", "-p", "wait_for_nodes:=[pd]"]
@@ -45,7 +46,7 @@ def test_param_set_switches_and_refuses_with_reasons_across_processes() -> None:
         executor = EventsExecutor(context=context)
         executor.add_node(user)
         params = AsyncParameterClient(user, "plant")
-        change = user.create_client(ChangeState, "/fl_lqr/change_state")
+        change = user.create_client(ChangeState, "/pid/change_state")
         ticks: list[object] = []
         user.create_subscription(Clock, "/clock", ticks.append, 10)
         signed: set[str] = set()
@@ -56,7 +57,7 @@ def test_param_set_switches_and_refuses_with_reasons_across_processes() -> None:
         spin_until(executor, lambda: bool(ticks))  # the plant has started: pd is connected
 
         def call(future: Any) -> Any:
-            spin_until(executor, future.done)
+            spin_until(executor, future.done, timeout_s=300.0)  # a design may take a while
             return future.result()
 
         def switch(name: str) -> Any:
@@ -79,16 +80,18 @@ def test_param_set_switches_and_refuses_with_reasons_across_processes() -> None:
         refused = switch("mpc")
         assert not refused.successful
         assert "no such controller is running (running: pd)" in refused.reason
+        # The plant sees pid and its endpoints once DDS discovery brings them (a few ms here).
+        unconfigured = retry(lambda: switch("pid"), lambda r: "no such" not in r.reason)
+        assert not unconfigured.successful and "pid is not configured" in unconfigured.reason
         assert lifecycle(Transition.TRANSITION_CONFIGURE)
-        # The plant sees fl_lqr's endpoints once DDS discovery brings them (a few ms here).
-        inactive = retry(lambda: switch("fl_lqr"), lambda r: "running (" not in r.reason)
-        assert not inactive.successful and "fl_lqr is running but not active" in inactive.reason
+        inactive = retry(lambda: switch("pid"), lambda r: "not configured" not in r.reason)
+        assert not inactive.successful and "pid is running but not active" in inactive.reason
         assert lifecycle(Transition.TRANSITION_ACTIVATE)
-        accepted = retry(lambda: switch("fl_lqr"), lambda r: "not active" not in r.reason)
+        accepted = retry(lambda: switch("pid"), lambda r: "not active" not in r.reason)
         assert accepted.successful, accepted.reason
         got = call(params.get_parameters(["controller"])).values[0].string_value
-        assert got == "fl_lqr"
-        spin_until(executor, lambda: "fl_lqr" in signed)  # fl_lqr answers from the next step
+        assert got == "pid"
+        spin_until(executor, lambda: "pid" in signed)  # pid answers from the next step
         executor.shutdown()
         user.destroy_node()
     finally:

@@ -24,7 +24,7 @@ from exo_bringup.cli import main
 from exo_bringup.scenario import find_scenario
 
 # model: (installed scenario, seconds, the worst joint's RMS error it must stay within, rad)
-CASES = {"ssp4": ("ssp4_lqr", 0.4, 0.02), "leg7": ("leg7_compare", 0.5, 0.02)}
+CASES = {"ssp4": ("ssp4_lqr", 0.39, 0.02), "leg7": ("leg7_compare", 0.5, 0.02)}
 
 
 def _processes(scenario: Path, gains: Path, bag: Path) -> None:

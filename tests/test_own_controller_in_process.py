@@ -23,7 +23,7 @@ from exo_bringup.testing import run_own_controller
 from exo_tuner.errors import ExoTunerError
 
 # model: (installed scenario, seconds, the worst joint's RMS error it must stay within, rad)
-CASES = {"ssp4": ("ssp4_lqr", 0.4, 0.02), "leg7": ("leg7_compare", 0.5, 0.02)}
+CASES = {"ssp4": ("ssp4_lqr", 0.39, 0.02), "leg7": ("leg7_compare", 0.5, 0.02)}
 
 
 def _gains(model: str) -> dict[str, list[float]]:

@@ -12,7 +12,7 @@ time, so the same scenario and seed give the same bag. In a test::
             "ssp4_lqr",  # an installed scenario's name, or a scenario file
             lambda context: MyController(context=context),
             tmp_path / "run.mcap",
-            overrides={"duration_s": 0.4},
+            overrides={"duration_s": 0.39},
         )
         assert run.scores.overall.steps_unanswered == 0
         assert max(j.rms_error_rad for j in run.scores.joints) < 0.02

@@ -58,6 +58,29 @@ def cmd_sweep_qr(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_sweep_ssp4_r(args: argparse.Namespace) -> int:
+    """Gupta et al.'s before/after: ssp4's LQR with R = I and with eq. 23's R, over seeds."""
+    from exo_bringup.scenario import load_scenario
+    from exo_tuner import ssp4_r_study as study
+    from exo_tuner.errors import ExoTunerError
+
+    if args.seeds < 1:
+        raise ExoTunerError(f"--seeds {args.seeds}: must be >= 1")
+    scenario = load_scenario(args.scenario or "ssp4_lqr", controller="lqr")
+    if scenario.plant.model != "ssp4":
+        raise ExoTunerError(
+            f"the study is ssp4's, not {scenario.plant.model}'s ({scenario.source})"
+        )
+    results = study.run_study(args.seeds, scenario.plant, scenario.controller)
+    if args.json:
+        print(json.dumps(study.to_dict(results, args.seeds), indent=2))
+    else:
+        first = scenario.plant.seed
+        print(f"ssp4, lqr, Q = I, seeds {first}..{first + args.seeds - 1} ({scenario.source})")
+        print(study.format_table(results, args.seeds))
+    return 0
+
+
 def add_parser(sub: Any) -> None:
     """Register ``sweep`` on the ``exo`` subparsers ``sub``."""
     p = sub.add_parser("sweep", help="parameter studies")
@@ -94,3 +117,13 @@ def add_parser(sub: Any) -> None:
     t.add_argument("--json", action="store_true", help="machine-readable output")
     bar.add_quiet_flag(t)
     t.set_defaults(func=cmd_sweep_qr)
+    t = sweeps.add_parser(
+        "ssp4-r",
+        help="ssp4: the LQR with R = I and with eq. 23's R over seeds (Gupta et al., section V)",
+    )
+    t.add_argument(
+        "--scenario", help="an ssp4 scenario (an installed one's name or a file; default ssp4_lqr)"
+    )
+    t.add_argument("--seeds", type=int, default=20, help="seeds per R, from the scenario's (20)")
+    t.add_argument("--json", action="store_true", help="machine-readable output")
+    t.set_defaults(func=cmd_sweep_ssp4_r)

@@ -18,6 +18,7 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
   <!-- The launch files only; nothing else here needs them. -->
   <exec_depend>launch</exec_depend>
   <exec_depend>launch_ros</exec_depend>

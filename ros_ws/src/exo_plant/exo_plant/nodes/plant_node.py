@@ -106,6 +106,8 @@ class PlantNode(Node):
         self.active_controller = self.options.controller
         self._pending_switch: str | None = None
         self.core = PlantCore(self.config)
+        # /reference goes out with every state: tabulate it now, not inside step 0's wait.
+        self.core.reference_table  # noqa: B018 - built on first access
         if (note := self.core.past_reference) is not None:
             self.get_logger().warning(note)
         self.finished = False

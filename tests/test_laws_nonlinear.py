@@ -360,4 +360,7 @@ def test_executables_are_importable_and_registered(name: str) -> None:
         for node in ast.walk(ast.parse(setup))
         if isinstance(node, ast.Constant) and isinstance(node.value, str) and "=" in node.value
     ]
-    assert f"{name} = exo_controllers.nodes.{name}_node:main" in entries
+    # Started through exo_core.launcher, which imports the node's module under its handlers.
+    assert f"{name} = exo_controllers.executables:{name}" in entries
+    executables = (ROOT / "ros_ws/src/exo_controllers/exo_controllers/executables.py").read_text()
+    assert f'{name} = executable("{name}", "exo_controllers.nodes.{name}_node:main")' in executables

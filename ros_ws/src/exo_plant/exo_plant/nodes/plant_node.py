@@ -91,6 +91,9 @@ CONTROLLER_STATUS = "plant/controller"
 FALL_STATUS = "plant/fall"
 DIVERGED_STATUS = "plant/diverged"
 BACKUP_STATUS = "plant/knee_backup"
+PACE_STATUS = "plant/pace"
+PACE_LAG_S = 1.0
+"""Wall s a paced run may fall behind its pace before the plant says so (once)."""
 LIVE_OPTIONS = ("command_timeout_s", "real_time_factor", "wait_for_subscribers", "controller")
 """The ``PlantNodeOptions`` that ``ros2 param set`` may change during a run."""
 
@@ -168,6 +171,7 @@ class PlantNode(Node):
         self.start_failure: str | None = None  # why step 0 never came (start_timeout_s)
         self._waiting_since = 0.0
         self._pending: object | None = None  # effort accepted for the current step (paced mode)
+        self._behind_reported = False  # the run said it cannot keep its pace (_report_behind)
         self._wall0 = 0.0
         self._watchdog = self.create_timer(
             self._watchdog_period_s(), self._on_watchdog, clock=steady
@@ -233,6 +237,7 @@ class PlantNode(Node):
 
     def _repace(self) -> None:
         """Pace the run at the current ``real_time_factor`` from the current step on."""
+        self._behind_reported = False  # a new pace: say again if it cannot be kept
         if self.rtf > 0.0:
             self._wall0 = time.monotonic() - self.core.t_ns * 1e-9 / self.rtf  # due now
             self._pacer.timer_period_ns = round(self.config.control_period_ns / self.rtf)
@@ -439,7 +444,36 @@ class PlantNode(Node):
         if time.monotonic() < due:
             return
         effort, self._pending = self._pending, None
+        if not self._behind_reported and time.monotonic() - due > PACE_LAG_S:
+            self._report_behind()
         self._step(None if effort is False else effort)
+
+    def _report_behind(self) -> None:
+        """Say once (per pace set) that the run cannot keep its ``real_time_factor``.
+
+        A paced step waits for its time and for its answer; when the answers come later than
+        the pace by more than ``PACE_LAG_S`` of wall time, the run goes as fast as they come.
+        Sim time and the results are unaffected; the pace a user asked for is not kept.
+        """
+        self._behind_reported = True
+        elapsed = max(time.monotonic() - self._wall0, 1e-9)
+        achieved = self.core.t_ns * 1e-9 / elapsed
+        message = (
+            f"behind its pace: {achieved:.2g}x real time instead of real_time_factor "
+            f"{self.rtf:g} (the controller or this machine cannot keep up; sim time and the "
+            "results are unaffected)"
+        )
+        self.get_logger().warning(message)
+        self.diagnostics_published += 1
+        self._diag_pub.publish(
+            diagnostic(
+                PACE_STATUS,
+                DiagnosticStatus.WARN,
+                message,
+                self.core.t_ns,
+                [("achieved_rtf", f"{achieved:.3g}"), ("real_time_factor", f"{self.rtf:g}")],
+            )
+        )
 
     def _on_watchdog(self) -> None:
         if self.finished:

@@ -1,0 +1,54 @@
+"""A paced run that cannot keep its real_time_factor says so, once, and runs on unchanged.
+
+The controller here takes 5 ms of wall time for each answer: at real_time_factor 10 a 1 ms step
+is due every 0.1 ms, so the run falls behind by about 5 ms a step, past ``PACE_LAG_S`` after some
+200 steps whatever the machine (the sleeps alone make it so). The plant warns on ``/diagnostics``
+(``plant/pace``) once, and every step is still answered.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import rclpy
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+
+from exo_bag.reader import read_messages
+from exo_bringup.testing import run_own_controller
+from exo_core.ros.messages import LOCKSTEP_QOS
+
+
+class Slow(Node):
+    """Answers every state with zero effort, 5 ms of wall time later."""
+
+    def __init__(self, context: rclpy.Context) -> None:
+        super().__init__("slow", context=context)
+        self.pub = self.create_publisher(JointState, "/joint_commands", LOCKSTEP_QOS)
+        self.create_subscription(JointState, "/joint_states", self.on_state, LOCKSTEP_QOS)
+
+    def on_state(self, state: JointState) -> None:
+        time.sleep(0.005)
+        answer = JointState(header=state.header, name=list(state.name), effort=[0.0] * 4)
+        answer.header.frame_id = self.get_name()
+        self.pub.publish(answer)
+
+
+def test_a_run_behind_its_pace_says_so_once(tmp_path: Path) -> None:
+    run = run_own_controller(
+        "ssp4_lqr", Slow, tmp_path / "slow.mcap", {"duration_s": 0.3, "real_time_factor": 10.0}
+    )
+    assert run.scores.overall.steps_unanswered == 0  # slow, but every step answered
+    paces = [
+        s
+        for m in read_messages(run.bag)
+        if m.topic == "/diagnostics"
+        for s in m.msg.status
+        if s.name == "plant/pace"
+    ]
+    assert len(paces) == 1
+    assert paces[0].message.startswith("behind its pace: ")
+    assert "instead of real_time_factor 10" in paces[0].message
+    achieved = float({kv.key: kv.value for kv in paces[0].values}["achieved_rtf"])
+    assert 0.0 < achieved < 10.0

@@ -60,6 +60,11 @@ def _project_pd(scenario: Scenario) -> ControllerFactory:
     return lambda context: make_controller_node(context, scenario.controller)
 
 
+def _named(name: str) -> ControllerFactory:
+    """A factory of a bare node called ``name``."""
+    return lambda context: Node(name, context=context)
+
+
 def test_a_node_of_another_context_or_a_graph_name_is_refused_in_one_line() -> None:
     other = rclpy.Context()
     rclpy.init(context=other)
@@ -67,8 +72,9 @@ def test_a_node_of_another_context_or_a_graph_name_is_refused_in_one_line() -> N
         scenario = load_scenario("ssp4_lqr", {"duration_s": 0.01})
         with pytest.raises(ExoTunerError, match="made with the context it is given"):
             run_scenario(scenario, controller=lambda context: Node("mine", context=other))
-        with pytest.raises(ExoTunerError, match="'plant', a node of the graph's own"):
-            run_scenario(scenario, controller=lambda context: Node("plant", context=context))
+        for taken in ("plant", "recorder_taps"):
+            with pytest.raises(ExoTunerError, match=f"'{taken}', a node of the graph's own"):
+                run_scenario(scenario, controller=_named(taken))
     finally:
         other.try_shutdown()
 

@@ -208,8 +208,9 @@ def make_controller_node(
     )
 
 
-OWN_NODES = frozenset({"plant", "perturbation", "recorder", "recorder_watcher"})
-"""The graph's own node names, which a controller of the user's cannot take."""
+OWN_NODES = frozenset({"plant", "perturbation", "recorder", "recorder_taps", "recorder_watcher"})
+"""The graph's own node names (the recorder's helper nodes too), which a controller of the
+user's cannot take."""
 
 ControllerFactory = Callable[[rclpy.Context], Node]
 """Makes a controller node in the context given (``rclpy.node.Node(name, context=context)``)."""

@@ -12,6 +12,7 @@ from exo_bringup.cli import main
 from exo_core.errors import ParameterError
 from exo_plant.config import PlantConfig
 from exo_tuner.optim.lqr_weights import (
+    against_table2,
     paper_surrogates,
     r_matrix,
     scaled_minor_constraints,
@@ -117,3 +118,14 @@ def test_progress_counts_the_generations_done() -> None:
         "paper", seed=1, pop_size=8, generations=3, progress=lambda g, n, _: seen.append((g, n))
     )
     assert seen == [(1, 8), (2, 16), (3, 24)]
+
+
+def test_a_front_is_compared_with_table2_by_dominance() -> None:
+    """Slightly better than every Table II point dominates all 11; worse is dominated."""
+    better = against_table2(TABLE2_F - 0.001)
+    assert better.table2_dominated == (True,) * 11 and not any(better.front_dominated)
+    worse = against_table2(TABLE2_F + 1.0)
+    assert not any(worse.table2_dominated) and all(worse.front_dominated)
+    same = against_table2(TABLE2_F)  # equal points do not dominate each other
+    assert not any(same.table2_dominated)
+    assert "dominates 11 of its 11 points; 0 of the front's 11" in better.summary()

@@ -20,7 +20,7 @@ if TYPE_CHECKING:  # imported where used: ``exo --help`` imports no NumPy
 def cmd_tune_lqr_weights(args: argparse.Namespace) -> int:
     """NSGA-II on the paper's surrogates or on simulations; writes the chosen R for ``lqr``."""
     from exo_core.provenance import versions
-    from exo_tuner.optim.lqr_weights import tune_lqr_weights
+    from exo_tuner.optim.lqr_weights import against_table2, tune_lqr_weights
 
     scenario = common.scenario_from_args(args)
     if scenario.controller.controller != "lqr":
@@ -50,6 +50,7 @@ def cmd_tune_lqr_weights(args: argparse.Namespace) -> int:
     out.parent.mkdir(parents=True, exist_ok=True)
     chosen = [round(float(v), 6) for v in result.x[result.chosen]]
     out.write_text(yaml.safe_dump({"lqr": {"ros__parameters": {"R": chosen}}}))
+    table2 = against_table2(result.f)
     report = {
         "route": result.route,
         "seed": result.seed,
@@ -62,6 +63,10 @@ def cmd_tune_lqr_weights(args: argparse.Namespace) -> int:
             for f, x in zip(result.f, result.x, strict=True)
         ],
         "chosen": result.chosen,
+        "against_table2": {
+            "table2_dominated_by_front": list(table2.table2_dominated),
+            "front_dominated_by_table2": list(table2.front_dominated),
+        },
         "params_file": str(out),
         "doe": None
         if result.doe is None
@@ -103,6 +108,7 @@ def cmd_tune_lqr_weights(args: argparse.Namespace) -> int:
 
         gap = np.abs(result.resimulated - result.f).max(axis=0)
         print(f"surrogate vs re-simulated, max |difference| [%]: {np.round(gap, 3).tolist()}")
+    print(table2.summary())
     print(f"chosen R written to {out} (use: ./exo run --params {out})")
     return 0
 

@@ -380,6 +380,41 @@ TABLE2_F = np.array(
 ).T
 
 
+@dataclass(frozen=True)
+class AgainstTable2:
+    """A front's objectives against Table II's 11 points (all minimized; Pareto dominance).
+
+    Attributes:
+        table2_dominated: per Table II point, whether some point of the front dominates it.
+        front_dominated: per front point, whether some Table II point dominates it.
+    """
+
+    table2_dominated: tuple[bool, ...]
+    front_dominated: tuple[bool, ...]
+
+    def summary(self) -> str:
+        """One line: how many of each side the other dominates."""
+        return (
+            f"against Table II: the front dominates {sum(self.table2_dominated)} of its "
+            f"{len(self.table2_dominated)} points; {sum(self.front_dominated)} of the front's "
+            f"{len(self.front_dominated)} are dominated by one of them"
+        )
+
+
+def _dominates(a: FloatArray, b: FloatArray) -> bool:
+    """``a`` is no worse than ``b`` in every objective and better in one (minimizing)."""
+    return bool(np.all(a <= b) and np.any(a < b))
+
+
+def against_table2(f: FloatArray) -> AgainstTable2:
+    """Compare a front (rows: points, columns R1..R3 in %) with the paper's Table II."""
+    front = np.atleast_2d(np.asarray(f, dtype=float))
+    return AgainstTable2(
+        tuple(any(_dominates(p, t) for p in front) for t in TABLE2_F),
+        tuple(any(_dominates(t, p) for t in TABLE2_F) for p in front),
+    )
+
+
 def plot_front(result: TuneResult, path: str) -> None:
     """Pairwise views of the front (PNG), the paper's Table II points and the chosen one marked."""
     import matplotlib

@@ -14,14 +14,13 @@ import io
 import json
 import os
 import shutil
-import signal
 import subprocess
 import sys
 from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
-from graph_helpers import executable
+from graph_helpers import executable, stop_all
 
 from exo_bag.reader import read_messages
 from exo_bringup.cli import main
@@ -154,12 +153,7 @@ def test_the_generic_executable_runs_it_beside_the_plant(outside_law: Path, tmp_
         assert plant.returncode == 0, plant.stderr
         assert "timeout" not in plant.stderr  # every step answered by soft_pd
     finally:
-        controller.send_signal(signal.SIGINT)
-        try:
-            controller.wait(timeout=30)
-        except subprocess.TimeoutExpired:
-            controller.kill()
-            controller.wait()
+        stop_all([controller])
 
 
 def test_a_model_from_another_package_runs_like_the_others(

@@ -42,9 +42,10 @@ from rclpy.task import Future
 
 from exo_bag.nodes.recorder_node import DEFAULT_TOPICS, STATUS_TOPIC, RecorderNode
 from exo_bringup.composition import NodeSpec, compose
-from exo_bringup.scenario import Scenario, flat_parameters
+from exo_bringup.scenario import PERTURBATION, PLANT, RECORDER, Scenario, flat_parameters
 from exo_controllers.config import ControllerConfig, ControllerNodeOptions
 from exo_controllers.nodes.controller_node import ControllerNode
+from exo_core.config import TAPS_SUFFIX
 from exo_core.errors import BagError
 from exo_core.provenance import run_metadata
 from exo_core.ros.entry import keep_dds_local
@@ -208,7 +209,9 @@ def make_controller_node(
     )
 
 
-OWN_NODES = frozenset({"plant", "perturbation", "recorder", "recorder_taps", "recorder_watcher"})
+WATCHER = "recorder_watcher"
+"""The node that follows a recorder process's status (``_RecorderProcess``)."""
+OWN_NODES = frozenset({PLANT, PERTURBATION, RECORDER, RECORDER + TAPS_SUFFIX, WATCHER})
 """The graph's own node names (the recorder's helper nodes too), which a controller of the
 user's cannot take."""
 
@@ -252,7 +255,7 @@ class _RecorderProcess:
         params.write_text(yaml.safe_dump({"recorder": {"ros__parameters": values}}))
         self.counts: dict[str, int] = {}
         self.publishers: dict[str, int] = {}
-        self.watcher = Node("recorder_watcher", context=context, start_parameter_services=False)
+        self.watcher = Node(WATCHER, context=context, start_parameter_services=False)
         self.watcher.create_subscription(DiagnosticArray, STATUS_TOPIC, self._on_status, 10)
         self.proc = subprocess.Popen(
             [

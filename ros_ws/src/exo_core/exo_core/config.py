@@ -133,6 +133,11 @@ def check_ranges(config: object) -> None:
             raise ParameterError(f.name, value, range_rule(low, high))
 
 
+TAPS_SUFFIX = "_taps"
+"""A node that takes its messages through a helper node names it ``<its name>_taps`` (the
+recorder, ``exo_bag.nodes.recorder_node``); the plant counts that node's endpoints as its owner's
+(``exo_plant.connection``)."""
+
 STRINGS = tuple[str, ...]
 """The annotation of a field that is a list of strings (a ROS string array)."""
 

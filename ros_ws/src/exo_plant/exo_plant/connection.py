@@ -22,7 +22,7 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
-TAPS_SUFFIX = "_taps"
+from exo_core.config import TAPS_SUFFIX
 
 
 @dataclass(frozen=True)

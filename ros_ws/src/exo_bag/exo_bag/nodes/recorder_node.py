@@ -104,7 +104,7 @@ from rclpy.utilities import try_shutdown
 from exo_bag import rosbag2
 from exo_bag.msgdefs import normalize_type_name, starts_with_stamp, type_description_hash
 from exo_bag.writer_process import TopicSpec, WriterProcess, WriterSpec
-from exo_core.config import unknown_key
+from exo_core.config import TAPS_SUFFIX, unknown_key
 from exo_core.errors import BagError, ExoError, ParameterError
 from exo_core.ros.entry import init_or_exit
 from exo_core.ros.params import (
@@ -360,7 +360,7 @@ class RecorderNode(Node):
         )
         # Spun by no executor: its queues are emptied by _drain, a batch at a time.
         self._taps = Node(
-            f"{self.get_name()}_taps",
+            f"{self.get_name()}{TAPS_SUFFIX}",
             context=self.context,
             namespace=self.get_namespace(),
             enable_rosout=False,

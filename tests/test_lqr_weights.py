@@ -12,35 +12,18 @@ from exo_bringup.cli import main
 from exo_core.errors import ParameterError
 from exo_plant.config import PlantConfig
 from exo_tuner.optim.lqr_weights import (
+    DESIGN_HIGH,
+    DESIGN_LOW,
+    TABLE2_F,
+    TABLE2_X,
     against_table2,
+    default_budget,
+    in_design_box,
     paper_surrogates,
     r_matrix,
     scaled_minor_constraints,
     tune_lqr_weights,
 )
-
-# Table II of Gupta et al.: objectives R1..R3 (rows) and x1..x10 (rows) for 11 Pareto points.
-TABLE2_F = np.array(
-    [
-        [0.555, 0.802, 0.764, 0.355, 0.105, 0.54, 0.429, 0.019, 0.434, 0.241, 0.021],
-        [4.335, 4.638, 4.653, 4.721, 5.016, 4.631, 4.793, 5.563, 4.821, 4.775, 5.545],
-        [7.611, 0.178, 0.252, 4.074, 5.486, 1.841, 2.606, 8.206, 0.840, 5.036, 8.164],
-    ]
-).T
-TABLE2_X = np.array(
-    [
-        [0.445, 0.362, 0.355, 0.106, 0.124, 0.506, 0.079, 5.344, 0.296, 0.109, 5.344],
-        [0.001, 0.000, 0.000, 0.000, 0.000, 0.002, 0.001, 0.018, 0.000, 0.001, 0.003],
-        [1.021, 1.548, 1.548, 0.604, 0.569, 1.441, 0.637, 3.456, 1.561, 0.450, 3.335],
-        [1.943, 1.127, 1.119, 0.560, 0.040, 1.692, 0.208, 7.068, 0.672, 0.554, 7.143],
-        [9.927, 0.134, 0.133, 1.811, 1.195, 0.220, 0.760, 0.056, 0.039, 1.793, 0.005],
-        [1.741, 0.283, 0.141, 0.084, 0.002, 0.004, 0.019, 0.001, 0.086, 0.019, 0.001],
-        [0.026, 0.036, 0.034, 1.883, 2.182, 0.099, 1.673, 0.003, 0.043, 2.406, 0.003],
-        [9.992, 9.995, 9.967, 9.986, 9.997, 9.999, 9.998, 9.999, 9.874, 9.991, 9.890],
-        [1.291, 1.725, 1.814, 2.705, 3.863, 2.769, 2.778, 3.027, 2.743, 3.246, 2.757],
-        [9.968, 9.488, 9.492, 9.798, 6.047, 9.272, 9.714, 9.759, 6.423, 9.973, 9.969],
-    ]
-).T
 
 
 def test_paper_surrogates_reproduce_table2() -> None:
@@ -56,9 +39,8 @@ def test_table2_points_are_positive_definite() -> None:
 
 
 def test_nsga2_on_the_surrogates_is_seeded_feasible_and_as_good_as_table2() -> None:
-    """At 100 x 100 the front reaches past Table II's best R1 and R3: the quadratic surrogates,
-    fitted in the design box (diagonal 5-10, off-diagonal 0-2), even go negative outside it,
-    which is why the chosen points must be re-simulated (route 1 of the issue)."""
+    """At 100 x 100 the front reaches Table II's best R1 and R3 (the surrogates extrapolate
+    outside the design box, so the chosen points must be re-simulated: route 1 of the issue)."""
     a = tune_lqr_weights("paper", seed=3, pop_size=100, generations=100)
     b = tune_lqr_weights("paper", seed=3, pop_size=100, generations=100)
     assert np.array_equal(a.f, b.f) and np.array_equal(a.x, b.x)
@@ -77,6 +59,36 @@ def test_nsga2_on_simulations_runs_batched() -> None:
     assert np.all(scaled_minor_constraints(res.x) <= 0.0)
 
 
+def test_the_default_budget_reaches_table2_and_no_error_is_negative() -> None:
+    """The default (100 x 100) leaves few of its points dominated by Table II, where 40 x 30
+    left nearly all (measured 39 of 40 at seed 1; 12-16 of 100 at seeds 1-3 by default). The
+    surfaces go negative outside the design box (30-40 of a 100 x 100 front did before the
+    objectives were constrained): no front point has a negative error now. Table II lies wholly
+    outside the box, and so does the front; both are marked."""
+    assert default_budget("paper") == default_budget("doe") == (100, 100)
+    assert default_budget("simulation") == (40, 30)
+    res = tune_lqr_weights("paper", seed=1)
+    assert res.evaluations == 100 * 100 and res.bounds == "paper"
+    assert np.all(res.f >= 0.0)
+    dominated = sum(against_table2(res.f).front_dominated)
+    assert dominated <= 0.2 * len(res.f)
+    small = tune_lqr_weights("paper", seed=1, pop_size=40, generations=30)
+    assert sum(against_table2(small.f).front_dominated) >= 0.8 * len(small.f)
+    # Table II's R under the same surfaces: what the route itself says of the paper's points.
+    assert res.table2 is not None
+    np.testing.assert_allclose(res.table2, paper_surrogates(TABLE2_X))
+    assert not in_design_box(TABLE2_X).any() and all(res.outside_design_box)
+
+
+def test_the_search_can_be_kept_inside_the_design_box() -> None:
+    res = tune_lqr_weights("paper", seed=1, pop_size=20, generations=5, bounds="design")
+    assert res.bounds == "design" and not any(res.outside_design_box)
+    assert np.all(res.x >= DESIGN_LOW) and np.all(res.x <= DESIGN_HIGH)
+    assert in_design_box(np.vstack((DESIGN_LOW, DESIGN_HIGH))).all()
+    with pytest.raises(ParameterError, match="bounds"):
+        tune_lqr_weights("paper", seed=1, pop_size=8, generations=1, bounds="box")
+
+
 def test_bad_route() -> None:
     with pytest.raises(ParameterError, match="route"):
         tune_lqr_weights("guess", seed=0)
@@ -91,9 +103,17 @@ def test_cli_writes_a_parameter_file_the_lqr_loads(
     assert png.stat().st_size > 10_000
     report = json.loads(capsys.readouterr().out)
     assert report["params_file"] == str(out) and len(report["front"]) >= 1
-    assert json.loads(out.with_suffix(".json").read_text())["seed"] == 0
+    saved = json.loads(out.with_suffix(".json").read_text())
+    assert saved["seed"] == 0 and saved["bounds"] == "paper"
+    assert all("outside_design_box" in p for p in saved["front"])
+    assert len(saved["against_table2_here"]["table2_f"]) == 11
     assert main(["sim", "--duration", "0.05", "--params", str(out), "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["controller"] == "lqr"
+    assert main(["tune", "lqr-weights", "--pop", "8", "--gen", "2", "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "against Table II: the front dominates" in text
+    assert "against Table II's R under this route's objectives (paper)" in text
+    assert "outside the design's box (diagonal 5-10, off-diagonal 0-2; marked *):" in text
 
 
 def test_a_resumed_run_equals_an_uninterrupted_one(tmp_path: Path) -> None:

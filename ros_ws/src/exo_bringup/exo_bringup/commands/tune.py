@@ -20,11 +20,14 @@ if TYPE_CHECKING:  # imported where used: ``exo --help`` imports no NumPy
 def cmd_tune_lqr_weights(args: argparse.Namespace) -> int:
     """NSGA-II on the paper's surrogates or on simulations; writes the chosen R for ``lqr``."""
     from exo_core.provenance import versions
-    from exo_tuner.optim.lqr_weights import against_table2, tune_lqr_weights
+    from exo_tuner.optim.lqr_weights import against_table2, default_budget, tune_lqr_weights
 
     scenario = common.scenario_from_args(args)
     if scenario.controller.controller != "lqr":
         raise ExoTunerError(f"tune lqr-weights tunes lqr, not {scenario.controller.controller}")
+    pop, gen = default_budget(args.route)
+    args.pop = pop if args.pop is None else args.pop
+    args.gen = gen if args.gen is None else args.gen
 
     def progress(gen: int, evaluations: int, best: Any) -> None:
         best_text = " ".join(f"{v:.3f}" for v in best)
@@ -45,27 +48,36 @@ def cmd_tune_lqr_weights(args: argparse.Namespace) -> int:
             workers=args.workers,
             scheduler=args.scheduler,
             controller=scenario.controller,
+            bounds=args.bounds,
         )
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     chosen = [round(float(v), 6) for v in result.x[result.chosen]]
     out.write_text(yaml.safe_dump({"lqr": {"ros__parameters": {"R": chosen}}}))
     table2 = against_table2(result.f)
+    table2_here = against_table2(result.f, result.table2)
+    outside = result.outside_design_box
     report = {
         "route": result.route,
         "seed": result.seed,
         "pop_size": args.pop,
         "generations": args.gen,
+        "bounds": result.bounds,
         "evaluations": result.evaluations,
         "objectives": ["nrmse_theta1_percent", "nrmse_theta2_percent", "nrmse_thetaA_percent"],
         "front": [
-            {"f": [float(v) for v in f], "x": [float(v) for v in x]}
-            for f, x in zip(result.f, result.x, strict=True)
+            {"f": [float(v) for v in f], "x": [float(v) for v in x], "outside_design_box": o}
+            for f, x, o in zip(result.f, result.x, outside, strict=True)
         ],
         "chosen": result.chosen,
         "against_table2": {
             "table2_dominated_by_front": list(table2.table2_dominated),
             "front_dominated_by_table2": list(table2.front_dominated),
+        },
+        "against_table2_here": {
+            "table2_f": [] if result.table2 is None else result.table2.tolist(),
+            "table2_dominated_by_front": list(table2_here.table2_dominated),
+            "front_dominated_by_table2": list(table2_here.front_dominated),
         },
         "params_file": str(out),
         "doe": None
@@ -95,7 +107,7 @@ def cmd_tune_lqr_weights(args: argparse.Namespace) -> int:
     )
     print(head)
     for i, (f, x) in enumerate(zip(result.f, result.x, strict=True)):
-        mark = "  <- chosen" if i == result.chosen else ""
+        mark = ("  *" if outside[i] else "") + ("  <- chosen" if i == result.chosen else "")
         cells = "  ".join(f"{v:7.3f}" for v in f) + "  " + "  ".join(f"{v:6.3f}" for v in x)
         print(cells + mark)
     if result.doe is not None and result.resimulated is not None:
@@ -109,6 +121,13 @@ def cmd_tune_lqr_weights(args: argparse.Namespace) -> int:
         gap = np.abs(result.resimulated - result.f).max(axis=0)
         print(f"surrogate vs re-simulated, max |difference| [%]: {np.round(gap, 3).tolist()}")
     print(table2.summary())
+    here = f"against Table II's R under this route's objectives ({result.route})"
+    print(table2_here.summary(here))
+    print(
+        f"outside the design's box (diagonal 5-10, off-diagonal 0-2; marked *): {sum(outside)} "
+        f"of {len(outside)} points, whose errors the surfaces extrapolate"
+        + (" (re-simulate them)" if result.route == "paper" else "")
+    )
     print(f"chosen R written to {out} (use: ./exo run --params {out})")
     return 0
 
@@ -282,8 +301,15 @@ def add_parser(sub: Any) -> None:
         help="objectives: the paper's surfaces (eqs 24-26), surfaces fitted to a Box-Behnken "
         "design of simulations (re-simulated at the end), or simulations directly",
     )
-    t.add_argument("--pop", type=int, default=40, help="population size (default 40)")
-    t.add_argument("--gen", type=int, default=30, help="generations (default 30)")
+    t.add_argument("--pop", type=int, help="population size (default 100; route simulation 40)")
+    t.add_argument("--gen", type=int, help="generations (default 100; route simulation 30)")
+    t.add_argument(
+        "--bounds",
+        choices=("paper", "design"),
+        default="paper",
+        help="the search's bounds: eq. 22's (default; Table II lies there) or the Box-Behnken "
+        "design's box the surfaces were fitted in",
+    )
     t.add_argument("--out", default="bags/lqr_weights.yaml", help="parameter file for the chosen R")
     t.add_argument("--plot", help="PNG of the front, pairwise, with the paper's Table II points")
     t.add_argument("--checkpoint", help="save the search after every generation to this file")

@@ -17,9 +17,27 @@ drops phi, which stayed under 1 %), from either
   not simulated and scores ``INFEASIBLE_ERROR``.
 
 The surrogates are quadratics fitted inside the paper's design box (diagonal 5-10, off-diagonal
-0-2) and the search bounds of eq. 22 reach far outside it: there they extrapolate, down to
-negative "errors" (measured: R1 -0.37 %, R3 -2.1 % after 200 x 200), so a surrogate front must be
-re-simulated before it is believed.
+0-2; ``DESIGN_LOW``, ``DESIGN_HIGH``) and the search bounds of eq. 22 reach far outside it: there
+they extrapolate. Every point of Table II lies outside the box (its x1 is 0.079-5.344, its x5
+0.005-9.927), so the paper searched eq. 22's bounds, and so do we by default (``bounds="paper"``;
+``bounds="design"`` searches the box alone). Two readings where the paper is silent:
+
+* **No negative errors.** Outside the box the surfaces go below zero (measured without this
+  rule: 30-40 of a 100 x 100 front's points, down to R1 -0.37 %, R3 -2.2 %); an NRMSE cannot be
+  negative, so a point whose objectives are negative is infeasible (three more constraints,
+  ``-f <= 0``), not a better one. Simulated objectives are never negative, so the rule changes
+  nothing there.
+* **The default budget** (``default_budget``): 100 x 100 on the surfaces. Measured against Table
+  II by dominance (``against_table2``, seeds 1-3, 2026-12-23): 40 x 30 leaves 37-39 of its 40
+  points dominated by a printed Table II point (35-40 by Table II's own R on the same surfaces);
+  100 x 100 leaves 12-16 of its 100 (2-12), and larger budgets do no better (200 x 500: 12-37 of
+  200, 5-17), so 100 x 100 is where the front reaches the paper's (about 1.6 s). Inside the
+  design's box alone no front reaches it (every point dominated; R2 stays above 6.1 %). A
+  simulated evaluation costs a simulation (about 0.14 s on one core), so route ``simulation``
+  keeps 40 x 30.
+
+Each front point outside the box is marked (``TuneResult.outside_design_box``): its errors are
+extrapolated and must be re-simulated before they are believed.
 """
 
 from __future__ import annotations
@@ -50,6 +68,22 @@ UPPER = np.full(10, 10.0)
 CONSTRAINT_SCALE = 10.0
 INFEASIBLE_ERROR = 1.0e3  # %, the objective of an R that is not positive definite (not simulated)
 DIAGONAL = (0, 4, 7, 9)  # x1, x5, x8, x10
+# The Box-Behnken design's box (section IV.A): diagonal 5-10, off-diagonal 0-2.
+DESIGN_LOW = np.where(np.isin(np.arange(10), DIAGONAL), 5.0, 0.0)
+DESIGN_HIGH = np.where(np.isin(np.arange(10), DIAGONAL), 10.0, 2.0)
+BOUNDS = ("paper", "design")  # eq. 22's bounds, or the design's box
+
+
+def default_budget(route: str) -> tuple[int, int]:
+    """Population and generations when none are given: see the module's docstring."""
+    return (40, 30) if route == "simulation" else (100, 100)
+
+
+def in_design_box(x: FloatArray) -> NDArray[np.bool_]:
+    """Per row of ``x``: inside the box the response surfaces were fitted in (ends included)."""
+    rows = np.atleast_2d(x)
+    return np.asarray(((rows >= DESIGN_LOW) & (rows <= DESIGN_HIGH)).all(axis=1))
+
 
 # Eqs 24-26: {monomial: coefficient}, a monomial being the 1-based variable indices multiplied.
 _R1: dict[tuple[int, ...], float] = {
@@ -194,15 +228,25 @@ def simulated_errors_on(
 
 
 class LqrWeightProblem(Problem):  # type: ignore[misc]
-    """Minimize the three NRMSEs over ``x1 .. x10`` with R positive definite (eqs 20-22)."""
+    """Minimize the three NRMSEs over ``x1 .. x10`` with R positive definite (eqs 20-22).
 
-    def __init__(self, objectives: Callable[[FloatArray], FloatArray]) -> None:
-        super().__init__(n_var=10, n_obj=3, n_ieq_constr=4, xl=LOWER, xu=UPPER)
+    Seven constraints: eq. 21's four minors, and the three objectives not negative (see the
+    module's docstring). ``bounds``: eq. 22's (``paper``) or the design's box (``design``).
+    """
+
+    def __init__(
+        self, objectives: Callable[[FloatArray], FloatArray], bounds: str = "paper"
+    ) -> None:
+        if bounds not in BOUNDS:
+            raise ParameterError("bounds", bounds, f"must be one of {', '.join(BOUNDS)}")
+        low, high = (LOWER, UPPER) if bounds == "paper" else (DESIGN_LOW, DESIGN_HIGH)
+        super().__init__(n_var=10, n_obj=3, n_ieq_constr=7, xl=low, xu=high)
         self._objectives = objectives
 
     def _evaluate(self, x: FloatArray, out: dict[str, Any], *args: Any, **kwargs: Any) -> None:
-        out["F"] = self._objectives(x)
-        out["G"] = scaled_minor_constraints(x)
+        f = self._objectives(x)
+        out["F"] = f
+        out["G"] = np.hstack((scaled_minor_constraints(x), -f))
 
 
 @dataclass(frozen=True)
@@ -221,7 +265,8 @@ class TuneResult:
     """The non-dominated set: objectives ``f`` (N, 3), variables ``x`` (N, 10), and the pick.
 
     ``resimulated`` (route ``doe``): the front's errors from simulations, to set against the
-    surrogate's ``f``.
+    surrogate's ``f``. ``table2``: Table II's 11 R (``TABLE2_X``) under the same objectives, to
+    compare the front with the paper's points on this route's terms. ``bounds``: the search's.
     """
 
     f: FloatArray
@@ -232,6 +277,13 @@ class TuneResult:
     evaluations: int
     doe: DoeFit | None = None
     resimulated: FloatArray | None = None
+    table2: FloatArray | None = None
+    bounds: str = "paper"
+
+    @property
+    def outside_design_box(self) -> tuple[bool, ...]:
+        """Per front point: outside the box the surfaces were fitted in (extrapolated errors)."""
+        return tuple(bool(v) for v in ~in_design_box(self.x))
 
 
 def fit_doe_surrogates(
@@ -247,9 +299,7 @@ def fit_doe_surrogates(
     off-diagonal 0 and 2), one batched simulation of every run, and a full quadratic response
     surface per objective.
     """
-    low, high = np.zeros(10), np.full(10, 2.0)
-    low[list(DIAGONAL)], high[list(DIAGONAL)] = 5.0, 10.0
-    x = decode(box_behnken(10, center_points), low, high)
+    x = decode(box_behnken(10, center_points), DESIGN_LOW, DESIGN_HIGH)
     y = simulated_errors_on(x, plant_config, executor, chunks, controller)
     surfaces = tuple(QuadraticSurface.fit(x, y[:, j]) for j in range(3))
     return DoeFit(
@@ -264,8 +314,8 @@ def fit_doe_surrogates(
 def tune_lqr_weights(
     route: str,
     seed: int,
-    pop_size: int = 40,
-    generations: int = 30,
+    pop_size: int | None = None,
+    generations: int | None = None,
     plant_config: PlantConfig | None = None,
     progress: Callable[[int, int, FloatArray], None] | None = None,
     checkpoint: Path | None = None,
@@ -273,8 +323,12 @@ def tune_lqr_weights(
     workers: int = 1,
     scheduler: str | None = None,
     controller: ControllerConfig | None = None,
+    bounds: str = "paper",
 ) -> TuneResult:
     """NSGA-II (pymoo) on the paper's surrogates or on simulations; seeded, deterministic.
+
+    ``pop_size``, ``generations``: None takes ``default_budget(route)``; ``bounds``: eq. 22's
+    (``paper``) or the design's box (``design``).
 
     The chosen point minimizes the sum of the three normalized objectives (each divided by its
     range over the front): a neutral pick; the whole front is returned. ``checkpoint`` saves the
@@ -283,10 +337,13 @@ def tune_lqr_weights(
     on ``workers`` spawned processes, or on the Dask cluster at ``scheduler``
     (``optim.executors``); the front is the same wherever they run (tested).
     """
+    pop, gen = default_budget(route)
+    pop = pop if pop_size is None else pop_size
+    gen = gen if generations is None else generations
     with evaluation_pool(workers, scheduler) as executor:
         return _tune(
-            route, seed, pop_size, generations, plant_config, progress, checkpoint, resume,
-            executor, worker_count(executor, workers), controller,
+            route, seed, pop, gen, plant_config, progress, checkpoint, resume, executor,
+            worker_count(executor, workers), controller, bounds,
         )  # fmt: skip
 
 
@@ -302,6 +359,7 @@ def _tune(
     executor: Executor | None,
     chunks: int,
     controller: ControllerConfig | None = None,
+    bounds: str = "paper",
 ) -> TuneResult:
     from pymoo.algorithms.moo.nsga2 import NSGA2
     from pymoo.termination import get_termination
@@ -324,18 +382,18 @@ def _tune(
     # nearly always positive definite), half uniform in the bounds of eq. 22: a uniform start
     # alone is almost never positive definite, and NSGA-II would spend its first generations
     # only finding feasibility.
+    problem = LqrWeightProblem(objectives, bounds)
     rng = np.random.default_rng(seed)
-    box_lo, box_hi = np.zeros(10), np.full(10, 2.0)
-    box_lo[list(DIAGONAL)], box_hi[list(DIAGONAL)] = 5.0, 10.0
     half = pop_size // 2
     start = np.vstack(
         (
-            rng.uniform(box_lo, box_hi, (half, 10)),
-            rng.uniform(LOWER, UPPER, (pop_size - half, 10)),
+            rng.uniform(DESIGN_LOW, DESIGN_HIGH, (half, 10)),
+            rng.uniform(problem.xl, problem.xu, (pop_size - half, 10)),
         )
     )
-    problem = LqrWeightProblem(objectives)
-    settings = {"route": route, "seed": seed, "pop_size": pop_size}
+    # The bounds, and the constraints with them, are part of a checkpoint's settings: one made
+    # before the objectives became constraints (four of them, no bounds key) is refused.
+    settings = {"route": route, "seed": seed, "pop_size": pop_size, "bounds": bounds}
     if resume is not None:
         algorithm = load_checkpoint(resume, settings, _fail)
         algorithm.problem = problem
@@ -367,15 +425,31 @@ def _tune(
         simulated_errors_on(x, cfg, executor, chunks, controller) if doe is not None else None
     )
     evaluations = int(algorithm.evaluator.n_eval)
-    return TuneResult(f, x, chosen, route, seed, evaluations, doe, resimulated)
+    table2 = objectives(TABLE2_X)
+    return TuneResult(f, x, chosen, route, seed, evaluations, doe, resimulated, table2, bounds)
 
 
-# Table II of the paper (objectives of its 11 Pareto points), drawn beside ours.
+# Table II of the paper: the objectives R1..R3 (%) and the variables x1..x10 of its 11 Pareto
+# points, one row each; drawn beside ours and evaluated under each route's objectives.
 TABLE2_F = np.array(
     [
         [0.555, 0.802, 0.764, 0.355, 0.105, 0.54, 0.429, 0.019, 0.434, 0.241, 0.021],
         [4.335, 4.638, 4.653, 4.721, 5.016, 4.631, 4.793, 5.563, 4.821, 4.775, 5.545],
         [7.611, 0.178, 0.252, 4.074, 5.486, 1.841, 2.606, 8.206, 0.840, 5.036, 8.164],
+    ]
+).T
+TABLE2_X = np.array(
+    [
+        [0.445, 0.362, 0.355, 0.106, 0.124, 0.506, 0.079, 5.344, 0.296, 0.109, 5.344],
+        [0.001, 0.000, 0.000, 0.000, 0.000, 0.002, 0.001, 0.018, 0.000, 0.001, 0.003],
+        [1.021, 1.548, 1.548, 0.604, 0.569, 1.441, 0.637, 3.456, 1.561, 0.450, 3.335],
+        [1.943, 1.127, 1.119, 0.560, 0.040, 1.692, 0.208, 7.068, 0.672, 0.554, 7.143],
+        [9.927, 0.134, 0.133, 1.811, 1.195, 0.220, 0.760, 0.056, 0.039, 1.793, 0.005],
+        [1.741, 0.283, 0.141, 0.084, 0.002, 0.004, 0.019, 0.001, 0.086, 0.019, 0.001],
+        [0.026, 0.036, 0.034, 1.883, 2.182, 0.099, 1.673, 0.003, 0.043, 2.406, 0.003],
+        [9.992, 9.995, 9.967, 9.986, 9.997, 9.999, 9.998, 9.999, 9.874, 9.991, 9.890],
+        [1.291, 1.725, 1.814, 2.705, 3.863, 2.769, 2.778, 3.027, 2.743, 3.246, 2.757],
+        [9.968, 9.488, 9.492, 9.798, 6.047, 9.272, 9.714, 9.759, 6.423, 9.973, 9.969],
     ]
 ).T
 
@@ -392,10 +466,10 @@ class AgainstTable2:
     table2_dominated: tuple[bool, ...]
     front_dominated: tuple[bool, ...]
 
-    def summary(self) -> str:
+    def summary(self, label: str = "against Table II") -> str:
         """One line: how many of each side the other dominates."""
         return (
-            f"against Table II: the front dominates {sum(self.table2_dominated)} of its "
+            f"{label}: the front dominates {sum(self.table2_dominated)} of its "
             f"{len(self.table2_dominated)} points; {sum(self.front_dominated)} of the front's "
             f"{len(self.front_dominated)} are dominated by one of them"
         )
@@ -406,12 +480,17 @@ def _dominates(a: FloatArray, b: FloatArray) -> bool:
     return bool(np.all(a <= b) and np.any(a < b))
 
 
-def against_table2(f: FloatArray) -> AgainstTable2:
-    """Compare a front (rows: points, columns R1..R3 in %) with the paper's Table II."""
+def against_table2(f: FloatArray, table2: FloatArray | None = None) -> AgainstTable2:
+    """Compare a front (rows: points, columns R1..R3 in %) with the paper's Table II.
+
+    ``table2``: Table II's points as another set of objectives gives them (``TuneResult.table2``:
+    its R under the route's objectives); None, the printed ``TABLE2_F``.
+    """
     front = np.atleast_2d(np.asarray(f, dtype=float))
+    points = TABLE2_F if table2 is None else np.atleast_2d(np.asarray(table2, dtype=float))
     return AgainstTable2(
-        tuple(any(_dominates(p, t) for p in front) for t in TABLE2_F),
-        tuple(any(_dominates(t, p) for t in TABLE2_F) for p in front),
+        tuple(any(_dominates(p, t) for p in front) for t in points),
+        tuple(any(_dominates(t, p) for t in points) for p in front),
     )
 
 

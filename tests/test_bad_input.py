@@ -422,6 +422,31 @@ def test_a_node_refuses_a_mistyped_parameter_given_to_it(tmp_path: Path, how: li
     assert "(did you mean 'duration_s'?)" in line and "Traceback" not in result.stderr
 
 
+@pytest.mark.parametrize(
+    ("content", "expected"),
+    [
+        (None, "No such file or directory"),
+        (b"plant: {ros__parameters: [1, 2\n", "not valid YAML at line 2"),
+        (b"- just\n- a list\n", "must map node names to their sections"),
+        (b"plant:\n  ros__parameters: {duration_s: 0.01}\n# \xff\n", "not UTF-8 text"),
+    ],
+    ids=["missing", "malformed", "list", "not-utf8"],
+)
+def test_a_params_file_that_cannot_be_read_is_one_line(
+    tmp_path: Path, content: bytes | None, expected: str
+) -> None:
+    """rcl printed its own "Failed to parse global arguments" before the node's line: the file
+    is now checked before rcl reads it, and refused in one line naming it (status 2)."""
+    path = tmp_path / "p.yaml"
+    if content is not None:
+        path.write_bytes(content)
+    result = _plant("--params-file", str(path))
+    assert result.returncode == 2, result.stderr
+    _assert_one_line_error(result)
+    assert result.stderr.startswith(f"plant: cannot read --params-file {path}")
+    assert expected in result.stderr
+
+
 def test_a_shared_section_may_hold_other_nodes_keys(tmp_path: Path) -> None:
     """``/**`` is read by every node of a scenario: a key another node takes is no typo here."""
     shared = tmp_path / "shared.yaml"

@@ -70,7 +70,9 @@ def _check_repair(cut: Path) -> dict[str, int]:
     assert score.returncode == 0, score.stderr
     notes = json.loads(score.stdout)["notes"]
     steps = recovered["/joint_states"]
-    assert any(n.startswith("the bag was cut off") and f"{steps} steps" in n for n in notes)
+    # Where the scored run ends, as a time: states 0 .. steps - 1 at 1 ms.
+    last = f"{steps} steps, the last state at t = {(steps - 1) * 1e-3:.6f} s"
+    assert any(n.startswith("the bag was cut off") and last in n for n in notes), notes
     return recovered
 
 

@@ -182,3 +182,41 @@ def test_run_records_a_rosbag2_folder_that_score_repair_and_rosbags_read(
     assert len(states) == 51 and len(states[-1].position) == 4
     assert main(["bag", "repair", str(bag)]) == 0
     assert topic_counts(tmp_path / "walk.repaired") == counts
+
+
+def test_a_repair_the_file_system_refuses_is_status_1(
+    tmp_path: Path, capfd: pytest.CaptureFixture[str]
+) -> None:
+    """A full disk (here a file-size limit, which refuses the write as a full disk does) or a
+    folder where no file can be made: one line and status 1, as for any file that cannot be
+    written (docs/tools.md); the trial found status 2, the status of refused input."""
+    import os
+    import resource
+    import signal
+    import sys
+
+    bag = tmp_path / "a.mcap"
+    assert main(["run", "--duration", "0.05", "--bag", str(bag), "--json"]) == 0
+    capfd.readouterr()
+    assert main(["bag", "repair", str(bag), "/proc/x.mcap"]) == 1
+    err = capfd.readouterr().err
+    assert err.startswith("exo bag repair: cannot create bag") and err.count("\n") == 1
+
+    def small_files() -> None:  # in the child: writes past 4 KiB fail with EFBIG
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+        resource.setrlimit(resource.RLIMIT_FSIZE, (4096, 4096))
+
+    out = tmp_path / "out.mcap"
+    done = subprocess.run(
+        [sys.executable, "-m", "exo_bringup.cli", "bag", "repair", str(bag), str(out)],
+        capture_output=True,
+        text=True,
+        preexec_fn=small_files,
+        env=os.environ,
+        timeout=120,
+    )
+    assert done.returncode == 1, done.stderr
+    assert done.stderr.startswith("exo bag repair: cannot ")  # write or finish the bag
+    assert "File too large" in done.stderr
+    assert done.stderr.count("\n") == 1 and "Traceback" not in done.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.mcap"]  # no partial file left

@@ -49,7 +49,7 @@ def test_a_signal_stops_exo_run_in_one_line_and_the_bag_is_finished(
     name = signal.Signals(signum).name
     match = re.fullmatch(
         rf"exo run: interrupted \({name}\) at step (\d+) of 60000; bag {re.escape(str(bag))} "
-        r"kept, (\d+) steps",
+        r"kept, (\d+) steps \((\d+) states, (\d+) answers\)",
         lines[0],
     )
     assert match is not None, lines[0]
@@ -57,6 +57,8 @@ def test_a_signal_stops_exo_run_in_one_line_and_the_bag_is_finished(
     assert int(match[2]) == steps > 0
     assert is_complete(bag)
     counts = topic_counts(bag)
+    # The line says what the bag holds (the trial read "N steps" as the count of states).
+    assert (int(match[3]), int(match[4])) == (counts["/joint_states"], counts["/joint_commands"])
     # Every step the plant completed is in the bag: its state and its command, and the state
     # it stopped at (answered or not).
     assert (
@@ -145,11 +147,12 @@ def test_sigint_inside_a_controller_callback_stops_the_run_after_it(
     assert 30 <= step < 100
     assert (stopped.signum, stopped.n_steps, stopped.status) == (signal.SIGINT, 100, 130)
     assert stopped.complete
-    assert (
-        str(stopped) == f"interrupted (SIGINT) at step {step} of 100; bag {bag} kept, {step} steps"
-    )
     assert is_complete(bag)
     counts = topic_counts(bag)
+    assert str(stopped) == (
+        f"interrupted (SIGINT) at step {step} of 100; bag {bag} kept, {step} steps "
+        f"({counts['/joint_states']} states, {counts['/joint_commands']} answers)"
+    )
     assert counts["/joint_states"] == step + 1  # states 0..step
     assert step <= counts["/joint_commands"] <= step + 1  # the last state answered or not
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # handlers restored

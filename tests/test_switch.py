@@ -36,8 +36,12 @@ class Switcher(Node):
     ``/controller_switch``.
     """
 
-    def __init__(self, context: rclpy.Context, target: str, at_ns: int, via: str) -> None:
+    def __init__(
+        self, context: rclpy.Context, target: str, at_ns: int, via: str, repeat: int = 1
+    ) -> None:
         super().__init__("switcher", context=context)
+        self.repeat = repeat  # topic: how many times the name is published at once (a flood)
+        self.plant_refused = 0  # the plant's count of refused switches, at the end
         self.pub = self.create_publisher(String, "/controller_switch", LOCKSTEP_QOS)
         self.client = AsyncParameterClient(self, "plant")
         self.target, self.at_ns, self.via, self.sent = target, at_ns, via, False
@@ -54,7 +58,8 @@ class Switcher(Node):
                     [Parameter("controller", value=self.target)]
                 )
             else:
-                self.pub.publish(String(data=self.target))
+                for _ in range(self.repeat):
+                    self.pub.publish(String(data=self.target))
             self.sent = True
 
     def result(self) -> SetParametersResult:
@@ -64,7 +69,7 @@ class Switcher(Node):
 
 
 def _run(
-    tmp_path: Path, target: str, via: str = "topic", lqr_state: str = "active"
+    tmp_path: Path, target: str, via: str = "topic", lqr_state: str = "active", repeat: int = 1
 ) -> tuple[Path, Switcher]:
     """A leg7 run under pd, asked at 0.3 s to hand control to ``target``.
 
@@ -85,7 +90,7 @@ def _run(
         lqr = make_controller_node(context, lqr_config, autostart=not inactive)
         if lqr_state == "inactive":
             lqr.trigger_configure()
-        switcher = Switcher(context, target, SWITCH_AT_NS, via)
+        switcher = Switcher(context, target, SWITCH_AT_NS, via, repeat)
         recorder = RecorderNode(
             context=context,
             parameter_overrides=[
@@ -118,6 +123,7 @@ def _run(
         spin_until(executor, lambda: recorder.received("/joint_commands") >= n)
         spin_until(executor, lambda: recorder.received("/joint_states") >= n)
         assert plant.core.stats["unanswered"] == 0
+        switcher.plant_refused = plant.switches_refused
         recorder.close()
         executor.shutdown()
         for node in nodes:
@@ -202,6 +208,26 @@ def test_switch_to_a_controller_not_running_is_refused(tmp_path: Path, target: s
         f"switch to {shown!r} refused" in msg and "pd keeps control" in msg for msg in messages
     )
     assert max(len(msg) for msg in messages) < 500
+
+
+def test_a_flood_of_refused_switches_is_counted_not_logged_one_by_one(
+    tmp_path: Path, capfd: pytest.CaptureFixture[str]
+) -> None:
+    """300 refused requests at once (the trial sent 20-40 a second for a minute and got a log
+    line each): every one is counted, the log says it at most once a second with the count
+    since its last line, and /diagnostics once per control step."""
+    bag, switcher = _run(tmp_path, "recorder_taps", repeat=300)
+    assert switcher.plant_refused == 300
+    assert {who for who, _ in _commands(bag).values()} == {"pd"}
+    lines = [line for line in capfd.readouterr().err.splitlines() if "refused" in line]
+    # One line a second of wall time: this 0.6 s run would have to take 30 s to reach 30.
+    assert 1 <= len(lines) < 30
+    stamps = [
+        m.msg.header.stamp.sec * 10**9 + m.msg.header.stamp.nanosec
+        for m in read_messages(bag)
+        if m.topic == "/diagnostics" and any("refused" in s.message for s in m.msg.status)
+    ]
+    assert stamps and len(stamps) == len(set(stamps))  # once per step at most
 
 
 @pytest.mark.parametrize(

@@ -35,7 +35,7 @@ from mcap_ros2.decoder import DecoderFactory
 
 from exo_bag import rosbag2
 from exo_bag.writer import MESSAGE_ENCODING, METADATA_NAME, OFFERED_METADATA, SCHEMA_ENCODING
-from exo_core.errors import BagError
+from exo_core.errors import BagError, BagFileError
 
 REPAIR_METADATA: Final = "exostack_repair"
 """Name of the metadata record ``exo bag repair`` adds: the source's size, damage and where."""
@@ -261,7 +261,7 @@ def _open(path: pathlib.Path) -> BinaryIO:
     except IsADirectoryError:
         raise BagError(f"bag {path} is a directory, not an MCAP file") from None
     except OSError as exc:
-        raise BagError(f"cannot open bag {path}: {exc.strerror or exc}") from None
+        raise BagFileError(f"cannot open bag {path}: {exc.strerror or exc}") from None
     if stream.read(len(_MAGIC)) != _MAGIC:
         stream.close()
         raise BagError(f"{path} is not an MCAP file")

@@ -34,7 +34,7 @@ from mcap.records import Channel, Message, Metadata, Schema
 from exo_bag import rosbag2
 from exo_bag.reader import REPAIR_METADATA, scan
 from exo_bag.writer import MESSAGE_ENCODING, OFFERED_METADATA, SCHEMA_ENCODING, BagWriter
-from exo_core.errors import BagError
+from exo_core.errors import BagError, BagFileError
 
 REPAIRED_SUFFIX = ".repaired.mcap"
 """What ``repaired_path`` puts in place of the source's ``.mcap``."""
@@ -125,7 +125,7 @@ def repair_bag(
             os.replace(partial, dst)
     except OSError as exc:
         _remove(partial)
-        raise BagError(f"cannot write {dst}: {exc.strerror or exc}") from None
+        raise BagFileError(f"cannot write {dst}: {exc.strerror or exc}") from None
     except BaseException:  # a refusal, or an interrupted repair: no partial file is left
         _remove(partial)
         raise

@@ -35,7 +35,7 @@ from typing import Any, Final
 
 import yaml
 
-from exo_core.errors import BagError
+from exo_core.errors import BagError, BagFileError
 
 VERSION: Final = 9
 """``BagMetadata.version`` of rosbag2 in Jazzy."""
@@ -403,7 +403,7 @@ def prepare_folder(folder: pathlib.Path) -> pathlib.Path:
     try:
         folder.mkdir()
     except OSError as exc:
-        raise BagError(f"cannot create bag {folder}: {exc.strerror or exc}") from None
+        raise BagFileError(f"cannot create bag {folder}: {exc.strerror or exc}") from None
     return target
 
 
@@ -424,7 +424,7 @@ def write_metadata_file(folder: pathlib.Path, metadata: Mapping[str, Any]) -> No
     except OSError as exc:
         with contextlib.suppress(OSError):
             partial.unlink()
-        raise BagError(f"cannot write {final}: {exc.strerror or exc}") from None
+        raise BagFileError(f"cannot write {final}: {exc.strerror or exc}") from None
 
 
 def find_storage_file(folder: pathlib.Path) -> pathlib.Path:

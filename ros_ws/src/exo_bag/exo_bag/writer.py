@@ -38,7 +38,7 @@ from mcap.writer import CompressionType, Writer
 
 from exo_bag import rosbag2
 from exo_bag.msgdefs import message_definition, type_description_hash
-from exo_core.errors import BagError
+from exo_core.errors import BagError, BagFileError
 
 METADATA_NAME: Final = "exostack"
 """Name of the metadata record that holds the run's key/value description."""
@@ -145,7 +145,7 @@ class BagWriter:
         try:
             raw = open(self._path, "wb", buffering=0)  # noqa: SIM115 - closed by close()
         except OSError as exc:
-            raise BagError(f"cannot create bag {self._path}: {exc.strerror or exc}") from None
+            raise BagFileError(f"cannot create bag {self._path}: {exc.strerror or exc}") from None
         self._file = _PassThroughFile(raw)
         self._writer = Writer(
             cast(BinaryIO, self._file), chunk_size=chunk_size, compression=CompressionType.NONE
@@ -165,7 +165,7 @@ class BagWriter:
         except OSError as exc:
             self._file.close()
             self._closed = True
-            raise BagError(f"cannot write bag {self._path}: {exc.strerror or exc}") from None
+            raise BagFileError(f"cannot write bag {self._path}: {exc.strerror or exc}") from None
 
     @property
     def path(self) -> pathlib.Path:
@@ -264,7 +264,7 @@ class BagWriter:
                 metadata=dict(metadata),
             )
         except OSError as exc:
-            raise BagError(f"cannot write bag {self._path}: {exc.strerror or exc}") from None
+            raise BagFileError(f"cannot write bag {self._path}: {exc.strerror or exc}") from None
         try:
             offered = rosbag2.parse_qos_profiles(metadata.get(rosbag2.QOS_KEY, ""))
         except BagError:
@@ -308,7 +308,7 @@ class BagWriter:
         try:
             self._writer.add_metadata(name, dict(metadata))
         except OSError as exc:
-            raise BagError(f"cannot write bag {self._path}: {exc.strerror or exc}") from None
+            raise BagFileError(f"cannot write bag {self._path}: {exc.strerror or exc}") from None
         if name == METADATA_NAME:
             self._custom_data = dict(metadata)
 
@@ -351,7 +351,7 @@ class BagWriter:
                 sequence=count if sequence is None else sequence,
             )
         except OSError as exc:
-            raise BagError(f"cannot write bag {self._path}: {exc.strerror or exc}") from None
+            raise BagFileError(f"cannot write bag {self._path}: {exc.strerror or exc}") from None
         info.count = count
         if self._first_ns is None or log_time_ns < self._first_ns:
             self._first_ns = log_time_ns
@@ -380,7 +380,7 @@ class BagWriter:
         try:
             self._writer.flush()
         except OSError as exc:
-            raise BagError(f"cannot write bag {self._path}: {exc.strerror or exc}") from None
+            raise BagFileError(f"cannot write bag {self._path}: {exc.strerror or exc}") from None
 
     def offered_qos(self) -> dict[str, tuple[rosbag2.OfferedQos, ...]]:
         """Every publisher's profile per topic, as ``exostack_offered_qos`` holds it."""
@@ -412,7 +412,7 @@ class BagWriter:
             self._writer.finish()
             self._file.fsync()
         except OSError as exc:
-            raise BagError(f"cannot finish bag {self._path}: {exc.strerror or exc}") from None
+            raise BagFileError(f"cannot finish bag {self._path}: {exc.strerror or exc}") from None
         finally:
             self._file.close()
         self._bag_metadata = metadata

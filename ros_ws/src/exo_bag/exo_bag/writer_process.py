@@ -27,10 +27,11 @@ channel says, so offers that come later go to the ``exostack_offered_qos`` recor
 (``exo_bag.writer``): the final answer, every publisher seen.
 In the folder layout (``WriterSpec.folder``) the bag is ``DIR/DIR_0.mcap``, and
 ``DIR/metadata.yaml`` is written once the file is finished. Child to parent, on
-its stdout, one line each: ``ready`` once the bag is created (or ``error: ...``), and at the end
-``done`` (the input ended) or ``stopped`` (SIGTERM) and the JSON message counts per topic (or
-``error: ...``). The pipe's buffer gives back pressure: if the child falls behind, the recorder
-waits; nothing is dropped.
+its stdout, one line each: ``ready`` once the bag is created (or ``error N: ...``), and at the
+end ``done`` (the input ended) or ``stopped`` (SIGTERM) and the JSON message counts per topic
+(or ``error N: ...``); N is the error's ``exit_status`` (1: the file system refused the file, a
+``BagFileError``; 2: refused), so the parent raises the same kind. The pipe's buffer gives
+back pressure: if the child falls behind, the recorder waits; nothing is dropped.
 
 Exit status of the child: 0 when it finished the bag (whether or not its recorder was still
 there to hear it), 1 when the bag could not be created or written, 2 when its input was not
@@ -46,6 +47,7 @@ import json
 import os
 import pathlib
 import pickle
+import re
 import select
 import signal
 import struct
@@ -61,7 +63,9 @@ from typing import Final
 from exo_bag import rosbag2
 from exo_bag.msgdefs import message_definition, stamp_from_cdr, type_description_hash
 from exo_bag.writer import BagWriter
-from exo_core.errors import BagError
+from exo_core.errors import BagError, BagFileError
+
+_ERROR_LINE = re.compile(r"error (\d+): ")  # the writer's failure reply (module docstring)
 
 CLOCK_HISTORY: Final = 4096
 """``/clock`` samples kept to stamp unstamped messages that come in a later batch."""
@@ -337,12 +341,12 @@ def _serve(fd: int, out: int) -> int:
     """
     spec = _read_frame(fd)
     if not isinstance(spec, WriterSpec):
-        _reply(out, "error: the first frame is not a WriterSpec")
+        _reply(out, "error 2: the first frame is not a WriterSpec")
         return 2
     try:
         sink = _Sink(spec)
     except BagError as exc:
-        _reply(out, f"error: {exc}")
+        _reply(out, f"error {exc.exit_status}: {exc}")
         return 1
     if not _reply(out, "ready"):
         sink.close()  # the recorder is gone already: an empty, finished bag
@@ -367,7 +371,7 @@ def _serve(fd: int, out: int) -> int:
                 next_flush = time.monotonic() + period
         counts = sink.close()
     except BagError as exc:
-        if not _reply(out, f"error: {exc}"):
+        if not _reply(out, f"error {exc.exit_status}: {exc}"):
             _say(str(exc))
         return 1
     word = "stopped" if _stop_requested else "done"
@@ -425,7 +429,7 @@ class WriterProcess:
         if line != "ready":
             self._closed = True
             self._proc.wait()
-            raise BagError(self._error_text(line))
+            raise self._failure(line)
 
     @property
     def path(self) -> pathlib.Path:
@@ -489,7 +493,7 @@ class WriterProcess:
         line = self._reply()
         code = self._proc.wait()
         if not line.startswith("done "):  # a writer stopped by SIGTERM may have lost the rest
-            raise BagError(self._error_text(line, code))
+            raise self._failure(line, code)
         reply = json.loads(line[5:])
         self._counts = {str(k): int(v) for k, v in reply["counts"].items()}
         self._undecodable = {str(k): int(v) for k, v in reply["undecodable"].items()}
@@ -514,16 +518,24 @@ class WriterProcess:
         except (BrokenPipeError, ValueError):
             self._closed = True
             line = self._reply()
-            raise BagError(self._error_text(line, self._proc.wait())) from None
+            raise self._failure(line, self._proc.wait()) from None
 
     def _reply(self) -> str:
         assert self._proc.stdout is not None
         return self._proc.stdout.readline().decode("utf-8", errors="replace").strip()
 
+    def _failure(self, line: str, code: int | None = None) -> BagError:
+        """The error to raise for the writer's last ``line``: of the kind the writer named."""
+        status = _ERROR_LINE.match(line)
+        if status is not None and status.group(1) == "1":
+            return BagFileError(self._error_text(line, code))
+        return BagError(self._error_text(line, code))
+
     def _error_text(self, line: str, code: int | None = None) -> str:
         """Why the writer is gone: its error, a SIGTERM (the bag finished), or how it died."""
-        if line.startswith("error: "):
-            return line[len("error: ") :]
+        status = _ERROR_LINE.match(line)
+        if status is not None:
+            return line[status.end() :]
         path = self._spec.path
         if line.startswith("stopped "):
             total = sum(json.loads(line[len("stopped ") :])["counts"].values())

@@ -61,7 +61,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return int(args.func(args))
     except ExoError as err:
         print(f"exo {args.command}: {err}", file=sys.stderr)
-        return 2
+        return err.exit_status
     except KeyboardInterrupt:  # Ctrl-C (exo run stops its graph itself, saying where)
         print(f"exo {args.command}: interrupted (SIGINT)", file=sys.stderr)
         return 130

@@ -81,14 +81,26 @@ class RunInterrupted(Exception):  # noqa: N818 - what happened, as KeyboardInter
         bag_path: The bag, finished (None: not recording, or stopped before it was made).
         complete: Whether the bag holds every message the nodes had published (False: the
             recorder did not take them all in time, or a second signal cut the wait short).
+        states: The states the plant had published: ``step + 1`` once it stepped (states 0 to
+            ``step``: the one it stopped at is published too).
+        answers: The controller's answers published (``step``, or ``step + 1`` when the state
+            it stopped at was answered).
     """
 
     def __init__(
-        self, signum: int, step: int, n_steps: int, bag_path: Path | None, complete: bool
+        self,
+        signum: int,
+        step: int,
+        n_steps: int,
+        bag_path: Path | None,
+        complete: bool,
+        states: int = 0,
+        answers: int = 0,
     ) -> None:
-        super().__init__(signum, step, n_steps, bag_path, complete)
+        super().__init__(signum, step, n_steps, bag_path, complete, states, answers)
         self.signum, self.step, self.n_steps = signum, step, n_steps
         self.bag_path, self.complete = bag_path, complete
+        self.states, self.answers = states, answers
 
     @property
     def status(self) -> int:
@@ -100,7 +112,10 @@ class RunInterrupted(Exception):  # noqa: N818 - what happened, as KeyboardInter
         where = f"at step {self.step} of {self.n_steps}" if self.n_steps else "while starting"
         text = f"interrupted ({name}) {where}"
         if self.bag_path is not None:
-            text += f"; bag {self.bag_path} kept, {self.step} steps"
+            text += (
+                f"; bag {self.bag_path} kept, {self.step} steps ({self.states} states, "
+                f"{self.answers} answers)"
+            )
             if not self.complete:
                 text += " (the last messages published may be missing)"
         return text
@@ -644,12 +659,15 @@ def run_scenario(
     except _Stopped as stopped:
         complete = run.settle()
         core = None if run.plant is None else run.plant.core
+        stepped = run.plant is not None and run.controller is not None
         raise RunInterrupted(
             stopped.signum,
             0 if core is None else core.step_index,
             0 if core is None else core.n_steps,
             None if run.recorder is None else bag_path,
             complete,
+            run.plant.published if stepped and run.plant is not None else 0,
+            run.commands_published() if stepped else 0,
         ) from None
     except RecordingError:
         raise  # nothing more reaches the bag

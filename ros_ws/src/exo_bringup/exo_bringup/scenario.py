@@ -38,7 +38,7 @@ from exo_controllers.config import ControllerConfig, ControllerNodeOptions, cont
 from exo_controllers.registry import law_names
 from exo_controllers.settings import IMPEDANCE_PRESETS, ImpedanceSettings
 from exo_core import yaml_text
-from exo_core.config import nearest, unknown_key
+from exo_core.config import nearest, shown, unknown_key
 from exo_core.errors import ParameterError, ScenarioError
 from exo_plant.config import PlantConfig, PlantNodeOptions
 from exo_plant.perturbation import PerturbationConfig, PerturbationNodeOptions
@@ -233,7 +233,12 @@ def sections_from_document(doc: object, where: str) -> dict[str, dict[str, objec
         name = str(raw)
         name = name if name == SHARED else name.lstrip("/")
         node_keys(name) if name != SHARED else None  # unknown sections refused by name
-        if not isinstance(section, dict) or set(section) != {"ros__parameters"}:
+        if not isinstance(section, dict):
+            raise ScenarioError(
+                f"{where}: section {name!r} must be a mapping holding 'ros__parameters', not "
+                f"{shown(repr(section))}"
+            )
+        if set(section) != {"ros__parameters"}:
             raise ScenarioError(
                 f"{where}: section {name!r} must hold exactly 'ros__parameters' "
                 "(namespaced nodes are not supported)"

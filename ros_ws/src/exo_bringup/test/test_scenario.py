@@ -89,7 +89,7 @@ def test_a_flag_reaches_every_node_that_takes_it() -> None:
         ("plant:\n  ros__parameters: {durration_s: 1.0}\n", "durration_s"),
         ("lqr:\n  ros__parameters: {q_wieghts: [1.0]}\n", "q_wieghts"),
         ("/**:\n  ros__parameters: {nonsense: 1}\n", "nonsense"),
-        ("plant: 5\n", "plant"),
+        ("plant: 5\n", "must be a mapping holding 'ros__parameters', not 5"),
         ("plant:\n  ros__parameters: [1, 2]\n", "plant"),
         ("plant:\n  ros__parameters: {duration_s: abc}\n", "duration_s"),
         ("plant:\n  ros__parameters: {duration_s: [0.05]}\n", "duration_s"),

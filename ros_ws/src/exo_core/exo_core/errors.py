@@ -9,7 +9,13 @@ from __future__ import annotations
 
 
 class ExoError(Exception):
-    """Base class of every error exostack raises on purpose."""
+    """Base class of every error exostack raises on purpose.
+
+    ``exit_status``: the status an entry point ends with for it (docs/tools.md, "Exit
+    statuses"): 2, refused input, unless a subclass says otherwise.
+    """
+
+    exit_status = 2
 
 
 class ParameterError(ExoError, ValueError):
@@ -56,6 +62,16 @@ class EngineError(ExoError):
 
 class BagError(ExoError):
     """A bag could not be written, read or interpreted; the message says which and why."""
+
+
+class BagFileError(BagError):
+    """The file system refused a bag's file: status 1, as any file that cannot be written.
+
+    Cannot create, write or open it: a full disk, a missing folder, no permission. What is
+    wrong with a bag's contents stays a ``BagError`` (refused input, status 2).
+    """
+
+    exit_status = 1
 
 
 class ScoringError(ExoError, ValueError):

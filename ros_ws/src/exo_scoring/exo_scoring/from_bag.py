@@ -211,7 +211,7 @@ def run_data_from_bag(path: pathlib.Path | str) -> RunData:
     order = true_states[stamps[0]].names
     if len(set(order)) != len(order) or not order:
         raise BagError(f"{true_topic} names its joints ambiguously: {list(order)}")
-    notes = _notes(path, steps_total, bool(truth), bool(references), bool(commands))
+    notes = _notes(path, steps_total, max(states), bool(truth), bool(references), bool(commands))
     notes += _unmatched(states, {true_topic: true_states, REFERENCE_TOPIC: references})
     columns = {
         "q": _columns(true_states, stamps, order, "position", true_topic, required=True),
@@ -271,14 +271,23 @@ def _unmatched(
 
 
 def _notes(
-    path: pathlib.Path | str, steps: int, truth: bool, reference: bool, commands: bool
+    path: pathlib.Path | str,
+    steps: int,
+    last_ns: int,
+    truth: bool,
+    reference: bool,
+    commands: bool,
 ) -> list[str]:
-    """What a reader of the scores must know about the bag they come from."""
+    """What a reader of the scores must know about the bag they come from.
+
+    ``last_ns``: the stamp of the last state read (where a cut bag's run ends for the scores).
+    """
     notes = []
     if not is_complete(path):
         notes.append(
             "the bag was cut off (no summary, or rebuilt from a cut one by exo bag repair): "
-            f"read up to its last complete chunk, {steps} steps"
+            f"read up to its last complete chunk, {steps} steps, the last state at "
+            f"t = {last_ns * 1e-9:.6f} s"
         )
     if not truth:
         notes.append(f"no {TRUTH_TOPIC}: the measured states are taken as the true ones")

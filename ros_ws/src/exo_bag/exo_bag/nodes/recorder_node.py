@@ -668,7 +668,7 @@ def main(args: list[str] | None = None) -> None:
     except ExoError as exc:
         print(f"recorder: {exc}", file=sys.stderr)
         try_shutdown()
-        raise SystemExit(2) from None
+        raise SystemExit(exc.exit_status) from None
     # EventsExecutor (several times faster than the default executor); its spin() is not woken
     # by a shutdown here, so spin in slices and look at the context between them.
     executor = EventsExecutor()

@@ -13,8 +13,8 @@ from exo_core.errors import ExoError
 def cmd_repair(args: argparse.Namespace) -> int:
     """Rewrite a truncated or footerless bag as a finished one; say what was kept, in one line.
 
-    Status 0 once written; 2 when refused (not a bag, nothing to recover, OUT = IN, OUT cannot
-    be written), with one line saying why.
+    Status 0 once written; 2 when refused (not a bag, nothing to recover, OUT = IN); 1 when OUT
+    cannot be made or written (a full disk); one line saying why.
     """
     from exo_bag.repair import repair_bag
 
@@ -22,7 +22,7 @@ def cmd_repair(args: argparse.Namespace) -> int:
         report = repair_bag(Path(args.bag), Path(args.out) if args.out else None)
     except ExoError as err:
         print(f"exo bag repair: {err}", file=sys.stderr)
-        return 2
+        return err.exit_status
     print(f"exo bag repair: {report.summary()}")
     return 0
 

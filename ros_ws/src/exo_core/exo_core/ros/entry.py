@@ -14,7 +14,7 @@ from rclpy.impl.implementation_singleton import rclpy_implementation
 from rclpy.node import Node
 
 from exo_core.errors import ExoError
-from exo_core.ros.params import refuse_unknown_parameters
+from exo_core.ros.params import params_file_refusal, refuse_unknown_parameters
 
 DISCOVERY_RANGE = "ROS_AUTOMATIC_DISCOVERY_RANGE"
 
@@ -40,11 +40,16 @@ def keep_dds_local(label: str) -> None:
 def init_or_exit(label: str, args: list[str] | None, **kwargs: object) -> None:
     """``rclpy.init``; a malformed command line or params file is one line and status 2.
 
-    DDS discovery is kept on this machine first (``keep_dds_local``). rcl refuses, for
-    instance, a list mixing integers and doubles (``Q: [1.0, 2]``) or an override without a
-    value (``-p Q:=``); its own log line comes before this one.
+    DDS discovery is kept on this machine first (``keep_dds_local``). A params file that
+    cannot be read, or is not YAML, is refused before rcl sees it (``params_file_refusal``),
+    in one line. rcl refuses, for instance, a list mixing integers and doubles (``Q: [1.0,
+    2]``) or an override without a value (``-p Q:=``); its own log line comes before this one.
     """
     keep_dds_local(label)
+    refusal = params_file_refusal(sys.argv if args is None else args)
+    if refusal is not None:
+        print(f"{label}: {refusal}", file=sys.stderr)
+        raise SystemExit(2)
     try:
         rclpy.init(args=args, **kwargs)  # type: ignore[arg-type]
     except rclpy_implementation.RCLError as err:

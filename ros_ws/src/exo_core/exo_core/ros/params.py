@@ -304,6 +304,48 @@ def _widened(node: Node, parameter: Parameter) -> Parameter:
         return parameter  # rclpy refuses it, naming both types
 
 
+def ros_arguments(argv: Sequence[str]) -> list[tuple[str, str]]:
+    """``(flag, value)`` for each flag with a value inside ``--ros-args`` ... ``--``."""
+    pairs: list[tuple[str, str]] = []
+    ros = False
+    tokens = list(argv)
+    for i, token in enumerate(tokens):
+        if token == "--ros-args":
+            ros = True
+        elif token == "--":
+            ros = False
+        elif ros and i + 1 < len(tokens):
+            pairs.append((token, tokens[i + 1]))
+    return pairs
+
+
+def params_file_refusal(argv: Sequence[str]) -> str | None:
+    """Why a ``--params-file`` of ``argv`` cannot be read (None: each can), before rcl tries.
+
+    rcl refuses a missing or malformed file in ``rclpy.init`` with a log line of its own
+    ("Failed to parse global arguments") and then the error: two lines. This check names the
+    file and what is wrong with it in one, for what it can see: a file that is missing or
+    unreadable, not UTF-8, not YAML (``yaml_text.load``, as the scenario loader reads it), or
+    not a mapping of node sections. What only rcl's parser refuses (a list mixing integers
+    and doubles) still gets rcl's two lines.
+    """
+    for flag, path in ros_arguments(argv):
+        if flag != "--params-file":
+            continue
+        try:
+            with open(path, encoding="utf-8") as f:
+                doc = yaml_text.load(f.read(), path)
+        except OSError as exc:
+            return f"cannot read --params-file {path}: {exc.strerror or exc}"
+        except UnicodeDecodeError as exc:
+            return f"cannot read --params-file {path}: not UTF-8 text (byte {exc.start})"
+        except ExoError as exc:  # its message names the file and the line
+            return f"cannot read --params-file {exc}"
+        if not isinstance(doc, dict):
+            return f"cannot read --params-file {path}: it must map node names to their sections"
+    return None
+
+
 def given_parameters(node: Node, argv: Sequence[str]) -> dict[str, object]:
     """The parameters the command line gives ``node`` by its name.
 
@@ -313,17 +355,7 @@ def given_parameters(node: Node, argv: Sequence[str]) -> dict[str, object]:
     """
     names = {node.get_name(), node.get_fully_qualified_name(), f"/{node.get_name()}"}
     given: dict[str, object] = {}
-    ros = False
-    tokens = list(argv)
-    for i, token in enumerate(tokens):
-        if token == "--ros-args":
-            ros = True
-            continue
-        if token == "--":
-            ros = False
-        if not ros or i + 1 >= len(tokens):
-            continue
-        value = tokens[i + 1]
+    for token, value in ros_arguments(argv):
         if token == "--params-file":
             try:
                 doc = yaml_text.load(open(value, encoding="utf-8").read(), value)  # noqa: SIM115

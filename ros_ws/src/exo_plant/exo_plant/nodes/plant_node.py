@@ -122,6 +122,10 @@ class PlantNode(Node):
         self.faults: dict[str, int] = {}
         self._fault_reported: dict[str, int] = {}  # reason: the step it was last reported at
         self._fault_log = Throttle(1.0)
+        self.switches_refused = 0  # /controller_switch requests refused (_controller_status)
+        self._switch_log = Throttle(1.0)
+        self._switch_logged = 0
+        self._switch_reported: int | None = None
         self.diagnostics_published = 0
         self._names = list(self.core.joint_names)
         self._clock_msg = ClockMsg()
@@ -396,7 +400,7 @@ class PlantNode(Node):
         if addressed and msg.frame_id != addressed:
             self._fault(
                 "wrong_sender",
-                f"command signed {msg.frame_id!r}; the step is addressed to {addressed!r}",
+                f"command signed {shown(msg.frame_id)!r}; the step is addressed to {addressed!r}",
                 now,
             )
             return
@@ -607,8 +611,22 @@ class PlantNode(Node):
         return any(s.endswith(f"/{name}/change_state") for s, _ in services)
 
     def _controller_status(self, level: bytes, message: str, t_ns: int) -> None:
+        """A switch's outcome on ``/diagnostics`` (and the log, for a refusal).
+
+        Refusals come from ``/controller_switch``, which anyone can flood: they are counted
+        (``switches_refused``), logged at most once a second and reported once per control step,
+        as command faults are (``_fault``). An accepted switch is always said.
+        """
         if level != DiagnosticStatus.OK:
-            self.get_logger().error(message)
+            self.switches_refused += 1
+            if self._switch_log.due():
+                more = self.switches_refused - self._switch_logged
+                self._switch_logged = self.switches_refused
+                tail = f" ({more} refusals since the last line)" if more > 1 else ""
+                self.get_logger().error(message + tail)
+            if self._switch_reported == t_ns:
+                return
+            self._switch_reported = t_ns
         self.diagnostics_published += 1
         self._diag_pub.publish(
             diagnostic(

@@ -9,7 +9,12 @@ result is caught. Long runs (prosthesis3's whole 10 s at
 their first 0.5 s.
 
 ``EXO_RECORD_GOLDEN=1 ./exo pytest tests/test_golden_scores.py`` rewrites the file (only on
-purpose: the point of the file is that it does not change).
+purpose: the point of the file is that it does not change; ``-k NAME`` records one case).
+
+walker9's reference became the collocation's stored states on 2026-12-23 (issue 16, item 1):
+the cases recorded before run with ``--gait project_spline``, the reading they were recorded
+with, and still give their numbers to 1e-12; the ``*_stored`` cases, recorded on that day
+(commit after 272c4d3), hold the default reading's.
 """
 
 from __future__ import annotations
@@ -30,6 +35,7 @@ GOLDEN = Path(__file__).parent / "golden" / "scores.json"
 RTOL = 1e-12
 
 CYCLE = "1.1396"  # s, one walker9 gait cycle
+SPLINE = ["--gait", "project_spline"]  # walker9's reading before 2026-12-23
 
 
 @dataclass(frozen=True)
@@ -50,25 +56,36 @@ CASES: dict[str, Case] = {
         )
         for c in ("fl_lqr", "pid", "ctc", "smc")
     },
-    "walker9_periodic_lqr": Case(["--model", "walker9"]),
     **{
-        f"walker9_{kind}": Case(["--model", "walker9", "--perturbation", kind])
-        for kind in ("type1", "type2", "step", "impulse")
-    },
-    # The walker9 scenario files (10 cycles, exact sensors): their first cycle, and all of it.
-    **{
-        f"walker9_{kind}_file_1_cycle": Case(
-            ["--model", "walker9", "--duration", CYCLE, "--offset-std", "0", "--noise-std", "0"]
-            + ([] if kind == "periodic_lqr" else ["--perturbation", kind]),
-            ["--scenario", f"walker9_{kind}", "--duration", CYCLE],
+        f"walker9_{name}{suffix}": Case(
+            flags + extra, None if scenario is None else scenario + extra
         )
-        for kind in ("periodic_lqr", "type1", "type2", "step", "impulse")
+        for suffix, extra in (("", SPLINE), ("_stored", []))
+        for name, (flags, scenario) in {
+            "periodic_lqr": (["--model", "walker9"], None),
+            **{
+                kind: (["--model", "walker9", "--perturbation", kind], None)
+                for kind in ("type1", "type2", "step", "impulse")
+            },
+            # The walker9 scenario files (10 cycles, exact sensors): their first cycle.
+            **{
+                f"{kind}_file_1_cycle": (
+                    ["--model", "walker9", "--duration", CYCLE, "--offset-std", "0"]
+                    + ["--noise-std", "0"]
+                    + ([] if kind == "periodic_lqr" else ["--perturbation", kind]),
+                    ["--scenario", f"walker9_{kind}", "--duration", CYCLE],
+                )
+                for kind in ("periodic_lqr", "type1", "type2", "step", "impulse")
+            },
+        }.items()
     },
+    # ... and all of it.
     **{
         f"walker9_{kind}_file": Case(
             ["--model", "walker9", "--duration", "11.396", "--offset-std", "0", "--noise-std", "0"]
-            + ([] if kind == "periodic_lqr" else ["--perturbation", kind]),
-            ["--scenario", f"walker9_{kind}"],
+            + ([] if kind == "periodic_lqr" else ["--perturbation", kind])
+            + SPLINE,
+            ["--scenario", f"walker9_{kind}", *SPLINE],
             long_run=True,
         )
         for kind in ("periodic_lqr", "type1", "type2", "step", "impulse")

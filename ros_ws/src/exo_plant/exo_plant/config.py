@@ -19,6 +19,7 @@ from exo_core.config import (
 )
 from exo_core.errors import ParameterError
 from exo_core.units import NS_PER_S
+from exo_plant.gaits import GAIT_NAMES
 from exo_plant.registry import check_model
 
 MAX_STD_RAD = 1.0
@@ -94,7 +95,9 @@ class PlantConfig:
         capacitor_initial_v: ``prosthesis3``'s ultracapacitor voltage at t = 0, V; 0 = Table
             I's 20 V. Below the drive's backup threshold (0.5 V) the knee starts in backup mode.
         gait: ``walker9``'s reference gait: ``project`` (this project's collocation) or
-            ``original`` (the original model's); empty = the default (``project``).
+            ``original`` (the original model's), at the collocation's stored states; with
+            ``_spline`` (``project_spline``), the rates from the slope of a spline through the
+            positions instead (``exo_plant.references.walker9``); empty = ``project``.
     """
 
     model: str = "ssp4"
@@ -240,9 +243,6 @@ class PlantNodeOptions:
     def from_mapping(cls, values: Mapping[str, object]) -> PlantNodeOptions:
         """Build from a mapping, rejecting unknown keys by name."""
         return config_from_mapping(cls, values, "plant node")
-
-
-GAIT_NAMES = ("project", "original")
 
 
 def check_gait(gait: str, model: str) -> None:

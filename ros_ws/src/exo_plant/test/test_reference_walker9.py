@@ -7,18 +7,62 @@ import numpy as np
 import pytest
 
 from exo_core.errors import ParameterError
+from exo_plant.gaits import GAIT_NAMES
 from exo_plant.models.walker9 import Walker9Model
 from exo_plant.references.walker9 import HALF_CYCLE_S, SPEED_M_S, Walker9Reference, _half_cycle
 
-GAITS = pytest.mark.parametrize("gait", ["project", "original"])
+GAITS = pytest.mark.parametrize("gait", GAIT_NAMES)
 
 
 @GAITS
 def test_passes_through_the_published_nodes(gait: str) -> None:
-    q_half, _ = _half_cycle(gait)
+    q_half, qd_half, _ = _half_cycle(gait)
     ref = Walker9Reference(gait=gait)
     t = np.arange(len(q_half)) * (HALF_CYCLE_S / len(q_half))
-    assert np.abs(ref.sample_many(t).q - q_half).max() < 1e-12
+    sample = ref.sample_many(t)
+    assert np.abs(sample.q - q_half).max() < 1e-12
+    # The stored reading is at the collocation's states, rates included; the spline reading's
+    # rates are the spline's slope, which differs from them (issue 16: up to 10.2 rad/s on the
+    # project's 50 nodes; less on the original's 400).
+    gap = np.abs(sample.qd - qd_half).max()
+    if not gait.endswith("_spline"):
+        assert gap < 1e-9
+    else:
+        assert gap > (10.0 if gait == "project_spline" else 1e-3)
+
+
+@pytest.mark.parametrize("gait", ["project", "project_spline"])
+def test_only_the_stored_states_satisfy_the_dynamics(gait: str) -> None:
+    """The collocation's backward Euler residual, ``(qd_i - qd_(i-1)) / h - qdd(q_i, qd_i,
+    u_i)``, at the reference's node states: the solver's tolerance for the stored reading; tens
+    of rad/s^2 for the spline's, whose rates are not the gait's (Nataraj eq. 4 holds at the
+    stored states only). The rates are the positions' backward differences in both files."""
+    q_half, qd_half, _ = _half_cycle(gait)
+    n = len(q_half)
+    h = HALF_CYCLE_S / n
+    assert np.abs((q_half[1:] - q_half[:-1]) / h - qd_half[1:]).max() < 1e-9
+    ref = Walker9Reference(gait=gait)
+    model = Walker9Model()
+    t = np.arange(2 * n + 1) * h
+    s = ref.sample_many(t)
+    u = ref.feedforward_many(t)
+    worst = max(
+        float(np.abs((s.qd[i] - s.qd[i - 1]) / h - model.acceleration(s.q[i], s.qd[i], u[i])).max())
+        for i in range(1, 2 * n + 1)
+    )
+    if gait.endswith("_spline"):
+        assert worst > 10.0
+    else:
+        assert worst < 1e-6
+
+
+@GAITS
+def test_the_rate_is_the_derivative_of_the_position_between_nodes(gait: str) -> None:
+    ref = Walker9Reference(gait=gait)
+    h = 1e-6
+    t = np.linspace(0.003, 1.13, 29)  # between nodes, across both halves
+    a, b, c = ref.sample_many(t - h), ref.sample_many(t + h), ref.sample_many(t)
+    assert np.allclose((b.q - a.q) / (2 * h), c.qd, atol=1e-5)
 
 
 @GAITS

@@ -118,7 +118,7 @@ def test_an_engine_refuses_or_reproduces_the_reference(
 DIVERGING = {  # (period, duration): a control period the model cannot follow under the law
     ("ssp4", "lqr"): (0.05, 0.3),  # diverges after 4 rows
     ("ssp4", "pd"): (0.02, 0.3),  # 7 rows
-    ("walker9", "pd"): (0.01, 0.5),  # 24 rows
+    ("walker9", "pd"): (0.011, 0.5),  # at once: 1 row (0.01 holds, at the stored gait states)
     ("walker9", "periodic_lqr"): (0.02, 0.5),  # at once: 1 row
 }
 

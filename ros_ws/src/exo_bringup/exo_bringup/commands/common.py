@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Any
 
 from exo_controllers.registry import law_names
 from exo_core.errors import ScenarioError
+from exo_plant.gaits import GAIT_NAMES
 from exo_plant.perturbation_kinds import KINDS
 from exo_plant.registry import model_names
 
@@ -108,9 +109,10 @@ def add_scenario_flags(p: argparse.ArgumentParser) -> None:
     )
     g.add_argument(
         "--gait",
-        choices=("project", "original"),
+        choices=GAIT_NAMES,
         help="walker9: the reference gait, this project's collocation (default) or the original "
-        "model's",
+        "model's, at its stored states; NAME_spline: rates from a spline through the positions "
+        "(the reading before 2026-12-23)",
     )
     p.add_argument("--json", action="store_true", help="machine-readable output")
 

@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import Any
 
 from exo_bringup import progress as bar
+from exo_plant.gaits import GAIT_NAMES
 
 
 def cmd_sweep_qr(args: argparse.Namespace) -> int:
@@ -104,7 +105,9 @@ def add_parser(sub: Any) -> None:
     t.add_argument("--seeds", type=int, default=20, help="runs per perturbation type (20)")
     t.add_argument("--cycles", type=int, default=10, help="gait cycles per run (10)")
     t.add_argument(
-        "--gait", choices=("project", "original"), help="the reference gait (default: project)"
+        "--gait",
+        choices=GAIT_NAMES,
+        help="the reference gait (default: project; NAME_spline: the spline reading)",
     )
     t.add_argument("--workers", type=int, default=0, help="processes (default: all cores)")
     t.add_argument(

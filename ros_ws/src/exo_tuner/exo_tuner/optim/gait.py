@@ -168,10 +168,15 @@ class GaitProblem:
         )
 
     def initial_guess(self) -> FloatArray:
-        """The original model's optimal gait at the nodes (scaled)."""
+        """The original model's optimal gait at the nodes (scaled).
+
+        In the spline reading (rates from a spline through the positions,
+        ``exo_plant.references.walker9``): the guess the packaged gait was made from, kept so
+        that ``exo gait optimize`` still reproduces it. The solve makes the states consistent.
+        """
         from exo_plant.references.walker9 import Walker9Reference
 
-        ref = Walker9Reference(1, gait="original")
+        ref = Walker9Reference(1, gait="original_spline")
         s = ref.sample_many(self.t)
         x = np.hstack((s.q, s.qd))
         u = ref.feedforward_many(self.t)

@@ -1,0 +1,16 @@
+"""walker9's reference gaits by name (``PlantConfig.gait``), in a module of their own.
+
+Apart from ``exo_plant.references.walker9`` (which needs NumPy and SciPy) so that a command line
+can offer them as choices without importing NumPy (``exo --help``). Each packaged gait has two
+readings (``exo_plant.references.walker9``): its name alone takes the collocation's stored
+states (the default), the name with ``SPLINE_READING`` takes the rates from the slope of a
+spline through the node positions (the reading before 2026-12-23).
+"""
+
+GAIT_FILES = {
+    "original": "data/walker9_original_optimal_halfcycle.csv",
+    "project": "data/walker9_project_optimal_halfcycle.csv",
+}
+SPLINE_READING = "_spline"
+GAIT_NAMES = (*GAIT_FILES, *(f"{g}{SPLINE_READING}" for g in GAIT_FILES))
+"""``original``, ``project``, ``original_spline``, ``project_spline``."""

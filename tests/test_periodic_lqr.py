@@ -162,3 +162,29 @@ def test_bad_parameters_are_refused() -> None:
         ControllerConfig.of(controller="periodic_lqr", model="walker9", cycle_nodes=1)
     with pytest.raises(ParameterError, match="prosthesis3 takes"):
         build_law(ControllerConfig.of(controller="periodic_lqr", model="prosthesis3"))
+
+
+def test_the_design_at_the_stored_states_against_the_spline_reading() -> None:
+    """Issue 16, item 1: linearized at the collocation's stored states (the default) the
+    closed-loop monodromy radius at Q/R 1 is 0.704 (0.694 in the spline reading); the gains
+    change by a median of 3.5 % per node and by up to 95 % around nodes 7 and 57, where the
+    spline's ankle rates were furthest from the gait's. The worst-conditioned nodes are mirror
+    pairs that tie to rounding: 1 and 51 at the stored states, 8 and 58 in the spline reading."""
+    stored = periodic_design(LQR)
+    spline = periodic_design(
+        ControllerConfig.of(
+            controller="periodic_lqr", model="walker9", qr_ratio=1.0, gait="project_spline"
+        )
+    )
+    assert stored.spectral_radius == pytest.approx(0.7041, abs=1e-4)
+    assert spline.spectral_radius == pytest.approx(0.6945, abs=1e-4)
+    change = np.linalg.norm(stored.gains - spline.gains, axis=(1, 2)) / np.linalg.norm(
+        spline.gains, axis=(1, 2)
+    )
+    assert np.median(change) == pytest.approx(0.035, abs=0.002)
+    assert change.max() == pytest.approx(0.95, abs=0.01)
+    assert set(np.argsort(change)[-6:]) == {6, 7, 8, 56, 57, 58}
+    assert (
+        stored.max_condition_node in (1, 51) and stored.max_condition < 0.5 * spline.max_condition
+    )
+    assert spline.max_condition_node in (8, 58)

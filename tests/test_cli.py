@@ -169,6 +169,7 @@ def test_run_records_a_rosbag2_folder_that_score_repair_and_rosbags_read(
     assert json.loads(capfd.readouterr().out)["scores"] == run["scores"]
     counts = topic_counts(bag)
     assert counts["/joint_states"] == 51
+    assert run["control_periods"] == 50  # the states less the last (the table says 51 total)
     assert read_rosbag2_metadata(bag)["message_count"] == sum(counts.values())
     typestore = get_typestore(Stores.ROS2_JAZZY)
     with Rosbag2Reader(bag) as reader:

@@ -44,7 +44,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         "model": plant.model,
         "controller": controller.controller,
         "seed": plant.seed,
-        "steps": result.steps,
+        # Control periods integrated; the table's "steps: N total" counts the states (N + 1).
+        "control_periods": result.steps,
     }
     status = common.report_bag(bag, args, extra, controller)
     if result.verdict is not None:

@@ -20,7 +20,7 @@ from track_reference.node import Track
 from exo_bringup.graph import ControllerFactory, make_controller_node, run_scenario
 from exo_bringup.scenario import Scenario, load_scenario
 from exo_bringup.testing import run_own_controller
-from exo_tuner.errors import ExoTunerError
+from exo_core.errors import GraphError
 
 # model: (installed scenario, seconds, the worst joint's RMS error it must stay within, rad)
 CASES = {"ssp4": ("ssp4_lqr", 0.39, 0.02), "leg7": ("leg7_compare", 0.5, 0.02)}
@@ -70,10 +70,10 @@ def test_a_node_of_another_context_or_a_graph_name_is_refused_in_one_line() -> N
     rclpy.init(context=other)
     try:
         scenario = load_scenario("ssp4_lqr", {"duration_s": 0.01})
-        with pytest.raises(ExoTunerError, match="made with the context it is given"):
+        with pytest.raises(GraphError, match="made with the context it is given"):
             run_scenario(scenario, controller=lambda context: Node("mine", context=other))
         for taken in ("plant", "recorder_taps"):
-            with pytest.raises(ExoTunerError, match=f"'{taken}', a node of the graph's own"):
+            with pytest.raises(GraphError, match=f"'{taken}', a node of the graph's own"):
                 run_scenario(scenario, controller=_named(taken))
     finally:
         other.try_shutdown()

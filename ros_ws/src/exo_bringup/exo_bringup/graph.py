@@ -46,14 +46,13 @@ from exo_bringup.scenario import PERTURBATION, PLANT, RECORDER, Scenario, flat_p
 from exo_controllers.config import ControllerConfig, ControllerNodeOptions
 from exo_controllers.nodes.controller_node import ControllerNode
 from exo_core.config import TAPS_SUFFIX
-from exo_core.errors import BagError
+from exo_core.errors import BagError, GraphError
 from exo_core.provenance import run_metadata
 from exo_core.ros.entry import keep_dds_local
 from exo_plant.config import PlantConfig, PlantNodeOptions
 from exo_plant.nodes.perturbation_node import PerturbationNode
 from exo_plant.nodes.plant_node import PlantNode
 from exo_plant.perturbation import PerturbationConfig, PerturbationNodeOptions
-from exo_tuner.errors import ExoTunerError
 
 MATCH_TIMEOUT_S = 30.0
 DRAIN_TIMEOUT_S = 30.0
@@ -321,7 +320,7 @@ class _RecorderProcess:
             self.proc.kill()
             code = self.proc.wait()
         if code != 0:
-            raise ExoTunerError(f"graph: the recorder process exited with status {code}")
+            raise GraphError(f"graph: the recorder process exited with status {code}")
 
 
 def run_graph(
@@ -379,7 +378,7 @@ class _Run:
     def wait(
         self, condition: Callable[[], bool], timeout_s: float, what: str | Callable[[], str]
     ) -> None:
-        """Turn until ``condition()``; ``ExoTunerError`` naming ``what`` after ``timeout_s``.
+        """Turn until ``condition()``; ``GraphError`` naming ``what`` after ``timeout_s``.
 
         ``what`` may be a function, asked at the timeout (to say what is missing then).
         """
@@ -387,7 +386,7 @@ class _Run:
         while not condition():
             if time.monotonic() > deadline:
                 said = what() if callable(what) else what
-                raise ExoTunerError(f"graph: {said} within {timeout_s} s")
+                raise GraphError(f"graph: {said} within {timeout_s} s")
             self.turn(0.01)
 
     def published(self) -> dict[str, int]:
@@ -464,12 +463,12 @@ def _own_controller(factory: ControllerFactory, context: rclpy.Context) -> Node:
     """The user's controller node, made by ``factory`` in ``context``, on sim time."""
     node = factory(context)
     if not isinstance(node, Node) or node.context is not context:
-        raise ExoTunerError(
+        raise GraphError(
             "graph: the controller factory must return an rclpy Node made with the context it "
             "is given (Node(name, context=context))"
         )
     if node.get_name() in OWN_NODES:
-        raise ExoTunerError(
+        raise GraphError(
             f"graph: the controller node is named {node.get_name()!r}, a node of the graph's own"
         )
     node.set_parameters([Parameter("use_sim_time", value=True)])
@@ -647,7 +646,7 @@ def run_scenario(
         if isinstance(ctrl, ControllerNode):
             run.wait(run.answered_all, DRAIN_TIMEOUT_S, "controller did not answer the final state")
         else:  # a controller of the user's own may not answer it: wait as a step would
-            with contextlib.suppress(ExoTunerError):
+            with contextlib.suppress(GraphError):
                 run.wait(run.answered_all, scenario.plant_options.command_timeout_s, "")
         if recorder is not None:
             run.wait(

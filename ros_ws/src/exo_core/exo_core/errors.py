@@ -60,6 +60,14 @@ class EngineError(ExoError):
     """A simulation engine cannot run what it was given (a model or law it has no form of)."""
 
 
+class GraphError(ExoError):
+    """The in-process graph cannot run; the message says why.
+
+    A node did not connect or answer in time, a process of it exited, or a controller node
+    handed to it cannot join it.
+    """
+
+
 class BagError(ExoError):
     """A bag could not be written, read or interpreted; the message says which and why."""
 

@@ -63,7 +63,8 @@ def _run_processes(scenario: Path, controller: str, bag: Path) -> None:
         procs.append(subprocess.Popen([executable("exo_controllers", controller), *args, *sim]))
         wait_for_recorder(["/joint_commands"])
         plant = subprocess.Popen(
-            [executable("exo_plant", "plant"), *args, *sim, "-p", "wait_for_subscribers:=2"]
+            # The plant is the clock: no use_sim_time, as the scenario's composition starts it.
+            [executable("exo_plant", "plant"), *args, "-p", "wait_for_subscribers:=2"]
         )
         procs.append(plant)
         assert plant.wait(timeout=300) == 0

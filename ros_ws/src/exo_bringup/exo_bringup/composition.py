@@ -43,7 +43,10 @@ def compose(scenario: Scenario, bag_path: str | Path | None = None) -> list[Node
     """The nodes of ``scenario``: plant, its controller, the perturbation and the recorder.
 
     Every node runs on simulated time but the recorder (its log times come from the messages
-    and its timers are steady; see ``exo_bag.nodes.recorder_node``). ``bag_path`` (or the
+    and its timers are steady; see ``exo_bag.nodes.recorder_node``) and the plant, which is the
+    clock: it publishes ``/clock`` and reads no clock of its own but steady ones (its timeouts
+    and pace), so ``use_sim_time`` would only make it take its own ``/clock`` back, a callback
+    of rclpy's time source on every step (24 us each, profiled). ``bag_path`` (or the
     scenario's ``recorder: bag_path``) adds the recorder; the plant then waits for it too
     before step 0, so that the bag holds every step.
     """
@@ -63,7 +66,6 @@ def compose(scenario: Scenario, bag_path: str | Path | None = None) -> list[Node
     ]
     plant = {
         **params[PLANT],
-        **sim,
         "wait_for_subscribers": waits,
         "wait_for_nodes": sorted({*scenario.plant_options.wait_for_nodes, *others}),
     }

@@ -207,8 +207,11 @@ IN_PROCESS_PLANT = {"autostart": False, "exit_when_done": False}
 
 
 def make_plant_node(context: rclpy.Context, config: PlantConfig, **extra: object) -> PlantNode:
-    """A plant node of ``config`` on sim time that waits for ``start()`` (the graph's way)."""
-    values = {**flat_parameters(config), "use_sim_time": True, **IN_PROCESS_PLANT, **extra}
+    """A plant node of ``config`` that waits for ``start()`` (the graph's way).
+
+    Not on sim time: the plant is the clock (``composition.compose``).
+    """
+    values = {**flat_parameters(config), **IN_PROCESS_PLANT, **extra}
     return PlantNode(context=context, parameter_overrides=as_parameters(values))
 
 

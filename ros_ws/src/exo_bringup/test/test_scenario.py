@@ -209,7 +209,8 @@ def test_the_composition_has_one_node_per_role() -> None:
     assert [n.name for n in full] == ["plant", "periodic_lqr", "perturbation", "recorder"]
     plant, ctrl, pert, rec = (n.parameters for n in full)
     assert plant["wait_for_subscribers"] == 2 and rec["bag_path"] == "b.mcap"
-    assert plant["use_sim_time"] and ctrl["use_sim_time"] and pert["use_sim_time"]
+    assert ctrl["use_sim_time"] and pert["use_sim_time"]
+    assert "use_sim_time" not in plant  # the plant is the clock (compose)
     assert "use_sim_time" not in rec
     assert pert["kind"] == "type1" and pert["seed"] == plant["seed"]
     assert set(rec) <= set(RECORDER_KEYS)

@@ -53,17 +53,16 @@ def _exo(*argv: str) -> dict[str, object]:
 def _run_processes(scenario: Path, controller: str, bag: Path) -> None:
     """The graph as separate processes, each reading the scenario file."""
     args = ["--ros-args", "--params-file", str(scenario)]
-    sim = ["-p", "use_sim_time:=true"]
     procs: list[subprocess.Popen[bytes]] = []
     try:
         recorder = subprocess.Popen(
             [executable("exo_bag", "recorder"), *args, "-p", f"bag_path:={bag}"]
         )
         procs.append(recorder)
-        procs.append(subprocess.Popen([executable("exo_controllers", controller), *args, *sim]))
+        # No use_sim_time, as the scenario's composition starts them (none reads a ROS clock).
+        procs.append(subprocess.Popen([executable("exo_controllers", controller), *args]))
         wait_for_recorder(["/joint_commands"])
         plant = subprocess.Popen(
-            # The plant is the clock: no use_sim_time, as the scenario's composition starts it.
             [executable("exo_plant", "plant"), *args, "-p", "wait_for_subscribers:=2"]
         )
         procs.append(plant)

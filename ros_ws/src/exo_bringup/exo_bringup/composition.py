@@ -42,13 +42,14 @@ class NodeSpec:
 def compose(scenario: Scenario, bag_path: str | Path | None = None) -> list[NodeSpec]:
     """The nodes of ``scenario``: plant, its controller, the perturbation and the recorder.
 
-    Every node runs on simulated time but the recorder (its log times come from the messages
-    and its timers are steady; see ``exo_bag.nodes.recorder_node``) and the plant, which is the
-    clock: it publishes ``/clock`` and reads no clock of its own but steady ones (its timeouts
-    and pace), so ``use_sim_time`` would only make it take its own ``/clock`` back, a callback
-    of rclpy's time source on every step (24 us each, profiled). ``bag_path`` (or the
-    scenario's ``recorder: bag_path``) adds the recorder; the plant then waits for it too
-    before step 0, so that the bag holds every step.
+    No node is given ``use_sim_time``: none reads a ROS clock. The plant is the clock (it
+    publishes ``/clock``; its timeouts and pace are steady clocks), the controller and the
+    perturbation follow the stamps of the messages (the perturbation subscribes to ``/clock``
+    itself; a controller stamps its reports with the last state's time), and the recorder
+    takes its times from the messages. ``use_sim_time`` would only add rclpy's time source's
+    own ``/clock`` subscription to each, a callback on every step (24 us each, profiled).
+    ``bag_path`` (or the scenario's ``recorder: bag_path``) adds the recorder; the plant then
+    waits for it too before step 0, so that the bag holds every step.
     """
     params = scenario.node_parameters()
     recorder = dict(params.get(RECORDER, {}))
@@ -56,7 +57,6 @@ def compose(scenario: Scenario, bag_path: str | Path | None = None) -> list[Node
         recorder["bag_path"] = str(bag_path)
     recording = bool(recorder.get("bag_path"))
     name = scenario.controller.controller
-    sim = {"use_sim_time": True}
     waits = max(scenario.plant_options.wait_for_subscribers, 1 + int(recording))
     # The plant starts once each of the scenario's other nodes is connected to it.
     others = [
@@ -76,11 +76,11 @@ def compose(scenario: Scenario, bag_path: str | Path | None = None) -> list[Node
             "exo_controllers",
             name if name in CONTROLLER_NAMES else "controller",
             name,
-            {**params[name], **sim},
+            dict(params[name]),
         ),
     ]
     if PERTURBATION in params:
-        perturbation = {**params[PERTURBATION], **sim}
+        perturbation = dict(params[PERTURBATION])
         specs.append(NodeSpec("exo_plant", "perturbation", PERTURBATION, perturbation))
     if recording:
         specs.append(NodeSpec("exo_bag", "recorder", RECORDER, recorder))

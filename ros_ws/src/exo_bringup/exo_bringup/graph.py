@@ -218,8 +218,11 @@ def make_plant_node(context: rclpy.Context, config: PlantConfig, **extra: object
 def make_controller_node(
     context: rclpy.Context, config: ControllerConfig, **extra: object
 ) -> ControllerNode:
-    """The controller node of ``config`` on sim time (``extra``: its node options)."""
-    values = {**flat_parameters(config), "use_sim_time": True, **extra}
+    """The controller node of ``config`` (``extra``: its node options).
+
+    Not on sim time: it reads no clock (``composition.compose``).
+    """
+    values = {**flat_parameters(config), **extra}
     del values["controller"]
     return ControllerNode(
         config.controller, context=context, parameter_overrides=as_parameters(values)

@@ -209,9 +209,8 @@ def test_the_composition_has_one_node_per_role() -> None:
     assert [n.name for n in full] == ["plant", "periodic_lqr", "perturbation", "recorder"]
     plant, ctrl, pert, rec = (n.parameters for n in full)
     assert plant["wait_for_subscribers"] == 2 and rec["bag_path"] == "b.mcap"
-    assert ctrl["use_sim_time"] and pert["use_sim_time"]
-    assert "use_sim_time" not in plant  # the plant is the clock (compose)
-    assert "use_sim_time" not in rec
+    # No node reads a ROS clock (compose): none takes /clock back through rclpy's time source.
+    assert all("use_sim_time" not in p for p in (plant, ctrl, pert, rec))
     assert pert["kind"] == "type1" and pert["seed"] == plant["seed"]
     assert set(rec) <= set(RECORDER_KEYS)
 

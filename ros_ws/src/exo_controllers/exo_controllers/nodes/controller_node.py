@@ -61,7 +61,7 @@ from exo_controllers.state_check import REASONS, Refusal, finite, usable_state
 from exo_core.errors import ExoError, ParameterError
 from exo_core.joint_state_cdr import CdrError, JointStateEncoder, decode_joint_state
 from exo_core.ros.entry import run_node
-from exo_core.ros.messages import LOCKSTEP_QOS, ns_from_stamp
+from exo_core.ros.messages import LOCKSTEP_QOS, ns_from_stamp, stamp_from_ns
 from exo_core.ros.params import declare_config, declare_fields
 from exo_core.ros.throttle import Throttle
 from exo_plant.models.base import actuated_indices
@@ -104,6 +104,9 @@ class ControllerNode(LifecycleNode):
         self._grf: dict[int, tuple[float, float]] = {}
         self._waiting: bytes | None = None
         self._waiting_t_ns = -1
+        # The sim time of the last state decoded: the stamp of the refusal reports, so that the
+        # node reads no clock and needs no use_sim_time (composition.compose gives it none).
+        self._last_t_ns = 0
         self._ground: GroundReactionLaw | None = None
         # Refusals by reason (state_check.REASONS, plus "undecodable"), reported on a steady
         # clock: the sim clock stops when the plant does.
@@ -216,7 +219,7 @@ class ControllerNode(LifecycleNode):
             values=[KeyValue(key=k, value=str(v)) for k, v in sorted(self.refused.items())],
         )
         msg = DiagnosticArray(status=[status])
-        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.header.stamp = stamp_from_ns(self._last_t_ns)
         self._diag_pub.publish(msg)
 
     def _on_ground_reaction(self, msg: WrenchStamped) -> None:
@@ -242,6 +245,7 @@ class ControllerNode(LifecycleNode):
         except CdrError as err:
             self._refuse(Refusal("undecodable", str(err)))
             return
+        self._last_t_ns = msg.t_ns
         name = self.get_name()
         if msg.frame_id and msg.frame_id != name:
             self._active = False  # addressed to another controller

@@ -103,12 +103,77 @@ class JointStateEncoder:
         return b"".join(parts)
 
 
+@dataclass(frozen=True)
+class _Layout:
+    """Where a parsed message's parts lay: what a message of the same prefix shares with it.
+
+    ``prefix``: the bytes from the encapsulation header's end past the stamp (``data[12:]``) to
+    the position count; ``counts_at`` and ``arrays_at``: the offsets (in ``data``) of the three
+    array counts and arrays; ``size``: the message's length.
+    """
+
+    prefix: bytes
+    size: int
+    frame_id: str
+    names: tuple[str, ...]
+    counts: tuple[int, int, int]
+    counts_at: tuple[int, int, int]
+    arrays_at: tuple[int, int, int]
+
+
+_LAYOUTS: dict[int, list[_Layout]] = {}  # by message length; a few senders and frames each
+_MAX_LAYOUTS = 64  # in all
+_LE_F8 = np.dtype("<f8")
+
+
 def decode_joint_state(data: bytes) -> JointStateData:
-    """Parse a JointState (either endianness); ``CdrError`` if the bytes do not fit."""
+    """Parse a JointState (either endianness); ``CdrError`` if the bytes do not fit.
+
+    A little-endian message whose frame, names, array counts and length equal those of one
+    parsed before is read at that one's offsets (``_Layout``): the same result as parsing it
+    (tested), in 6.3 us instead of 10.8 (a 4-joint state, measured one after the other on
+    2026-12-23), since the lockstep loop decodes two JointStates a step from a handful of
+    senders. Anything else is parsed in full; at most ``_MAX_LAYOUTS`` layouts are kept, so a
+    flood of odd messages costs speed, never memory or correctness.
+    """
+    if data[:4] == _HEADER_LE:
+        for layout in _LAYOUTS.get(len(data), ()):
+            fast = _read_at(data, layout)
+            if fast is not None:
+                return fast
+    return _parse(data)
+
+
+def _read_at(data: bytes, layout: _Layout) -> JointStateData | None:
+    """``data`` read at ``layout``'s offsets when it shares its layout, else None."""
+    if data[12 : 12 + len(layout.prefix)] != layout.prefix:
+        return None
+    a, b, c = layout.counts_at
+    counts = (
+        _U32.unpack_from(data, a)[0],
+        _U32.unpack_from(data, b)[0],
+        _U32.unpack_from(data, c)[0],
+    )
+    if counts != layout.counts:
+        return None
+    sec, nanosec = _STAMP.unpack_from(data, 4)
+    arrays = [
+        np.frombuffer(data, _LE_F8, n, at).copy() if n else np.zeros(0)
+        for n, at in zip(counts, layout.arrays_at, strict=True)
+    ]
+    return JointStateData(
+        sec * NS_PER_S + nanosec, layout.frame_id, layout.names, arrays[0], arrays[1], arrays[2]
+    )
+
+
+def _parse(data: bytes) -> JointStateData:
+    """The full parse; a little-endian message's layout is kept for ``_read_at``."""
     if len(data) < 12 or data[0] != 0 or data[1] not in (0, 1):
         raise CdrError("not a CDR-encapsulated message")
     end = "<" if data[1] == 1 else ">"
     u32 = struct.Struct(end + "I")
+    counts_at: list[int] = []
+    arrays_at: list[int] = []
     try:
         sec, nanosec = struct.unpack_from(end + "iI", data, 4)
         pos = 8
@@ -125,18 +190,35 @@ def decode_joint_state(data: bytes) -> JointStateData:
             names.append(data[4 + pos + 4 : 4 + pos + 3 + n].decode())
             pos += 4 + n
         arrays = []
+        counts = []
         for _ in range(3):
             pos += _pad(pos, 4)
             (n,) = u32.unpack_from(data, 4 + pos)
+            counts_at.append(4 + pos)
+            counts.append(n)
             pos += 4
             if n:
                 pos += _pad(pos, 8)
+                arrays_at.append(4 + pos)
                 arrays.append(np.array(struct.unpack_from(f"{end}{n}d", data, 4 + pos)))
                 pos += 8 * n
             else:
+                arrays_at.append(4 + pos)
                 arrays.append(np.zeros(0))
     except (struct.error, UnicodeDecodeError) as err:
         raise CdrError(f"not a JointState: {err}") from None
+    if end == "<" and sum(map(len, _LAYOUTS.values())) < _MAX_LAYOUTS:
+        _LAYOUTS.setdefault(len(data), []).append(
+            _Layout(
+                bytes(data[12 : counts_at[0]]),
+                len(data),
+                frame_id,
+                tuple(names),
+                (counts[0], counts[1], counts[2]),
+                (counts_at[0], counts_at[1], counts_at[2]),
+                (arrays_at[0], arrays_at[1], arrays_at[2]),
+            ),
+        )
     return JointStateData(
         sec * NS_PER_S + nanosec, frame_id, tuple(names), arrays[0], arrays[1], arrays[2]
     )

@@ -69,3 +69,40 @@ def test_frame_id_round_trip(frame_id: str) -> None:
     msg = deserialize_message(data, JointState)
     assert msg.header.frame_id == frame_id and list(msg.effort) == [0.5, 0.25]
     assert decode_joint_state(data).frame_id == frame_id
+
+
+def _same(a: object, b: object) -> bool:
+    fields = ("t_ns", "frame_id", "names", "position", "velocity", "effort")
+    return all(
+        np.array_equal(getattr(a, f), getattr(b, f), equal_nan=f in fields[3:]) for f in fields
+    )
+
+
+def test_a_known_layout_is_read_as_a_full_parse_reads_it() -> None:
+    """The fast path (a message laid out as one parsed before) gives what the full parse gives:
+    other stamps and values, other counts at the same length (4 + 4 against 3 + 5 positions and
+    velocities), other frames and names, an empty array; big-endian bytes are always parsed."""
+    from exo_core import joint_state_cdr as cdr
+
+    rng = np.random.default_rng(3)
+    enc = JointStateEncoder(["a", "b", "c", "d"])
+    cases = [
+        enc.encode(int(t), *(rng.normal(size=(3, 4)).tolist()), frame)
+        for t in rng.integers(0, 10**12, 20)
+        for frame in ("", "lqr", "pd")
+    ]
+    cases += [
+        enc.encode(5, [1.0, 2.0, 3.0], [4.0] * 5, [0.5] * 4, "lqr"),  # same length, other counts
+        enc.encode(5, [], [], [1.0, 2.0, 3.0, 4.0], "lqr"),
+        JointStateEncoder(["a", "x", "c", "d"]).encode(7, [1.0] * 4, [2.0] * 4, [3.0] * 4, "lqr"),
+    ]
+    for data in cases:
+        got = decode_joint_state(data)
+        assert _same(got, cdr._parse(data))
+        assert _same(decode_joint_state(data), got)  # read again, now through its layout
+    msg = JointState(name=["a"], position=[1.0], velocity=[2.0], effort=[3.0])
+    little = serialize_message(msg)
+    big = b"\x00\x00" + little[2:4] + bytes(little[4:])  # a big-endian header over LE bytes
+    with pytest.raises(CdrError):  # read as big-endian, the counts are absurd
+        decode_joint_state(big)
+    assert sum(map(len, cdr._LAYOUTS.values())) <= cdr._MAX_LAYOUTS

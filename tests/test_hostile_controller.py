@@ -22,6 +22,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from graph_helpers import spin_until
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 
 from exo_controllers.nodes.controller_node import ControllerNode
@@ -150,3 +151,25 @@ def test_a_signal_while_the_node_is_built_ends_it_with_one_line(sig: signal.Sign
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 128 + sig
     assert err.strip().splitlines() == [f"slow: {sig.name} while starting; stopped"]
+
+
+def test_a_ground_reaction_it_cannot_use_is_refused() -> None:
+    """prosthesis3's impedance controller reads ``/ground_reaction`` from its bytes
+    (``exo_core.sensor_cdr``): bytes that are no WrenchStamped and a non-finite force are each
+    refused and counted, and a good force is kept for its state's stamp."""
+    from exo_core.sensor_cdr import WrenchStampedEncoder
+
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    try:
+        model = Parameter("model", value="prosthesis3")
+        node = ControllerNode("impedance", context=context, parameter_overrides=[model])
+        encoder = WrenchStampedEncoder("treadmill")
+        node._on_ground_reaction(b"\x00\x01\x00\x00 not a wrench")
+        node._on_ground_reaction(encoder.encode(5, (math.nan, 0.0, 400.0), (0.0, 0.0, 0.0)))
+        node._on_ground_reaction(encoder.encode(7, (30.0, 0.0, 400.0), (0.0, 0.0, 0.0)))
+        assert node.refused["undecodable"] == 1 and node.refused["non_finite_input"] == 1
+        assert node._grf == {7: (30.0, 400.0)}
+        node.destroy_node()
+    finally:
+        context.try_shutdown()

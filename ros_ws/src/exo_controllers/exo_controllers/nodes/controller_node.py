@@ -61,9 +61,10 @@ from exo_controllers.state_check import REASONS, Refusal, finite, usable_state
 from exo_core.errors import ExoError, ParameterError
 from exo_core.joint_state_cdr import CdrError, JointStateEncoder, decode_joint_state
 from exo_core.ros.entry import run_node
-from exo_core.ros.messages import LOCKSTEP_QOS, ns_from_stamp, stamp_from_ns
+from exo_core.ros.messages import LOCKSTEP_QOS, stamp_from_ns
 from exo_core.ros.params import declare_config, declare_fields
 from exo_core.ros.throttle import Throttle
+from exo_core.sensor_cdr import decode_wrench_stamped
 from exo_plant.models.base import actuated_indices
 from exo_plant.nodes.policy_defaults import PolicyDefaults
 from exo_plant.policy import ModelPolicy
@@ -160,7 +161,11 @@ class ControllerNode(LifecycleNode):
         if self._ground is not None:
             self._subs.append(
                 self.create_subscription(
-                    WrenchStamped, "/ground_reaction", self._on_ground_reaction, LOCKSTEP_QOS
+                    WrenchStamped,
+                    "/ground_reaction",
+                    self._on_ground_reaction,
+                    LOCKSTEP_QOS,
+                    raw=True,  # read by exo_core.sensor_cdr: rclpy's message costs 49 us
                 )
             )
         return TransitionCallbackReturn.SUCCESS
@@ -222,9 +227,14 @@ class ControllerNode(LifecycleNode):
         msg.header.stamp = stamp_from_ns(self._last_t_ns)
         self._diag_pub.publish(msg)
 
-    def _on_ground_reaction(self, msg: WrenchStamped) -> None:
-        t_ns = ns_from_stamp(msg.header.stamp)
-        force = (float(msg.wrench.force.x), float(msg.wrench.force.z))
+    def _on_ground_reaction(self, data: bytes) -> None:
+        try:
+            wrench = decode_wrench_stamped(data)
+        except CdrError as err:
+            self._refuse(Refusal("undecodable", f"ground reaction: {err}"))
+            return
+        t_ns = wrench.t_ns
+        force = (wrench.force[0], wrench.force[2])
         if not finite(np.array(force)):
             self._refuse(Refusal("non_finite_input", f"ground reaction {force} at {t_ns} ns"))
             return

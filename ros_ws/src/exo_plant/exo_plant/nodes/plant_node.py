@@ -72,9 +72,10 @@ from exo_core.config import shown
 from exo_core.errors import CommandError, ParameterError
 from exo_core.joint_state_cdr import CdrError, JointStateEncoder, decode_joint_state
 from exo_core.ros.entry import run_node
-from exo_core.ros.messages import LOCKSTEP_QOS, diagnostic, ns_from_stamp, stamp_from_ns
+from exo_core.ros.messages import LOCKSTEP_QOS, diagnostic, ns_from_stamp
 from exo_core.ros.params import declare_config, follow_config
 from exo_core.ros.throttle import Throttle
+from exo_core.sensor_cdr import BatteryReading, BatteryStateEncoder, WrenchStampedEncoder
 from exo_core.units import NS_PER_S
 from exo_plant.config import PlantConfig, PlantNodeOptions, check_node_name
 from exo_plant.connection import GraphView, unmatched
@@ -148,11 +149,12 @@ class PlantNode(Node):
         if self.core.measure().ground_reaction is not None:
             self._grf_pub = self.create_publisher(WrenchStamped, "/ground_reaction", LOCKSTEP_QOS)
             self._cap_pub = self.create_publisher(BatteryState, "/capacitor", LOCKSTEP_QOS)
-            self._grf_msg = WrenchStamped()
-            self._grf_msg.header.frame_id = "treadmill"
-            self._cap_msg = BatteryState()
-            self._cap_msg.present = True
-            self._cap_msg.power_supply_technology = BatteryState.POWER_SUPPLY_TECHNOLOGY_UNKNOWN
+            # Serialized in place (exo_core.sensor_cdr): rclpy's conversion of the two cost
+            # about 28 us a step.
+            self._grf_encoder = WrenchStampedEncoder("treadmill")
+            self._cap_encoder = BatteryStateEncoder(
+                technology=BatteryState.POWER_SUPPLY_TECHNOLOGY_UNKNOWN, present=True
+            )
             self._cap_prev: tuple[int, float] | None = None
         # The skeleton, every skeleton_period_s of sim time (none for a model without one).
         self.skeletons_published = 0
@@ -319,13 +321,9 @@ class PlantNode(Node):
         ground, knee, t_ns = m.ground_reaction, m.knee_energy, m.t_ns
         if ground is None or knee is None:  # a model without sensors of its own
             return
-        stamp = stamp_from_ns(t_ns)
-        grf = self._grf_msg
-        grf.header.stamp = stamp
-        grf.wrench.force.x, grf.wrench.force.z = ground.fx_n, ground.fz_n
-        self._grf_pub.publish(grf)  # type: ignore[union-attr]
-        cap = self._cap_msg
-        cap.header.stamp = stamp
+        self._grf_pub.publish(  # type: ignore[union-attr]
+            self._grf_encoder.encode(t_ns, (ground.fx_n, 0.0, ground.fz_n), (0.0, 0.0, 0.0))
+        )
         charge_c = knee.capacitor_c
         # Current into the capacitor over the last period (BatteryState: negative discharging).
         current = 0.0
@@ -333,17 +331,19 @@ class PlantNode(Node):
             current = (charge_c - self._cap_prev[1]) * NS_PER_S / (t_ns - self._cap_prev[0])
         self._cap_prev = (t_ns, charge_c)
         drive = self.core.model.drive  # type: ignore[attr-defined]
-        cap.voltage = knee.capacitor_v
-        cap.current = current
-        cap.charge = charge_c / 3600.0  # Ah
-        cap.capacity = cap.design_capacity = drive.initial_charge_c / 3600.0
-        cap.percentage = knee.capacitor_j / drive.energy_j(drive.initial_charge_c)
-        cap.power_supply_status = (
-            BatteryState.POWER_SUPPLY_STATUS_CHARGING
+        capacity_ah = drive.initial_charge_c / 3600.0
+        reading = BatteryReading(
+            voltage=knee.capacitor_v,
+            current=current,
+            charge=charge_c / 3600.0,  # Ah
+            capacity=capacity_ah,
+            design_capacity=capacity_ah,
+            percentage=knee.capacitor_j / drive.energy_j(drive.initial_charge_c),
+            status=BatteryState.POWER_SUPPLY_STATUS_CHARGING
             if current > 0.0
-            else BatteryState.POWER_SUPPLY_STATUS_DISCHARGING
+            else BatteryState.POWER_SUPPLY_STATUS_DISCHARGING,
         )
-        self._cap_pub.publish(cap)  # type: ignore[union-attr]
+        self._cap_pub.publish(self._cap_encoder.encode(t_ns, reading))  # type: ignore[union-attr]
         if m.drive is not None and m.drive.backup and not self._backup_reported:
             self._backup_reported = True
             self.diagnostics_published += 1

@@ -664,15 +664,15 @@ def run_scenario(
     except _Stopped as stopped:
         complete = run.settle()
         core = None if run.plant is None else run.plant.core
-        stepped = run.plant is not None and run.controller is not None
+        stepped = run.plant if run.controller is not None else None  # None: nothing published
         raise RunInterrupted(
             stopped.signum,
             0 if core is None else core.step_index,
             0 if core is None else core.n_steps,
             None if run.recorder is None else bag_path,
             complete,
-            run.plant.published if stepped and run.plant is not None else 0,
-            run.commands_published() if stepped else 0,
+            0 if stepped is None else stepped.published,
+            0 if stepped is None else run.commands_published(),
         ) from None
     except RecordingError:
         raise  # nothing more reaches the bag

@@ -22,9 +22,9 @@ import numpy as np
 
 from exo_core.units import NS_PER_S, FloatArray
 
-_HEADER_LE = b"\x00\x01\x00\x00"  # CDR little endian, no options
-_U32 = struct.Struct("<I")
-_STAMP = struct.Struct("<iI")
+HEADER_LE = b"\x00\x01\x00\x00"  # CDR little endian, no options
+U32 = struct.Struct("<I")
+STAMP = struct.Struct("<iI")
 
 
 class CdrError(ValueError):
@@ -43,8 +43,16 @@ class JointStateData:
     effort: FloatArray
 
 
-def _pad(offset: int, size: int) -> int:
+def pad(offset: int, size: int) -> int:
+    """Bytes of padding that align payload ``offset`` to ``size``."""
     return (-offset) % size
+
+
+def cdr_string(text: str, offset: int) -> tuple[bytes, int]:
+    """A CDR string at payload ``offset`` (its alignment padding first) and the offset after it."""
+    raw = text.encode() + b"\x00"
+    fill = pad(offset, 4)
+    return b"\x00" * fill + U32.pack(len(raw)) + raw, offset + fill + 4 + len(raw)
 
 
 class JointStateEncoder:
@@ -62,19 +70,16 @@ class JointStateEncoder:
         hit = self._middles.get(frame_id)
         if hit is not None:
             return hit
-        body = bytearray()
-
-        def put(raw: bytes, align: int) -> None:
-            body.extend(b"\x00" * _pad(8 + len(body), align))  # the stamp's 8 bytes come first
-            body.extend(raw)
-
-        frame = frame_id.encode() + b"\x00"
-        put(_U32.pack(len(frame)) + frame, 4)
-        put(_U32.pack(len(self._names)), 4)
+        parts = []
+        part, offset = cdr_string(frame_id, 8)  # after the stamp's 8 bytes
+        parts.append(part)
+        fill = pad(offset, 4)
+        parts.append(b"\x00" * fill + U32.pack(len(self._names)))
+        offset += fill + 4
         for name in self._names:
-            raw = name.encode() + b"\x00"
-            put(_U32.pack(len(raw)) + raw, 4)
-        hit = (bytes(body), 8 + len(body))
+            part, offset = cdr_string(name, offset)
+            parts.append(part)
+        hit = (b"".join(parts), offset)
         if len(self._middles) < 64:
             self._middles[frame_id] = hit
         return hit
@@ -90,16 +95,16 @@ class JointStateEncoder:
         """The CDR bytes of the message (payload offsets count from after the 4-byte header)."""
         sec, nanosec = divmod(t_ns, NS_PER_S)
         middle, offset = self._middle(frame_id)
-        parts = [_HEADER_LE, _STAMP.pack(sec, nanosec), middle]
+        parts = [HEADER_LE, STAMP.pack(sec, nanosec), middle]
         for values in (position, velocity, effort):
             n = len(values)
-            pad = _pad(offset, 4)
-            parts.append(b"\x00" * pad + _U32.pack(n))
-            offset += pad + 4
+            fill = pad(offset, 4)
+            parts.append(b"\x00" * fill + U32.pack(n))
+            offset += fill + 4
             if n:
-                pad = _pad(offset, 8)
-                parts.append(b"\x00" * pad + struct.pack(f"<{n}d", *values))
-                offset += pad + 8 * n
+                fill = pad(offset, 8)
+                parts.append(b"\x00" * fill + struct.pack(f"<{n}d", *values))
+                offset += fill + 8 * n
         return b"".join(parts)
 
 
@@ -109,11 +114,10 @@ class _Layout:
 
     ``prefix``: the bytes from the encapsulation header's end past the stamp (``data[12:]``) to
     the position count; ``counts_at`` and ``arrays_at``: the offsets (in ``data``) of the three
-    array counts and arrays; ``size``: the message's length.
+    array counts and arrays (the message's length is its key in ``_LAYOUTS``).
     """
 
     prefix: bytes
-    size: int
     frame_id: str
     names: tuple[str, ...]
     counts: tuple[int, int, int]
@@ -136,7 +140,7 @@ def decode_joint_state(data: bytes) -> JointStateData:
     senders. Anything else is parsed in full; at most ``_MAX_LAYOUTS`` layouts are kept, so a
     flood of odd messages costs speed, never memory or correctness.
     """
-    if data[:4] == _HEADER_LE:
+    if data[:4] == HEADER_LE:
         for layout in _LAYOUTS.get(len(data), ()):
             fast = _read_at(data, layout)
             if fast is not None:
@@ -150,13 +154,13 @@ def _read_at(data: bytes, layout: _Layout) -> JointStateData | None:
         return None
     a, b, c = layout.counts_at
     counts = (
-        _U32.unpack_from(data, a)[0],
-        _U32.unpack_from(data, b)[0],
-        _U32.unpack_from(data, c)[0],
+        U32.unpack_from(data, a)[0],
+        U32.unpack_from(data, b)[0],
+        U32.unpack_from(data, c)[0],
     )
     if counts != layout.counts:
         return None
-    sec, nanosec = _STAMP.unpack_from(data, 4)
+    sec, nanosec = STAMP.unpack_from(data, 4)
     arrays = [
         np.frombuffer(data, _LE_F8, n, at).copy() if n else np.zeros(0)
         for n, at in zip(counts, layout.arrays_at, strict=True)
@@ -180,25 +184,25 @@ def _parse(data: bytes) -> JointStateData:
         (n,) = u32.unpack_from(data, 4 + pos)
         frame_id = data[4 + pos + 4 : 4 + pos + 3 + n].decode()
         pos += 4 + n
-        pos += _pad(pos, 4)
+        pos += pad(pos, 4)
         (count,) = u32.unpack_from(data, 4 + pos)
         pos += 4
         names = []
         for _ in range(count):
-            pos += _pad(pos, 4)
+            pos += pad(pos, 4)
             (n,) = u32.unpack_from(data, 4 + pos)
             names.append(data[4 + pos + 4 : 4 + pos + 3 + n].decode())
             pos += 4 + n
         arrays = []
         counts = []
         for _ in range(3):
-            pos += _pad(pos, 4)
+            pos += pad(pos, 4)
             (n,) = u32.unpack_from(data, 4 + pos)
             counts_at.append(4 + pos)
             counts.append(n)
             pos += 4
             if n:
-                pos += _pad(pos, 8)
+                pos += pad(pos, 8)
                 arrays_at.append(4 + pos)
                 arrays.append(np.array(struct.unpack_from(f"{end}{n}d", data, 4 + pos)))
                 pos += 8 * n
@@ -211,7 +215,6 @@ def _parse(data: bytes) -> JointStateData:
         _LAYOUTS.setdefault(len(data), []).append(
             _Layout(
                 bytes(data[12 : counts_at[0]]),
-                len(data),
                 frame_id,
                 tuple(names),
                 (counts[0], counts[1], counts[2]),

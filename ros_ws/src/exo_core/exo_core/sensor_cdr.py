@@ -16,18 +16,11 @@ from __future__ import annotations
 import struct
 from dataclasses import dataclass
 
-from exo_core.joint_state_cdr import _HEADER_LE, _STAMP, _U32, CdrError, _pad
+from exo_core.joint_state_cdr import HEADER_LE, STAMP, U32, CdrError, cdr_string, pad
 from exo_core.units import NS_PER_S
 
 _VEC6 = struct.Struct("<6d")
 _BATTERY = struct.Struct("<7f4B")  # voltage .. percentage; status, health, technology, present
-
-
-def _string(text: str, offset: int) -> tuple[bytes, int]:
-    """A CDR string at payload ``offset`` (its alignment padding first) and the offset after it."""
-    raw = text.encode() + b"\x00"
-    pad = _pad(offset, 4)
-    return b"\x00" * pad + _U32.pack(len(raw)) + raw, offset + pad + 4 + len(raw)
 
 
 @dataclass(frozen=True)
@@ -44,8 +37,8 @@ class WrenchStampedEncoder:
     """Serializes WrenchStampeds of one ``frame_id`` (its bytes are built once)."""
 
     def __init__(self, frame_id: str) -> None:
-        frame, end = _string(frame_id, 8)  # after the stamp's 8 bytes
-        self._middle = frame + b"\x00" * _pad(end, 8)
+        frame, end = cdr_string(frame_id, 8)  # after the stamp's 8 bytes
+        self._middle = frame + b"\x00" * pad(end, 8)
 
     def encode(
         self, t_ns: int, force: tuple[float, float, float], torque: tuple[float, float, float]
@@ -53,20 +46,20 @@ class WrenchStampedEncoder:
         """The CDR bytes of the message."""
         sec, nanosec = divmod(t_ns, NS_PER_S)
         return b"".join(
-            (_HEADER_LE, _STAMP.pack(sec, nanosec), self._middle, _VEC6.pack(*force, *torque))
+            (HEADER_LE, STAMP.pack(sec, nanosec), self._middle, _VEC6.pack(*force, *torque))
         )
 
 
 def decode_wrench_stamped(data: bytes) -> WrenchData:
     """Parse a little-endian WrenchStamped; ``CdrError`` if the bytes do not fit one."""
-    if data[:4] != _HEADER_LE:
+    if data[:4] != HEADER_LE:
         raise CdrError("not a little-endian CDR message")
     try:
-        sec, nanosec = _STAMP.unpack_from(data, 4)
-        (n,) = _U32.unpack_from(data, 12)
+        sec, nanosec = STAMP.unpack_from(data, 4)
+        (n,) = U32.unpack_from(data, 12)
         frame_id = data[16 : 16 + n - 1].decode() if n else ""
         pos = 8 + 4 + n
-        pos += _pad(pos, 8)
+        pos += pad(pos, 8)
         if n == 0 or 4 + pos + _VEC6.size != len(data):
             raise CdrError(f"not a WrenchStamped: {len(data)} bytes for a frame of {n}")
         values = _VEC6.unpack_from(data, 4 + pos)
@@ -107,14 +100,14 @@ class BatteryStateEncoder:
         location: str = "",
         serial_number: str = "",
     ) -> None:
-        frame, end = _string(frame_id, 8)
-        self._frame = frame + b"\x00" * _pad(end, 4)
+        frame, end = cdr_string(frame_id, 8)
+        self._frame = frame + b"\x00" * pad(end, 4)
         self._technology, self._present = technology, int(present)
-        end += _pad(end, 4) + _BATTERY.size
-        cells = b"\x00" * _pad(end, 4) + _U32.pack(0) + _U32.pack(0)
-        end += _pad(end, 4) + 8
-        where, end = _string(location, end)
-        serial, end = _string(serial_number, end)
+        end += pad(end, 4) + _BATTERY.size
+        cells = b"\x00" * pad(end, 4) + U32.pack(0) + U32.pack(0)
+        end += pad(end, 4) + 8
+        where, end = cdr_string(location, end)
+        serial, end = cdr_string(serial_number, end)
         self._tail = cells + where + serial
 
     def encode(self, t_ns: int, reading: BatteryReading) -> bytes:
@@ -134,4 +127,4 @@ class BatteryStateEncoder:
             self._technology,
             self._present,
         )
-        return b"".join((_HEADER_LE, _STAMP.pack(sec, nanosec), self._frame, body, self._tail))
+        return b"".join((HEADER_LE, STAMP.pack(sec, nanosec), self._frame, body, self._tail))

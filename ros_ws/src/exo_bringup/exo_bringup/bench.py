@@ -68,9 +68,10 @@ def _split(
 # that one scenario alone is worth timing too.
 _BATCHES = {
     "ssp4_batch": (256, True),
-    "walker9_batch": (DEFAULT_BATCH, False),
+    "walker9_batch": (DEFAULT_BATCH, True),
     "prosthesis3_batch": (25, True),
 }
+_INTEGRATOR_NAMES = {"rk4": "RK4", "rosenbrock": "Rosenbrock-W (ROS2), compiled"}
 _NO_FAST_ENGINE = 256  # the batch size the report names when no fast engine takes the scenario
 
 
@@ -270,7 +271,11 @@ def run_bench(
         Figure("control_rate_hz", "control rate (Hz)", round(1.0 / plant_config.control_period_s)),
         Figure("simulated_s", "simulated (s)", round(sim_s, 6)),
         Figure("steps", "steps", int(steps)),
-        Figure("integrator", "integrator", f"RK4, {core.substeps} substep(s) per control period"),
+        Figure(
+            "integrator",
+            "integrator",
+            f"{_INTEGRATOR_NAMES[core.integrator]}, {core.substeps} substep(s) per control period",
+        ),
     ]
     if design_text is not None:
         figures.append(Figure("periodic_lqr_design", "periodic LQR design", design_text))

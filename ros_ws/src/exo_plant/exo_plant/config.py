@@ -20,6 +20,7 @@ from exo_core.config import (
 from exo_core.errors import ParameterError
 from exo_core.units import NS_PER_S
 from exo_plant.gaits import GAIT_NAMES
+from exo_plant.integrators import INTEGRATOR_MODELS, INTEGRATORS
 from exo_plant.registry import check_model
 
 MAX_STD_RAD = 1.0
@@ -74,8 +75,11 @@ class PlantConfig:
     Attributes:
         model: model name (``exo_plant.registry.model_names``).
         control_period_s: control period, s; must be a whole number of nanoseconds.
-        substeps: integrator steps per control period (RK4); 0 = the model's default (1, and 5
-            for walker9's stiff contact).
+        substeps: integrator steps per control period; 0 = the model's default for its
+            integrator (RK4: 1, and 5 for walker9's stiff contact; rosenbrock: 2).
+        integrator: ``rk4`` (the reference; empty means it) or ``rosenbrock`` (walker9 only:
+            the compiled two-stage Rosenbrock-W step of ``exo_plant.models.walker9_kernel``,
+            stable at 1 ms in stance, within the tolerances its tests state of RK4's runs).
         duration_s: simulated time, s; 0 means the reference's whole duration. At most
             ``MAX_STEPS`` (5 000 000) control periods.
         phases: consecutive single support phases in the reference.
@@ -116,6 +120,7 @@ class PlantConfig:
     subject_mass_kg: float = bounded(0.0, low=0.0)
     capacitor_initial_v: float = bounded(0.0, low=0.0)
     gait: str = ""
+    integrator: str = ""
 
     def __post_init__(self) -> None:
         check_model(self.model)
@@ -151,6 +156,7 @@ class PlantConfig:
         if not self.effort_limit_n_m > 0.0:
             raise ParameterError("effort_limit_n_m", self.effort_limit_n_m, "must be > 0")
         check_gait(self.gait, self.model)
+        check_integrator(self.integrator, self.model)
 
     @property
     def control_period_ns(self) -> int:
@@ -243,6 +249,19 @@ class PlantNodeOptions:
     def from_mapping(cls, values: Mapping[str, object]) -> PlantNodeOptions:
         """Build from a mapping, rejecting unknown keys by name."""
         return config_from_mapping(cls, values, "plant node")
+
+
+def check_integrator(integrator: str, model: str) -> None:
+    """An integrator must be one of ``INTEGRATORS`` (or empty: RK4) and written for the model."""
+    if integrator and integrator not in INTEGRATORS:
+        raise ParameterError(
+            "integrator", integrator, f"must be one of {', '.join(INTEGRATORS)} (or empty)"
+        )
+    models = INTEGRATOR_MODELS.get(integrator)
+    if models is not None and model not in models:
+        raise ParameterError(
+            "integrator", integrator, f"is written for {', '.join(models)} only, not {model}"
+        )
 
 
 def check_gait(gait: str, model: str) -> None:

@@ -7,7 +7,8 @@ Protocol (the same in the ROS graph and in the headless loop):
 2. The controller answers with an effort for ``t_k``; ``check_command`` accepts it whole or
    raises ``CommandError`` (NaN/inf, wrong count, unknown names).
 3. ``advance(effort)`` holds the effort (or zero, if the step went unanswered) over one control
-   period, integrating ``substeps`` RK4 steps, then ``k += 1``.
+   period, integrating ``substeps`` steps of the configured integrator (RK4, the reference, or
+   walker9's compiled Rosenbrock-W step), then ``k += 1``.
 
 Hip force: ``set_hip_force(stamp_ns, fx)`` stores forces by stamp; over the period starting at
 ``t_k`` the plant applies the latest force whose stamp is not later than ``t_k`` (zero-order
@@ -31,7 +32,7 @@ from exo_core.config import STATE_LIMIT
 from exo_core.errors import CommandError
 from exo_core.units import NS_PER_S, FloatArray
 from exo_plant.config import PlantConfig, check_steps
-from exo_plant.integrators import rk4_step
+from exo_plant.integrators import INTEGRATORS, rk4_step
 from exo_plant.models import make_model
 from exo_plant.models.base import Model, actuated_indices, default_substeps
 from exo_plant.models.leg7 import Leg7Model, with_paper_friction
@@ -132,7 +133,15 @@ class PlantCore:
         self.actuated = actuated_indices(model)
         self.command_names = tuple(self.joint_names[i] for i in self.actuated)
         self._index = {name: i for i, name in enumerate(self.command_names)}
-        self.substeps = config.substeps or default_substeps(model)
+        self.integrator = config.integrator or INTEGRATORS[0]
+        self.substeps = config.substeps or default_substeps(model, self.integrator)
+        # A compiled step (x, u, hip force, h, steps) -> x where the integrator is not the
+        # reference RK4 on the model's own ``rhs``.
+        self._compiled_step: (
+            Callable[[FloatArray, FloatArray, float, float, int], FloatArray] | None
+        ) = (
+            None if self.integrator == INTEGRATORS[0] else model.compiled_step(self.integrator)  # type: ignore[attr-defined]
+        )
         self.dt_ns = config.control_period_ns
         if config.duration_s > 0.0:
             duration, key = config.duration_s, "duration_s"
@@ -355,13 +364,18 @@ class PlantCore:
         if self._drive is not None:
             drive_in, u = self._drive(u, self._x)
             self._note_drive(drive_in, u, effort)
-        f = self.model.rhs(drive_in, self.hip_force_at(self.t_ns))
         x = self._x
-        # A diverging integration overflows; the check below ends the run and says so, so
-        # numpy's own warnings would only repeat it (about 3 us a step, measured).
-        with np.errstate(over="ignore", invalid="ignore"):
-            for _ in range(self.substeps):
-                x = rk4_step(f, x, self._h_s)
+        if self._compiled_step is not None:
+            x = self._compiled_step(
+                x, drive_in, self.hip_force_at(self.t_ns), self._h_s, self.substeps
+            )
+        else:
+            f = self.model.rhs(drive_in, self.hip_force_at(self.t_ns))
+            # A diverging integration overflows; the check below ends the run and says so, so
+            # numpy's own warnings would only repeat it (about 3 us a step, measured).
+            with np.errstate(over="ignore", invalid="ignore"):
+                for _ in range(self.substeps):
+                    x = rk4_step(f, x, self._h_s)
         q, qd = self.model.generalized_state(x)
         t_next = self.t_ns + self.dt_ns
         phase = min(t_next // self._phase_ns, self.config.phases - 1)

@@ -3,7 +3,7 @@
 The headless loop (``exo_sim.headless.simulate``) is the reference definition of a lockstep
 step: measure, command, check, advance, as the graph does it. The other engines are faster
 forms of the same step for the models they support: ``ssp4_batch`` (closed-form dynamics in a
-compiled loop) and ``walker9_batch`` (closed-form dynamics, vectorized over runs). Each says
+compiled loop) and ``walker9_batch`` (closed-form dynamics, compiled loop). Each says
 which runs it cannot take (``refusal``: a model it has no form of, a law it cannot tabulate,
 sensor noise it does not draw) rather than guessing, and ``exo_sim/test/test_engines.py`` runs every
 engine against the reference on every model it takes.
@@ -177,7 +177,7 @@ class Ssp4BatchEngine:
 
 
 class Walker9BatchEngine:
-    """walker9 under ``periodic_lqr`` or ``pd`` with exact sensors, vectorized over the runs."""
+    """walker9 under ``periodic_lqr`` or ``pd`` with exact sensors, compiled, run after run."""
 
     name = "walker9_batch"
     exact = False
@@ -194,14 +194,18 @@ class Walker9BatchEngine:
                 return "needs exact sensors (sensor_noise_std_rad 0)"
         return None
 
-    def run(self, runs: Sequence[Run]) -> list[Trajectory]:
-        """``simulate_walkers`` of the runs."""
-        from exo_sim.walker9_batch import simulate_walkers
+    def prepare(self, runs: Sequence[Run]) -> Callable[[], list[Trajectory]]:
+        """``prepare_walkers`` of the runs: the compiled loop, laws designed, tables made."""
+        from exo_sim.walker9_batch import prepare_walkers
 
         _refuse(self, runs)
-        return simulate_walkers(
+        return prepare_walkers(
             [r.plant for r in runs], [r.controller for r in runs], [r.hip_forces for r in runs]
         )
+
+    def run(self, runs: Sequence[Run]) -> list[Trajectory]:
+        """The runs' compiled loop (``simulate_walkers``)."""
+        return self.prepare(runs)()
 
 
 class ScoredEngine:

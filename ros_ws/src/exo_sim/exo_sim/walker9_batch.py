@@ -1,23 +1,26 @@
-"""Many walker9 runs in lockstep in one process: the Q/R study's fast headless path.
+"""walker9 runs in machine code, one after the other: the Q/R study's and the bench's fast path.
 
 Each run keeps its own seed (initial offset), hip-force schedule, effort limit and controller
 (``pd`` or a scheduled gain such as ``periodic_lqr``); they share the control period, the
-substeps and the number of steps. The plant side is ``Walker9Batch`` (the closed-form dynamics,
-equal to the Pinocchio model to rounding) under the same RK4 substeps as ``PlantCore``; the
-control side uses each law's own start-up tables and the same element-wise formulas (the PD law
-exactly, the scheduled gain with the law's interpolation weights), so a batched run reproduces
-``simulate`` of each run to integration round-off (``exo_sim/test/test_walker9_batch.py``). A
-run that falls (hip below ``Walker9Model.fall_height_m``) stops there, as the plant stops it; the
-others go on.
+integrator, the substeps and the number of steps. The plant side is ``walker9_kernel.step``
+(the closed-form dynamics, equal to the Pinocchio model to 1e-14, by the plant's configured
+integrator: RK4 or the Rosenbrock-W step); the control side uses each law's own start-up
+tables as one form ``u = u_ff - K (x - x_ref)`` (the PD law's ``K`` constant, the scheduled
+gain's with the law's interpolation weights), so a run reproduces ``simulate`` of it to
+integration round-off (``exo_sim/test/test_walker9_batch.py``). The loop (``walk``) is compiled
+by numba: a run pays no Python per step. A run that falls (hip below
+``Walker9Model.fall_height_m``) stops there, as the plant stops it.
 
 Scope: exact sensors (the study's plant); a scenario with sensor noise is refused.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from functools import partial
 
 import numpy as np
+from numba import njit
 
 from exo_controllers.config import ControllerConfig, build_law
 from exo_controllers.laws.lqr import ScheduledGainLaw
@@ -26,8 +29,9 @@ from exo_core.config import STATE_LIMIT
 from exo_core.errors import EngineError
 from exo_core.records import Trajectory
 from exo_plant.config import PlantConfig
+from exo_plant.integrators import INTEGRATORS
 from exo_plant.models.walker9 import NQ, Walker9Model
-from exo_plant.models.walker9_batch import Walker9Batch
+from exo_plant.models.walker9_kernel import KernelTables, kernel_tables, step
 from exo_plant.plant_core import PlantCore
 from exo_sim.batch import SHARED_FIELDS
 
@@ -53,12 +57,138 @@ def _tables(law: PdLaw | ScheduledGainLaw, rows: int, dt_ns: int) -> list[np.nda
     return [np.vstack([out[i], *[e[i][None] for e in extra]]) for i in range(3)]
 
 
+def _gain_schedules(
+    laws: Sequence[PdLaw | ScheduledGainLaw], act: np.ndarray, rows: int, dt_ns: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every law as ``u = u_ff - K(t) (x - x_ref)``: node gains, each row's node and weight.
+
+    A scheduled gain is its node table with the law's own interpolation weights; the PD law
+    is the constant ``K`` with ``kp`` on the actuated positions' columns and ``kd`` on their
+    rates' (``u_ff + kp (q_ref - q) + kd (qd_ref - qd)``), as two equal nodes. Returns
+    ``(B, nodes, 6, 18)``, ``(B, rows)`` node indices and ``(B, rows)`` weights; laws with
+    fewer nodes are padded (their indices never reach the padding).
+    """
+    schedules = []
+    for law in laws:
+        if isinstance(law, PdLaw):
+            gain = np.zeros((len(act), 2 * NQ))
+            gain[np.arange(len(act)), act] = law.kp
+            gain[np.arange(len(act)), NQ + act] = law.kd
+            schedules.append((np.stack((gain, gain)), np.zeros(rows, np.int64), np.zeros(rows)))
+        else:
+            weights = [law.interpolation_weight(k * dt_ns) for k in range(rows)]
+            schedules.append(
+                (
+                    np.asarray(law.gains),
+                    np.array([i for i, _ in weights], dtype=np.int64),
+                    np.array([w for _, w in weights]),
+                )
+            )
+    nodes = max(g.shape[0] for g, _, _ in schedules)
+    gains = np.zeros((len(laws), nodes, len(act), 2 * NQ))
+    for r, (g, _, _) in enumerate(schedules):
+        gains[r, : g.shape[0]] = g
+    return gains, np.stack([i for _, i, _ in schedules]), np.stack([w for _, _, w in schedules])
+
+
+@njit(cache=True, error_model="numpy")
+def walk(
+    tables: KernelTables,
+    method: int,
+    x0: np.ndarray,
+    q_ref: np.ndarray,
+    qd_ref: np.ndarray,
+    u_ff: np.ndarray,
+    gains: np.ndarray,
+    node_index: np.ndarray,
+    node_weight: np.ndarray,
+    act: np.ndarray,
+    limit: np.ndarray,
+    force: np.ndarray,
+    h: float,
+    substeps: int,
+    fall_height: float,
+    state_limit: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Each run to its end in machine code, as ``simulate`` steps it (``PlantCore``'s checks).
+
+    Run ``r`` starts at ``x0[r]``; at row ``k`` its command is ``u_ff - K (x - x_ref)`` with
+    ``K`` interpolated between nodes ``node_index[r, k]`` and the next, clipped to
+    ``limit[r]`` and held with ``force[r, k]`` over ``substeps`` steps of ``h`` by
+    ``walker9_kernel.step``. A state past ``state_limit`` or not finite ends the run at the
+    last usable row (``stop = -(k + 1)``); the hip below ``fall_height`` ends it at that row
+    (``stop = k + 1``), as the plant stops. Returns ``q, qd, effort`` (B, rows, 9), ``command``
+    (B, rows, 6; NaN where no step follows), each run's last row and its ``stop`` (0: none).
+    """
+    batch, rows = q_ref.shape[0], q_ref.shape[1]
+    n_act = act.shape[0]
+    q_out = np.zeros((batch, rows, NQ))
+    qd_out = np.zeros((batch, rows, NQ))
+    eff_out = np.zeros((batch, rows, NQ))
+    cmd_out = np.full((batch, rows, n_act), np.nan)
+    end = np.full(batch, rows - 1, dtype=np.int64)
+    stop = np.zeros(batch, dtype=np.int64)
+    err = np.empty(2 * NQ)
+    u = np.empty(n_act)
+    effort = np.zeros(n_act)
+    for r in range(batch):
+        x = x0[r].copy()
+        effort[:] = 0.0
+        for k in range(rows):
+            q_out[r, k] = x[:NQ]
+            qd_out[r, k] = x[NQ:]
+            for a in range(n_act):
+                eff_out[r, k, act[a]] = effort[a]
+            if k == rows - 1:
+                break
+            i, w = node_index[r, k], node_weight[r, k]
+            for j in range(NQ):
+                err[j] = x[j] - q_ref[r, k, j]
+                err[NQ + j] = x[NQ + j] - qd_ref[r, k, j]
+            for a in range(n_act):
+                fb = 0.0
+                for j in range(2 * NQ):
+                    fb += ((1.0 - w) * gains[r, i, a, j] + w * gains[r, i + 1, a, j]) * err[j]
+                cmd = u_ff[r, k, a] - fb
+                cmd_out[r, k, a] = cmd
+                u[a] = min(max(cmd, -limit[r, a]), limit[r, a])
+            nxt = step(tables, method, x, u, force[r, k], h, substeps)
+            usable = True
+            for j in range(2 * NQ):
+                if not abs(nxt[j]) <= state_limit:  # NaN is not
+                    usable = False
+            if not usable:
+                stop[r] = -(k + 1)
+                end[r] = k
+                break
+            x = nxt
+            effort[:] = u
+            if x[1] < fall_height:
+                stop[r] = k + 1
+                end[r] = k + 1
+                q_out[r, k + 1] = x[:NQ]
+                qd_out[r, k + 1] = x[NQ:]
+                for a in range(n_act):
+                    eff_out[r, k + 1, act[a]] = effort[a]
+                break
+    return q_out, qd_out, eff_out, cmd_out, end, stop
+
+
 def simulate_walkers(
     plant_configs: Sequence[PlantConfig],
     controller_configs: Sequence[ControllerConfig],
     hip_forces: Sequence[Sequence[tuple[int, float]]],
 ) -> list[Trajectory]:
-    """Every ``(plant, controller, hip-force schedule)`` run to its end, in one vectorized loop."""
+    """Every ``(plant, controller, hip-force schedule)`` run to its end (``prepare_walkers``)."""
+    return prepare_walkers(plant_configs, controller_configs, hip_forces)()
+
+
+def prepare_walkers(
+    plant_configs: Sequence[PlantConfig],
+    controller_configs: Sequence[ControllerConfig],
+    hip_forces: Sequence[Sequence[tuple[int, float]]],
+) -> Callable[[], list[Trajectory]]:
+    """The runs' compiled loop, set up (laws designed, tables made): call it to run them."""
     b = len(plant_configs)
     if not b or len(controller_configs) != b or len(hip_forces) != b:
         raise EngineError("simulate_walkers needs one controller and one schedule per plant")
@@ -85,103 +215,60 @@ def simulate_walkers(
         laws.append(law)
         if law.grid_ns != dt_ns:
             raise EngineError("controller control_period_s must equal the plant's")
-    dyn = Walker9Batch(model.params, model.passive, model.contact)
+    if len({c.integrator for c in cores}) != 1:
+        raise EngineError("batched walker9 runs must share 'integrator'")
     rows = n + 1
     tables = [_tables(law, rows, dt_ns) for law in laws]
     q_ref, qd_ref, u_ff = (np.stack([t[i] for t in tables]) for i in range(3))  # (B, rows, .)
-    pd_laws = [law for law in laws if isinstance(law, PdLaw)]
-    scheduled = [law for law in laws if isinstance(law, ScheduledGainLaw)]
-    pd_idx = np.array([i for i, law in enumerate(laws) if isinstance(law, PdLaw)], dtype=int)
-    k_idx = np.array([i for i, law in enumerate(laws) if not isinstance(law, PdLaw)], dtype=int)
-    act = list(model.actuated)
-    kp = np.array([law.kp for law in pd_laws]).reshape(len(pd_idx), len(act))
-    kd = np.array([law.kd for law in pd_laws]).reshape(len(pd_idx), len(act))
-    node_gains = np.stack([law.gains for law in scheduled]) if scheduled else None
-    if scheduled and any(
-        law.gains.shape != scheduled[0].gains.shape
-        or law.interpolation_weight(dt_ns) != scheduled[0].interpolation_weight(dt_ns)
-        for law in scheduled
-    ):
-        raise EngineError("batched scheduled gains must share their node grid")
+    act = np.array(model.actuated, dtype=np.int64)
+    node_gains, node_index, node_weight = _gain_schedules(laws, act, rows, dt_ns)
     limit = np.array([c._limit for c in cores])  # (B, 6)
     force = np.stack([_hip_force_table(s, n, dt_ns) for s in hip_forces])  # (B, n)
     x = np.stack([np.concatenate((c.q, c.qd)) for c in cores])
-    h = plant_configs[0].control_period_s / substeps
-    fall = model.fall_height_m
+    method = INTEGRATORS.index(cores[0].integrator)
+    loop = partial(
+        walk,
+        kernel_tables(model.params, model.passive, model.contact),
+        method,
+        x,
+        q_ref,
+        qd_ref,
+        u_ff,
+        node_gains,
+        node_index,
+        node_weight,
+        act,
+        limit,
+        force,
+        plant_configs[0].control_period_s / substeps,
+        substeps,
+        model.fall_height_m,
+        STATE_LIMIT,
+    )
+    names = tuple(model.joint_names)
+    return partial(_trajectories, loop, names, dt_ns, q_ref, qd_ref, u_ff)
 
-    q_out = np.zeros((b, rows, NQ))
-    qd_out = np.zeros((b, rows, NQ))
-    eff_out = np.zeros((b, rows, NQ))
-    cmd_out = np.full((b, rows, len(act)), np.nan)
-    end = np.full(b, n)  # last row of each run
-    fallen: list[int | None] = [None] * b
-    diverged: list[int | None] = [None] * b
-    active = np.arange(b)
-    effort = np.zeros((b, len(act)))
-    for k in range(rows):
-        q_out[active, k] = x[active, :NQ]
-        qd_out[active, k] = x[active, NQ:]
-        eff_out[active, k, 3:] = effort[active]
-        if k == n:
-            break
-        # Commands, per law kind (the single-run formulas, element-wise).
-        u = np.empty((b, len(act)))
-        if len(pd_idx):
-            qa, qda = x[pd_idx][:, act], x[pd_idx][:, [NQ + a for a in act]]
-            u[pd_idx] = (
-                u_ff[pd_idx, k]
-                + kp * (q_ref[pd_idx, k][:, act] - qa)
-                + kd * (qd_ref[pd_idx, k][:, act] - qda)
-            )
-        if scheduled:
-            assert node_gains is not None
-            i, w = scheduled[0].interpolation_weight(k * dt_ns)
-            gain = (1.0 - w) * node_gains[:, i] + w * node_gains[:, i + 1]
-            dq = x[k_idx, :NQ] - q_ref[k_idx, k]
-            dqd = x[k_idx, NQ:] - qd_ref[k_idx, k]
-            u[k_idx] = (
-                u_ff[k_idx, k]
-                - (gain[:, :, :NQ] @ dq[..., None])[..., 0]
-                - (gain[:, :, NQ:] @ dqd[..., None])[..., 0]
-            )
-        cmd_out[active, k] = u[active]
-        u = np.clip(u, -limit, limit)
-        # Integrate the runs still going.
-        xa, ua, fa = x[active], u[active], force[active, k]
-        with np.errstate(over="ignore", invalid="ignore"):  # a diverging run ends below
-            for _ in range(substeps):
-                k1 = dyn.rhs(xa, ua, fa)
-                k2 = dyn.rhs(xa + 0.5 * h * k1, ua, fa)
-                k3 = dyn.rhs(xa + 0.5 * h * k2, ua, fa)
-                k4 = dyn.rhs(xa + h * k3, ua, fa)
-                xa = xa + (h / 6.0) * (k1 + k4 + 2.0 * (k2 + k3))
-        x[active] = xa
-        effort[active] = ua
-        # As the plant ends a run (PlantCore.advance): a diverged state first, then a fall.
-        usable = np.abs(xa).max(axis=1) <= STATE_LIMIT  # NaN is not
-        for r in active[~usable]:  # the run ends at row k, its last usable state
-            diverged[r] = (k + 1) * dt_ns
-            end[r] = k
-        xa, active = xa[usable], active[usable]
-        down = active[xa[:, 1] < fall]
-        for r in down:
-            fallen[r] = (k + 1) * dt_ns
-            end[r] = k + 1
-        if len(down):
-            active = active[xa[:, 1] >= fall]
-            for r in down:  # the plant's last row: the state at the fall, no command
-                q_out[r, k + 1] = x[r, :NQ]
-                qd_out[r, k + 1] = x[r, NQ:]
-                eff_out[r, k + 1, 3:] = effort[r]
-        if not len(active):
-            break
+
+def _trajectories(
+    loop: Callable[[], tuple[np.ndarray, ...]],
+    names: tuple[str, ...],
+    dt_ns: int,
+    q_ref: np.ndarray,
+    qd_ref: np.ndarray,
+    u_ff: np.ndarray,
+) -> list[Trajectory]:
+    """``loop()``'s arrays as one ``Trajectory`` per run."""
+    q_out, qd_out, eff_out, cmd_out, end, stop = loop()
+    b, rows = q_ref.shape[0], q_ref.shape[1]
+    fallen = [int(stop[r]) * dt_ns if stop[r] > 0 else None for r in range(b)]
+    diverged = [int(-stop[r]) * dt_ns if stop[r] < 0 else None for r in range(b)]
     t_ns = np.arange(rows, dtype=np.int64) * dt_ns
     out = []
     for r in range(b):
         m = end[r] + 1
         out.append(
             Trajectory(
-                joint_names=tuple(model.joint_names),
+                joint_names=names,
                 t_ns=t_ns[:m].copy(),
                 q=q_out[r, :m],
                 q_measured=q_out[r, :m],

@@ -36,6 +36,23 @@ def test_closed_form_equals_pinocchio_with_contact_passive_and_hip_force() -> No
     assert np.abs(got - expected).max() <= 1e-12 * np.abs(expected).max()
 
 
+@pytest.mark.parametrize("integrator", ["rk4", "rosenbrock"])
+def test_the_compiled_loop_equals_the_plant_for_either_integrator(integrator: str) -> None:
+    """The compiled loop and ``PlantCore`` take one step definition (``walker9_kernel.step``
+    for the Rosenbrock step; Pinocchio's RK4 and the kernel's to 1e-14 for RK4)."""
+    plant = PlantConfig(
+        model="walker9", duration_s=0.5, seed=3, sensor_noise_std_rad=0.0, integrator=integrator
+    )
+    ctrl = ControllerConfig.of(controller="periodic_lqr", model="walker9")
+    force = schedule(PerturbationConfig(kind="type2", seed=1, type2_max_n=30.0), 0.5)
+    (got,) = simulate_walkers([plant], [ctrl], [force])
+    want = simulate(plant, ctrl, hip_forces=force)
+    assert got.t_ns.tolist() == want.t_ns.tolist()
+    assert np.abs(got.q[:50] - want.q[:50]).max() < 1e-12
+    assert np.abs(got.q - want.q).max() < 1e-6
+    assert np.abs(got.command[:-1] - want.command[:-1]).max() < 1e-4
+
+
 def test_batched_runs_equal_single_runs_including_a_fall() -> None:
     """Equal to rounding at first; the walk then amplifies round-off (contact events: 1e-16 at
     50 ms, ~1e-10 at 0.1 s, ~1e-5 m at 0.6 s, measured), as any reordering of the arithmetic

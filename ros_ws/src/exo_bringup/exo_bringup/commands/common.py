@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING, Any
 from exo_controllers.registry import law_names
 from exo_core.errors import ScenarioError
 from exo_plant.gaits import GAIT_NAMES
+from exo_plant.integrators import INTEGRATORS
 from exo_plant.perturbation_kinds import KINDS
 from exo_plant.registry import model_names
 
@@ -32,6 +33,7 @@ _FLAG_KEYS = {
     "phases": "phases",
     "control_period": "control_period_s",
     "substeps": "substeps",
+    "integrator": "integrator",
     "offset_std": "initial_offset_std_rad",
     "noise_std": "sensor_noise_std_rad",
     "effort_limit": "effort_limit_n_m",
@@ -76,7 +78,13 @@ def add_scenario_flags(p: argparse.ArgumentParser) -> None:
     g.add_argument(
         "--substeps",
         type=int,
-        help="RK4 steps per control period (default: the model's, 1; walker9 5)",
+        help="integrator steps per control period (default: the model's, 1; walker9 5 with "
+        "RK4, 2 with rosenbrock)",
+    )
+    g.add_argument(
+        "--integrator",
+        choices=INTEGRATORS,
+        help="rk4 (the reference, default) or rosenbrock (walker9: a compiled stiff step)",
     )
     g.add_argument("--offset-std", type=float, help="initial offset std, rad (default 0.01)")
     g.add_argument(

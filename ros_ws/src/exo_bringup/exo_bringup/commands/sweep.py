@@ -11,6 +11,7 @@ from typing import Any
 
 from exo_bringup import progress as bar
 from exo_plant.gaits import GAIT_NAMES
+from exo_plant.integrators import INTEGRATORS
 
 
 def cmd_sweep_qr(args: argparse.Namespace) -> int:
@@ -24,6 +25,10 @@ def cmd_sweep_qr(args: argparse.Namespace) -> int:
     if args.scenario is not None:
         scenario = load_scenario(args.scenario)
         base = sweep.StudyBase(scenario.plant, scenario.controller, scenario.perturbation)
+    if args.integrator:
+        from dataclasses import replace
+
+        base = replace(base, plant=replace(base.plant, integrator=args.integrator))
     ratios = tuple(args.ratios) if args.ratios else sweep.PAPER_RATIOS
     runs = sweep.plan(ratios, args.seeds, args.cycles, gait=args.gait or "", base=base)
     workers = args.workers or (os.cpu_count() or 1)
@@ -108,6 +113,11 @@ def add_parser(sub: Any) -> None:
         "--gait",
         choices=GAIT_NAMES,
         help="the reference gait (default: project; NAME_spline: the spline reading)",
+    )
+    t.add_argument(
+        "--integrator",
+        choices=INTEGRATORS,
+        help="the plant's integrator (default: the base's; rk4, the reference, or rosenbrock)",
     )
     t.add_argument("--workers", type=int, default=0, help="processes (default: all cores)")
     t.add_argument(

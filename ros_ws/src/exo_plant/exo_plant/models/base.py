@@ -65,6 +65,12 @@ def actuated_indices(model: Model) -> tuple[int, ...]:
     return tuple(getattr(model, "actuated", range(model.nq)))
 
 
-def default_substeps(model: Model) -> int:
-    """Integrator steps per control period a model needs at 1 kHz (stiff contact needs more)."""
+def default_substeps(model: Model, integrator: str = "rk4") -> int:
+    """Integrator steps per control period a model needs at 1 kHz (stiff contact needs more).
+
+    RK4's is the model's ``default_substeps``; another integrator's is the model's
+    ``default_substeps_<integrator>`` (walker9's ``rosenbrock``: 2), else 1.
+    """
+    if integrator != "rk4":
+        return int(getattr(model, f"default_substeps_{integrator}", 1))
     return int(getattr(model, "default_substeps", 1))

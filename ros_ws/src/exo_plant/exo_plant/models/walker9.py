@@ -360,6 +360,10 @@ class Walker9Model:
     actuated: tuple[int, ...] = (3, 4, 5, 6, 7, 8)  # the six joints; base and trunk are free
     # RK4 needs h <= 0.24 ms at the standing equilibrium (friction near zero slip: -1.14e4 1/s).
     default_substeps = 5
+    # The compiled Rosenbrock-W step (walker9_kernel) is stable at 1 ms; at 0.5 ms its Q/R
+    # study's fall times agree with RK4 at 10 substeps (median 0.03 s over 96 type 1 runs) better
+    # than RK4 at 5 does (0.07 s); at 1 ms they move by a median of 0.30 s (docs/models/walker9.md).
+    default_substeps_rosenbrock = 2
     # End of a run, m: the first time the hip is below it the plant stops cleanly. Set below
     # both fall rules so that the scores can report the first time of each: the paper's (hip
     # height off its optimal curve by more than 20 SD, a band whose lower edge is 0.63 to
@@ -580,6 +584,24 @@ class Walker9Model:
             return np.concatenate((v, aba(model, data, q, v, forces(q, v, inputs))))
 
         return f
+
+    def compiled_step(
+        self, integrator: str
+    ) -> Callable[[FloatArray, FloatArray, float, float, int], FloatArray]:
+        """``step(x, u, hip_force_x_n, h, steps) -> x`` of ``walker9_kernel`` by ``integrator``.
+
+        The same dynamics as ``rhs`` (Kane's closed form, equal to Pinocchio's to 1e-14,
+        ``test_walker9_kernel``), compiled; ``rk4`` there is the reference scheme to round-off.
+        """
+        from functools import partial
+
+        from exo_plant.integrators import INTEGRATORS
+        from exo_plant.models import walker9_kernel
+
+        if integrator not in INTEGRATORS:
+            raise ParameterError("integrator", integrator, f"must be one of {INTEGRATORS}")
+        tables = walker9_kernel.kernel_tables(self.params, self.passive, self.contact)
+        return partial(walker9_kernel.step, tables, INTEGRATORS.index(integrator))
 
     def inverse_dynamics(self, q: FloatArray, qd: FloatArray, qdd: FloatArray) -> FloatArray:
         """The 9 generalized forces, beyond contact, passive moments and gravity, giving ``qdd``.

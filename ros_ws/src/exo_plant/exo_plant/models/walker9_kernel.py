@@ -1,0 +1,466 @@
+"""walker9's dynamics for one state, compiled (numba), and the two steps the plant integrates with.
+
+The dynamics are ``Walker9Batch.acceleration`` (Kane's equations of the planar chain, see
+``walker9_batch``) for one state, written out in loops over the same tables (segment vectors,
+paths, chain masks, masses and the rotational inertia matrix, taken from a ``Walker9Batch``
+so that the geometry has one definition), with the contact law of ``contact.contact_force``,
+the passive moments of ``passive_joint_moments`` and the fore-aft hip force at the trunk's
+centre of mass. ``exo_plant/test/test_walker9_kernel.py`` checks it against Pinocchio.
+
+Two steps of ``xdot = f(x)``, ``x = [q, qd]``, with the input held over the step:
+
+* ``rk4``: the reference scheme (``exo_plant.integrators.rk4_step``), four evaluations.
+* ``rosenbrock``: the two-stage Rosenbrock-W method ROS2 of Verwer, Spee, Blom & Hundsdorfer
+  (1999, SIAM J. Sci. Comput. 20(4), eq. 2.4), ``gamma = 1 + 1/sqrt(2)``::
+
+      (I - gamma h W) k1 = f(x_n)
+      (I - gamma h W) k2 = f(x_n + h k1) - 2 k1
+      x_{n+1} = x_n + h (3/2 k1 + 1/2 k2)
+
+  A W-method is second order for ANY matrix ``W``, and L-stable when ``W`` is the exact Jacobian;
+  here ``W`` holds the stiff part of it only: the contact law's partials at the ten points
+  (``contact.contact_partials``; normal stiffness ``3 k d^2 + 1``, damping, and friction's
+  ``mu Fy / 2 v0`` near zero slip, which sets walker9's fastest eigenvalue, -1.14e4 1/s) and
+  the passive joints' stiffness and damping, mapped to the coordinates as
+  ``tau_q = sum J^T F_p J``, ``tau_v = sum J^T F_v J``, with the mass matrix frozen at ``x_n``
+  (``W = [[0, I], [M^-1 tau_q, M^-1 tau_v]]``). The terms of the exact Jacobian it leaves out
+  (the derivatives of ``M``, of the velocity products and of the Jacobians' own dependence on
+  ``q``) are slow, so the step keeps RK4's accuracy class at 1 ms where RK4 itself needs
+  0.2 ms. With ``x = [q, v]`` the 18 x 18 system reduces to one 9 x 9 solve per stage:
+  ``(M - gamma h tau_v - gamma^2 h^2 tau_q) k_v = M r_v + gamma h tau_q r_q``,
+  ``k_q = r_q + gamma h k_v``. Two dynamics evaluations and one LU factorization per step.
+
+Tables are the arrays of ``kernel_tables``; every function is allocation-light and has no
+Python per call once compiled (``cache=True``: compiled once per machine).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+
+from exo_plant.models.walker9 import Walker9Params
+from exo_plant.models.walker9_batch import Walker9Batch
+
+NQ = 9
+NX = 2 * NQ
+_N_BODIES = 7
+_N_POINTS = 17  # 7 centres of mass, then the 10 contact points
+_N_CONTACT = 10
+_N_VEC = 15
+ROS2_GAMMA = 1.0 + 1.0 / math.sqrt(2.0)
+
+
+class KernelTables(NamedTuple):
+    """The numbers the compiled functions read; built once per model by ``kernel_tables``.
+
+    ``geometry``: local segment vectors ``(2, 15)``; ``vec_seg`` (15) the segment of each;
+    ``chain`` (7, 7) coordinate ``q[2 + i]`` -> segment; ``paths`` (24, 15) the vectors summed
+    to each point and joint origin; ``mask`` (17, 9) the angle columns of each point's
+    Jacobian; ``mass`` (7); ``m_rot`` (9, 9); ``consts``: gravity, the contact law's k, b, mu,
+    v0, the passive law's k1, k2, b, and the flags passive, contact (1.0 or 0.0);
+    ``lower``, ``upper`` (6) the passive ranges.
+    """
+
+    vec_local: np.ndarray
+    vec_seg: np.ndarray
+    chain: np.ndarray
+    paths: np.ndarray
+    mask: np.ndarray
+    mass: np.ndarray
+    m_rot: np.ndarray
+    consts: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+
+
+def kernel_tables(
+    params: Walker9Params, passive: bool = True, contact: bool = True
+) -> KernelTables:
+    """The kernel's tables for a walker (``Walker9Batch``'s geometry, the YAML's constants)."""
+    b = Walker9Batch(params, passive, contact)
+    c, pp = params.contact, params.passive
+    consts = np.array(
+        [
+            params.gravity_m_s2,
+            c.stiffness_n_m3,
+            c.damping_s_m,
+            c.friction_mu,
+            c.velocity_v0_m_s,
+            pp.k1_n_m_rad,
+            pp.k2_n_m_rad2,
+            pp.b_n_m_s_rad,
+            1.0 if passive else 0.0,
+            1.0 if contact else 0.0,
+        ]
+    )
+    lower, upper = pp.limits_rad()
+    return KernelTables(
+        np.ascontiguousarray(b._vec_local),
+        np.ascontiguousarray(b._vec_seg, dtype=np.int64),
+        np.ascontiguousarray(b._chain),
+        np.ascontiguousarray(b._paths),
+        np.ascontiguousarray(b._mask),
+        np.ascontiguousarray(b._mass),
+        np.ascontiguousarray(b._m_rot),
+        consts,
+        np.ascontiguousarray(lower),
+        np.ascontiguousarray(upper),
+    )
+
+
+@njit(cache=True, error_model="numpy")
+def _kinematics(
+    t: KernelTables,
+    q: np.ndarray,
+    qd: np.ndarray,
+    pos: np.ndarray,
+    bias: np.ndarray,
+    jac: np.ndarray,
+) -> None:
+    """Positions (17, 2), bias accelerations (17, 2) and Jacobians (17, 2, 9) of the points."""
+    theta = np.zeros(7)
+    omega = np.zeros(7)
+    for i in range(7):
+        for s in range(7):
+            if t.chain[i, s] != 0.0:
+                theta[s] += q[2 + i]
+                omega[s] += qd[2 + i]
+    vec = np.empty((_N_VEC, 2))
+    w2 = np.empty(_N_VEC)
+    for v in range(_N_VEC):
+        s = t.vec_seg[v]
+        c, sn = math.cos(theta[s]), math.sin(theta[s])
+        lx, ly = t.vec_local[0, v], t.vec_local[1, v]
+        vec[v, 0] = lx * c - ly * sn
+        vec[v, 1] = lx * sn + ly * c
+        w2[v] = omega[s] * omega[s]
+    origins = np.zeros((NQ, 2))
+    n_rows = t.paths.shape[0]
+    for p in range(n_rows):
+        px, py, bx, by = q[0], q[1], 0.0, 0.0
+        for v in range(_N_VEC):
+            if t.paths[p, v] != 0.0:
+                px += vec[v, 0]
+                py += vec[v, 1]
+                bx -= w2[v] * vec[v, 0]
+                by -= w2[v] * vec[v, 1]
+        if p < _N_POINTS:
+            pos[p, 0], pos[p, 1] = px, py
+            bias[p, 0], bias[p, 1] = bx, by
+        else:
+            origins[p - _N_POINTS + 2, 0] = px
+            origins[p - _N_POINTS + 2, 1] = py
+    for p in range(_N_POINTS):
+        for j in range(NQ):
+            m = t.mask[p, j]
+            jac[p, 0, j] = (origins[j, 1] - pos[p, 1]) * m
+            jac[p, 1, j] = (pos[p, 0] - origins[j, 0]) * m
+        jac[p, 0, 0] += 1.0
+        jac[p, 1, 1] += 1.0
+
+
+@njit(cache=True, error_model="numpy")
+def _mass_and_forces(
+    t: KernelTables,
+    q: np.ndarray,
+    qd: np.ndarray,
+    u: np.ndarray,
+    hip_force_x_n: float,
+    mass: np.ndarray,
+    rhs: np.ndarray,
+    pos: np.ndarray,
+    jac: np.ndarray,
+) -> None:
+    """``M`` (9, 9) and the generalized forces ``rhs`` (9) with ``M qdd = rhs``; fills pos, jac."""
+    bias = np.empty((_N_POINTS, 2))
+    _kinematics(t, q, qd, pos, bias, jac)
+    g = t.consts[0]
+    for i in range(NQ):
+        for j in range(NQ):
+            mass[i, j] = t.m_rot[i, j]
+        rhs[i] = 0.0
+    for b in range(_N_BODIES):
+        m = t.mass[b]
+        wx, wy = -bias[b, 0] * m, (-g - bias[b, 1]) * m
+        for i in range(NQ):
+            ji0, ji1 = jac[b, 0, i], jac[b, 1, i]
+            if ji0 == 0.0 and ji1 == 0.0:
+                continue
+            rhs[i] += ji0 * wx + ji1 * wy
+            for j in range(i, NQ):
+                mass[i, j] += m * (ji0 * jac[b, 0, j] + ji1 * jac[b, 1, j])
+    for i in range(NQ):
+        for j in range(i + 1, NQ):
+            mass[j, i] = mass[i, j]
+    for i in range(6):
+        rhs[3 + i] += u[i]
+    if t.consts[8] != 0.0:
+        k1, k2, bp = t.consts[5], t.consts[6], t.consts[7]
+        for i in range(6):
+            th = q[3 + i]
+            over = max(th - t.upper[i], 0.0)
+            under = min(th - t.lower[i], 0.0)
+            rhs[3 + i] += -k1 * th - bp * qd[3 + i] - k2 * (over * over - under * under)
+    k, bc, mu, v0 = t.consts[1], t.consts[2], t.consts[3], t.consts[4]
+    use_contact = t.consts[9] != 0.0
+    for c in range(_N_CONTACT):
+        p = _N_BODIES + c
+        fx, fy = 0.0, 0.0
+        if use_contact:
+            xd, yd = 0.0, 0.0
+            for j in range(NQ):
+                xd += jac[p, 0, j] * qd[j]
+                yd += jac[p, 1, j] * qd[j]
+            y = pos[p, 1]
+            d = 0.5 * (abs(y) - y)
+            fy = (k * d * d * d - y) * (1.0 - bc * yd)
+            fx = -mu * fy * math.tanh(xd / (2.0 * v0))
+        if c == 0:
+            fx += hip_force_x_n
+        if fx == 0.0 and fy == 0.0:
+            continue
+        for j in range(NQ):
+            rhs[j] += jac[p, 0, j] * fx + jac[p, 1, j] * fy
+
+
+@njit(cache=True, error_model="numpy")
+def _cholesky_solve(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
+    """``out = a^-1 b`` for a symmetric positive definite ``a`` (overwritten by its factor)."""
+    n = a.shape[0]
+    for j in range(n):
+        d = a[j, j]
+        for k in range(j):
+            d -= a[j, k] * a[j, k]
+        d = math.sqrt(d)
+        a[j, j] = d
+        for i in range(j + 1, n):
+            v = a[i, j]
+            for k in range(j):
+                v -= a[i, k] * a[j, k]
+            a[i, j] = v / d
+    for i in range(n):
+        v = b[i]
+        for k in range(i):
+            v -= a[i, k] * out[k]
+        out[i] = v / a[i, i]
+    for i in range(n - 1, -1, -1):
+        v = out[i]
+        for k in range(i + 1, n):
+            v -= a[k, i] * out[k]
+        out[i] = v / a[i, i]
+
+
+@njit(cache=True, error_model="numpy")
+def _lu_factor(a: np.ndarray, piv: np.ndarray) -> None:
+    """LU with partial pivoting in place (``piv[i]``: the row swapped with ``i``)."""
+    n = a.shape[0]
+    for k in range(n):
+        best, row = abs(a[k, k]), k
+        for i in range(k + 1, n):
+            if abs(a[i, k]) > best:
+                best, row = abs(a[i, k]), i
+        piv[k] = row
+        if row != k:
+            for j in range(n):
+                a[k, j], a[row, j] = a[row, j], a[k, j]
+        inv = 1.0 / a[k, k]
+        for i in range(k + 1, n):
+            a[i, k] *= inv
+            f = a[i, k]
+            for j in range(k + 1, n):
+                a[i, j] -= f * a[k, j]
+
+
+@njit(cache=True, error_model="numpy")
+def _lu_solve(lu: np.ndarray, piv: np.ndarray, b: np.ndarray) -> None:
+    """Solve in place with the factor of ``_lu_factor``."""
+    n = lu.shape[0]
+    for k in range(n):
+        r = piv[k]
+        if r != k:
+            b[k], b[r] = b[r], b[k]
+    for i in range(n):
+        v = b[i]
+        for k in range(i):
+            v -= lu[i, k] * b[k]
+        b[i] = v
+    for i in range(n - 1, -1, -1):
+        v = b[i]
+        for k in range(i + 1, n):
+            v -= lu[i, k] * b[k]
+        b[i] = v / lu[i, i]
+
+
+@njit(cache=True, error_model="numpy")
+def acceleration(
+    t: KernelTables, q: np.ndarray, qd: np.ndarray, u: np.ndarray, hip_force_x_n: float
+) -> np.ndarray:
+    """``qdd`` (9) for the six joint torques ``u`` and the fore-aft hip force, N."""
+    mass = np.empty((NQ, NQ))
+    rhs = np.empty(NQ)
+    pos = np.empty((_N_POINTS, 2))
+    jac = np.empty((_N_POINTS, 2, NQ))
+    _mass_and_forces(t, q, qd, u, hip_force_x_n, mass, rhs, pos, jac)
+    out = np.empty(NQ)
+    _cholesky_solve(mass, rhs, out)
+    return out
+
+
+@njit(cache=True, error_model="numpy")
+def _rate(t: KernelTables, x: np.ndarray, u: np.ndarray, hip: float, out: np.ndarray) -> None:
+    out[:NQ] = x[NQ:]
+    out[NQ:] = acceleration(t, x[:NQ], x[NQ:], u, hip)
+
+
+@njit(cache=True, error_model="numpy")
+def rk4(
+    t: KernelTables, x: np.ndarray, u: np.ndarray, hip: float, h: float, steps: int
+) -> np.ndarray:
+    """``steps`` classical RK4 steps of ``h`` (``integrators.rk4_step``'s scheme)."""
+    x = x.copy()
+    k1, k2, k3, k4, s = np.empty(NX), np.empty(NX), np.empty(NX), np.empty(NX), np.empty(NX)
+    for _ in range(steps):
+        _rate(t, x, u, hip, k1)
+        for i in range(NX):
+            s[i] = x[i] + 0.5 * h * k1[i]
+        _rate(t, s, u, hip, k2)
+        for i in range(NX):
+            s[i] = x[i] + 0.5 * h * k2[i]
+        _rate(t, s, u, hip, k3)
+        for i in range(NX):
+            s[i] = x[i] + h * k3[i]
+        _rate(t, s, u, hip, k4)
+        for i in range(NX):
+            x[i] = x[i] + (h / 6.0) * (k1[i] + k4[i] + 2.0 * (k2[i] + k3[i]))
+    return x
+
+
+@njit(cache=True, error_model="numpy")
+def _stiff_part(
+    t: KernelTables,
+    q: np.ndarray,
+    qd: np.ndarray,
+    pos: np.ndarray,
+    jac: np.ndarray,
+    tau_q: np.ndarray,
+    tau_v: np.ndarray,
+) -> None:
+    """``tau_q``, ``tau_v`` (9, 9): the contact law's and the passive joints' partials.
+
+    Per contact point ``J^T F_p J`` and ``J^T F_v J`` with ``F_p = [[0, dFx/dy], [0, dFy/dy]]``
+    and ``F_v = [[dFx/dxd, dFx/dyd], [0, dFy/dyd]]`` (``contact.contact_partials``); the passive
+    moments add their diagonal stiffness and ``-B``.
+    """
+    tau_q[:, :] = 0.0
+    tau_v[:, :] = 0.0
+    if t.consts[9] != 0.0:
+        k, bc, mu, v0 = t.consts[1], t.consts[2], t.consts[3], t.consts[4]
+        for c in range(_N_CONTACT):
+            p = _N_BODIES + c
+            xd, yd = 0.0, 0.0
+            for j in range(NQ):
+                xd += jac[p, 0, j] * qd[j]
+                yd += jac[p, 1, j] * qd[j]
+            y = pos[p, 1]
+            d = 0.5 * (abs(y) - y)
+            spring = k * d * d * d - y
+            damping = 1.0 - bc * yd
+            fy = spring * damping
+            s = math.tanh(xd / (2.0 * v0))
+            dfy_dy = -(3.0 * k * d * d + 1.0) * damping
+            dfy_dyd = -bc * spring
+            dfx_dy = -mu * s * dfy_dy
+            dfx_dxd = -mu * fy * (1.0 - s * s) / (2.0 * v0)
+            dfx_dyd = -mu * s * dfy_dyd
+            for i in range(NQ):
+                jx, jy = jac[p, 0, i], jac[p, 1, i]
+                if jx == 0.0 and jy == 0.0:
+                    continue
+                for j in range(NQ):
+                    ax, ay = jac[p, 0, j], jac[p, 1, j]
+                    tau_q[i, j] += (jx * dfx_dy + jy * dfy_dy) * ay
+                    tau_v[i, j] += jx * (dfx_dxd * ax + dfx_dyd * ay) + jy * dfy_dyd * ay
+    if t.consts[8] != 0.0:
+        k1, k2, bp = t.consts[5], t.consts[6], t.consts[7]
+        for i in range(6):
+            th = q[3 + i]
+            over = max(th - t.upper[i], 0.0)
+            under = min(th - t.lower[i], 0.0)
+            tau_q[3 + i, 3 + i] += -k1 - 2.0 * k2 * (over - under)
+            tau_v[3 + i, 3 + i] -= bp
+
+
+@njit(cache=True, error_model="numpy")
+def rosenbrock(
+    t: KernelTables, x: np.ndarray, u: np.ndarray, hip: float, h: float, steps: int
+) -> np.ndarray:
+    """``steps`` ROS2 steps of ``h`` (the module's scheme and its Jacobian's stiff part)."""
+    x = x.copy()
+    mass = np.empty((NQ, NQ))
+    m2 = np.empty((NQ, NQ))
+    rhs = np.empty(NQ)
+    pos = np.empty((_N_POINTS, 2))
+    jac = np.empty((_N_POINTS, 2, NQ))
+    tau_q = np.empty((NQ, NQ))
+    tau_v = np.empty((NQ, NQ))
+    lu = np.empty((NQ, NQ))
+    piv = np.empty(NQ, dtype=np.int64)
+    k1q, k1v, k2q, k2v = np.empty(NQ), np.empty(NQ), np.empty(NQ), np.empty(NQ)
+    rv = np.empty(NQ)
+    a2 = np.empty(NQ)
+    x2 = np.empty(NX)
+    gh = ROS2_GAMMA * h
+    for _ in range(steps):
+        q, v = x[:NQ], x[NQ:]
+        _mass_and_forces(t, q, v, u, hip, mass, rhs, pos, jac)
+        _stiff_part(t, q, v, pos, jac, tau_q, tau_v)
+        for i in range(NQ):
+            for j in range(NQ):
+                lu[i, j] = mass[i, j] - gh * tau_v[i, j] - gh * gh * tau_q[i, j]
+        _lu_factor(lu, piv)
+        # Stage 1: r = f(x_n) = [v, M^-1 rhs], so M r_v = rhs.
+        for i in range(NQ):
+            acc = rhs[i]
+            for j in range(NQ):
+                acc += gh * tau_q[i, j] * v[j]
+            k1v[i] = acc
+        _lu_solve(lu, piv, k1v)
+        for i in range(NQ):
+            k1q[i] = v[i] + gh * k1v[i]
+        # Stage 2: r = f(x_n + h k1) - 2 k1.
+        for i in range(NQ):
+            x2[i] = x[i] + h * k1q[i]
+            x2[NQ + i] = x[NQ + i] + h * k1v[i]
+        _mass_and_forces(t, x2[:NQ], x2[NQ:], u, hip, m2, rhs, pos, jac)
+        _cholesky_solve(m2, rhs, a2)
+        for i in range(NQ):
+            rv[i] = a2[i] - 2.0 * k1v[i]
+        for i in range(NQ):
+            rq = x2[NQ + i] - 2.0 * k1q[i]
+            k2q[i] = rq  # r_q, until k_v is known
+        for i in range(NQ):
+            acc = 0.0
+            for j in range(NQ):
+                acc += mass[i, j] * rv[j] + gh * tau_q[i, j] * k2q[j]
+            k2v[i] = acc
+        _lu_solve(lu, piv, k2v)
+        for i in range(NQ):
+            k2q[i] = k2q[i] + gh * k2v[i]
+        for i in range(NQ):
+            x[i] = x[i] + h * (1.5 * k1q[i] + 0.5 * k2q[i])
+            x[NQ + i] = x[NQ + i] + h * (1.5 * k1v[i] + 0.5 * k2v[i])
+    return x
+
+
+@njit(cache=True, error_model="numpy")
+def step(
+    t: KernelTables, method: int, x: np.ndarray, u: np.ndarray, hip: float, h: float, steps: int
+) -> np.ndarray:
+    """``steps`` steps of ``h`` by ``INTEGRATORS[method]``."""
+    if method == 0:
+        return rk4(t, x, u, hip, h, steps)
+    return rosenbrock(t, x, u, hip, h, steps)

@@ -47,3 +47,39 @@ def test_bench_json_prints_the_stable_keys(capfd: pytest.CaptureFixture[str]) ->
     """``exo bench --json``: one object of the keys above (numbers, strings, null)."""
     assert main(["bench", "--duration", "0.02", "--repeats", "1", "--json"]) == 0
     assert set(json.loads(capfd.readouterr().out)) == KEYS
+
+
+def test_bench_mujoco_refuses_another_model_and_a_missing_mujoco_in_one_line(
+    capfd: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """mujoco is not a dependency: without it ``--mujoco`` is one line before any timing."""
+    import sys
+
+    assert main(["bench", "--model", "ssp4", "--mujoco"]) == 2
+    err = capfd.readouterr().err.strip().splitlines()
+    assert err == ["exo bench: --mujoco times walker9's segments in MuJoCo, not ssp4"]
+    monkeypatch.setitem(sys.modules, "mujoco", None)  # import mujoco raises ImportError
+    assert main(["bench", "--model", "walker9", "--mujoco"]) == 2
+    err = capfd.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "mujoco is not importable" in err[0], err
+
+
+def test_the_mujoco_walker_has_walker9s_segments_and_contact_points() -> None:
+    """The MJCF (read as XML, no mujoco needed): 75 kg in 7 bodies, 10 point contacts."""
+    import xml.etree.ElementTree as ET
+
+    from exo_bringup.bench_mujoco import walker9_mjcf
+    from exo_plant.models.walker9 import CONTACT_POINT_NAMES, JOINT_NAMES, Walker9Params
+
+    root = ET.fromstring(walker9_mjcf())
+    masses = [float(i.get("mass", 0)) for i in root.iter("inertial")]
+    assert len(masses) == 7
+    p = Walker9Params.from_yaml()
+    total = p.trunk.mass_kg + 2.0 * (p.thigh.mass_kg + p.shank.mass_kg + p.foot.mass_kg)
+    assert sum(masses) == pytest.approx(total, rel=1e-12)
+    spheres = [g.get("name") for g in root.iter("geom") if g.get("type") == "sphere"]
+    assert sorted(spheres) == sorted(CONTACT_POINT_NAMES)
+    assert [j.get("name") for j in root.iter("joint")] == [
+        "hip_x", "hip_y", "trunk", "hip_r", "knee_r", "ankle_r", "hip_l", "knee_l", "ankle_l"
+    ] == list(JOINT_NAMES)  # fmt: skip
+    assert root.find("option").get("integrator") == "implicitfast"  # type: ignore[union-attr]

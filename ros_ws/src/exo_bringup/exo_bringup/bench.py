@@ -192,9 +192,16 @@ def rclpy_floor_us(round_trips: int = 2000, warmup: int = 200) -> float:
 
 
 def run_bench(
-    plant_config: PlantConfig, controller_config: ControllerConfig, repeats: int = 3
+    plant_config: PlantConfig,
+    controller_config: ControllerConfig,
+    repeats: int = 3,
+    mujoco: bool = False,
 ) -> list[Figure]:
-    """Measure and return the report (``Figure``: a stable key, a label, a value)."""
+    """Measure and return the report (``Figure``: a stable key, a label, a value).
+
+    ``mujoco``: walker9's segments in MuJoCo too, timed right after the compiled engine
+    (``exo_bringup.bench_mujoco``; mujoco is not a dependency).
+    """
     sim_s = PlantCore(plant_config).n_steps * plant_config.control_period_s
     headless = []
     for _ in range(repeats):
@@ -216,6 +223,11 @@ def run_bench(
             t0 = time.perf_counter()
             batch_loop_of()
             batch_loop.append(time.perf_counter() - t0)
+    mujoco_figures: list[Figure] = []
+    if mujoco:
+        mujoco_figures = _mujoco_figures(
+            max(sim_s, 5.0), repeats, sim_s / min(compiled_one) if compiled_one else None
+        )
     periodic = (  # the periodic LQR's design, or pd's counterpart gains of one
         controller_config.controller in ("periodic_lqr", "pd")
         and controller_config.settings.qr_ratio > 0.0
@@ -342,10 +354,42 @@ def run_bench(
             "graph step as a multiple of the rclpy floor",
             round(graph_us / floor, 2),
         ),
+        *mujoco_figures,
         Figure("repeats", "repeats", repeats),
         Figure("numpy_version", "numpy", np.__version__),
     ]
     return figures
+
+
+def _mujoco_figures(seconds: float, repeats: int, compiled_rtf: float | None) -> list[Figure]:
+    """MuJoCo's two real-time factors and the compiled engine's as a multiple of each."""
+    from exo_bringup.bench_mujoco import time_mujoco
+
+    m = time_mujoco(seconds, repeats)
+    loop, rollout = m["mujoco_loop_rtf"], m["mujoco_rollout_rtf"]
+    return [
+        Figure(
+            "mujoco_loop_rtf",
+            "MuJoCo, walker9's segments, 1 ms implicitfast, Python loop with a PD law",
+            _sig(loop),
+        ),
+        Figure(
+            "mujoco_rollout_rtf",
+            "MuJoCo, the same, mujoco.rollout of the loop's controls (C loop, no feedback)",
+            _sig(rollout),
+        ),
+        Figure("mujoco_contacts", "MuJoCo contacts at the end (standing)", m["mujoco_contacts"]),
+        Figure(
+            "compiled_over_mujoco_loop",
+            "headless compiled / MuJoCo loop",
+            _sig(compiled_rtf / loop) if compiled_rtf else None,
+        ),
+        Figure(
+            "compiled_over_mujoco_rollout",
+            "headless compiled / MuJoCo rollout",
+            _sig(compiled_rtf / rollout) if compiled_rtf else None,
+        ),
+    ]
 
 
 def _sig(value: float, digits: int = 3) -> float:

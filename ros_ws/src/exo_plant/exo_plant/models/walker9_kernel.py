@@ -11,7 +11,7 @@ Two steps of ``xdot = f(x)``, ``x = [q, qd]``, with the input held over the step
 
 * ``rk4``: the reference scheme (``exo_plant.integrators.rk4_step``), four evaluations.
 * ``rosenbrock``: the two-stage Rosenbrock-W method ROS2 of Verwer, Spee, Blom & Hundsdorfer
-  (1999, SIAM J. Sci. Comput. 20(4), eq. 2.4), ``gamma = 1 + 1/sqrt(2)``::
+  (1999, SIAM J. Sci. Comput. 20(4), 1456-1480), ``gamma = 1 + 1/sqrt(2)``::
 
       (I - gamma h W) k1 = f(x_n)
       (I - gamma h W) k2 = f(x_n + h k1) - 2 k1
@@ -25,10 +25,16 @@ Two steps of ``xdot = f(x)``, ``x = [q, qd]``, with the input held over the step
   ``tau_q = sum J^T F_p J``, ``tau_v = sum J^T F_v J``, with the mass matrix frozen at ``x_n``
   (``W = [[0, I], [M^-1 tau_q, M^-1 tau_v]]``). The terms of the exact Jacobian it leaves out
   (the derivatives of ``M``, of the velocity products and of the Jacobians' own dependence on
-  ``q``) are slow, so the step keeps RK4's accuracy class at 1 ms where RK4 itself needs
-  0.2 ms. With ``x = [q, v]`` the 18 x 18 system reduces to one 9 x 9 solve per stage:
-  ``(M - gamma h tau_v - gamma^2 h^2 tau_q) k_v = M r_v + gamma h tau_q r_q``,
+  ``q``) are slow, so they cost accuracy, not stability: the step is stable at 1 ms in stance,
+  where RK4 needs 0.2 ms. With ``x = [q, v]`` the 18 x 18 system reduces to one 9 x 9 solve per
+  stage: ``(M - gamma h tau_v - gamma^2 h^2 tau_q) k_v = M r_v + gamma h tau_q r_q``,
   ``k_q = r_q + gamma h k_v``. Two dynamics evaluations and one LU factorization per step.
+
+  Accuracy, measured 2026-12-23 against RK4 at 20 substeps (converged to 2e-4 rad) over one gait
+  cycle: at 0.5 ms (2 substeps, the plant's default for this integrator) within 4.7e-4 rad under
+  the periodic LQR and 1.4e-3 rad under PD, where RK4 at 5 substeps (the reference's default) is
+  within 6.4e-3 and 1.2e-2 rad; at 1 ms within 2.1e-3 and 8.1e-3 rad, but the Q/R study's fall
+  times then move by a median of 0.30 s, against 0.03 s at 0.5 ms (docs/models/walker9.md).
 
 Tables are the arrays of ``kernel_tables``; every function is allocation-light and has no
 Python per call once compiled (``cache=True``: compiled once per machine).
@@ -62,7 +68,9 @@ class KernelTables(NamedTuple):
     to each point and joint origin; ``mask`` (17, 9) the angle columns of each point's
     Jacobian; ``mass`` (7); ``m_rot`` (9, 9); ``consts``: gravity, the contact law's k, b, mu,
     v0, the passive law's k1, k2, b, and the flags passive, contact (1.0 or 0.0);
-    ``lower``, ``upper`` (6) the passive ranges.
+    ``lower``, ``upper`` (6) the passive ranges; ``path_index`` (24, 3) the vectors of each row
+    of ``paths`` (-1: none) and ``columns`` (17, 6) the coordinates each point's Jacobian has
+    (``0, 1`` and its chain; -1: none), the sparse forms the loops read.
     """
 
     vec_local: np.ndarray
@@ -75,6 +83,17 @@ class KernelTables(NamedTuple):
     consts: np.ndarray
     lower: np.ndarray
     upper: np.ndarray
+    path_index: np.ndarray
+    columns: np.ndarray
+
+
+def _sparse_rows(dense: np.ndarray, width: int, first: tuple[int, ...] = ()) -> np.ndarray:
+    """Each row's nonzero columns (after ``first``), padded with -1 to ``width``."""
+    out = np.full((dense.shape[0], width), -1, dtype=np.int64)
+    for r, row in enumerate(dense):
+        cols = [*first, *np.flatnonzero(row).tolist()]
+        out[r, : len(cols)] = cols
+    return out
 
 
 def kernel_tables(
@@ -109,7 +128,21 @@ def kernel_tables(
         consts,
         np.ascontiguousarray(lower),
         np.ascontiguousarray(upper),
+        _sparse_rows(b._paths, 3),
+        _sparse_rows(b._mask, 6, (0, 1)),
     )
+
+
+# Rows of the scratch array ``ws`` (``scratch()``): per segment (angle, rate), (cos, sin); the
+# 15 turned vectors; the 9 joint origins; the 17 bias accelerations.
+_WS_SEG, _WS_TRIG, _WS_VEC, _WS_ORIGIN, _WS_BIAS = 0, 7, 14, 29, 38
+_WS_ROWS = 55
+
+
+@njit(cache=True, error_model="numpy")
+def scratch() -> np.ndarray:
+    """The work array the dynamics write into (so that a step allocates it once)."""
+    return np.zeros((_WS_ROWS, 2))
 
 
 @njit(cache=True, error_model="numpy")
@@ -118,49 +151,56 @@ def _kinematics(
     q: np.ndarray,
     qd: np.ndarray,
     pos: np.ndarray,
-    bias: np.ndarray,
     jac: np.ndarray,
+    ws: np.ndarray,
 ) -> None:
-    """Positions (17, 2), bias accelerations (17, 2) and Jacobians (17, 2, 9) of the points."""
-    theta = np.zeros(7)
-    omega = np.zeros(7)
+    """Positions (17, 2), Jacobians (17, 2, 9) and, in ``ws``, the bias accelerations (17, 2)."""
+    for s in range(7):
+        ws[_WS_SEG + s, 0] = 0.0
+        ws[_WS_SEG + s, 1] = 0.0
     for i in range(7):
         for s in range(7):
             if t.chain[i, s] != 0.0:
-                theta[s] += q[2 + i]
-                omega[s] += qd[2 + i]
-    vec = np.empty((_N_VEC, 2))
-    w2 = np.empty(_N_VEC)
+                ws[_WS_SEG + s, 0] += q[2 + i]
+                ws[_WS_SEG + s, 1] += qd[2 + i]
+    for s in range(7):
+        ws[_WS_TRIG + s, 0] = math.cos(ws[_WS_SEG + s, 0])
+        ws[_WS_TRIG + s, 1] = math.sin(ws[_WS_SEG + s, 0])
     for v in range(_N_VEC):
         s = t.vec_seg[v]
-        c, sn = math.cos(theta[s]), math.sin(theta[s])
+        c, sn = ws[_WS_TRIG + s, 0], ws[_WS_TRIG + s, 1]
         lx, ly = t.vec_local[0, v], t.vec_local[1, v]
-        vec[v, 0] = lx * c - ly * sn
-        vec[v, 1] = lx * sn + ly * c
-        w2[v] = omega[s] * omega[s]
-    origins = np.zeros((NQ, 2))
+        ws[_WS_VEC + v, 0] = lx * c - ly * sn
+        ws[_WS_VEC + v, 1] = lx * sn + ly * c
     n_rows = t.paths.shape[0]
     for p in range(n_rows):
         px, py, bx, by = q[0], q[1], 0.0, 0.0
-        for v in range(_N_VEC):
-            if t.paths[p, v] != 0.0:
-                px += vec[v, 0]
-                py += vec[v, 1]
-                bx -= w2[v] * vec[v, 0]
-                by -= w2[v] * vec[v, 1]
+        for c in range(t.path_index.shape[1]):
+            v = t.path_index[p, c]
+            if v < 0:
+                break
+            vx, vy = ws[_WS_VEC + v, 0], ws[_WS_VEC + v, 1]
+            rate = ws[_WS_SEG + t.vec_seg[v], 1]
+            px += vx
+            py += vy
+            bx -= rate * rate * vx
+            by -= rate * rate * vy
         if p < _N_POINTS:
             pos[p, 0], pos[p, 1] = px, py
-            bias[p, 0], bias[p, 1] = bx, by
+            ws[_WS_BIAS + p, 0], ws[_WS_BIAS + p, 1] = bx, by
         else:
-            origins[p - _N_POINTS + 2, 0] = px
-            origins[p - _N_POINTS + 2, 1] = py
+            ws[_WS_ORIGIN + p - _N_POINTS + 2, 0] = px
+            ws[_WS_ORIGIN + p - _N_POINTS + 2, 1] = py
+    jac[:, :, :] = 0.0
     for p in range(_N_POINTS):
-        for j in range(NQ):
-            m = t.mask[p, j]
-            jac[p, 0, j] = (origins[j, 1] - pos[p, 1]) * m
-            jac[p, 1, j] = (pos[p, 0] - origins[j, 0]) * m
-        jac[p, 0, 0] += 1.0
-        jac[p, 1, 1] += 1.0
+        jac[p, 0, 0] = 1.0
+        jac[p, 1, 1] = 1.0
+        for c in range(2, t.columns.shape[1]):
+            j = t.columns[p, c]
+            if j < 0:
+                break
+            jac[p, 0, j] = ws[_WS_ORIGIN + j, 1] - pos[p, 1]
+            jac[p, 1, j] = pos[p, 0] - ws[_WS_ORIGIN + j, 0]
 
 
 @njit(cache=True, error_model="numpy")
@@ -174,24 +214,30 @@ def _mass_and_forces(
     rhs: np.ndarray,
     pos: np.ndarray,
     jac: np.ndarray,
+    ws: np.ndarray,
 ) -> None:
     """``M`` (9, 9) and the generalized forces ``rhs`` (9) with ``M qdd = rhs``; fills pos, jac."""
-    bias = np.empty((_N_POINTS, 2))
-    _kinematics(t, q, qd, pos, bias, jac)
+    _kinematics(t, q, qd, pos, jac, ws)
+    bias = ws[_WS_BIAS:]
     g = t.consts[0]
     for i in range(NQ):
         for j in range(NQ):
             mass[i, j] = t.m_rot[i, j]
         rhs[i] = 0.0
+    width = t.columns.shape[1]
     for b in range(_N_BODIES):
         m = t.mass[b]
         wx, wy = -bias[b, 0] * m, (-g - bias[b, 1]) * m
-        for i in range(NQ):
+        for ci in range(width):
+            i = t.columns[b, ci]
+            if i < 0:
+                break
             ji0, ji1 = jac[b, 0, i], jac[b, 1, i]
-            if ji0 == 0.0 and ji1 == 0.0:
-                continue
             rhs[i] += ji0 * wx + ji1 * wy
-            for j in range(i, NQ):
+            for cj in range(ci, width):
+                j = t.columns[b, cj]
+                if j < 0:
+                    break
                 mass[i, j] += m * (ji0 * jac[b, 0, j] + ji1 * jac[b, 1, j])
     for i in range(NQ):
         for j in range(i + 1, NQ):
@@ -212,7 +258,10 @@ def _mass_and_forces(
         fx, fy = 0.0, 0.0
         if use_contact:
             xd, yd = 0.0, 0.0
-            for j in range(NQ):
+            for cj in range(width):
+                j = t.columns[p, cj]
+                if j < 0:
+                    break
                 xd += jac[p, 0, j] * qd[j]
                 yd += jac[p, 1, j] * qd[j]
             y = pos[p, 1]
@@ -221,9 +270,10 @@ def _mass_and_forces(
             fx = -mu * fy * math.tanh(xd / (2.0 * v0))
         if c == 0:
             fx += hip_force_x_n
-        if fx == 0.0 and fy == 0.0:
-            continue
-        for j in range(NQ):
+        for cj in range(width):
+            j = t.columns[p, cj]
+            if j < 0:
+                break
             rhs[j] += jac[p, 0, j] * fx + jac[p, 1, j] * fy
 
 
@@ -300,20 +350,35 @@ def acceleration(
     t: KernelTables, q: np.ndarray, qd: np.ndarray, u: np.ndarray, hip_force_x_n: float
 ) -> np.ndarray:
     """``qdd`` (9) for the six joint torques ``u`` and the fore-aft hip force, N."""
-    mass = np.empty((NQ, NQ))
-    rhs = np.empty(NQ)
-    pos = np.empty((_N_POINTS, 2))
-    jac = np.empty((_N_POINTS, 2, NQ))
-    _mass_and_forces(t, q, qd, u, hip_force_x_n, mass, rhs, pos, jac)
     out = np.empty(NQ)
-    _cholesky_solve(mass, rhs, out)
+    _acceleration(t, q, qd, u, hip_force_x_n, out, scratch())
     return out
 
 
 @njit(cache=True, error_model="numpy")
-def _rate(t: KernelTables, x: np.ndarray, u: np.ndarray, hip: float, out: np.ndarray) -> None:
+def _acceleration(
+    t: KernelTables,
+    q: np.ndarray,
+    qd: np.ndarray,
+    u: np.ndarray,
+    hip_force_x_n: float,
+    out: np.ndarray,
+    ws: np.ndarray,
+) -> None:
+    mass = np.empty((NQ, NQ))
+    rhs = np.empty(NQ)
+    pos = np.empty((_N_POINTS, 2))
+    jac = np.empty((_N_POINTS, 2, NQ))
+    _mass_and_forces(t, q, qd, u, hip_force_x_n, mass, rhs, pos, jac, ws)
+    _cholesky_solve(mass, rhs, out)
+
+
+@njit(cache=True, error_model="numpy")
+def _rate(
+    t: KernelTables, x: np.ndarray, u: np.ndarray, hip: float, out: np.ndarray, ws: np.ndarray
+) -> None:
     out[:NQ] = x[NQ:]
-    out[NQ:] = acceleration(t, x[:NQ], x[NQ:], u, hip)
+    _acceleration(t, x[:NQ], x[NQ:], u, hip, out[NQ:], ws)
 
 
 @njit(cache=True, error_model="numpy")
@@ -323,17 +388,18 @@ def rk4(
     """``steps`` classical RK4 steps of ``h`` (``integrators.rk4_step``'s scheme)."""
     x = x.copy()
     k1, k2, k3, k4, s = np.empty(NX), np.empty(NX), np.empty(NX), np.empty(NX), np.empty(NX)
+    ws = scratch()
     for _ in range(steps):
-        _rate(t, x, u, hip, k1)
+        _rate(t, x, u, hip, k1, ws)
         for i in range(NX):
             s[i] = x[i] + 0.5 * h * k1[i]
-        _rate(t, s, u, hip, k2)
+        _rate(t, s, u, hip, k2, ws)
         for i in range(NX):
             s[i] = x[i] + 0.5 * h * k2[i]
-        _rate(t, s, u, hip, k3)
+        _rate(t, s, u, hip, k3, ws)
         for i in range(NX):
             s[i] = x[i] + h * k3[i]
-        _rate(t, s, u, hip, k4)
+        _rate(t, s, u, hip, k4, ws)
         for i in range(NX):
             x[i] = x[i] + (h / 6.0) * (k1[i] + k4[i] + 2.0 * (k2[i] + k3[i]))
     return x
@@ -357,12 +423,16 @@ def _stiff_part(
     """
     tau_q[:, :] = 0.0
     tau_v[:, :] = 0.0
+    width = t.columns.shape[1]
     if t.consts[9] != 0.0:
         k, bc, mu, v0 = t.consts[1], t.consts[2], t.consts[3], t.consts[4]
         for c in range(_N_CONTACT):
             p = _N_BODIES + c
             xd, yd = 0.0, 0.0
-            for j in range(NQ):
+            for cj in range(width):
+                j = t.columns[p, cj]
+                if j < 0:
+                    break
                 xd += jac[p, 0, j] * qd[j]
                 yd += jac[p, 1, j] * qd[j]
             y = pos[p, 1]
@@ -376,11 +446,15 @@ def _stiff_part(
             dfx_dy = -mu * s * dfy_dy
             dfx_dxd = -mu * fy * (1.0 - s * s) / (2.0 * v0)
             dfx_dyd = -mu * s * dfy_dyd
-            for i in range(NQ):
+            for ci in range(width):
+                i = t.columns[p, ci]
+                if i < 0:
+                    break
                 jx, jy = jac[p, 0, i], jac[p, 1, i]
-                if jx == 0.0 and jy == 0.0:
-                    continue
-                for j in range(NQ):
+                for cj in range(width):
+                    j = t.columns[p, cj]
+                    if j < 0:
+                        break
                     ax, ay = jac[p, 0, j], jac[p, 1, j]
                     tau_q[i, j] += (jx * dfx_dy + jy * dfy_dy) * ay
                     tau_v[i, j] += jx * (dfx_dxd * ax + dfx_dyd * ay) + jy * dfy_dyd * ay
@@ -413,10 +487,11 @@ def rosenbrock(
     rv = np.empty(NQ)
     a2 = np.empty(NQ)
     x2 = np.empty(NX)
+    ws = scratch()
     gh = ROS2_GAMMA * h
     for _ in range(steps):
         q, v = x[:NQ], x[NQ:]
-        _mass_and_forces(t, q, v, u, hip, mass, rhs, pos, jac)
+        _mass_and_forces(t, q, v, u, hip, mass, rhs, pos, jac, ws)
         _stiff_part(t, q, v, pos, jac, tau_q, tau_v)
         for i in range(NQ):
             for j in range(NQ):
@@ -435,7 +510,7 @@ def rosenbrock(
         for i in range(NQ):
             x2[i] = x[i] + h * k1q[i]
             x2[NQ + i] = x[NQ + i] + h * k1v[i]
-        _mass_and_forces(t, x2[:NQ], x2[NQ:], u, hip, m2, rhs, pos, jac)
+        _mass_and_forces(t, x2[:NQ], x2[NQ:], u, hip, m2, rhs, pos, jac, ws)
         _cholesky_solve(m2, rhs, a2)
         for i in range(NQ):
             rv[i] = a2[i] - 2.0 * k1v[i]

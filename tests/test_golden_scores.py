@@ -15,6 +15,12 @@ walker9's reference became the collocation's stored states on 2026-12-23 (issue 
 the cases recorded before run with ``--gait project_spline``, the reading they were recorded
 with, and still give their numbers to 1e-12; the ``*_stored`` cases, recorded on that day
 (commit after 272c4d3), hold the default reading's.
+
+walker9's default integrator became the compiled Rosenbrock-W step later that day (issue 15,
+item 1): every case recorded before runs with ``--integrator rk4`` and gives its numbers to
+1e-12; the ``*_rosenbrock`` cases, recorded then (after ace6db8), hold the default's, and
+``test_the_rosenbrock_scores_are_rk4s_within_the_stated_tolerance`` holds them to the ``_stored``
+ones (RK4, the reference) within ``ROSENBROCK_TOLERANCE``.
 """
 
 from __future__ import annotations
@@ -35,7 +41,8 @@ GOLDEN = Path(__file__).parent / "golden" / "scores.json"
 RTOL = 1e-12
 
 CYCLE = "1.1396"  # s, one walker9 gait cycle
-SPLINE = ["--gait", "project_spline"]  # walker9's reading before 2026-12-23
+RK4 = ["--integrator", "rk4"]  # walker9's integrator before its compiled Rosenbrock step
+SPLINE = ["--gait", "project_spline", *RK4]  # walker9's reading before 2026-12-23
 
 
 @dataclass(frozen=True)
@@ -60,7 +67,7 @@ CASES: dict[str, Case] = {
         f"walker9_{name}{suffix}": Case(
             flags + extra, None if scenario is None else scenario + extra
         )
-        for suffix, extra in (("", SPLINE), ("_stored", []))
+        for suffix, extra in (("", SPLINE), ("_stored", RK4), ("_rosenbrock", []))
         for name, (flags, scenario) in {
             "periodic_lqr": (["--model", "walker9"], None),
             **{
@@ -169,3 +176,37 @@ def test_flags_give_the_golden_scores(name: str) -> None:
 @pytest.mark.parametrize("name", sorted(n for n, c in CASES.items() if c.scenario is not None))
 def test_scenario_files_give_the_golden_scores(name: str) -> None:
     _check(name, CASES[name].scenario)
+
+
+# The Rosenbrock step's scores against RK4's (the ``_stored`` cases, 5 substeps), relative, per
+# joint (RMS error, peak torque, work) and overall. Measured 2026-12-23 against RK4 at 20
+# substeps (converged): the Rosenbrock step at its 4 substeps within 0.7 % in RMS error, RK4 at
+# 5 within 5 %: RK4's own error sets the bound. In the pushed ``step`` cases the thrashing walk
+# amplifies any error: RK4 at 5 substeps is 12.6 % off the converged RMS errors and 31 % off its
+# peak power there, the Rosenbrock step 0.7 % and 1.4 %; those cases are held against the
+# converged run instead (``exo_sim/test/test_walker9_integrators.py``).
+ROSENBROCK_TOLERANCE = 0.15
+
+
+def test_the_rosenbrock_scores_are_rk4s_within_the_stated_tolerance() -> None:
+    golden = _golden()
+    pairs = [n for n in CASES if n.endswith("_rosenbrock") and not n.startswith("walker9_step")]
+    assert len(pairs) == 8
+    for name in pairs:
+        fast, ref = golden[name], golden[name.replace("_rosenbrock", "_stored")]
+        assert isinstance(fast, dict) and isinstance(ref, dict)
+        rel = ROSENBROCK_TOLERANCE
+        a, b = fast["scores"], ref["scores"]
+        assert a["overall"]["time_to_fall_s"] == b["overall"]["time_to_fall_s"], name
+        assert a["overall"]["steps_total"] == b["overall"]["steps_total"], name
+        for key in ("combined_peak_power_w", "total_work_j"):
+            want = b["overall"][key]
+            assert a["overall"][key] == pytest.approx(want, rel=rel), name
+        for joint, scores in b["joints"].items():
+            for key in ("rms_error_rad", "peak_torque_nm", "work_j"):
+                got, want = a["joints"][joint][key], scores[key]
+                assert got == pytest.approx(want, rel=rel, abs=1e-3), (
+                    name,
+                    joint,
+                    key,
+                )

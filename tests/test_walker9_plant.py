@@ -24,7 +24,7 @@ LQR = ControllerConfig.of(controller="periodic_lqr", model="walker9", qr_ratio=1
 def test_plant_commands_six_joints_publishes_nine() -> None:
     plant = PlantCore(PLANT)
     assert plant.command_names == plant.joint_names[3:] and len(plant.joint_names) == 9
-    assert plant.substeps == 5  # the stiff contact's default
+    assert (plant.integrator, plant.substeps) == ("rosenbrock", 4)  # the stiff contact's default
     plant.advance(plant.check_command(list(plant.command_names), [1.0] * 6))
     assert plant.measure().effort_applied.tolist() == [0.0, 0.0, 0.0] + [1.0] * 6
 

@@ -76,10 +76,11 @@ class PlantConfig:
         model: model name (``exo_plant.registry.model_names``).
         control_period_s: control period, s; must be a whole number of nanoseconds.
         substeps: integrator steps per control period; 0 = the model's default for its
-            integrator (RK4: 1, and 5 for walker9's stiff contact; rosenbrock: 2).
-        integrator: ``rk4`` (the reference; empty means it) or ``rosenbrock`` (walker9 only:
-            the compiled two-stage Rosenbrock-W step of ``exo_plant.models.walker9_kernel``,
-            stable at 1 ms in stance, within the tolerances its tests state of RK4's runs).
+            integrator (RK4: 1, and 5 for walker9's stiff contact; rosenbrock: 4).
+        integrator: ``rk4`` (the reference) or ``rosenbrock`` (walker9 only: the compiled
+            two-stage Rosenbrock-W step of ``exo_plant.models.walker9_kernel``, within the
+            tolerances its tests state of a converged RK4); empty = the model's default
+            (walker9: ``rosenbrock``, every other model ``rk4``).
         duration_s: simulated time, s; 0 means the reference's whole duration. At most
             ``MAX_STEPS`` (5 000 000) control periods.
         phases: consecutive single support phases in the reference.

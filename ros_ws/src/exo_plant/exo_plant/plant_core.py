@@ -34,7 +34,7 @@ from exo_core.units import NS_PER_S, FloatArray
 from exo_plant.config import PlantConfig, check_steps
 from exo_plant.integrators import INTEGRATORS, rk4_step
 from exo_plant.models import make_model
-from exo_plant.models.base import Model, actuated_indices, default_substeps
+from exo_plant.models.base import Model, actuated_indices, default_integrator, default_substeps
 from exo_plant.models.leg7 import Leg7Model, with_paper_friction
 from exo_plant.models.prosthesis3 import Prosthesis3Model
 from exo_plant.references.base import Reference
@@ -133,7 +133,7 @@ class PlantCore:
         self.actuated = actuated_indices(model)
         self.command_names = tuple(self.joint_names[i] for i in self.actuated)
         self._index = {name: i for i, name in enumerate(self.command_names)}
-        self.integrator = config.integrator or INTEGRATORS[0]
+        self.integrator = config.integrator or default_integrator(model)
         self.substeps = config.substeps or default_substeps(model, self.integrator)
         # A compiled step (x, u, hip force, h, steps) -> x where the integrator is not the
         # reference RK4 on the model's own ``rhs``.

@@ -105,9 +105,11 @@ def test_the_rosenbrock_step_stands_at_1_ms_where_rk4_diverges() -> None:
 
 
 def test_the_plant_takes_the_integrator_and_refuses_it_where_it_has_none() -> None:
-    core = PlantCore(PlantConfig(model="walker9", integrator="rosenbrock"))
-    assert (core.integrator, core.substeps) == ("rosenbrock", 2)
-    assert PlantCore(PlantConfig(model="walker9")).substeps == 5
+    core = PlantCore(PlantConfig(model="walker9"))
+    assert (core.integrator, core.substeps) == ("rosenbrock", 4)  # walker9's default
+    core = PlantCore(PlantConfig(model="walker9", integrator="rk4"))
+    assert (core.integrator, core.substeps) == ("rk4", 5)
+    assert PlantCore(PlantConfig(model="ssp4")).integrator == "rk4"
     with pytest.raises(ParameterError, match="written for walker9 only, not ssp4"):
         PlantConfig(model="ssp4", integrator="rosenbrock")
     with pytest.raises(ParameterError, match="must be one of rk4, rosenbrock"):

@@ -115,6 +115,8 @@ def test_an_engine_refuses_or_reproduces_the_reference(
                 assert np.array_equal(getattr(a, name), getattr(b, name)), name
 
 
+# walker9's cases use RK4 (its Rosenbrock-W default holds these periods: at 11 ms the PD walker
+# falls at 0.264 s, the LQR walker walks on).
 DIVERGING = {  # (period, duration): a control period the model cannot follow under the law
     ("ssp4", "lqr"): (0.05, 0.3),  # diverges after 4 rows
     ("ssp4", "pd"): (0.02, 0.3),  # 7 rows
@@ -130,6 +132,7 @@ def test_every_engine_ends_a_diverging_run_where_the_reference_does(model: str, 
     plant = PlantConfig.from_mapping(
         {**policy.plant_defaults(duration), "model": model, "control_period_s": period}
         | {"duration_s": duration, "sensor_noise_std_rad": 0.0}
+        | ({"integrator": "rk4"} if model == "walker9" else {})
     )
     ctrl = ControllerConfig.from_mapping(
         {**policy.controller_defaults(duration), "controller": law, "model": model}

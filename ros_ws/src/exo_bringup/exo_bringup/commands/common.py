@@ -79,12 +79,13 @@ def add_scenario_flags(p: argparse.ArgumentParser) -> None:
         "--substeps",
         type=int,
         help="integrator steps per control period (default: the model's, 1; walker9 5 with "
-        "RK4, 2 with rosenbrock)",
+        "RK4, 4 with rosenbrock)",
     )
     g.add_argument(
         "--integrator",
         choices=INTEGRATORS,
-        help="rk4 (the reference, default) or rosenbrock (walker9: a compiled stiff step)",
+        help="rk4 (the reference; every model's default but walker9's) or rosenbrock "
+        "(walker9's default: a compiled stiff step)",
     )
     g.add_argument("--offset-std", type=float, help="initial offset std, rad (default 0.01)")
     g.add_argument(

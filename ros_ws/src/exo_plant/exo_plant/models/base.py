@@ -74,3 +74,11 @@ def default_substeps(model: Model, integrator: str = "rk4") -> int:
     if integrator != "rk4":
         return int(getattr(model, f"default_substeps_{integrator}", 1))
     return int(getattr(model, "default_substeps", 1))
+
+
+def default_integrator(model: Model) -> str:
+    """The integrator a plant of ``model`` uses when its scenario names none.
+
+    ``rk4`` unless the model has a faster one at least as accurate: walker9's ``rosenbrock``.
+    """
+    return str(getattr(model, "default_integrator", "rk4"))

@@ -360,10 +360,13 @@ class Walker9Model:
     actuated: tuple[int, ...] = (3, 4, 5, 6, 7, 8)  # the six joints; base and trunk are free
     # RK4 needs h <= 0.24 ms at the standing equilibrium (friction near zero slip: -1.14e4 1/s).
     default_substeps = 5
-    # The compiled Rosenbrock-W step (walker9_kernel) is stable at 1 ms; at 0.5 ms its Q/R
-    # study's fall times agree with RK4 at 10 substeps (median 0.03 s over 96 type 1 runs) better
-    # than RK4 at 5 does (0.07 s); at 1 ms they move by a median of 0.30 s (docs/models/walker9.md).
-    default_substeps_rosenbrock = 2
+    # The compiled Rosenbrock-W step (walker9_kernel) is stable at 1 ms, but accurate enough for
+    # every scenario only at 0.25 ms: the golden runs' RMS errors within 0.7 % of a converged RK4
+    # (20 substeps), where RK4 at 5 substeps is within 12.6 %; at 0.5 ms the pushed `step` run
+    # takes another branch (docs/models/walker9.md). Eight dynamics evaluations per 1 ms
+    # instead of RK4's twenty, compiled: the default; RK4 stays the reference.
+    default_substeps_rosenbrock = 4
+    default_integrator = "rosenbrock"
     # End of a run, m: the first time the hip is below it the plant stops cleanly. Set below
     # both fall rules so that the scores can report the first time of each: the paper's (hip
     # height off its optimal curve by more than 20 SD, a band whose lower edge is 0.63 to

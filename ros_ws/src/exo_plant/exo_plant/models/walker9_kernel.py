@@ -31,10 +31,10 @@ Two steps of ``xdot = f(x)``, ``x = [q, qd]``, with the input held over the step
   ``k_q = r_q + gamma h k_v``. Two dynamics evaluations and one LU factorization per step.
 
   Accuracy, measured 2026-12-23 against RK4 at 20 substeps (converged to 2e-4 rad) over one gait
-  cycle: at 0.5 ms (2 substeps, the plant's default for this integrator) within 4.7e-4 rad under
-  the periodic LQR and 1.4e-3 rad under PD, where RK4 at 5 substeps (the reference's default) is
-  within 6.4e-3 and 1.2e-2 rad; at 1 ms within 2.1e-3 and 8.1e-3 rad, but the Q/R study's fall
-  times then move by a median of 0.30 s, against 0.03 s at 0.5 ms (docs/models/walker9.md).
+  cycle: at 0.25 ms (4 substeps, walker9's default) within 1.2e-4 rad under the periodic LQR and
+  4.3e-4 rad under PD, where RK4 at 5 substeps is within 6.4e-3 and 1.2e-2 rad; at 0.5 ms within
+  4.7e-4 and 1.4e-3 rad and at 1 ms within 2.1e-3 and 8.1e-3 rad, but then a hard push (the
+  golden ``step`` case) takes another branch of its thrashing walk (docs/models/walker9.md).
 
 Tables are the arrays of ``kernel_tables``; every function is allocation-light and has no
 Python per call once compiled (``cache=True``: compiled once per machine).

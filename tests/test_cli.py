@@ -221,3 +221,17 @@ def test_a_repair_the_file_system_refuses_is_status_1(
     assert "File too large" in done.stderr
     assert done.stderr.count("\n") == 1 and "Traceback" not in done.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.mcap"]  # no partial file left
+
+
+def test_compare_of_leg7_runs_the_papers_load_by_default(
+    tmp_path: Path, capfd: pytest.CaptureFixture[str]
+) -> None:
+    """``exo compare --model leg7``: the paper_load movement (Table 5's 156.7 N m hip flexion
+    peak); ``--gait out_and_back`` the raised cosines (16 N m)."""
+    args = ["compare", "--model", "leg7", "--controllers", "fl_lqr", "--json"]
+    assert main([*args, "--bag-dir", str(tmp_path)]) == 0
+    joints = json.loads(capfd.readouterr().out)["results"]["fl_lqr"]["joints"]
+    assert joints["hip_flexion"]["peak_torque_nm"] == pytest.approx(156.716, rel=0.2)
+    assert main([*args, "--gait", "out_and_back", "--bag-dir", str(tmp_path)]) == 0
+    joints = json.loads(capfd.readouterr().out)["results"]["fl_lqr"]["joints"]
+    assert joints["hip_flexion"]["peak_torque_nm"] < 30.0

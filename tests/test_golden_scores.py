@@ -59,7 +59,7 @@ CASES: dict[str, Case] = {
     **{
         f"leg7_{c}": Case(
             ["--model", "leg7", "--controller", c, "--offset-std", "0", "--noise-std", "0"],
-            ["--scenario", "leg7_compare", "--controller", c],
+            ["--scenario", "leg7_compare", "--controller", c, "--gait", "out_and_back"],
         )
         for c in ("fl_lqr", "pid", "ctc", "smc")
     },

@@ -3,10 +3,14 @@
 # paper's comparison does). One section per controller: choose one with --controller, or run
 # them all with `./exo compare --scenario leg7_compare`.
 #   ./exo run --scenario leg7_compare --controller fl_lqr
+# The reference is the paper_load movement: its frictionless peak torques are Table 5's
+# (exo_plant.references.leg7; `--gait out_and_back` gives the raised cosines instead, whose peaks
+# are about 8 times smaller). The PID's default gains follow the reference (exo_controllers.sizing).
 /**:
   ros__parameters:
     model: leg7
     seed: 0
+    gait: paper_load
 plant:
   ros__parameters:
     friction: true

@@ -28,6 +28,7 @@ from exo_controllers.settings import (
     FL_LQR_DEFAULTS,
     PD_DEFAULTS,
     PID_DEFAULTS,
+    PID_LEG7_PAPER_LOAD,
     SMC_DEFAULTS,
     CtcSettings,
     FlLqrSettings,
@@ -155,10 +156,13 @@ def build_pd(config: ControllerConfig) -> ControlLaw:
 
 
 def build_pid(config: ControllerConfig) -> ControlLaw:
-    """``pid``: gains given or the model's defaults."""
+    """``pid``: gains given or the model's defaults (leg7's ``paper_load``: its own)."""
     s: PidSettings = config.settings
     model, reference = _fully_actuated(config)
-    kp, ki, kd = (_given_or_default(config, k, PID_DEFAULTS) for k in ("kp", "ki", "kd"))
+    table = PID_DEFAULTS
+    if config.model == "leg7" and config.gait == "paper_load":  # the rule on that movement
+        table = {"leg7": PID_LEG7_PAPER_LOAD}
+    kp, ki, kd = (_given_or_default(config, k, table) for k in ("kp", "ki", "kd"))
     return PidLaw(
         model, reference, kp, ki, kd, s.integral_limit, s.feedforward, config.control_period_s
     )

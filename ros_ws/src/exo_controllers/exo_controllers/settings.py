@@ -282,10 +282,19 @@ class SmcGains(NamedTuple):
 # PID (no feedforward): kp reaches the peak |u0| at 0.02 rad of error, kd = 2 sqrt(kp M_ii)
 # (damping ratio 1 on the joint alone), ki = kp wn / 5 with wn = sqrt(kp / M_ii) (the integral
 # five times slower than the PD corner). The 1 kHz hold allows it: kd dt / M_ii <= 0.4.
+# ``exo_controllers.sizing.pid_gains_by_rule`` is this rule; the tables hold its values to two
+# significant digits (``exo_controllers/test/test_sizing.py``).
 _PID_LEG7 = PidGains(
     (350.0, 820.0, 150.0, 180.0, 17.0, 62.0, 3.1),
     (1300.0, 3400.0, 1900.0, 710.0, 85.0, 730.0, 23.0),
     (40.0, 79.0, 4.5, 17.0, 1.3, 2.1, 0.17),
+)
+# The same rule on leg7's ``paper_load`` movement (peak |u0| Table 5's, 74 to 0.41 N m): the
+# PID that ``gait: paper_load`` gets by default (``exo compare --model leg7``).
+PID_LEG7_PAPER_LOAD = PidGains(
+    (3700.0, 7900.0, 860.0, 3900.0, 200.0, 300.0, 21.0),
+    (35000.0, 99000.0, 16000.0, 74000.0, 3600.0, 8000.0, 390.0),
+    (160.0, 250.0, 18.0, 81.0, 4.5, 4.6, 0.43),
 )
 PID_DEFAULTS: Mapping[str, PidGains] = MappingProxyType(
     {

@@ -13,7 +13,12 @@ from exo_plant.models.ssp4 import Ssp4Model, Ssp4Params
 from exo_plant.models.walker9 import Walker9Model, Walker9Params
 from exo_plant.policy import MODEL_POLICIES
 from exo_plant.references.base import Reference
-from exo_plant.references.leg7 import DEFAULT_AMPLITUDES_DEG, DEFAULT_PERIOD_S, Leg7Reference
+from exo_plant.references.leg7 import (
+    DEFAULT_AMPLITUDES_DEG,
+    DEFAULT_PERIOD_S,
+    Leg7Reference,
+    paper_load,
+)
 from exo_plant.references.prosthesis3 import DEFAULT_STRIDE_S, Prosthesis3Reference
 from exo_plant.references.ssp4 import Ssp4Reference
 from exo_plant.references.walker9 import Walker9Reference
@@ -110,6 +115,14 @@ def _prosthesis3_reference(
 def _leg7_reference(
     model: Model, phases: int, amplitudes_deg: Sequence[float], period_s: float, gait: str
 ) -> Reference:
+    if gait == "paper_load":
+        for key, value in (
+            ("reference_amplitudes_deg", amplitudes_deg),
+            ("reference_period_s", period_s),
+        ):
+            if value:
+                raise ParameterError(key, value, "paper_load has its own shape: leave it empty")
+        return paper_load(phases)
     try:
         return Leg7Reference(
             amplitudes_deg or DEFAULT_AMPLITUDES_DEG, period_s or DEFAULT_PERIOD_S, phases

@@ -19,7 +19,7 @@ from exo_core.config import (
 )
 from exo_core.errors import ParameterError
 from exo_core.units import NS_PER_S
-from exo_plant.gaits import GAIT_NAMES
+from exo_plant.gaits import REFERENCE_NAMES
 from exo_plant.integrators import INTEGRATOR_MODELS, INTEGRATORS
 from exo_plant.registry import check_model
 
@@ -99,10 +99,13 @@ class PlantConfig:
             equations); 0 = the paper's Table 4 subject (73.95 kg, 1.70 m).
         capacitor_initial_v: ``prosthesis3``'s ultracapacitor voltage at t = 0, V; 0 = Table
             I's 20 V. Below the drive's backup threshold (0.5 V) the knee starts in backup mode.
-        gait: ``walker9``'s reference gait: ``project`` (this project's collocation) or
-            ``original`` (the original model's), at the collocation's stored states; with
-            ``_spline`` (``project_spline``), the rates from the slope of a spline through the
-            positions instead (``exo_plant.references.walker9``); empty = ``project``.
+        gait: the model's reference by name, where it has a choice (``exo_plant.gaits``).
+            walker9: ``project`` (this project's collocation) or ``original`` (the original
+            model's), at the collocation's stored states; with ``_spline``
+            (``project_spline``), the rates from the slope of a spline through the positions
+            instead (``exo_plant.references.walker9``); empty = ``project``. leg7:
+            ``out_and_back`` (the raised cosines; empty means it) or ``paper_load`` (the
+            periodic movement with Table 5's peak torques, ``exo_plant.references.leg7``).
     """
 
     model: str = "ssp4"
@@ -266,8 +269,13 @@ def check_integrator(integrator: str, model: str) -> None:
 
 
 def check_gait(gait: str, model: str) -> None:
-    """A reference gait must be one of ``GAIT_NAMES`` (or empty) and is walker9's alone."""
-    if gait and gait not in GAIT_NAMES:
-        raise ParameterError("gait", gait, f"must be one of {', '.join(GAIT_NAMES)} (or empty)")
-    if gait and model != "walker9":
-        raise ParameterError("gait", gait, "only walker9's reference has a choice of gait")
+    """A named reference must be one of the model's (``REFERENCE_NAMES``), or empty."""
+    names = REFERENCE_NAMES.get(model)
+    if gait and names is None:
+        raise ParameterError(
+            "gait", gait, f"only {' and '.join(REFERENCE_NAMES)} have a choice of reference"
+        )
+    if gait and names is not None and gait not in names:
+        raise ParameterError(
+            "gait", gait, f"must be one of {model}'s {', '.join(names)} (or empty)"
+        )

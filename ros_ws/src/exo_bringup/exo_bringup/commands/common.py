@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, Any
 
 from exo_controllers.registry import law_names
 from exo_core.errors import ScenarioError
-from exo_plant.gaits import GAIT_NAMES
+from exo_plant.gaits import ALL_REFERENCE_NAMES
 from exo_plant.integrators import INTEGRATORS
 from exo_plant.perturbation_kinds import KINDS
 from exo_plant.registry import model_names
@@ -118,10 +118,11 @@ def add_scenario_flags(p: argparse.ArgumentParser) -> None:
     )
     g.add_argument(
         "--gait",
-        choices=GAIT_NAMES,
-        help="walker9: the reference gait, this project's collocation (default) or the original "
-        "model's, at its stored states; NAME_spline: rates from a spline through the positions "
-        "(the reading before 2026-12-23)",
+        choices=ALL_REFERENCE_NAMES,
+        help="the model's reference by name. walker9: this project's collocation (project, "
+        "default) or the original model's gait, at its stored states; NAME_spline: rates from a "
+        "spline through the positions (the reading before 2026-12-23). leg7: out_and_back "
+        "(default) or paper_load (Table 5's peak torques)",
     )
     p.add_argument("--json", action="store_true", help="machine-readable output")
 

@@ -33,6 +33,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
     if not (args.scenario or args.params):
         args.offset_std = 0.0 if args.offset_std is None else args.offset_std
         args.noise_std = 0.0 if args.noise_std is None else args.noise_std
+        if args.model == "leg7" and args.gait is None:  # the paper's load (Table 5's peaks)
+            args.gait = "paper_load"
     scenarios = []
     for name in names:
         args.controller = name

@@ -288,6 +288,46 @@ def cmd_tune_compare(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_tune_leg7_load(args: argparse.Namespace) -> int:
+    """leg7's paper_load movement: fit, print ours beside Table 5's peaks, write the file."""
+    from exo_plant.models.leg7 import Leg7Model
+    from exo_tuner.optim.leg7_load import (
+        PAPER_PEAK_TORQUES_N_M,
+        fit_paper_load,
+        to_yaml_text,
+        worst_log_ratio,
+    )
+
+    if args.starts < 1:
+        raise ExoTunerError(f"--starts must be >= 1, not {args.starts}")
+    fit = fit_paper_load(Leg7Model(), args.seed, args.starts)  # Table 4's subject
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(to_yaml_text(fit))
+    peaks = [r * p for r, p in zip(fit.ratios, PAPER_PEAK_TORQUES_N_M, strict=True)]
+    if args.json:
+        print(
+            json.dumps(
+                {
+                    "period_s": fit.movement.period_s,
+                    "peak_torque_nm": peaks,
+                    "paper_peak_torque_nm": list(PAPER_PEAK_TORQUES_N_M),
+                    "ratio": list(fit.ratios),
+                    "out": str(out),
+                }
+            )
+        )
+        return 0
+    print(f"leg7 paper_load: period {fit.movement.period_s:.4f} s, {args.starts} starts")
+    print("joint  peak torque N m  [Table 5]  ratio")
+    for j, (ours, paper, r) in enumerate(
+        zip(peaks, PAPER_PEAK_TORQUES_N_M, fit.ratios, strict=True), start=1
+    ):
+        print(f"{j:5d}  {ours:15.3f}  [{paper:7.3f}]  {r:5.3f}")
+    print(f"worst |log ratio| {worst_log_ratio(fit.ratios):.4f}; written to {out}")
+    return 0
+
+
 def add_parser(sub: Any) -> None:
     """Register ``tune`` on the ``exo`` subparsers ``sub``."""
     p = sub.add_parser("tune", help="tune controllers")
@@ -405,3 +445,13 @@ def add_parser(sub: Any) -> None:
     t.add_argument("--plot", help="PNG: both fronts, energy lost against knee error (Fig. 9)")
     t.add_argument("--json", action="store_true", help="machine-readable output")
     t.set_defaults(func=cmd_tune_compare)
+    t = tune.add_parser(
+        "leg7-load",
+        help="leg7: fit the paper_load movement to Table 5's peak torques (the packaged one: "
+        "--seed 2 --starts 8)",
+    )
+    t.add_argument("--seed", type=int, default=2, help="seed of the random starts (2)")
+    t.add_argument("--starts", type=int, default=8, help="random starts (8)")
+    t.add_argument("--out", default="bags/leg7_paper_load.yaml", help="the movement's file")
+    t.add_argument("--json", action="store_true", help="machine-readable output")
+    t.set_defaults(func=cmd_tune_leg7_load)

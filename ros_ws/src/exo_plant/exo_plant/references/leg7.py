@@ -76,3 +76,84 @@ class Leg7Reference(RepeatedMovement):
         half = 0.5 * self._a
         c, s = np.cos(w * t), np.sin(w * t)
         return ReferenceSample(half * (1.0 - c), half * w * s, half * w * w * c)
+
+
+PAPER_LOAD_RESOURCE = "data/leg7_paper_load.yaml"
+
+
+class FourierMovement(RepeatedMovement):
+    """A periodic movement of the seven joints: offsets plus harmonics of one period.
+
+    ``q_j(t) = offsets_j + sum_k (C_jk cos(k w t) + S_jk sin(k w t))``, ``w = 2 pi / period_s``,
+    ``coefficients[j, k - 1] = (C_jk, S_jk)``, rad. Its derivatives are exact, and it repeats
+    without a jump; the plant starts on it (at ``t = 0``, in motion). ``validate``: refuse a
+    movement that leaves Kurz's ranges of motion (checked on 400 samples of a period).
+    """
+
+    def __init__(
+        self,
+        period_s: float,
+        offsets_rad: Sequence[float] | FloatArray,
+        coefficients_rad: FloatArray,
+        n_phases: int = 1,
+        validate: bool = True,
+    ) -> None:
+        c = np.asarray(coefficients_rad, dtype=float)
+        if not (math.isfinite(period_s) and period_s > 0.0):
+            raise ParameterError("period_s", period_s, "must be > 0")
+        if len(offsets_rad) != 7 or c.ndim != 3 or c.shape[0] != 7 or c.shape[2] != 2:
+            raise ParameterError("coefficients", c.shape, "needs 7 offsets and (7, K, 2)")
+        if n_phases < 1:
+            raise ParameterError("phases", n_phases, "must be >= 1")
+        self.period_s = float(period_s)
+        self.offsets = np.asarray(offsets_rad, dtype=float)
+        self.coefficients = c
+        self._period = self.period_s
+        self._n = n_phases
+        self._nq = 7
+        if validate:
+            self.check_limits()
+
+    def check_limits(self) -> None:
+        """``ParameterError`` naming the first joint that leaves its range of motion."""
+        q = self.sample_many(np.linspace(0.0, self.period_s, 400, endpoint=False)).q
+        lo, hi = np.radians(np.array(JOINT_LIMITS_DEG)).T
+        for j in range(7):
+            if q[:, j].min() < lo[j] - 1e-12 or q[:, j].max() > hi[j] + 1e-12:
+                raise ParameterError(
+                    "gait",
+                    "paper_load",
+                    f"joint {j + 1} leaves its range [{math.degrees(lo[j]):g}, "
+                    f"{math.degrees(hi[j]):g}] deg",
+                )
+
+    def sample_many(self, t_s: FloatArray) -> ReferenceSample:
+        """Rows of ``q, qd, qdd`` (held at the end outside ``[0, duration]``)."""
+        t = np.clip(np.asarray(t_s, dtype=float), 0.0, self.duration_s)[:, np.newaxis]
+        w = 2.0 * math.pi / self.period_s
+        q = np.tile(self.offsets, (t.shape[0], 1))
+        qd = np.zeros_like(q)
+        qdd = np.zeros_like(q)
+        for k in range(self.coefficients.shape[1]):
+            kw = (k + 1) * w
+            cos, sin = np.cos(kw * t), np.sin(kw * t)
+            a, b = self.coefficients[:, k, 0], self.coefficients[:, k, 1]
+            q += a * cos + b * sin
+            qd += kw * (b * cos - a * sin)
+            qdd -= kw * kw * (a * cos + b * sin)
+        return ReferenceSample(q, qd, qdd)
+
+
+def paper_load(n_phases: int = 1) -> FourierMovement:
+    """The packaged ``paper_load`` movement (``PAPER_LOAD_RESOURCE``), repeated ``n_phases``."""
+    from importlib import resources
+
+    import yaml
+
+    doc = yaml.safe_load(resources.files("exo_plant").joinpath(PAPER_LOAD_RESOURCE).read_text())
+    return FourierMovement(
+        float(doc["period_s"]),
+        doc["offsets_rad"],
+        np.array(doc["harmonics_rad"], dtype=float),
+        n_phases,
+    )

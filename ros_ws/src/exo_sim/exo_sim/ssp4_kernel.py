@@ -19,6 +19,8 @@ import math
 import numpy as np
 from numba import njit
 
+from exo_plant.models.small_linalg import cholesky_solve
+
 NQ = 4
 
 
@@ -51,28 +53,7 @@ def _acceleration(
             acc += a[k, j] * (s[j] * c[k] - s[k] * c[j]) * (qd[j] * qd[j])
         m[k, k] += inertia[k]
         rhs[k] = u[k] + acc + g * y[k] * s[k] - damping[k] * qd[k]
-    # Cholesky m = L L^T in place (lower triangle), then the two triangular solves.
-    for j in range(NQ):
-        d = m[j, j]
-        for k in range(j):
-            d -= m[j, k] * m[j, k]
-        d = math.sqrt(d)
-        m[j, j] = d
-        for i in range(j + 1, NQ):
-            v = m[i, j]
-            for k in range(j):
-                v -= m[i, k] * m[j, k]
-            m[i, j] = v / d
-    for i in range(NQ):
-        v = rhs[i]
-        for k in range(i):
-            v -= m[i, k] * out[k]
-        out[i] = v / m[i, i]
-    for i in range(NQ - 1, -1, -1):
-        v = out[i]
-        for k in range(i + 1, NQ):
-            v -= m[k, i] * out[k]
-        out[i] = v / m[i, i]
+    cholesky_solve(m, rhs, out)
 
 
 @njit(cache=True, error_model="numpy")

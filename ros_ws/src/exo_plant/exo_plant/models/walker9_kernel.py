@@ -48,6 +48,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from exo_plant.models.small_linalg import cholesky_solve as _cholesky_solve
 from exo_plant.models.walker9 import Walker9Params
 from exo_plant.models.walker9_batch import Walker9Batch
 
@@ -204,6 +205,21 @@ def _kinematics(
 
 
 @njit(cache=True, error_model="numpy")
+def _point_velocity(
+    t: KernelTables, p: int, jac: np.ndarray, qd: np.ndarray
+) -> tuple[float, float]:
+    """World velocity ``J_p qd`` of point ``p`` (its Jacobian's columns only)."""
+    xd, yd = 0.0, 0.0
+    for cj in range(t.columns.shape[1]):
+        j = t.columns[p, cj]
+        if j < 0:
+            break
+        xd += jac[p, 0, j] * qd[j]
+        yd += jac[p, 1, j] * qd[j]
+    return xd, yd
+
+
+@njit(cache=True, error_model="numpy")
 def _mass_and_forces(
     t: KernelTables,
     q: np.ndarray,
@@ -257,13 +273,7 @@ def _mass_and_forces(
         p = _N_BODIES + c
         fx, fy = 0.0, 0.0
         if use_contact:
-            xd, yd = 0.0, 0.0
-            for cj in range(width):
-                j = t.columns[p, cj]
-                if j < 0:
-                    break
-                xd += jac[p, 0, j] * qd[j]
-                yd += jac[p, 1, j] * qd[j]
+            xd, yd = _point_velocity(t, p, jac, qd)
             y = pos[p, 1]
             d = 0.5 * (abs(y) - y)
             fy = (k * d * d * d - y) * (1.0 - bc * yd)
@@ -275,33 +285,6 @@ def _mass_and_forces(
             if j < 0:
                 break
             rhs[j] += jac[p, 0, j] * fx + jac[p, 1, j] * fy
-
-
-@njit(cache=True, error_model="numpy")
-def _cholesky_solve(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
-    """``out = a^-1 b`` for a symmetric positive definite ``a`` (overwritten by its factor)."""
-    n = a.shape[0]
-    for j in range(n):
-        d = a[j, j]
-        for k in range(j):
-            d -= a[j, k] * a[j, k]
-        d = math.sqrt(d)
-        a[j, j] = d
-        for i in range(j + 1, n):
-            v = a[i, j]
-            for k in range(j):
-                v -= a[i, k] * a[j, k]
-            a[i, j] = v / d
-    for i in range(n):
-        v = b[i]
-        for k in range(i):
-            v -= a[i, k] * out[k]
-        out[i] = v / a[i, i]
-    for i in range(n - 1, -1, -1):
-        v = out[i]
-        for k in range(i + 1, n):
-            v -= a[k, i] * out[k]
-        out[i] = v / a[i, i]
 
 
 @njit(cache=True, error_model="numpy")
@@ -428,13 +411,7 @@ def _stiff_part(
         k, bc, mu, v0 = t.consts[1], t.consts[2], t.consts[3], t.consts[4]
         for c in range(_N_CONTACT):
             p = _N_BODIES + c
-            xd, yd = 0.0, 0.0
-            for cj in range(width):
-                j = t.columns[p, cj]
-                if j < 0:
-                    break
-                xd += jac[p, 0, j] * qd[j]
-                yd += jac[p, 1, j] * qd[j]
+            xd, yd = _point_velocity(t, p, jac, qd)
             y = pos[p, 1]
             d = 0.5 * (abs(y) - y)
             spring = k * d * d * d - y

@@ -38,18 +38,20 @@ def test_own_controller_node_tracks_and_scores_as_the_same_law_of_the_project(
     name, duration, bound = CASES[model]
     gains = _gains(model)
     overrides = [Parameter(k, value=v) for k, v in gains.items()]
+    # The example's leg7 gains are sized for the raised cosines, not leg7_compare's paper_load.
+    shape = {"gait": "out_and_back"} if model == "leg7" else {}
     run = run_own_controller(
         name,
         lambda context: Track(context=context, parameter_overrides=overrides),
         tmp_path / "own.mcap",
-        overrides={"duration_s": duration},
+        overrides={"duration_s": duration, **shape},
     )
     assert run.result.faults == {}
     assert run.scores.overall.steps_unanswered == 0
     worst = max(j.rms_error_rad for j in run.scores.joints)
     assert worst < bound
     # exostack's pd with the same gains runs the same law: the same scores, to rounding.
-    scenario = load_scenario(name, {"duration_s": duration, **gains}, controller="pd")
+    scenario = load_scenario(name, {"duration_s": duration, **shape, **gains}, controller="pd")
     own_pd = run_own_controller(scenario, _project_pd(scenario), tmp_path / "pd.mcap")
     for mine, theirs in zip(run.scores.joints, own_pd.scores.joints, strict=True):
         assert mine.rms_error_rad == pytest.approx(theirs.rms_error_rad, rel=1e-6)

@@ -195,7 +195,7 @@ def test_describe_gives_each_plant_parameter_its_own_descriptor(plant: Remote) -
     }
     assert described["control_period_s"].description == PLANT_DOCS["control_period_s"]
     assert described["control_period_s"].description.startswith("control period, s;")
-    assert "walker9's reference gait" in described["gait"].description
+    assert "the model's reference by name" in described["gait"].description
     assert described["command_timeout_s"].description == OPTION_DOCS["command_timeout_s"]
     period_range = described["control_period_s"].floating_point_range[0]
     assert (period_range.from_value, period_range.to_value) == (0.0, math.inf)

@@ -123,7 +123,7 @@ def require_mujoco() -> Any:
         import mujoco  # type: ignore[import-not-found]
     except ImportError:
         raise ExoError(
-            "bench --mujoco: mujoco is not importable; it is not a dependency of the project: "
+            "--mujoco: mujoco is not importable; it is not a dependency of the project: "
             "pip install --target DIR mujoco, then PYTHONPATH=DIR ./exo bench --mujoco"
         ) from None
     return mujoco

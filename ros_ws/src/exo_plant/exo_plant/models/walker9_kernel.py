@@ -231,8 +231,17 @@ def _mass_and_forces(
     pos: np.ndarray,
     jac: np.ndarray,
     ws: np.ndarray,
+    tau_q: np.ndarray,
+    tau_v: np.ndarray,
+    partials: bool,
 ) -> None:
-    """``M`` (9, 9) and the generalized forces ``rhs`` (9) with ``M qdd = rhs``; fills pos, jac."""
+    """``M`` (9, 9) and the generalized forces ``rhs`` (9) with ``M qdd = rhs``; fills pos, jac.
+
+    ``partials``: also the stiff part of the forces' Jacobian into ``tau_q``, ``tau_v`` (9, 9):
+    per contact point ``J^T F_p J`` and ``J^T F_v J`` with ``F_p = [[0, dFx/dy], [0, dFy/dy]]``
+    and ``F_v = [[dFx/dxd, dFx/dyd], [0, dFy/dyd]]`` (``contact.contact_partials``), then the
+    passive moments' diagonal stiffness and ``-B``; computed in the same pass as the forces.
+    """
     _kinematics(t, q, qd, pos, jac, ws)
     bias = ws[_WS_BIAS:]
     g = t.consts[0]
@@ -267,6 +276,9 @@ def _mass_and_forces(
             over = max(th - t.upper[i], 0.0)
             under = min(th - t.lower[i], 0.0)
             rhs[3 + i] += -k1 * th - bp * qd[3 + i] - k2 * (over * over - under * under)
+    if partials:
+        tau_q[:, :] = 0.0
+        tau_v[:, :] = 0.0
     k, bc, mu, v0 = t.consts[1], t.consts[2], t.consts[3], t.consts[4]
     use_contact = t.consts[9] != 0.0
     for c in range(_N_CONTACT):
@@ -276,8 +288,29 @@ def _mass_and_forces(
             xd, yd = _point_velocity(t, p, jac, qd)
             y = pos[p, 1]
             d = 0.5 * (abs(y) - y)
-            fy = (k * d * d * d - y) * (1.0 - bc * yd)
-            fx = -mu * fy * math.tanh(xd / (2.0 * v0))
+            spring = k * d * d * d - y
+            damping = 1.0 - bc * yd
+            fy = spring * damping
+            s = math.tanh(xd / (2.0 * v0))
+            fx = -mu * fy * s
+            if partials:
+                dfy_dy = -(3.0 * k * d * d + 1.0) * damping
+                dfy_dyd = -bc * spring
+                dfx_dy = -mu * s * dfy_dy
+                dfx_dxd = -mu * fy * (1.0 - s * s) / (2.0 * v0)
+                dfx_dyd = -mu * s * dfy_dyd
+                for ci in range(width):
+                    i = t.columns[p, ci]
+                    if i < 0:
+                        break
+                    jx, jy = jac[p, 0, i], jac[p, 1, i]
+                    for cj in range(width):
+                        j = t.columns[p, cj]
+                        if j < 0:
+                            break
+                        ax, ay = jac[p, 0, j], jac[p, 1, j]
+                        tau_q[i, j] += (jx * dfx_dy + jy * dfy_dy) * ay
+                        tau_v[i, j] += jx * (dfx_dxd * ax + dfx_dyd * ay) + jy * dfy_dyd * ay
         if c == 0:
             fx += hip_force_x_n
         for cj in range(width):
@@ -285,6 +318,14 @@ def _mass_and_forces(
             if j < 0:
                 break
             rhs[j] += jac[p, 0, j] * fx + jac[p, 1, j] * fy
+    if partials and t.consts[8] != 0.0:
+        k1, k2, bp = t.consts[5], t.consts[6], t.consts[7]
+        for i in range(6):
+            th = q[3 + i]
+            over = max(th - t.upper[i], 0.0)
+            under = min(th - t.lower[i], 0.0)
+            tau_q[3 + i, 3 + i] += -k1 - 2.0 * k2 * (over - under)
+            tau_v[3 + i, 3 + i] -= bp
 
 
 @njit(cache=True, error_model="numpy")
@@ -352,7 +393,7 @@ def _acceleration(
     rhs = np.empty(NQ)
     pos = np.empty((_N_POINTS, 2))
     jac = np.empty((_N_POINTS, 2, NQ))
-    _mass_and_forces(t, q, qd, u, hip_force_x_n, mass, rhs, pos, jac, ws)
+    _mass_and_forces(t, q, qd, u, hip_force_x_n, mass, rhs, pos, jac, ws, mass, mass, False)
     _cholesky_solve(mass, rhs, out)
 
 
@@ -389,87 +430,27 @@ def rk4(
 
 
 @njit(cache=True, error_model="numpy")
-def _stiff_part(
-    t: KernelTables,
-    q: np.ndarray,
-    qd: np.ndarray,
-    pos: np.ndarray,
-    jac: np.ndarray,
-    tau_q: np.ndarray,
-    tau_v: np.ndarray,
-) -> None:
-    """``tau_q``, ``tau_v`` (9, 9): the contact law's and the passive joints' partials.
-
-    Per contact point ``J^T F_p J`` and ``J^T F_v J`` with ``F_p = [[0, dFx/dy], [0, dFy/dy]]``
-    and ``F_v = [[dFx/dxd, dFx/dyd], [0, dFy/dyd]]`` (``contact.contact_partials``); the passive
-    moments add their diagonal stiffness and ``-B``.
-    """
-    tau_q[:, :] = 0.0
-    tau_v[:, :] = 0.0
-    width = t.columns.shape[1]
-    if t.consts[9] != 0.0:
-        k, bc, mu, v0 = t.consts[1], t.consts[2], t.consts[3], t.consts[4]
-        for c in range(_N_CONTACT):
-            p = _N_BODIES + c
-            xd, yd = _point_velocity(t, p, jac, qd)
-            y = pos[p, 1]
-            d = 0.5 * (abs(y) - y)
-            spring = k * d * d * d - y
-            damping = 1.0 - bc * yd
-            fy = spring * damping
-            s = math.tanh(xd / (2.0 * v0))
-            dfy_dy = -(3.0 * k * d * d + 1.0) * damping
-            dfy_dyd = -bc * spring
-            dfx_dy = -mu * s * dfy_dy
-            dfx_dxd = -mu * fy * (1.0 - s * s) / (2.0 * v0)
-            dfx_dyd = -mu * s * dfy_dyd
-            for ci in range(width):
-                i = t.columns[p, ci]
-                if i < 0:
-                    break
-                jx, jy = jac[p, 0, i], jac[p, 1, i]
-                for cj in range(width):
-                    j = t.columns[p, cj]
-                    if j < 0:
-                        break
-                    ax, ay = jac[p, 0, j], jac[p, 1, j]
-                    tau_q[i, j] += (jx * dfx_dy + jy * dfy_dy) * ay
-                    tau_v[i, j] += jx * (dfx_dxd * ax + dfx_dyd * ay) + jy * dfy_dyd * ay
-    if t.consts[8] != 0.0:
-        k1, k2, bp = t.consts[5], t.consts[6], t.consts[7]
-        for i in range(6):
-            th = q[3 + i]
-            over = max(th - t.upper[i], 0.0)
-            under = min(th - t.lower[i], 0.0)
-            tau_q[3 + i, 3 + i] += -k1 - 2.0 * k2 * (over - under)
-            tau_v[3 + i, 3 + i] -= bp
-
-
-@njit(cache=True, error_model="numpy")
 def rosenbrock(
     t: KernelTables, x: np.ndarray, u: np.ndarray, hip: float, h: float, steps: int
 ) -> np.ndarray:
     """``steps`` ROS2 steps of ``h`` (the module's scheme and its Jacobian's stiff part)."""
     x = x.copy()
-    mass = np.empty((NQ, NQ))
-    m2 = np.empty((NQ, NQ))
-    rhs = np.empty(NQ)
+    # Few allocations per call (each costs about 0.1 us): views of three work arrays.
+    matrices = np.empty((5, NQ, NQ))
+    mass, m2, tau_q, tau_v, lu = matrices[0], matrices[1], matrices[2], matrices[3], matrices[4]
+    vectors = np.empty((7, NQ))
+    rhs, k1q, k1v, k2q, k2v, rv, a2 = (
+        vectors[0], vectors[1], vectors[2], vectors[3], vectors[4], vectors[5], vectors[6]
+    )  # fmt: skip
+    x2 = np.empty(NX)
     pos = np.empty((_N_POINTS, 2))
     jac = np.empty((_N_POINTS, 2, NQ))
-    tau_q = np.empty((NQ, NQ))
-    tau_v = np.empty((NQ, NQ))
-    lu = np.empty((NQ, NQ))
     piv = np.empty(NQ, dtype=np.int64)
-    k1q, k1v, k2q, k2v = np.empty(NQ), np.empty(NQ), np.empty(NQ), np.empty(NQ)
-    rv = np.empty(NQ)
-    a2 = np.empty(NQ)
-    x2 = np.empty(NX)
     ws = scratch()
     gh = ROS2_GAMMA * h
     for _ in range(steps):
         q, v = x[:NQ], x[NQ:]
-        _mass_and_forces(t, q, v, u, hip, mass, rhs, pos, jac, ws)
-        _stiff_part(t, q, v, pos, jac, tau_q, tau_v)
+        _mass_and_forces(t, q, v, u, hip, mass, rhs, pos, jac, ws, tau_q, tau_v, True)
         for i in range(NQ):
             for j in range(NQ):
                 lu[i, j] = mass[i, j] - gh * tau_v[i, j] - gh * gh * tau_q[i, j]
@@ -487,7 +468,7 @@ def rosenbrock(
         for i in range(NQ):
             x2[i] = x[i] + h * k1q[i]
             x2[NQ + i] = x[NQ + i] + h * k1v[i]
-        _mass_and_forces(t, x2[:NQ], x2[NQ:], u, hip, m2, rhs, pos, jac, ws)
+        _mass_and_forces(t, x2[:NQ], x2[NQ:], u, hip, m2, rhs, pos, jac, ws, tau_q, tau_v, False)
         _cholesky_solve(m2, rhs, a2)
         for i in range(NQ):
             rv[i] = a2[i] - 2.0 * k1v[i]

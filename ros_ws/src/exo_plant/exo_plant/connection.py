@@ -15,6 +15,10 @@ has gone out, which leaves that pair the time of a round trip more.
 
 A node that takes its messages through a helper node named ``<name>_taps`` (the recorder,
 ``exo_bag.nodes.recorder_node``) owns that node's endpoints.
+
+Every rclpy node has endpoints on ``/rosout`` and ``/parameter_events`` from its first moment, as
+the plant does: those say only that the node exists, not that it is ready (a recorder's come
+0.3 s before its taps subscribe, while its writer process starts), so they never count.
 """
 
 from __future__ import annotations
@@ -23,6 +27,8 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 from exo_core.config import TAPS_SUFFIX
+
+INFRASTRUCTURE_TOPICS = frozenset({"/rosout", "/parameter_events"})
 
 
 @dataclass(frozen=True)
@@ -71,7 +77,9 @@ def unmatched(
     every endpoint of a waited node (and of the plant itself: its sim-time clock) on its topic.
     """
     missing: list[str] = []
-    plant_topics = set(view.matched_subscriptions) | set(view.matched_publishers)
+    plant_topics = (
+        set(view.matched_subscriptions) | set(view.matched_publishers)
+    ) - INFRASTRUCTURE_TOPICS
     touching: set[str] = set()
     for endpoints in (view.subscribers, view.publishers):
         for topic in plant_topics:
@@ -94,7 +102,7 @@ def unmatched(
         ("subscription", view.subscribers, view.matched_subscriptions),
         ("publisher", view.publishers, view.matched_publishers),
     ):
-        for topic in sorted(matched):
+        for topic in sorted(set(matched) - INFRASTRUCTURE_TOPICS):
             owners = [o for n in endpoints.get(topic, ()) if (o := _owner(n, waited, plant))]
             if matched[topic] < len(owners):
                 missing.append(

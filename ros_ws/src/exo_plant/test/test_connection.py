@@ -58,3 +58,20 @@ def test_a_node_with_no_endpoint_yet_and_strangers_do_not_count() -> None:
     )
     missing = unmatched(view, ["pd", "recorder", "perturbation"])
     assert missing == ["perturbation has no endpoint on the plant's topics yet"]
+
+
+def test_rosout_and_parameter_events_say_only_that_a_node_exists() -> None:
+    """A recorder whose node is up but whose taps have not subscribed yet is not connected."""
+    early = {t: [*SUBS.get(t, [])] for t in SUBS}
+    for t in early:
+        early[t] = [n for n in early[t] if n != "recorder_taps"]
+    view = _view(
+        nodes=frozenset({"plant", "pd", "recorder"}),
+        subscribers={**early, "/parameter_events": ["plant", "pd", "recorder"]},
+        publishers={**PUBS, "/rosout": ["plant", "pd", "recorder"]},
+        matched_subscriptions={"/clock": 2, "/joint_states": 1, "/rosout": 0},
+        matched_publishers={"/joint_commands": 1, "/parameter_events": 3},
+    )
+    assert unmatched(view, ["pd", "recorder"]) == [
+        "recorder has no endpoint on the plant's topics yet"
+    ]

@@ -95,6 +95,7 @@ from rclpy.experimental import EventsExecutor
 from rclpy.logging import LoggingSeverity
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.publisher import Publisher
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 from rclpy.subscription import Subscription
@@ -311,7 +312,7 @@ class RecorderNode(Node):
         self._offers: dict[str, dict[tuple[int, ...], rosbag2.OfferedQos]] = {}
         self._publisher_counts: dict[str, int] = {}
         self._warned: set[str] = set()
-        self._status_pub = self.create_publisher(DiagnosticArray, STATUS_TOPIC, 10)
+        self._status_pub: Publisher | None = None  # made last in _start (see there)
         try:
             config = self._start(argv, parameter_overrides or [])
         except BaseException:
@@ -373,6 +374,9 @@ class RecorderNode(Node):
         # The clock's queue is emptied last: then every /clock published before a message
         # taken in the same drain is taken too, which the stamping needs (SimTimeStamper).
         self._routes.sort(key=lambda r: r.is_clock)
+        # Only now an endpoint on a topic the plant also has (/diagnostics): a plant waiting for
+        # this recorder (exo_plant.connection) must not see it before its taps subscribe.
+        self._status_pub = self.create_publisher(DiagnosticArray, STATUS_TOPIC, 10)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._drain_timer = self.create_timer(config.drain_period_s, self._drain, clock=steady)
         if config.status_period_s > 0.0:
@@ -405,7 +409,8 @@ class RecorderNode(Node):
             + [KeyValue(key="overflows", value=str(self._overflows))],
         )
         try:
-            self._status_pub.publish(DiagnosticArray(status=[status]))
+            if self._status_pub is not None:
+                self._status_pub.publish(DiagnosticArray(status=[status]))
         except RuntimeError:  # the context went down in between: nobody is listening
             return
 

@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 
 from exo_core.errors import ExoError
-from exo_plant.models.walker9 import CONTACT_POINT_NAMES, Walker9Params
+from exo_plant.models.walker9 import CONTACT_POINT_NAMES, Segment, Walker9Params
 
 KP_N_M_RAD = 800.0  # the joints held straight
 KD_N_M_S_RAD = 60.0
@@ -46,10 +46,12 @@ def _standing_law(q: np.ndarray, qd: np.ndarray, out: np.ndarray) -> None:
         )
 
 
-def _body(name: str, pos: tuple[float, float], mass: float, inertia: float, com: Any) -> str:
+def _body(name: str, pos: tuple[float, float], seg: Segment) -> str:
+    """An opening body tag at ``pos`` (x, z) with the segment's mass, inertia, centre of mass."""
+    (cx, cy), inertia = seg.com_m, seg.inertia_kg_m2
     return (
         f'<body name="{name}" pos="{pos[0]} 0 {pos[1]}">'
-        f'<inertial pos="{com[0]} 0 {com[1]}" mass="{mass}" '
+        f'<inertial pos="{cx} 0 {cy}" mass="{seg.mass_kg}" '
         f'diaginertia="{inertia} {inertia} {inertia}"/>'
     )
 
@@ -69,26 +71,12 @@ def walker9_mjcf(params: Walker9Params | None = None) -> str:
     legs = []
     for side in ("r", "l"):
         legs.append(
-            _body(
-                f"thigh_{side}", (0.0, 0.0), p.thigh.mass_kg, p.thigh.inertia_kg_m2, p.thigh.com_m
-            )
+            _body(f"thigh_{side}", (0.0, 0.0), p.thigh)
             + f'<joint name="hip_{side}" {joint}/>'
-            + _body(
-                f"shank_{side}",
-                (0.0, -p.thigh.length_m),
-                p.shank.mass_kg,
-                p.shank.inertia_kg_m2,
-                p.shank.com_m,
-            )
+            + _body(f"shank_{side}", (0.0, -p.thigh.length_m), p.shank)
             + f'<joint name="knee_{side}" {joint}/>'
             + _sphere(f"knee_{side}", (0.0, 0.0))
-            + _body(
-                f"foot_{side}",
-                (0.0, -p.shank.length_m),
-                p.foot.mass_kg,
-                p.foot.inertia_kg_m2,
-                p.foot.com_m,
-            )
+            + _body(f"foot_{side}", (0.0, -p.shank.length_m), p.foot)
             + f'<joint name="ankle_{side}" {joint}/>'
             + _sphere(f"ankle_{side}", (0.0, 0.0))
             + _sphere(f"heel_{side}", p.heel_m)
@@ -105,7 +93,7 @@ def walker9_mjcf(params: Walker9Params | None = None) -> str:
         f'<option timestep="{STEP_S}" integrator="implicitfast" gravity="0 0 {-p.gravity_m_s2}"/>'
         '<worldbody><geom name="floor" type="plane" size="100 1 0.1" contype="0" '
         'conaffinity="1"/>'
-        + _body("trunk", (0.0, hip_y), p.trunk.mass_kg, p.trunk.inertia_kg_m2, p.trunk.com_m)
+        + _body("trunk", (0.0, hip_y), p.trunk)
         + '<joint name="hip_x" type="slide" axis="1 0 0"/>'
         '<joint name="hip_y" type="slide" axis="0 0 1"/>'
         '<joint name="trunk" type="hinge" axis="0 -1 0"/>'

@@ -64,21 +64,18 @@ ROS2_GAMMA = 1.0 + 1.0 / math.sqrt(2.0)
 class KernelTables(NamedTuple):
     """The numbers the compiled functions read; built once per model by ``kernel_tables``.
 
-    ``geometry``: local segment vectors ``(2, 15)``; ``vec_seg`` (15) the segment of each;
-    ``chain`` (7, 7) coordinate ``q[2 + i]`` -> segment; ``paths`` (24, 15) the vectors summed
-    to each point and joint origin; ``mask`` (17, 9) the angle columns of each point's
-    Jacobian; ``mass`` (7); ``m_rot`` (9, 9); ``consts``: gravity, the contact law's k, b, mu,
-    v0, the passive law's k1, k2, b, and the flags passive, contact (1.0 or 0.0);
-    ``lower``, ``upper`` (6) the passive ranges; ``path_index`` (24, 3) the vectors of each row
-    of ``paths`` (-1: none) and ``columns`` (17, 6) the coordinates each point's Jacobian has
-    (``0, 1`` and its chain; -1: none), the sparse forms the loops read.
+    ``vec_local``: local segment vectors ``(2, 15)``; ``vec_seg`` (15) the segment of each;
+    ``chain`` (7, 7) coordinate ``q[2 + i]`` -> segment; ``mass`` (7); ``m_rot`` (9, 9);
+    ``consts``: gravity, the contact law's k, b, mu, v0, the passive law's k1, k2, b, and the
+    flags passive, contact (1.0 or 0.0); ``lower``, ``upper`` (6) the passive ranges;
+    ``path_index`` (24, 3) the vectors summed to each point and joint origin (``Walker9Batch``'s
+    paths, -1: none) and ``columns`` (17, 6) the coordinates each point's Jacobian has (``0, 1``
+    and its chain, from ``Walker9Batch``'s mask; -1: none).
     """
 
     vec_local: np.ndarray
     vec_seg: np.ndarray
     chain: np.ndarray
-    paths: np.ndarray
-    mask: np.ndarray
     mass: np.ndarray
     m_rot: np.ndarray
     consts: np.ndarray
@@ -122,8 +119,6 @@ def kernel_tables(
         np.ascontiguousarray(b._vec_local),
         np.ascontiguousarray(b._vec_seg, dtype=np.int64),
         np.ascontiguousarray(b._chain),
-        np.ascontiguousarray(b._paths),
-        np.ascontiguousarray(b._mask),
         np.ascontiguousarray(b._mass),
         np.ascontiguousarray(b._m_rot),
         consts,
@@ -173,7 +168,7 @@ def _kinematics(
         lx, ly = t.vec_local[0, v], t.vec_local[1, v]
         ws[_WS_VEC + v, 0] = lx * c - ly * sn
         ws[_WS_VEC + v, 1] = lx * sn + ly * c
-    n_rows = t.paths.shape[0]
+    n_rows = t.path_index.shape[0]
     for p in range(n_rows):
         px, py, bx, by = q[0], q[1], 0.0, 0.0
         for c in range(t.path_index.shape[1]):

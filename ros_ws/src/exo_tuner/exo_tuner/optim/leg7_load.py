@@ -31,6 +31,7 @@ from scipy.optimize import least_squares
 
 from exo_core.units import FloatArray
 from exo_plant.models.leg7 import Leg7Model
+from exo_plant.references.base import ReferenceSample
 from exo_plant.references.leg7 import JOINT_LIMITS_DEG, FourierMovement
 
 # Table 5 (FL-LQR), |peak torque| per joint, N m.
@@ -57,14 +58,24 @@ class LoadFit:
     seed: int
 
 
-def peak_torques(movement: FourierMovement, model: Leg7Model, samples: int) -> FloatArray:
-    """Frictionless inverse-dynamics |peak| per joint over ``samples`` points of one period."""
-    bare = model.with_friction(None)
+def _period(movement: FourierMovement, samples: int) -> ReferenceSample:
+    """``samples`` evenly spaced points of one period."""
     t = np.linspace(0.0, movement.phase_duration_s, samples, endpoint=False)
-    s = movement.sample_many(t)
-    tau = np.array([bare.inverse_dynamics(s.q[i], s.qd[i], s.qdd[i]) for i in range(samples)])
+    return movement.sample_many(t)
+
+
+def _peaks(bare: Leg7Model, s: ReferenceSample) -> FloatArray:
+    """|peak| per joint of ``bare``'s inverse dynamics over the samples ``s``."""
+    tau = np.array(
+        [bare.inverse_dynamics(q, qd, qdd) for q, qd, qdd in zip(s.q, s.qd, s.qdd, strict=True)]
+    )
     peaks: FloatArray = np.abs(tau).max(axis=0)
     return peaks
+
+
+def peak_torques(movement: FourierMovement, model: Leg7Model, samples: int) -> FloatArray:
+    """Frictionless inverse-dynamics |peak| per joint over ``samples`` points of one period."""
+    return _peaks(model.with_friction(None), _period(movement, samples))
 
 
 def peak_ratios(movement: FourierMovement, model: Leg7Model) -> FloatArray:
@@ -84,11 +95,11 @@ def fit_paper_load(model: Leg7Model, seed: int = 1, starts: int = 8) -> LoadFit:
     lo, hi = np.radians(np.array(JOINT_LIMITS_DEG)).T
     span = hi - lo
     target = np.array(PAPER_PEAK_TORQUES_N_M)
+    bare = model.with_friction(None)  # built once, not per residual
 
     def residuals(p: FloatArray) -> FloatArray:
-        m = _movement(p)
-        peaks = peak_torques(m, model, FIT_SAMPLES)
-        q = m.sample_many(np.linspace(0.0, m.phase_duration_s, FIT_SAMPLES, endpoint=False)).q
+        s = _period(_movement(p), FIT_SAMPLES)
+        peaks, q = _peaks(bare, s), s.q
         over = np.maximum(q - LIMIT_MARGIN * hi, 0.0).max(axis=0)
         under = np.maximum(LIMIT_MARGIN * lo - q, 0.0).max(axis=0)
         return np.concatenate((np.log(peaks / target), 10.0 * (over + under)))

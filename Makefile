@@ -36,8 +36,9 @@ $(WS)/install/.stamp: $(VENV)/.stamp $(SRC_FILES)
 	  --base-paths src ../examples --build-base build --install-base install \
 	  --event-handlers console_cohesion- status- summary+ >/dev/null
 	@touch $@
-	@# walker9's plant step is compiled by numba on first use and cached beside it: do it here,
-	@# once per build, so that the first `exo sim --model walker9` does not sit 15 s silent.
+	@# ssp4's and walker9's plant steps are compiled by numba on first use and cached beside
+	@# them: do it here, once per build, so that the first `exo sim` does not sit 3-15 s silent.
+	@./exo sim --duration 0.002 --json >/dev/null
 	@./exo sim --model walker9 --duration 0.002 --json >/dev/null
 
 demo: build

@@ -17,7 +17,10 @@ KEYS = {  # the stable keys of exo bench --json, with their units
     "headless_batched_rtf", "design_ms", "graph_rtf", "graph_recorded_rtf",
     "recorder_overhead_pct", "graph_recorder_process_rtf", "recorder_process_overhead_pct",
     "dynamics_step_us", "law_step_us", "messaging_step_us", "graph_step_us",
-    "floor_round_trip_us", "graph_step_floor_multiple", "repeats", "numpy_version",
+    "floor_round_trip_us", "graph_step_floor_multiple", "floor_loop_round_trip_us",
+    "graph_step_loop_floor_multiple", "graph_recorded_step_us",
+    "graph_recorded_step_floor_multiple", "graph_recorded_step_loop_floor_multiple", "repeats",
+    "numpy_version",
 }  # fmt: skip
 
 
@@ -41,6 +44,9 @@ def test_bench_reports_the_compiled_paths(plant: PlantConfig, controller: Contro
     assert isinstance(report["graph_rtf"], float) and report["graph_rtf"] > 0.0
     assert isinstance(report["floor_round_trip_us"], float) and report["floor_round_trip_us"] > 0
     assert report["graph_step_floor_multiple"] > 0.0
+    assert isinstance(report["floor_loop_round_trip_us"], float)
+    assert report["floor_loop_round_trip_us"] > 0.0
+    assert report["graph_recorded_step_loop_floor_multiple"] > 0.0
 
 
 def test_bench_json_prints_the_stable_keys(capfd: pytest.CaptureFixture[str]) -> None:

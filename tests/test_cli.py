@@ -235,3 +235,26 @@ def test_compare_of_leg7_runs_the_papers_load_by_default(
     assert main([*args, "--gait", "out_and_back", "--bag-dir", str(tmp_path)]) == 0
     joints = json.loads(capfd.readouterr().out)["results"]["fl_lqr"]["joints"]
     assert joints["hip_flexion"]["peak_torque_nm"] < 30.0
+
+
+@pytest.mark.parametrize(
+    ("argv", "line"),
+    [
+        (
+            ["sim", "--integrator", "euler"],
+            "exo sim: argument --integrator: invalid choice: 'euler' (choose from 'rk4', "
+            "'rosenbrock') (see exo sim --help)",
+        ),
+        (["sim", "--duration", "x"], "exo sim: argument --duration: invalid float value: 'x'"),
+        (["nope"], "exo: argument command: invalid choice: 'nope'"),
+    ],
+)
+def test_a_refused_command_line_is_one_line(
+    argv: list[str], line: str, capfd: pytest.CaptureFixture[str]
+) -> None:
+    """argparse's own refusal printed the whole usage block before its line."""
+    with pytest.raises(SystemExit) as exit_info:
+        main(argv)
+    assert exit_info.value.code == 2
+    err = capfd.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(line)

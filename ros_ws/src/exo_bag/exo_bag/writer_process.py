@@ -214,6 +214,12 @@ def decodable_check(type_name: str) -> Callable[[bytes], bool] | None:
             return False
         return True
 
+    # rclpy loads a type's C typesupport on its first use: here, not at the topic's first
+    # message, where it held the writer 39 ms and the recorder, its pipe full, with it (the
+    # first /skeleton of an ssp4 run, measured 2026-12-23).
+    from rclpy.serialization import serialize_message
+
+    typed(serialize_message(cls()))
     return typed
 
 

@@ -128,16 +128,20 @@ class Figure:
 FLOOR_TOPICS = ("/exo_bench_floor/state", "/exo_bench_floor/command")
 
 
-def rclpy_floor_us(round_trips: int = 2000, warmup: int = 200) -> float:
+def rclpy_floor_us(round_trips: int = 2000, warmup: int = 200, loop: bool = False) -> float:
     """Median round trip, us, of rclpy's own lockstep: the floor of a graph step.
 
     Two nodes in one process on one EventsExecutor; one publishes a 4-joint JointState
     (pre-serialized bytes), the other answers each with one (raw subscriptions both ways): a
     state/command ping-pong with no model, no law and no conversion, on the graph's QoS.
+    Turned one event per ``spin_once`` (the floor as the issue that set the targets measured
+    it), or with ``loop`` in the executor's own loop (``spin_until_future_complete``), which
+    is how the graph steps (``graph._Run.run_until``): the least rclpy itself can do.
     """
     import rclpy
     from rclpy.experimental import EventsExecutor
     from rclpy.serialization import serialize_message
+    from rclpy.task import Future
     from sensor_msgs.msg import JointState
 
     from exo_core.ros.messages import LOCKSTEP_QOS
@@ -156,6 +160,7 @@ def rclpy_floor_us(round_trips: int = 2000, warmup: int = 200) -> float:
         command_pub = controller.create_publisher(JointState, FLOOR_TOPICS[1], LOCKSTEP_QOS)
         times: list[float] = []
         sent = [0.0]
+        done = Future()
 
         def on_state(data: bytes) -> None:
             command_pub.publish(command)
@@ -166,6 +171,8 @@ def rclpy_floor_us(round_trips: int = 2000, warmup: int = 200) -> float:
             if len(times) < warmup + round_trips:
                 sent[0] = time.perf_counter()
                 state_pub.publish(state)
+            else:
+                done.set_result(True)
 
         controller.create_subscription(
             JointState, FLOOR_TOPICS[0], on_state, LOCKSTEP_QOS, raw=True
@@ -182,7 +189,10 @@ def rclpy_floor_us(round_trips: int = 2000, warmup: int = 200) -> float:
         sent[0] = time.perf_counter()
         state_pub.publish(state)
         while len(times) < warmup + round_trips:
-            executor.spin_once(timeout_sec=1.0)
+            if loop:
+                executor.spin_until_future_complete(done, timeout_sec=1.0)
+            else:
+                executor.spin_once(timeout_sec=1.0)
         executor.shutdown()
         plant.destroy_node()
         controller.destroy_node()
@@ -269,7 +279,9 @@ def run_bench(
             f"worst cond(I - h A) {d.max_condition:.2e} at node {d.max_condition_node}"
         )
     floor = min(rclpy_floor_us() for _ in range(repeats))
+    floor_loop = min(rclpy_floor_us(loop=True) for _ in range(repeats))
     graph_us = per_step_graph * 1e6
+    recorded_us = gr / steps * 1e6
     figures = [
         Figure(
             "scenario",
@@ -350,9 +362,32 @@ def run_bench(
             round(floor, 1),
         ),
         Figure(
+            "floor_loop_round_trip_us",
+            "rclpy floor in the executor's own loop, as the graph steps (us, median)",
+            round(floor_loop, 1),
+        ),
+        Figure(
             "graph_step_floor_multiple",
             "graph step as a multiple of the rclpy floor",
             round(graph_us / floor, 2),
+        ),
+        Figure(
+            "graph_step_loop_floor_multiple",
+            "graph step as a multiple of the loop floor",
+            round(graph_us / floor_loop, 2),
+        ),
+        Figure(
+            "graph_recorded_step_us", "per step: graph with recorder (us)", round(recorded_us, 1)
+        ),
+        Figure(
+            "graph_recorded_step_floor_multiple",
+            "graph step with recorder as a multiple of the rclpy floor",
+            round(recorded_us / floor, 2),
+        ),
+        Figure(
+            "graph_recorded_step_loop_floor_multiple",
+            "graph step with recorder as a multiple of the loop floor",
+            round(recorded_us / floor_loop, 2),
         ),
         *mujoco_figures,
         Figure("repeats", "repeats", repeats),

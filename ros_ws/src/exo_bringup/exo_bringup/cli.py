@@ -14,6 +14,7 @@ import argparse
 import sys
 from collections.abc import Sequence
 from types import ModuleType
+from typing import NoReturn
 
 from exo_core.errors import ExoError
 
@@ -41,9 +42,21 @@ def commands() -> tuple[ModuleType, ...]:
     return (run, sim, score, plot, replay, bag, compare, tune, gait, sweep, bench)
 
 
+class OneLineParser(argparse.ArgumentParser):
+    """argparse, with a refused command line said in one line (status 2), not the usage block.
+
+    The house rule for refused input; ``--help`` still prints the whole usage. Sub-commands'
+    parsers are of this class too (argparse makes them of their parent's).
+    """
+
+    def error(self, message: str) -> NoReturn:
+        """One line: the command, what was wrong, where the options are."""
+        self.exit(2, f"{self.prog}: {message} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The ``exo`` argument parser: each command module adds its own."""
-    parser = argparse.ArgumentParser(prog="exo", description=__doc__.splitlines()[0])
+    parser = OneLineParser(prog="exo", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
     for command in commands():
         command.add_parser(sub)

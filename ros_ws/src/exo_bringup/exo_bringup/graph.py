@@ -57,6 +57,9 @@ from exo_plant.perturbation import PerturbationConfig, PerturbationNodeOptions
 MATCH_TIMEOUT_S = 30.0
 DRAIN_TIMEOUT_S = 30.0
 CRASH_DRAIN_S = 0.2
+STEP_SLICE_S = 0.05
+"""Wall s the stepping runs in the executor's own loop between two looks at signals and the
+recorder (``_Run.run_until``): how late at most a SIGINT stops a run."""
 
 
 @dataclass(frozen=True)
@@ -143,7 +146,8 @@ class SignalStop:
     raises ``KeyboardInterrupt`` inside whatever callback a node is running (a traceback from
     the middle of a controller), and SIGTERM kills the process. Entered as a context manager
     (in the main thread) and given to ``run_scenario``, this object's handlers only note the
-    signal; the run looks at it after each executor turn and stops there: it freezes the graph,
+    signal; the run looks at it between executor turns (while stepping, at the end of each
+    ``STEP_SLICE_S``) and stops there: it freezes the graph,
     lets the recorder take every message published so far, finishes the bag and raises
     ``RunInterrupted``. While the nodes are being built (a law's design may take seconds) no
     callback runs, and the first signal stops the construction at once. A second signal cuts
@@ -376,6 +380,23 @@ class _Run:
         """One turn of the executor, then the checks."""
         assert self.executor is not None
         self.executor.spin_once(timeout_sec=timeout_s)
+        self._checks()
+
+    def run_until(self, future: Future, slice_s: float) -> None:
+        """Turn until ``future`` is done or ``slice_s`` has passed, then the checks.
+
+        The executor's own loop (``spin_until_future_complete``) takes the events one after
+        the other without coming back to Python between them: the lockstep's round trip costs
+        a third less than a ``spin_once`` each (rclpy's floor, 20 us against 30, measured
+        2026-12-23), so the stepping runs in slices and a failed recording is seen at the end
+        of the slice it came in. A signal is seen sooner: the plant asks before each step
+        (``PlantNode.hold_requested``) and, held, completes ``future``.
+        """
+        assert self.executor is not None
+        self.executor.spin_until_future_complete(future, timeout_sec=slice_s)
+        self._checks()
+
+    def _checks(self) -> None:
         self.stop.check()
         failure = None if self.recorder is None else self.recorder.failure
         if failure is not None:
@@ -539,7 +560,7 @@ def run_scenario(
     plant addresses its states to the node's name, and the run waits for the answer to the
     final state at most ``command_timeout_s`` (an answer it never sends is not an error here;
     the plant counts each step it missed). ``progress(step, steps)`` is told the plant's
-    position now and then (every 1024 executor turns, a few times a second). With a perturbation,
+    position now and then (every ``STEP_SLICE_S``). With a perturbation,
     the forces of its first lead interval reach the plant before step 0, the rest go out ahead
     of time as ``/clock`` advances. With ``recorder_process`` the recorder runs as a process
     of its own (on another core) and the run ends once its status reports every message; the
@@ -637,12 +658,14 @@ def run_scenario(
         wall0 = time.monotonic()
         finished = Future()
         plant.on_finished = lambda: finished.set_result(True)
+        # A signal noted inside a callback stops the stepping before the next step, so that
+        # the executor's loop does not run on to the end of its slice (_Run.run_until).
+        plant.hold_requested = lambda: bool(run.stop.signals)
+        plant.on_held = lambda: finished.set_result(False)
         plant.start()
-        turns = 0
         while not finished.done():
-            run.turn(0.1)
-            turns += 1
-            if progress is not None and turns % 1024 == 0:
+            run.run_until(finished, STEP_SLICE_S)
+            if progress is not None:
                 progress(plant.core.step_index, plant.core.n_steps)
         if progress is not None:
             progress(plant.core.step_index, plant.core.n_steps)

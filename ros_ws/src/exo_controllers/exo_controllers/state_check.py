@@ -65,11 +65,12 @@ def usable_state(
         where = {n: i for i, n in enumerate(names)}
         order = [where[n] for n in expected]
         q, qd = position[order], velocity[order]
+    # One comparison each in the usual case: NaN fails it as a value past the limit does.
+    if np.abs(q).max(initial=0.0) <= STATE_LIMIT and np.abs(qd).max(initial=0.0) <= STATE_LIMIT:
+        return q, qd
     if not (np.isfinite(q).all() and np.isfinite(qd).all()):
         return Refusal("non_finite", f"position {q.tolist()}, velocity {qd.tolist()}")
-    if np.abs(q).max(initial=0.0) > STATE_LIMIT or np.abs(qd).max(initial=0.0) > STATE_LIMIT:
-        return Refusal("out_of_range", f"position {q.tolist()}, velocity {qd.tolist()}")
-    return q, qd
+    return Refusal("out_of_range", f"position {q.tolist()}, velocity {qd.tolist()}")
 
 
 def finite(values: FloatArray) -> bool:

@@ -17,6 +17,7 @@ from __future__ import annotations
 import struct
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -31,9 +32,12 @@ class CdrError(ValueError):
     """Bytes that are not a JointState in CDR."""
 
 
-@dataclass(frozen=True)
-class JointStateData:
-    """The fields of one JointState the nodes use."""
+class JointStateData(NamedTuple):
+    """The fields of one JointState the nodes use.
+
+    A named tuple: one is made twice a lockstep step, where a frozen dataclass's construction
+    alone cost 1.5 us.
+    """
 
     t_ns: int
     frame_id: str
@@ -58,13 +62,19 @@ def cdr_string(text: str, offset: int) -> tuple[bytes, int]:
 class JointStateEncoder:
     """Serializes JointStates with a fixed ``names`` list.
 
-    The bytes from ``frame_id`` to the end of ``name`` depend only on the frame and the names, so
-    they are built once per ``frame_id`` (the graph uses a handful: who is addressed or answers).
+    Everything but the stamp and the values depends only on the frame, the names and the three
+    array lengths, so it is built once per ``(frame_id, lengths)`` (the graph uses a handful:
+    who is addressed or answers): the bytes from ``frame_id`` to the first array, and the count
+    and padding before each of the other two. A message is then those pieces joined with the
+    stamp and the values' own bytes (a float64 array's ``tobytes``, else one precompiled
+    ``struct``): 1.3 us for a 4-joint state where building each part took 5.4 (measured one
+    after the other, 2026-12-23).
     """
 
     def __init__(self, names: Sequence[str]) -> None:
         self._names = tuple(names)
         self._middles: dict[str, tuple[bytes, int]] = {}
+        self._glue: dict[tuple[str, int, int, int], tuple[bytes, bytes, bytes]] = {}
 
     def _middle(self, frame_id: str) -> tuple[bytes, int]:
         hit = self._middles.get(frame_id)
@@ -84,28 +94,65 @@ class JointStateEncoder:
             self._middles[frame_id] = hit
         return hit
 
-    def encode(
-        self,
-        t_ns: int,
-        position: Sequence[float],
-        velocity: Sequence[float],
-        effort: Sequence[float],
-        frame_id: str = "",
-    ) -> bytes:
-        """The CDR bytes of the message (payload offsets count from after the 4-byte header)."""
-        sec, nanosec = divmod(t_ns, NS_PER_S)
-        middle, offset = self._middle(frame_id)
-        parts = [HEADER_LE, STAMP.pack(sec, nanosec), middle]
-        for values in (position, velocity, effort):
-            n = len(values)
+    def _pieces(self, key: tuple[str, int, int, int]) -> tuple[bytes, bytes, bytes]:
+        """The bytes before each of the three arrays (from ``frame_id`` on, for the first)."""
+        middle, offset = self._middle(key[0])
+        glue = []
+        for n in key[1:]:
             fill = pad(offset, 4)
-            parts.append(b"\x00" * fill + U32.pack(n))
+            piece = b"\x00" * fill + U32.pack(n)
             offset += fill + 4
             if n:
                 fill = pad(offset, 8)
-                parts.append(b"\x00" * fill + struct.pack(f"<{n}d", *values))
+                piece += b"\x00" * fill
                 offset += fill + 8 * n
-        return b"".join(parts)
+            glue.append(piece)
+        pieces = (middle + glue[0], glue[1], glue[2])
+        if len(self._glue) < 64:
+            self._glue[key] = pieces
+        return pieces
+
+    def encode(
+        self,
+        t_ns: int,
+        position: Sequence[float] | FloatArray,
+        velocity: Sequence[float] | FloatArray,
+        effort: Sequence[float] | FloatArray,
+        frame_id: str = "",
+    ) -> bytes:
+        """The CDR bytes of the message (payload offsets count from after the 4-byte header).
+
+        The values may be sequences of floats or float64 arrays (written as they are).
+        """
+        sec, nanosec = divmod(t_ns, NS_PER_S)
+        key = (frame_id, len(position), len(velocity), len(effort))
+        pieces = self._glue.get(key) or self._pieces(key)
+        return b"".join(
+            (
+                HEADER_LE,
+                STAMP.pack(sec, nanosec),
+                pieces[0],
+                _values(position),
+                pieces[1],
+                _values(velocity),
+                pieces[2],
+                _values(effort),
+            )
+        )
+
+
+_PACKERS: dict[int, struct.Struct] = {}
+
+
+def _values(values: Sequence[float] | FloatArray) -> bytes:
+    """Little-endian float64 bytes of ``values`` (an array's own, else packed)."""
+    if type(values) is np.ndarray and values.dtype == _LE_F8:
+        return values.tobytes()
+    n = len(values)
+    packer = _PACKERS.get(n)
+    if packer is None:
+        packer = _PACKERS[n] = struct.Struct(f"<{n}d")
+    return packer.pack(*values)
 
 
 @dataclass(frozen=True)
@@ -123,6 +170,20 @@ class _Layout:
     counts: tuple[int, int, int]
     counts_at: tuple[int, int, int]
     arrays_at: tuple[int, int, int]
+    span: tuple[tuple[int, int], tuple[int, int], tuple[int, int], int] | None = None
+    """Where none of the arrays is empty and each starts a whole number of float64s after the
+    first: each one's ``[start, stop)`` in float64s from the first, and the float64s in all."""
+
+    @staticmethod
+    def span_of(
+        counts: tuple[int, int, int], arrays_at: tuple[int, int, int]
+    ) -> tuple[tuple[int, int], tuple[int, int], tuple[int, int], int] | None:
+        """``span`` of arrays of ``counts`` at ``arrays_at`` (None: not one aligned read)."""
+        starts = [(at - arrays_at[0]) for at in arrays_at]
+        if min(counts) == 0 or any(s % 8 for s in starts):
+            return None
+        bounds = [(s // 8, s // 8 + n) for s, n in zip(starts, counts, strict=True)]
+        return bounds[0], bounds[1], bounds[2], bounds[2][1]
 
 
 _LAYOUTS: dict[int, list[_Layout]] = {}  # by message length; a few senders and frames each
@@ -161,6 +222,17 @@ def _read_at(data: bytes, layout: _Layout) -> JointStateData | None:
     if counts != layout.counts:
         return None
     sec, nanosec = STAMP.unpack_from(data, 4)
+    span = layout.span
+    if span is not None:  # the three arrays 8-aligned to each other: one read, three views
+        values = np.frombuffer(data, _LE_F8, span[3], layout.arrays_at[0]).copy()
+        return JointStateData(
+            sec * NS_PER_S + nanosec,
+            layout.frame_id,
+            layout.names,
+            values[span[0][0] : span[0][1]],
+            values[span[1][0] : span[1][1]],
+            values[span[2][0] : span[2][1]],
+        )
     arrays = [
         np.frombuffer(data, _LE_F8, n, at).copy() if n else np.zeros(0)
         for n, at in zip(counts, layout.arrays_at, strict=True)
@@ -220,6 +292,9 @@ def _parse(data: bytes) -> JointStateData:
                 (counts[0], counts[1], counts[2]),
                 (counts_at[0], counts_at[1], counts_at[2]),
                 (arrays_at[0], arrays_at[1], arrays_at[2]),
+                _Layout.span_of(
+                    (counts[0], counts[1], counts[2]), (arrays_at[0], arrays_at[1], arrays_at[2])
+                ),
             ),
         )
     return JointStateData(

@@ -1,4 +1,4 @@
-"""``geometry_msgs/WrenchStamped`` and ``sensor_msgs/BatteryState`` as CDR bytes, for prosthesis3.
+"""``geometry_msgs/WrenchStamped``, ``sensor_msgs/BatteryState`` and ``rosgraph_msgs/Clock`` as CDR.
 
 Why this exists (rclpy does it, slowly): prosthesis3's plant publishes its belt force and its
 capacitor every control step (2 kHz in the paper's experiment, 20 kHz in its simulations), and
@@ -21,6 +21,19 @@ from exo_core.units import NS_PER_S
 
 _VEC6 = struct.Struct("<6d")
 _BATTERY = struct.Struct("<7f4B")  # voltage .. percentage; status, health, technology, present
+
+
+_CLOCK = struct.Struct("<4siI")  # the header, then builtin_interfaces/Time: sec, nanosec
+
+
+def encode_clock(t_ns: int) -> bytes:
+    """The CDR bytes of a ``rosgraph_msgs/Clock`` at ``t_ns`` (12 bytes).
+
+    The plant publishes one every control step; rclpy's conversion of the message costs 5.6 us
+    of a publish where the bytes cost 2.5 (measured in the rclpy floor's ping-pong, 2026-12-23).
+    """
+    sec, nanosec = divmod(t_ns, NS_PER_S)
+    return _CLOCK.pack(HEADER_LE, sec, nanosec)
 
 
 @dataclass(frozen=True)

@@ -106,3 +106,17 @@ def test_a_known_layout_is_read_as_a_full_parse_reads_it() -> None:
     with pytest.raises(CdrError):  # read as big-endian, the counts are absurd
         decode_joint_state(big)
     assert sum(map(len, cdr._LAYOUTS.values())) <= cdr._MAX_LAYOUTS
+
+
+@pytest.mark.parametrize("frame_id", ["", "lqr"])
+def test_arrays_encode_as_their_lists_do(frame_id: str) -> None:
+    """float64 arrays are written as their own bytes; any other values are packed: the same."""
+    enc = JointStateEncoder(["a", "bb", "ccc", "d"])
+    rng = np.random.default_rng(5)
+    pos, vel = rng.normal(size=4), rng.normal(size=(4, 2))[:, 0]  # the second not contiguous
+    eff = np.arange(4, dtype=np.float32)
+    want = enc.encode(9, pos.tolist(), vel.tolist(), eff.tolist(), frame_id)
+    assert enc.encode(9, pos, vel, eff, frame_id) == want
+    assert enc.encode(9, tuple(pos), vel, (), frame_id) == enc.encode(
+        9, pos.tolist(), vel.tolist(), [], frame_id
+    )

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from geometry_msgs.msg import WrenchStamped
 from rclpy.serialization import deserialize_message, serialize_message
+from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import BatteryState
 
 from exo_core.joint_state_cdr import CdrError
@@ -14,6 +15,7 @@ from exo_core.sensor_cdr import (
     BatteryStateEncoder,
     WrenchStampedEncoder,
     decode_wrench_stamped,
+    encode_clock,
 )
 
 
@@ -76,3 +78,11 @@ def test_a_battery_state_is_serialized_as_rclpy_does(
     assert (back.header, back.location, back.serial_number) == (msg.header, location, serial)
     assert (back.power_supply_status, back.present, back.temperature) == (2, True, 0.0)
     assert list(back.cell_voltage) == list(back.cell_temperature) == []
+
+
+@pytest.mark.parametrize("t_ns", [0, 1, 999_999_999, 1_000_000_000, 123_456_789_012])
+def test_a_clock_is_serialized_as_rclpy_does(t_ns: int) -> None:
+    msg = Clock()
+    msg.clock.sec, msg.clock.nanosec = divmod(t_ns, 10**9)
+    assert encode_clock(t_ns) == serialize_message(msg)  # no padding: the very bytes
+    assert deserialize_message(encode_clock(t_ns), Clock) == msg

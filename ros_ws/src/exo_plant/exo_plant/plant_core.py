@@ -7,8 +7,10 @@ Protocol (the same in the ROS graph and in the headless loop):
 2. The controller answers with an effort for ``t_k``; ``check_command`` accepts it whole or
    raises ``CommandError`` (NaN/inf, wrong count, unknown names).
 3. ``advance(effort)`` holds the effort (or zero, if the step went unanswered) over one control
-   period, integrating ``substeps`` steps of the configured integrator (RK4, the reference, or
-   walker9's compiled Rosenbrock-W step), then ``k += 1``.
+   period, integrating ``substeps`` steps of the configured integrator (RK4, or walker9's
+   Rosenbrock-W step), then ``k += 1``. Where the model has the integrator compiled (ssp4's
+   RK4, walker9's Rosenbrock step) the plant steps in that form; RK4 on the model's ``rhs``
+   (Pinocchio) stays the reference it is tested against (``compiled=False``).
 
 Hip force: ``set_hip_force(stamp_ns, fx)`` stores forces by stamp; over the period starting at
 ``t_k`` the plant applies the latest force whose stamp is not later than ``t_k`` (zero-order
@@ -100,7 +102,15 @@ class Measurement:
 class PlantCore:
     """One simulated plant; deterministic given its ``PlantConfig``."""
 
-    def __init__(self, config: PlantConfig, model: Model | None = None) -> None:
+    def __init__(
+        self, config: PlantConfig, model: Model | None = None, compiled: bool = True
+    ) -> None:
+        """A plant of ``config`` (on ``model`` when given, else the config's own).
+
+        ``compiled``: step in the model's compiled form where it has one for the integrator
+        (ssp4's RK4, walker9's Rosenbrock step); False steps RK4 on the model's ``rhs``
+        (Pinocchio), the reference the compiled forms are tested against.
+        """
         self.config = config
         model = (
             model
@@ -135,13 +145,15 @@ class PlantCore:
         self._index = {name: i for i, name in enumerate(self.command_names)}
         self.integrator = config.integrator or default_integrator(model)
         self.substeps = config.substeps or default_substeps(model, self.integrator)
-        # A compiled step (x, u, hip force, h, steps) -> x where the integrator is not the
-        # reference RK4 on the model's own ``rhs``.
+        # A compiled step (x, u, hip force, h, steps) -> x where the model has one for the
+        # integrator (``compiled_integrators``), else the integrator on the model's own ``rhs``
+        # (Pinocchio; ``compiled=False`` asks for it wherever the integrator has that form).
+        self.compiled = self.integrator in getattr(model, "compiled_integrators", ()) and (
+            compiled or self.integrator != INTEGRATORS[0]
+        )
         self._compiled_step: (
             Callable[[FloatArray, FloatArray, float, float, int], FloatArray] | None
-        ) = (
-            None if self.integrator == INTEGRATORS[0] else model.compiled_step(self.integrator)  # type: ignore[attr-defined]
-        )
+        ) = model.compiled_step(self.integrator) if self.compiled else None  # type: ignore[attr-defined]
         self.dt_ns = config.control_period_ns
         if config.duration_s > 0.0:
             duration, key = config.duration_s, "duration_s"
@@ -382,11 +394,15 @@ class PlantCore:
         if phase > self._phase and (np.any(self._jump[0]) or np.any(self._jump[1])):
             q, qd = q + self._jump[0], qd + self._jump[1]
             x = self.model.internal_state(q, qd)
-        if not (
-            float(np.abs(q).max()) <= STATE_LIMIT
-            and float(np.abs(qd).max()) <= STATE_LIMIT
-            and np.isfinite(x).all()
-        ):  # NaN fails the comparisons too: the run ends at the state of t_k
+        # NaN fails the comparisons too (and an infinite x makes q or qd NaN or infinite);
+        # compared as Python floats: a few values, where numpy's reductions cost 1.5 us each.
+        lim = STATE_LIMIT
+        usable = all(-lim <= v <= lim for v in q.tolist()) and all(
+            -lim <= v <= lim for v in qd.tolist()
+        )
+        if usable and x.size != q.size + qd.size:  # states beyond (q, qd): prosthesis3's drive
+            usable = bool(np.isfinite(x).all())
+        if not usable:  # the run ends at the state of t_k
             self.diverged_ns = t_next
             return
         self._effort = u

@@ -28,6 +28,7 @@ from exo_core.errors import EngineError
 from exo_core.units import NS_PER_S, FloatArray
 from exo_plant.config import PlantConfig
 from exo_plant.models.prosthesis3 import Prosthesis3Model
+from exo_plant.models.prosthesis3_kernel import plant_constants
 from exo_plant.plant_core import PlantCore
 from exo_scoring.penalty import RHO_KNEE_RAD, static_penalty, voltage_penalty
 from exo_scoring.prosthesis import DEFAULT_V_THRESHOLD_V, ProsthesisScores
@@ -104,36 +105,8 @@ def kernel_constants(core: PlantCore, gains: ImpedanceParams) -> FloatArray:
     """The model, belt, drive, limits and shared law gains as ``prosthesis_kernel``'s ``p``."""
     robot = core.model
     assert isinstance(robot, Prosthesis3Model)
-    cf, tm, drive = robot.closed_form, robot.treadmill, robot.drive
-    belt = tm.params
     p = np.empty(kern.N_CONSTANTS)
-    p[kern.MT], p[kern.M2C2], p[kern.M3L2], p[kern.M3C3], p[kern.H0] = (
-        cf.mt,
-        cf.m2c2,
-        cf.m3l2,
-        cf.m3c3,
-        cf.h0,
-    )
-    p[kern.M22], p[kern.M23], p[kern.M33] = cf.m22, cf.m23, cf.m33
-    p[kern.L2], p[kern.L3], p[kern.STANDOFF] = tm.l2, tm.l3, belt.standoff_m
-    p[kern.BELT_K], p[kern.BELT_MU], p[kern.BELT_V0] = (
-        belt.stiffness_n_m,
-        belt.friction,
-        belt.v0_m_s,
-    )
-    p[kern.BELT_V] = belt.belt_direction * belt.belt_speed_m_s
-    p[kern.COULOMB] = robot.params.coulomb1_n
-    p[kern.B2], p[kern.B3] = float(robot._damping[1]), float(robot._damping[2])
-    p[kern.A_T], p[kern.RES], p[kern.BACK_EMF] = (
-        drive.torque_constant,
-        drive.resistance_ohm,
-        drive.back_emf_damping,
-    )
-    p[kern.CAP] = drive.params.capacitance_f
-    p[kern.THRESHOLD], p[kern.BACKUP_V] = (
-        drive.params.backup_threshold_v,
-        drive.params.backup_supply_v,
-    )
+    plant_constants(robot, p)  # the plant's, as its compiled step has them
     p[kern.LIM1], p[kern.LIM2], p[kern.LIM3] = (float(v) for v in core._limit)
     p[kern.A_C] = gains.compensator_a
     p[kern.LAM1], p[kern.LAM2] = gains.lam_mc

@@ -25,33 +25,28 @@ import numpy as np
 from numba import njit
 
 from exo_plant.models.prosthesis3 import GRAVITY_M_S2, V_COULOMB_M_S
-
-# Indices into the constants vector ``p`` (see ``prosthesis_batch.kernel_constants``).
-(
-    MT,
-    M2C2,
-    M3L2,
-    M3C3,
-    H0,
-    M22,
-    M23,
-    M33,
-    L2,
-    L3,
-    STANDOFF,
-    BELT_K,
-    BELT_MU,
-    BELT_V,
-    BELT_V0,
-    COULOMB,
+from exo_plant.models.prosthesis3_kernel import (
+    A_T,
     B2,
     B3,
-    A_T,
-    RES,
     BACK_EMF,
-    CAP,
-    THRESHOLD,
     BACKUP_V,
+    CAP,
+    COULOMB,
+    M33,
+    MT,
+    N_PLANT_CONSTANTS,
+    N_STATE,
+    RES,
+    THRESHOLD,
+)
+from exo_plant.models.prosthesis3_kernel import belt as _belt
+from exo_plant.models.prosthesis3_kernel import rhs as _rhs
+from exo_plant.models.prosthesis3_kernel import terms as _terms
+
+# Indices into the constants vector ``p`` (see ``prosthesis_batch.kernel_constants``): the
+# plant's (``exo_plant.models.prosthesis3_kernel``), then the limits and the law's gains.
+(
     LIM1,
     LIM2,
     LIM3,
@@ -61,8 +56,8 @@ from exo_plant.models.prosthesis3 import GRAVITY_M_S2, V_COULOMB_M_S
     K1,
     K2,
     DT,
-) = range(33)
-N_CONSTANTS = 33
+) = range(N_PLANT_CONSTANTS, N_PLANT_CONSTANTS + 9)
+N_CONSTANTS = N_PLANT_CONSTANTS + 9
 # Columns of the kernel's result.
 (
     SQ_ERR,
@@ -75,76 +70,8 @@ N_CONSTANTS = 33
     CHARGE_END,
 ) = range(8)
 N_RESULTS = 8
-N_STATE = 10  # q1 q2 q3, rates, capacitor charge, knee work, copper loss, supply energy
-
 _G = GRAVITY_M_S2
 _VC = V_COULOMB_M_S
-
-
-@njit(cache=True, inline="always", error_model="numpy")
-def _belt(
-    p: np.ndarray, q1: float, s2: float, c2: float, s23: float, c23: float, d2: float, d3: float
-) -> tuple[float, float, float]:
-    """``(T_e1, T_e2, T_e3)`` of ``Treadmill.generalized_parts``."""
-    l2, l3 = p[L2], p[L3]
-    depth = q1 + l2 * s2 + l3 * s23 - p[STANDOFF]
-    fz = p[BELT_K] * depth * (1.0 if depth > 0.0 else 0.0)
-    vw = -d2 * (l2 * s2 + l3 * s23) - d3 * l3 * s23
-    fx = -p[BELT_MU] * fz * math.tanh((vw - p[BELT_V]) / (2.0 * p[BELT_V0]))
-    return (
-        fz,
-        fz * (l2 * c2 + l3 * c23) + fx * (l2 * s2 + l3 * s23),
-        fz * l3 * c23 + fx * l3 * s23,
-    )
-
-
-@njit(cache=True, inline="always", error_model="numpy")
-def _terms(
-    p: np.ndarray, s2: float, c2: float, s23: float, c23: float, s3: float, cos3: float
-) -> tuple[float, float, float, float, float, float, float]:
-    """``(M12, M13, M22, M23, P2, P3, h)`` of ``ClosedForm.terms`` (G2 = M12, G3 = M13)."""
-    m13 = p[M3C3] * c23
-    m12 = p[M2C2] * c2 + p[M3L2] * c2 + m13
-    p3 = p[M3C3] * s23
-    p2 = p[M2C2] * s2 + p[M3L2] * s2 + p3
-    h = p[H0] * s3
-    return m12, m13, p[M22] + 2.0 * p[H0] * cos3, p[M23] + p[H0] * cos3, p2, p3, h
-
-
-@njit(cache=True, error_model="numpy")
-def _rhs(
-    p: np.ndarray, s: np.ndarray, u1: float, u2: float, r3: float, supply: float, out: np.ndarray
-) -> None:
-    """``Prosthesis3Model.rhs`` of one state ``s`` into ``out``."""
-    q1, q2, q3, d1, d2, d3, charge = s[0], s[1], s[2], s[3], s[4], s[5], s[6]
-    a_t, res = p[A_T], p[RES]
-    volts = supply if supply > 0.0 else charge / p[CAP]
-    current = (r3 * volts - a_t * d3) / res
-    tau_m = a_t * current
-    s2, c2, s3, c3 = math.sin(q2), math.cos(q2), math.sin(q3), math.cos(q3)
-    s23, c23 = s2 * c3 + c2 * s3, c2 * c3 - s2 * s3  # four calls instead of six
-    t1, t2, t3 = _belt(p, q1, s2, c2, s23, c23, d2, d3)
-    m12, m13, m22, m23, p2, p3, h = _terms(p, s2, c2, s23, c23, s3, c3)
-    mt = p[MT]
-    # ClosedForm.solve: qdd for the joint forces by LDL^T of M.
-    b1 = (u1 - p[COULOMB] * math.tanh(d1 / _VC) - t1) + p2 * d2 * d2
-    b1 = b1 + 2.0 * p3 * d2 * d3 + p3 * d3 * d3 + _G * mt
-    b2 = (u2 - p[B2] * d2 - t2) + h * (2.0 * d2 * d3 + d3 * d3) + _G * m12
-    b3 = (tau_m - p[B3] * d3 - t3) - h * d2 * d2 + _G * m13
-    l21, l31 = m12 / mt, m13 / mt
-    dd2 = m22 - l21 * m12
-    l32 = (m23 - l31 * m12) / dd2
-    dd3 = p[M33] - l31 * m13 - l32 * l32 * dd2
-    y2 = b2 - l21 * b1
-    y3 = b3 - l31 * b1 - l32 * y2
-    x3 = y3 / dd3
-    x2 = y2 / dd2 - l32 * x3
-    out[0], out[1], out[2] = d1, d2, d3
-    out[3], out[4], out[5] = b1 / mt - l21 * x2 - l31 * x3, x2, x3
-    out[6] = 0.0 if supply > 0.0 else -r3 * current
-    out[7] = tau_m * d3
-    out[8] = res * current * current
-    out[9] = r3 * supply * current if supply > 0.0 else 0.0
 
 
 @njit(cache=True, error_model="numpy")

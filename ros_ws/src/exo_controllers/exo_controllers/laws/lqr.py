@@ -143,6 +143,10 @@ class ScheduledGainLaw(TrackingLaw):
         self._phases = max(1, round(self.reference.duration_s / self._phase_s))
         self._table_of_gains: FloatArray | None = None  # on the control grid, made on first use
 
+    def prepare(self) -> None:
+        """Make the gain table now (a node calls it at configure, not inside its first step)."""
+        self.gain_table  # noqa: B018 - built on first access
+
     @property
     def gain_table(self) -> FloatArray:
         """The feedback gain on ``[q - q0, qd - qd0]`` at each control step, made on first use."""

@@ -86,6 +86,7 @@ class ControllerNode(LifecycleNode):
                 f"--ros-args -r __node:=LAW, LAW one of {', '.join(law_names())}",
             )
         controller = controller or self.get_name()
+        self._name = self.get_name()
         self.options: ControllerNodeOptions = declare_config(self, ControllerNodeOptions)
         policy = PolicyDefaults(self, ModelPolicy.controller_defaults, self.options.duration_s)
         spec = law_spec(controller)  # refuses an unknown law before declaring anything
@@ -143,6 +144,9 @@ class ControllerNode(LifecycleNode):
             self.get_logger().error(f"configure failed: {err}")
             return TransitionCallbackReturn.FAILURE
         self.configure_error = None
+        prepare = getattr(law, "prepare", None)
+        if callable(prepare):  # tables made on first use: make them here, not in step 0's wait
+            prepare()
         self._law = law
         self._names = list(law.joint_names)
         # JointStates are taken and sent as CDR handled here (joint_state_cdr: 2-3x faster).
@@ -256,7 +260,7 @@ class ControllerNode(LifecycleNode):
             self._refuse(Refusal("undecodable", str(err)))
             return
         self._last_t_ns = msg.t_ns
-        name = self.get_name()
+        name = self._name  # fixed at start-up (rclpy's get_name() is a call into C each time)
         if msg.frame_id and msg.frame_id != name:
             self._active = False  # addressed to another controller
             return
@@ -283,7 +287,7 @@ class ControllerNode(LifecycleNode):
             self._refuse(Refusal("non_finite_effort", f"{u.tolist()} at {t_ns} ns"))
             self._reset_law()
             return
-        pub.publish(self._cmd_encoder.encode(t_ns, (), (), u.tolist(), name))
+        pub.publish(self._cmd_encoder.encode(t_ns, (), (), u, name))
         self.answered += 1
 
 

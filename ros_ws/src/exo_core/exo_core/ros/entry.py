@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import sys
@@ -87,6 +88,12 @@ def run_node[N: Node](
     Python and NumPy stops within milliseconds; one long call into C (a single blocking wait)
     finishes first, since rclpy's handler thread, not the main one, may receive the signal.
     """
+    argv = sys.argv[1:] if args is None else list(args)
+    own = argv[: argv.index("--ros-args")] if "--ros-args" in argv else argv
+    if "-h" in own or "--help" in own:  # a node takes no options of its own: say how to run it
+        with contextlib.suppress(BrokenPipeError):  # piped into head
+            print(usage(label, make), flush=True)
+        raise SystemExit(0)
     starting = [True]
     stopped_by: list[int] = []
 
@@ -121,7 +128,7 @@ def run_node[N: Node](
     if prepare is not None:
         prepare(node)
     try:
-        rclpy.spin(node)
+        spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except Exception:
@@ -137,6 +144,45 @@ def run_node[N: Node](
         code = 128 + stopped_by[0]
     if code:
         raise SystemExit(code)
+
+
+def usage(label: str, make: Callable[[], Node]) -> str:
+    """What ``EXECUTABLE --help`` prints: how to run the node, then its module's description."""
+    module = sys.modules.get(getattr(make, "__module__", ""), None)
+    text = (module.__doc__ or "").strip() if module is not None else ""
+    return (
+        f"usage: {label} [--ros-args [-p NAME:=VALUE ...] [--params-file FILE] "
+        f"[-r __node:=NAME]]\n(ros2 run <package> {label} ...; ros2 param describe /NODE NAME "
+        "describes each parameter once it runs)\n\n" + text
+    )
+
+
+SPIN_SLICE_S = 0.1
+"""Wall s ``spin`` runs in the executor's own loop between two looks at the context."""
+
+
+def spin(node: Node) -> None:
+    """Serve ``node`` until its context is shut down (SIGINT, SIGTERM, or the node itself).
+
+    On rclpy's EventsExecutor, in its own loop (``spin_until_future_complete`` of a future
+    that never completes, in slices of ``SPIN_SLICE_S``): rclpy's default executor rebuilds
+    its wait set in Python for every callback, which held a separate-process plant and
+    controller at 1.9 ms a step (ssp4, 2026-12-23); the graph in one process steps on this
+    executor too. Its loop is not woken by a shutdown, so the context is looked at between
+    slices (the recorder's ``main`` does the same).
+    """
+    from rclpy.experimental import EventsExecutor
+    from rclpy.task import Future
+
+    context = node.context
+    executor = EventsExecutor(context=context)
+    executor.add_node(node)
+    never: Future = Future()
+    try:
+        while context.ok():
+            executor.spin_until_future_complete(never, timeout_sec=SPIN_SLICE_S)
+    finally:
+        executor.shutdown()
 
 
 class _Interrupted(BaseException):

@@ -444,6 +444,25 @@ class Prosthesis3Model:
         r3, supply_v, u3 = self.drive.modulation(float(u[2]), float(x[6]))
         return np.array([u[0], u[1], r3, supply_v]), np.array([u[0], u[1], u3])
 
+    compiled_integrators: tuple[str, ...] = ("rk4",)
+    """The integrators a plant steps in compiled form (``compiled_step``) rather than by ``rhs``."""
+
+    def compiled_step(
+        self, integrator: str
+    ) -> Callable[[FloatArray, FloatArray, float, float, int], FloatArray]:
+        """``step(x, drive_input, hip_force_x_n, h, steps) -> x``: ``prosthesis3_kernel``'s RK4.
+
+        The same formulas as ``rhs`` in scalars, compiled; equal to RK4 on ``rhs`` to rounding
+        (``test_prosthesis3_kernel``).
+        """
+        from exo_plant.models import prosthesis3_kernel
+
+        if integrator not in self.compiled_integrators:
+            raise ParameterError(
+                "integrator", integrator, f"prosthesis3 has compiled {self.compiled_integrators}"
+            )
+        return prosthesis3_kernel.compiled_step(self)
+
     def rhs(self, u: FloatArray, hip_force_x_n: float) -> Callable[[FloatArray], FloatArray]:
         """``xdot`` with the drive input ``[F_hip, tau_thigh, r3, supply_v]`` held.
 

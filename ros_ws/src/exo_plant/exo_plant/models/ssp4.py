@@ -213,6 +213,27 @@ class Ssp4Model:
 
         return f_hip
 
+    compiled_integrators: tuple[str, ...] = ("rk4",)
+    """The integrators a plant steps in compiled form (``compiled_step``) rather than by ``rhs``."""
+
+    def compiled_step(
+        self, integrator: str
+    ) -> Callable[[FloatArray, FloatArray, float, float, int], FloatArray]:
+        """``step(x, u, hip_force_x_n, h, steps) -> x``: ``ssp4_kernel``'s compiled RK4.
+
+        The closed form of ``ssp4_batch`` in the plant's coordinates, equal to RK4 on ``rhs``
+        (Pinocchio) to round-off (``test_ssp4_kernel``).
+        """
+        from functools import partial
+
+        from exo_plant.models import ssp4_kernel
+
+        if integrator not in self.compiled_integrators:
+            raise ParameterError(
+                "integrator", integrator, f"ssp4 has compiled {self.compiled_integrators}"
+            )
+        return partial(ssp4_kernel.step, ssp4_kernel.kernel_tables(self.params))
+
     def hip_generalized_force(self, q: FloatArray, hip_force_x_n: float) -> FloatArray:
         """``J_hip^T [f, 0]``: only ``phi`` moves the hip, ``x_hip = -L sin(phi)``."""
         out = np.zeros(4)

@@ -588,6 +588,11 @@ class Walker9Model:
 
         return f
 
+    compiled_integrators: tuple[str, ...] = ("rosenbrock",)
+    """The integrators a plant steps in compiled form; ``rk4`` stays on ``rhs`` (Pinocchio), the
+    reference the golden RK4 cases were recorded with (``compiled_step("rk4")`` equals it to
+    1e-11)."""
+
     def compiled_step(
         self, integrator: str
     ) -> Callable[[FloatArray, FloatArray, float, float, int], FloatArray]:

@@ -75,7 +75,12 @@ from exo_core.ros.entry import run_node
 from exo_core.ros.messages import LOCKSTEP_QOS, diagnostic, ns_from_stamp
 from exo_core.ros.params import declare_config, follow_config
 from exo_core.ros.throttle import Throttle
-from exo_core.sensor_cdr import BatteryReading, BatteryStateEncoder, WrenchStampedEncoder
+from exo_core.sensor_cdr import (
+    BatteryReading,
+    BatteryStateEncoder,
+    WrenchStampedEncoder,
+    encode_clock,
+)
 from exo_core.units import NS_PER_S
 from exo_plant.config import PlantConfig, PlantNodeOptions, check_node_name
 from exo_plant.connection import GraphView, unmatched
@@ -117,6 +122,11 @@ class PlantNode(Node):
         self.finished = False
         self.verdict: str | None = None  # why the run failed (PlantCore.verdict), once finished
         self.on_finished: Callable[[], None] | None = None
+        # Whoever runs the plant in its own loop (the in-process graph) may hold it: asked
+        # before each step, True leaves the step untaken and calls on_held (once).
+        self.hold_requested: Callable[[], bool] | None = None
+        self.on_held: Callable[[], None] | None = None
+        self.held = False
         self.published = 0
         self.commands_received = 0  # every message on /joint_commands, used or not
         self.final_answered = False  # the addressed controller answered the final state
@@ -129,7 +139,6 @@ class PlantNode(Node):
         self._switch_reported: int | None = None
         self.diagnostics_published = 0
         self._names = list(self.core.joint_names)
-        self._clock_msg = ClockMsg()
         # JointStates go out as CDR built here (see joint_state_cdr: 2x faster than rclpy).
         self._encoder = JointStateEncoder(self._names)
         self._clock_pub = self.create_publisher(ClockMsg, "/clock", LOCKSTEP_QOS)
@@ -265,12 +274,7 @@ class PlantNode(Node):
 
     def _publish_state(self) -> None:
         m = self.core.measure()
-        sec, nanosec = divmod(m.t_ns, NS_PER_S)
-        # Messages are reused: rclpy serializes at publish, and building new ones costs more
-        # than the dynamics step.
-        clock = self._clock_msg
-        clock.clock.sec, clock.clock.nanosec = sec, nanosec
-        self._clock_pub.publish(clock)
+        self._clock_pub.publish(encode_clock(m.t_ns))  # serialized here (sensor_cdr)
         if self._pending_switch is not None:  # a switch takes effect at the next control step
             self.active_controller, self._pending_switch = self._pending_switch, None
             self._controller_status(
@@ -278,16 +282,13 @@ class PlantNode(Node):
             )
         if self._grf_pub is not None:
             self._publish_sensors(m)
-        encode = self._encoder.encode
+        encode = self._encoder.encode  # float64 arrays are written as they are
         q0, qd0, u0 = self.core.reference_at(m.t_ns)
-        u0_all = self.core.on_every_coordinate(u0).tolist()
-        self._ref_pub.publish(encode(m.t_ns, q0.tolist(), qd0.tolist(), u0_all, ""))
-        qd, effort = m.qd.tolist(), m.effort_applied.tolist()
+        self._ref_pub.publish(encode(m.t_ns, q0, qd0, self.core.on_every_coordinate(u0), ""))
+        qd, effort = m.qd, m.effort_applied
         # header.frame_id addresses the state to the active controller ("": any controller).
-        self._state_pub.publish(
-            encode(m.t_ns, m.q_measured.tolist(), qd, effort, self.active_controller)
-        )
-        self._truth_pub.publish(encode(m.t_ns, m.q_true.tolist(), qd, effort))
+        self._state_pub.publish(encode(m.t_ns, m.q_measured, qd, effort, self.active_controller))
+        self._truth_pub.publish(encode(m.t_ns, m.q_true, qd, effort))
         if self._skeleton_pub is not None and m.t_ns >= self._skeleton_due_ns:
             self._publish_skeleton(m.t_ns)
         self.published += 1
@@ -363,6 +364,12 @@ class PlantNode(Node):
             )
 
     def _step(self, effort: object | None) -> None:
+        if self.held or (self.hold_requested is not None and self.hold_requested()):
+            if not self.held:  # the graph stops here: this step is not taken, nor published
+                self.held = True
+                if self.on_held is not None:
+                    self.on_held()
+            return
         self.core.advance(effort)  # type: ignore[arg-type]
         diverged_ns = self.core.diverged_ns
         if diverged_ns is None:

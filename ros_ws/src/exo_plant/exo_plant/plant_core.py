@@ -319,7 +319,7 @@ class PlantCore:
         n = len(self.command_names)
         if tuple(names) == self.command_names and len(efforts) == n:
             u = np.array(efforts, dtype=float)
-            if all(math.isfinite(v) for v in efforts):
+            if all(map(math.isfinite, efforts)):
                 return u
             raise CommandError("nan", f"non-finite effort {u.tolist()}")
         if len(efforts) != len(names):
@@ -368,7 +368,7 @@ class PlantCore:
         else:
             self.stats["answered"] += 1
             u = effort
-            peak = float(np.abs(effort).max())
+            peak = max(map(abs, effort.tolist()))  # finite (check_command); a few values
             if peak > self._lowest_limit and np.any(np.abs(effort) > self._limit):
                 self.stats["saturated"] += 1
                 u = np.clip(effort, -self._limit, self._limit)
@@ -401,7 +401,7 @@ class PlantCore:
             -lim <= v <= lim for v in qd.tolist()
         )
         if usable and x.size != q.size + qd.size:  # states beyond (q, qd): prosthesis3's drive
-            usable = bool(np.isfinite(x).all())
+            usable = all(map(math.isfinite, x.tolist()))
         if not usable:  # the run ends at the state of t_k
             self.diverged_ns = t_next
             return

@@ -6,7 +6,7 @@ form one frame; frames go out as fast as the executor allows (``rate`` 0) or pac
 times the recorded speed. Publishing the recorded bytes (no decode, no re-encode) means a
 subscriber sees exactly what the graph saw.
 
-``ros2 run exo_tuner replay --ros-args -p bag_path:=run.mcap [-p rate:=1.0] [-p topics:=[...]]
+``ros2 run exo_bag replay --ros-args -p bag_path:=run.mcap [-p rate:=1.0] [-p topics:=[...]]
 [-p wait_for_subscribers:=N]``: with N > 0 it starts once its publishers have N subscriptions
 in total, so a subscriber that is still being discovered misses nothing. The parameters are
 read-only.
@@ -178,7 +178,7 @@ def replay_bag(
 
 
 def main(args: list[str] | None = None) -> None:
-    """``ros2 run exo_tuner replay``."""
+    """``ros2 run exo_bag replay``."""
     init_or_exit("replay", args)
     try:
         node = ReplayNode()
@@ -186,12 +186,17 @@ def main(args: list[str] | None = None) -> None:
         print(f"replay: {err}", file=sys.stderr)
         rclpy.try_shutdown()
         raise SystemExit(2) from None
+    executor = EventsExecutor(
+        context=node.context
+    )  # rclpy's default executor: 100s of us a message
+    executor.add_node(node)
     try:
         while rclpy.ok() and not node.done:
-            rclpy.spin_once(node, timeout_sec=0.1)
+            executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
+        executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown()
 

@@ -201,6 +201,8 @@ def decode_joint_state(data: bytes) -> JointStateData:
     senders. Anything else is parsed in full; at most ``_MAX_LAYOUTS`` layouts are kept, so a
     flood of odd messages costs speed, never memory or correctness.
     """
+    if not isinstance(data, bytes | bytearray):  # a memoryview (a bag reader's buffer)
+        data = bytes(data)
     if data[:4] == HEADER_LE:
         for layout in _LAYOUTS.get(len(data), ()):
             fast = _read_at(data, layout)
@@ -211,7 +213,7 @@ def decode_joint_state(data: bytes) -> JointStateData:
 
 def _read_at(data: bytes, layout: _Layout) -> JointStateData | None:
     """``data`` read at ``layout``'s offsets when it shares its layout, else None."""
-    if data[12 : 12 + len(layout.prefix)] != layout.prefix:
+    if not data.startswith(layout.prefix, 12):  # compared in place, no slice copied
         return None
     a, b, c = layout.counts_at
     counts = (

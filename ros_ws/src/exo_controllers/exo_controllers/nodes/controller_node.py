@@ -148,7 +148,7 @@ class ControllerNode(LifecycleNode):
         if callable(prepare):  # tables made on first use: make them here, not in step 0's wait
             prepare()
         self._law = law
-        self._names = list(law.joint_names)
+        self._names = tuple(law.joint_names)  # usable_state compares it with a tuple
         # JointStates are taken and sent as CDR handled here (joint_state_cdr: 2-3x faster).
         # Commands name the actuated joints.
         actuated = list(actuated_indices(law.model))  # type: ignore[attr-defined]

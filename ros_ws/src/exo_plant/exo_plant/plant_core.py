@@ -9,8 +9,9 @@ Protocol (the same in the ROS graph and in the headless loop):
 3. ``advance(effort)`` holds the effort (or zero, if the step went unanswered) over one control
    period, integrating ``substeps`` steps of the configured integrator (RK4, or walker9's
    Rosenbrock-W step), then ``k += 1``. Where the model has the integrator compiled (ssp4's
-   RK4, walker9's Rosenbrock step) the plant steps in that form; RK4 on the model's ``rhs``
-   (Pinocchio) stays the reference it is tested against (``compiled=False``).
+   and prosthesis3's RK4, walker9's Rosenbrock step) the plant steps in that form; RK4 on the
+   model's ``rhs`` (Pinocchio, or prosthesis3's closed form) stays the reference it is tested
+   against (``compiled=False``).
 
 Hip force: ``set_hip_force(stamp_ns, fx)`` stores forces by stamp; over the period starting at
 ``t_k`` the plant applies the latest force whose stamp is not later than ``t_k`` (zero-order
@@ -26,7 +27,7 @@ from __future__ import annotations
 import bisect
 import math
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -82,9 +83,12 @@ def run_verdict(
     return None
 
 
-@dataclass(frozen=True)
-class Measurement:
-    """What the plant publishes at one step."""
+class Measurement(NamedTuple):
+    """What the plant publishes at one step.
+
+    A named tuple: one is made every control step, where a frozen dataclass's construction cost
+    1.5 us.
+    """
 
     step: int
     t_ns: int
@@ -108,8 +112,8 @@ class PlantCore:
         """A plant of ``config`` (on ``model`` when given, else the config's own).
 
         ``compiled``: step in the model's compiled form where it has one for the integrator
-        (ssp4's RK4, walker9's Rosenbrock step); False steps RK4 on the model's ``rhs``
-        (Pinocchio), the reference the compiled forms are tested against.
+        (ssp4's and prosthesis3's RK4, walker9's Rosenbrock step); False steps RK4 on the
+        model's ``rhs``, the reference the compiled forms are tested against.
         """
         self.config = config
         model = (

@@ -114,6 +114,7 @@ from exo_core.ros.params import (
     docstring_entries,
     refuse_unknown_parameters,
 )
+from exo_core.ros.quiet import QuietAtShutdown
 
 DEFAULT_TOPICS: Final = (
     "/clock",
@@ -266,7 +267,7 @@ class _Route:
     subscription: Subscription
 
 
-class RecorderNode(Node):
+class RecorderNode(QuietAtShutdown, Node):
     """Subscribe to the configured topics (raw CDR) and write their messages to the bag.
 
     Every parameter is checked before the bag is created, so a refused one leaves no file. A
@@ -667,7 +668,9 @@ def main(args: list[str] | None = None) -> None:
     """Run the recorder until SIGINT/SIGTERM or shutdown, then finish the bag."""
     signal.signal(signal.SIGINT, _request_shutdown)
     signal.signal(signal.SIGTERM, _request_shutdown)
-    init_or_exit("recorder", args, signal_handler_options=SignalHandlerOptions.ALL)
+    init_or_exit(
+        "recorder", args, help_text=__doc__, signal_handler_options=SignalHandlerOptions.ALL
+    )
     try:
         node = RecorderNode(argv=sys.argv if args is None else args)
     except ExoError as exc:

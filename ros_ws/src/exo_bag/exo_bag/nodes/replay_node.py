@@ -47,6 +47,7 @@ from exo_core.errors import BagError, ExoError, ParameterError
 from exo_core.ros.entry import init_or_exit, keep_dds_local
 from exo_core.ros.messages import LOCKSTEP_QOS, stamp_from_ns
 from exo_core.ros.params import Kind, declare_typed, docstring_entries
+from exo_core.ros.quiet import QuietAtShutdown
 
 FRAME_PERIOD_S = 0.0002  # s, timer tick of the as-fast-as-possible mode
 SETTLE_S = 0.5  # s, wall time given to subscribers after the last frame
@@ -62,7 +63,7 @@ def message_class(type_name: str) -> Any:
         raise BagError(f"message type {type_name!r} is not installed") from None
 
 
-class ReplayNode(Node):
+class ReplayNode(QuietAtShutdown, Node):
     """Publishes the frames of one bag; ``done`` once the last frame is out."""
 
     def __init__(self, **kwargs: Any) -> None:
@@ -179,7 +180,7 @@ def replay_bag(
 
 def main(args: list[str] | None = None) -> None:
     """``ros2 run exo_bag replay``."""
-    init_or_exit("replay", args)
+    init_or_exit("replay", args, help_text=__doc__)
     try:
         node = ReplayNode()
     except (ExoError, OSError) as err:

@@ -63,6 +63,7 @@ from exo_core.joint_state_cdr import CdrError, JointStateEncoder, decode_joint_s
 from exo_core.ros.entry import run_node
 from exo_core.ros.messages import LOCKSTEP_QOS, stamp_from_ns
 from exo_core.ros.params import declare_config, declare_fields
+from exo_core.ros.quiet import QuietAtShutdown
 from exo_core.ros.throttle import Throttle
 from exo_core.sensor_cdr import decode_wrench_stamped
 from exo_plant.models.base import actuated_indices
@@ -70,7 +71,7 @@ from exo_plant.nodes.policy_defaults import PolicyDefaults
 from exo_plant.policy import ModelPolicy
 
 
-class ControllerNode(LifecycleNode):
+class ControllerNode(QuietAtShutdown, LifecycleNode):
     """Thin adapter around a ``ControlLaw``, as a lifecycle node (module docstring)."""
 
     def __init__(

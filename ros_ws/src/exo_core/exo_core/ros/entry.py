@@ -38,14 +38,42 @@ def keep_dds_local(label: str) -> None:
     )
 
 
-def init_or_exit(label: str, args: list[str] | None, **kwargs: object) -> None:
+def exit_on_help(label: str, args: list[str] | None, text: str) -> None:
+    """``EXECUTABLE -h``/``--help`` (before ``--ros-args``): print ``usage`` and exit 0.
+
+    A node takes no options of its own, so rclpy would ignore the flag and start the node.
+    """
+    argv = sys.argv[1:] if args is None else list(args)
+    own = argv[: argv.index("--ros-args")] if "--ros-args" in argv else argv
+    if "-h" in own or "--help" in own:
+        with contextlib.suppress(BrokenPipeError):  # piped into head
+            print(usage(label, text), flush=True)
+        raise SystemExit(0)
+
+
+def usage(label: str, text: str) -> str:
+    """What ``EXECUTABLE --help`` prints: how to run the node, then its description."""
+    return (
+        f"usage: {label} [--ros-args [-p NAME:=VALUE ...] [--params-file FILE] "
+        f"[-r __node:=NAME]]\n(ros2 run <package> {label} ...; ros2 param describe /NODE NAME "
+        "describes each parameter once it runs)\n\n" + text.strip()
+    )
+
+
+def init_or_exit(
+    label: str, args: list[str] | None, help_text: str | None = None, **kwargs: object
+) -> None:
     """``rclpy.init``; a malformed command line or params file is one line and status 2.
 
+    ``help_text`` given, ``-h``/``--help`` print it (``exit_on_help``) and start nothing.
     DDS discovery is kept on this machine first (``keep_dds_local``). A params file that
     cannot be read, or is not YAML, is refused before rcl sees it (``params_file_refusal``),
     in one line. rcl refuses, for instance, a list mixing integers and doubles (``Q: [1.0,
     2]``) or an override without a value (``-p Q:=``); its own log line comes before this one.
+    An argument after ``--ros-args`` that is not a ROS one (``--ros-args --help``) is one line.
     """
+    if help_text is not None:
+        exit_on_help(label, args, help_text)
     keep_dds_local(label)
     refusal = params_file_refusal(sys.argv if args is None else args)
     if refusal is not None:
@@ -53,6 +81,13 @@ def init_or_exit(label: str, args: list[str] | None, **kwargs: object) -> None:
         raise SystemExit(2)
     try:
         rclpy.init(args=args, **kwargs)  # type: ignore[arg-type]
+    except rclpy_implementation.UnknownROSArgsError as err:
+        print(
+            f"{label}: not ROS arguments after --ros-args: {err} (options such as --help go "
+            "before --ros-args)",
+            file=sys.stderr,
+        )
+        raise SystemExit(2) from None
     except rclpy_implementation.RCLError as err:
         reason = str(err).splitlines()[0].split(", at /")[0]  # without rcl's source locations
         print(f"{label}: {reason}", file=sys.stderr)
@@ -88,12 +123,8 @@ def run_node[N: Node](
     Python and NumPy stops within milliseconds; one long call into C (a single blocking wait)
     finishes first, since rclpy's handler thread, not the main one, may receive the signal.
     """
-    argv = sys.argv[1:] if args is None else list(args)
-    own = argv[: argv.index("--ros-args")] if "--ros-args" in argv else argv
-    if "-h" in own or "--help" in own:  # a node takes no options of its own: say how to run it
-        with contextlib.suppress(BrokenPipeError):  # piped into head
-            print(usage(label, make), flush=True)
-        raise SystemExit(0)
+    module = sys.modules.get(getattr(make, "__module__", ""), None)
+    exit_on_help(label, args, (module.__doc__ or "") if module is not None else "")
     starting = [True]
     stopped_by: list[int] = []
 
@@ -144,17 +175,6 @@ def run_node[N: Node](
         code = 128 + stopped_by[0]
     if code:
         raise SystemExit(code)
-
-
-def usage(label: str, make: Callable[[], Node]) -> str:
-    """What ``EXECUTABLE --help`` prints: how to run the node, then its module's description."""
-    module = sys.modules.get(getattr(make, "__module__", ""), None)
-    text = (module.__doc__ or "").strip() if module is not None else ""
-    return (
-        f"usage: {label} [--ros-args [-p NAME:=VALUE ...] [--params-file FILE] "
-        f"[-r __node:=NAME]]\n(ros2 run <package> {label} ...; ros2 param describe /NODE NAME "
-        "describes each parameter once it runs)\n\n" + text
-    )
 
 
 SPIN_SLICE_S = 0.1

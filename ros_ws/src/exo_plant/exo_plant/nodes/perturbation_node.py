@@ -19,11 +19,12 @@ from rosgraph_msgs.msg import Clock
 from exo_core.ros.entry import run_node
 from exo_core.ros.messages import LOCKSTEP_QOS, ns_from_stamp, stamp_from_ns
 from exo_core.ros.params import declare_config
+from exo_core.ros.quiet import QuietAtShutdown
 from exo_core.units import NS_PER_S
 from exo_plant.perturbation import PerturbationConfig, PerturbationNodeOptions, schedule
 
 
-class PerturbationNode(Node):
+class PerturbationNode(QuietAtShutdown, Node):
     """Thin adapter around ``exo_plant.perturbation.schedule``."""
 
     def __init__(self, **kwargs: object) -> None:

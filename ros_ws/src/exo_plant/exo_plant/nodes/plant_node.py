@@ -74,6 +74,7 @@ from exo_core.joint_state_cdr import CdrError, JointStateEncoder, decode_joint_s
 from exo_core.ros.entry import run_node
 from exo_core.ros.messages import LOCKSTEP_QOS, diagnostic, ns_from_stamp
 from exo_core.ros.params import declare_config, follow_config
+from exo_core.ros.quiet import QuietAtShutdown
 from exo_core.ros.throttle import Throttle
 from exo_core.sensor_cdr import (
     BatteryReading,
@@ -104,7 +105,7 @@ LIVE_OPTIONS = ("command_timeout_s", "real_time_factor", "wait_for_subscribers",
 """The ``PlantNodeOptions`` that ``ros2 param set`` may change during a run."""
 
 
-class PlantNode(Node):
+class PlantNode(QuietAtShutdown, Node):
     """Thin adapter around ``PlantCore``."""
 
     def __init__(self, **kwargs: object) -> None:

@@ -518,6 +518,11 @@ def test_exo_score_says_what_it_found_in_the_bag(tmp_path: Path) -> None:
     notes = json.loads(_exo("score", "--json", str(no_cmd)).stdout)["notes"]
     assert any(n.startswith("no /joint_commands") for n in notes)
 
+    # A run stopped by a signal leaves a whole file without the plant's plant/summary.
+    stopped = _copy(full, tmp_path / "stopped.mcap", lambda t: t != "/diagnostics")
+    notes = json.loads(_exo("score", "--json", str(stopped)).stdout)["notes"]
+    assert any(n.startswith("the run did not finish (no plant/summary") for n in notes), notes
+
     def nan_at_5(topic: str, index: int, data: bytes) -> bytes:
         if topic != "/ground_truth/joint_states" or index != 5:
             return data

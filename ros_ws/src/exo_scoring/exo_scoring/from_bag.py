@@ -47,6 +47,7 @@ JOINT_STATE_TYPE: Final = "sensor_msgs/msg/JointState"
 DIAGNOSTIC_ARRAY_TYPE: Final = "diagnostic_msgs/msg/DiagnosticArray"
 COMMAND_STATUS: Final = "plant/command"
 FALL_STATUS: Final = "plant/fall"
+SUMMARY_STATUS: Final = "plant/summary"  # the plant's last word: the run finished
 LATE_REASONS: Final = frozenset({LATE_REASON})
 UNANSWERED: Final = frozenset(UNANSWERED_REASONS)
 
@@ -168,6 +169,7 @@ def run_data_from_bag(path: pathlib.Path | str) -> RunData:
     steps_total = steps_late = steps_unanswered = 0
     fall_s: float | None = None
     commands = 0  # counted, never decoded
+    finished = False
     wanted = (STATE_TOPIC, TRUTH_TOPIC, REFERENCE_TOPIC, DIAGNOSTICS_TOPIC, COMMAND_TOPIC)
     for message in read_messages(path, wanted):
         if message.topic == COMMAND_TOPIC:
@@ -191,6 +193,7 @@ def run_data_from_bag(path: pathlib.Path | str) -> RunData:
             for status in message.msg.status:
                 if status.name == FALL_STATUS:
                     fall_s = _stamp_ns(message.msg) * 1e-9
+                finished = finished or status.name == SUMMARY_STATUS
                 if status.name != COMMAND_STATUS:
                     continue
                 reason = _reason(status)
@@ -211,7 +214,9 @@ def run_data_from_bag(path: pathlib.Path | str) -> RunData:
     order = true_states[stamps[0]].names
     if len(set(order)) != len(order) or not order:
         raise BagError(f"{true_topic} names its joints ambiguously: {list(order)}")
-    notes = _notes(path, steps_total, max(states), bool(truth), bool(references), bool(commands))
+    notes = _notes(
+        path, steps_total, max(states), bool(truth), bool(references), bool(commands), finished
+    )
     notes += _unmatched(states, {true_topic: true_states, REFERENCE_TOPIC: references})
     columns = {
         "q": _columns(true_states, stamps, order, "position", true_topic, required=True),
@@ -277,10 +282,13 @@ def _notes(
     truth: bool,
     reference: bool,
     commands: bool,
+    finished: bool = True,
 ) -> list[str]:
     """What a reader of the scores must know about the bag they come from.
 
     ``last_ns``: the stamp of the last state read (where a cut bag's run ends for the scores).
+    ``finished``: whether ``/diagnostics`` holds the plant's ``plant/summary``, its last word
+    (a run stopped by a signal has none, and its bag is a whole file all the same).
     """
     notes = []
     if not is_complete(path):
@@ -288,6 +296,12 @@ def _notes(
             "the bag was cut off (no summary, or rebuilt from a cut one by exo bag repair): "
             f"read up to its last complete chunk, {steps} steps, the last state at "
             f"t = {last_ns * 1e-9:.6f} s"
+        )
+    elif not finished:
+        notes.append(
+            f"the run did not finish (no {SUMMARY_STATUS} on {DIAGNOSTICS_TOPIC}: it was "
+            f"stopped, or {DIAGNOSTICS_TOPIC} was not recorded): the scores cover its {steps} "
+            f"steps, the last state at t = {last_ns * 1e-9:.6f} s"
         )
     if not truth:
         notes.append(f"no {TRUTH_TOPIC}: the measured states are taken as the true ones")

@@ -67,8 +67,8 @@ class JointStateEncoder:
     who is addressed or answers): the bytes from ``frame_id`` to the first array, and the count
     and padding before each of the other two. A message is then those pieces joined with the
     stamp and the values' own bytes (a float64 array's ``tobytes``, else one precompiled
-    ``struct``): 1.3 us for a 4-joint state where building each part took 5.4 (measured one
-    after the other, 2026-12-23).
+    ``struct``): 2.9 us for a 4-joint state from arrays, where building each part from lists
+    took 5.2 (``timeit``, measured one after the other, 2026-12-23).
     """
 
     def __init__(self, names: Sequence[str]) -> None:
@@ -196,10 +196,11 @@ def decode_joint_state(data: bytes) -> JointStateData:
 
     A little-endian message whose frame, names, array counts and length equal those of one
     parsed before is read at that one's offsets (``_Layout``): the same result as parsing it
-    (tested), in 6.3 us instead of 10.8 (a 4-joint state, measured one after the other on
-    2026-12-23), since the lockstep loop decodes two JointStates a step from a handful of
-    senders. Anything else is parsed in full; at most ``_MAX_LAYOUTS`` layouts are kept, so a
-    flood of odd messages costs speed, never memory or correctness.
+    (tested), in 3.6 us instead of 10.8 for the full parse (a 4-joint state, measured one after
+    the other on 2026-12-23; 7.0 us before the three arrays became one read), since the
+    lockstep loop decodes two JointStates a step from a handful of senders. Anything else is
+    parsed in full; at most ``_MAX_LAYOUTS`` layouts are kept, so a flood of odd messages costs
+    speed, never memory or correctness.
     """
     if not isinstance(data, bytes | bytearray):  # a memoryview (a bag reader's buffer)
         data = bytes(data)

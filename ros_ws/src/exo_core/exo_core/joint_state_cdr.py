@@ -35,8 +35,8 @@ class CdrError(ValueError):
 class JointStateData(NamedTuple):
     """The fields of one JointState the nodes use.
 
-    A named tuple: one is made twice a lockstep step, where a frozen dataclass's construction
-    alone cost 1.5 us.
+    A named tuple: two are made every lockstep step, and a frozen dataclass of these six fields
+    took 1.6 us to construct where the named tuple takes 0.9 (``timeit``, 2026-12-23).
     """
 
     t_ns: int

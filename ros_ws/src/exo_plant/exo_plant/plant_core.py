@@ -86,8 +86,8 @@ def run_verdict(
 class Measurement(NamedTuple):
     """What the plant publishes at one step.
 
-    A named tuple: one is made every control step, where a frozen dataclass's construction cost
-    1.5 us.
+    A named tuple: one is made every control step, and a frozen dataclass of these nine fields
+    took 2.2 us to construct where the named tuple takes 0.5 (``timeit``, 2026-12-23).
     """
 
     step: int

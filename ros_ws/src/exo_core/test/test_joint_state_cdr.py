@@ -120,3 +120,10 @@ def test_arrays_encode_as_their_lists_do(frame_id: str) -> None:
     assert enc.encode(9, tuple(pos), vel, (), frame_id) == enc.encode(
         9, pos.tolist(), vel.tolist(), [], frame_id
     )
+
+
+def test_a_memoryview_decodes_as_its_bytes() -> None:
+    """A reader's buffer (memoryview) reads as bytes do; the fast path compares in place."""
+    data = JointStateEncoder(["a", "b"]).encode(5, [1.0, 2.0], [3.0, 4.0], [5.0, 6.0], "x")
+    for _ in range(2):  # parsed, then at its layout
+        assert _same(decode_joint_state(memoryview(data)), decode_joint_state(data))

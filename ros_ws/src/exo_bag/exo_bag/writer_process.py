@@ -203,7 +203,7 @@ def decodable_check(type_name: str) -> Callable[[bytes], bool] | None:
     package, _, name = type_name.partition("/msg/")
     try:
         cls = getattr(importlib.import_module(f"{package}.msg"), name)
-        from rclpy.serialization import deserialize_message
+        from rclpy.serialization import deserialize_message, serialize_message
     except (ImportError, AttributeError, ValueError):
         return None
 
@@ -217,8 +217,6 @@ def decodable_check(type_name: str) -> Callable[[bytes], bool] | None:
     # rclpy loads a type's C typesupport on its first use: here, not at the topic's first
     # message, where it held the writer 39 ms and the recorder, its pipe full, with it (the
     # first /skeleton of an ssp4 run, measured 2026-12-23).
-    from rclpy.serialization import serialize_message
-
     typed(serialize_message(cls()))
     return typed
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from plant_runs import compiled_and_reference
 
 from exo_core.errors import ParameterError
 from exo_plant.config import PlantConfig
@@ -49,18 +50,9 @@ def test_the_compiled_step_is_rk4_on_the_models_rhs_to_rounding() -> None:
 
 def test_a_plant_steps_compiled_by_default_and_as_the_reference_on_request() -> None:
     config = PlantConfig(model="prosthesis3", duration_s=0.2)
-    runs = []
-    for compiled in (True, False):
-        core = PlantCore(config, compiled=compiled)
-        assert core.compiled is compiled
-        rows = []
-        while not core.done:
-            q0, _, u0 = core.reference_at(core.t_ns)
-            m = core.measure()
-            core.advance(u0 - np.array([2e4, 300.0, 30.0]) * (m.q_measured - q0))
-            rows.append(core._x.copy())
-        runs.append(np.array(rows))
-    compiled_run, reference_run = runs
+    compiled_run, reference_run = compiled_and_reference(
+        config, np.array([2e4, 300.0, 30.0]), 0.0, lambda core: core._x.copy()
+    )
     assert compiled_run.shape == reference_run.shape
     scale = 1.0 + np.abs(reference_run).max(axis=0)
     assert np.all(np.abs(compiled_run - reference_run).max(axis=0) <= 1e-10 * scale)

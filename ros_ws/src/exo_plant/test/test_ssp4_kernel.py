@@ -7,6 +7,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from plant_runs import compiled_and_reference
 
 from exo_core.errors import ParameterError
 from exo_plant.config import PlantConfig
@@ -34,19 +35,9 @@ def test_the_compiled_step_is_rk4_on_pinocchio_to_round_off(hip_force_n: float) 
 
 def test_a_plant_steps_compiled_by_default_and_as_the_reference_on_request() -> None:
     config = replace(PlantConfig(), phases=3)  # the phase jumps too
-    runs = []
-    for compiled in (True, False):
-        core = PlantCore(config, compiled=compiled)
-        assert core.compiled is compiled
-        rows = []
-        while not core.done:
-            q0, qd0, u0 = core.reference_at(core.t_ns)
-            m = core.measure()
-            u = u0 - 100.0 * (m.q_measured - q0) - 10.0 * (m.qd - qd0)
-            core.advance(u)
-            rows.append(np.concatenate((core.q, core.qd)))
-        runs.append(np.array(rows))
-    compiled_run, reference_run = runs
+    compiled_run, reference_run = compiled_and_reference(
+        config, 100.0, 10.0, lambda core: np.concatenate((core.q, core.qd))
+    )
     assert compiled_run.shape == reference_run.shape
     assert np.abs(compiled_run - reference_run).max() <= 1e-11 * np.abs(reference_run).max()
 

@@ -85,13 +85,11 @@ from dataclasses import dataclass
 from types import FrameType
 from typing import Any, Final
 
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.clock import Clock
 from rclpy.clock_type import ClockType
 from rclpy.context import Context
 from rclpy.executors import ExternalShutdownException
-from rclpy.experimental import EventsExecutor
 from rclpy.logging import LoggingSeverity
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -107,7 +105,7 @@ from exo_bag.msgdefs import normalize_type_name, starts_with_stamp, type_descrip
 from exo_bag.writer_process import TopicSpec, WriterProcess, WriterSpec
 from exo_core.config import TAPS_SUFFIX, unknown_key
 from exo_core.errors import BagError, ExoError, ParameterError
-from exo_core.ros.entry import init_or_exit
+from exo_core.ros.entry import init_or_exit, spin
 from exo_core.ros.params import (
     Kind,
     declare_typed,
@@ -677,13 +675,8 @@ def main(args: list[str] | None = None) -> None:
         print(f"recorder: {exc}", file=sys.stderr)
         try_shutdown()
         raise SystemExit(exc.exit_status) from None
-    # EventsExecutor (several times faster than the default executor); its spin() is not woken
-    # by a shutdown here, so spin in slices and look at the context between them.
-    executor = EventsExecutor()
-    executor.add_node(node)
-    try:
-        while not _stop_signals and rclpy.ok() and node.failure is None:
-            executor.spin_once(timeout_sec=0.1)
+    try:  # served as every executable is (EventsExecutor, in slices); a signal ends a slice
+        spin(node, until=lambda: bool(_stop_signals) or node.failure is not None)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

@@ -44,7 +44,7 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from exo_bag.reader import read_messages
 from exo_core.config import RATE_RANGE, check_rate
 from exo_core.errors import BagError, ExoError, ParameterError
-from exo_core.ros.entry import init_or_exit, keep_dds_local
+from exo_core.ros.entry import init_or_exit, keep_dds_local, spin
 from exo_core.ros.messages import LOCKSTEP_QOS, stamp_from_ns
 from exo_core.ros.params import Kind, declare_typed, docstring_entries
 from exo_core.ros.quiet import QuietAtShutdown
@@ -187,17 +187,11 @@ def main(args: list[str] | None = None) -> None:
         print(f"replay: {err}", file=sys.stderr)
         rclpy.try_shutdown()
         raise SystemExit(2) from None
-    executor = EventsExecutor(
-        context=node.context
-    )  # rclpy's default executor: 100s of us a message
-    executor.add_node(node)
     try:
-        while rclpy.ok() and not node.done:
-            executor.spin_once(timeout_sec=0.1)
+        spin(node, until=lambda: node.done)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
-        executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown()
 

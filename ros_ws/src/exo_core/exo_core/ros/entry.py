@@ -181,15 +181,19 @@ SPIN_SLICE_S = 0.1
 """Wall s ``spin`` runs in the executor's own loop between two looks at the context."""
 
 
-def spin(node: Node) -> None:
-    """Serve ``node`` until its context is shut down (SIGINT, SIGTERM, or the node itself).
+def spin(node: Node, until: Callable[[], bool] | None = None) -> None:
+    """Serve ``node`` until its context is shut down or ``until()`` holds.
+
+    The context goes down on SIGINT, SIGTERM or by the node itself; ``until`` (looked at
+    between slices) is a replay that is done, a recorder asked to stop.
 
     On rclpy's EventsExecutor, in its own loop (``spin_until_future_complete`` of a future
     that never completes, in slices of ``SPIN_SLICE_S``): rclpy's default executor rebuilds
     its wait set in Python for every callback, which held a separate-process plant and
     controller at 1.9 ms a step (ssp4, 2026-12-23); the graph in one process steps on this
     executor too. Its loop is not woken by a shutdown, so the context is looked at between
-    slices (the recorder's ``main`` does the same).
+    slices. Every executable serves its node here (``run_node``, the recorder's and replay's
+    ``main``).
     """
     from rclpy.experimental import EventsExecutor
     from rclpy.task import Future
@@ -199,7 +203,7 @@ def spin(node: Node) -> None:
     executor.add_node(node)
     never: Future = Future()
     try:
-        while context.ok():
+        while context.ok() and not (until is not None and until()):
             executor.spin_until_future_complete(never, timeout_sec=SPIN_SLICE_S)
     finally:
         executor.shutdown()

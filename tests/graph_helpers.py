@@ -45,8 +45,9 @@ def executable(package: str, name: str) -> str:
 
 
 def wait_for_recorder(topics: list[str], joint_state_subscribers: int = 0) -> None:
-    """Until the recorder reports a publisher on each of ``topics`` (and ``/joint_states`` has
-    that many subscribers), as a user starts ``ros2 run exo_plant plant`` once the others are up.
+    """Until the recorder reports a publisher matched on each of ``topics`` (and
+    ``/joint_states`` has that many subscribers), as a user starts ``ros2 run exo_plant plant``
+    once the others are up.
     """
     context = rclpy.Context()
     rclpy.init(context=context)
@@ -63,7 +64,7 @@ def wait_for_recorder(topics: list[str], joint_state_subscribers: int = 0) -> No
         executor.add_node(probe)
         deadline = time.monotonic() + 120.0
         while not (
-            all(int(seen.get(f"publishers {t}", "0")) >= 1 for t in topics)
+            all(int(seen.get(f"matched {t}", "0")) >= 1 for t in topics)
             and probe.count_subscribers("/joint_states") >= joint_state_subscribers
         ):
             assert time.monotonic() < deadline, f"the recorder never met {topics}: {seen}"

@@ -31,6 +31,7 @@ def _processes(scenario: Path, gains: Path, bag: Path) -> None:
     """The plant, the recorder and the outside controller, each a process of its own."""
     args = ["--ros-args", "--params-file", str(scenario), "-p", "use_sim_time:=true"]
     track = [executable("track_reference", "track"), *args, "--params-file", str(gains)]
+    track += ["-p", "wait_for_subscribers:=2"]  # its first answer waits for the recorder too
     procs: list[subprocess.Popen[bytes]] = []
     try:
         procs.append(

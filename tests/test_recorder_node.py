@@ -253,6 +253,49 @@ WATCHED = QoSProfile(  # reliable, as the recorder's subscriptions are, but with
 )
 
 
+def test_the_status_says_what_the_taps_matched_at_once_and_to_late_subscribers(
+    ctx: Context, tmp_path: Path
+) -> None:
+    """With no periodic report, a report still goes out when a tap's matches change.
+
+    The plant waits for it (``exo_plant.connection``): it subscribes when it sees the taps,
+    perhaps after the first report, which it gets anyway (transient local, the latest one).
+    """
+    from exo_bag.nodes.recorder_node import STATUS_TOPIC
+    from exo_core.ros.messages import REPORT_QOS
+
+    topic = f"/exo_rec_{uuid.uuid4().hex[:8]}/matched"
+    recorder = RecorderNode(
+        context=ctx,
+        parameter_overrides=[
+            Parameter("bag_path", value=str(tmp_path / "m.mcap")),
+            Parameter("topics", value=[topic]),
+            Parameter("types", value=["std_msgs/msg/String"]),
+            Parameter("status_period_s", value=0.0),
+        ],
+    )
+    late = rclpy.create_node(f"late_{os.getpid()}", context=ctx)
+    reports: list[dict[str, str]] = []
+    late.create_subscription(
+        DiagnosticArray,
+        STATUS_TOPIC,
+        lambda m: reports.append({kv.key: kv.value for s in m.status for kv in s.values}),
+        REPORT_QOS,
+    )
+    executor = SingleThreadedExecutor(context=ctx)
+    executor.add_node(recorder)
+    executor.add_node(late)
+    try:
+        _spin_until(executor, lambda: bool(reports))
+        assert reports[-1][f"matched {topic}"] == "0"  # made before this subscription
+        late.create_publisher(String, topic, 10)
+        _spin_until(executor, lambda: reports[-1].get(f"matched {topic}") == "1")
+    finally:
+        executor.shutdown()
+        late.destroy_node()
+        recorder.destroy_node()
+
+
 @pytest.mark.parametrize("layout", ["file", "folder"])
 def test_the_bag_holds_the_qos_each_publisher_offered_and_the_types_hash(
     ctx: Context, tmp_path: Path, layout: str

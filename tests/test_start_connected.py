@@ -44,6 +44,7 @@ def test_plant_started_first_waits_for_the_recorder_and_the_controller(tmp_path:
             subprocess.Popen([executable("exo_bag", "recorder"), *args, "-p", f"bag_path:={bag}"])
         )
         track = [executable("track_reference", "track"), *args, "--params-file", str(gains)]
+        track += ["-p", "wait_for_subscribers:=2"]  # the plant and the recorder
         procs.append(subprocess.Popen(track))
         assert plant.wait(timeout=300) == 0
         procs[1].send_signal(signal.SIGINT)

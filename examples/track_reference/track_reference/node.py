@@ -5,12 +5,19 @@ published just before the state of t_k) gives q0, qd0 and u0. Run it as any cont
 ``ros2 run track_reference track --ros-args --params-file config/ssp4.yaml``; the gains in
 ``config/`` are per joint, sized to each model's inertias (at 1 kHz a swing foot of 0.0075 kg m^2
 takes no more than kd = 2 N m s/rad).
+
+``wait_for_subscribers`` (1 by default: the plant): the first answers wait until
+``/joint_commands`` has matched that many subscriptions, then go out in order. Give 2 when a
+recorder runs in another process: DDS discovery is asymmetric, and what a publisher sends before
+it has matched the recorder's subscription never reaches the bag. Only the publisher can see its
+own matches (``get_subscription_count``).
 """
 
 import os
 import sys
 
 import rclpy
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -30,11 +37,17 @@ class Track(Node):
         self.kd = self.declare_parameter("kd", Parameter.Type.DOUBLE_ARRAY).value
         if self.kp is None or self.kd is None:
             raise SystemExit("track: give kp and kd, one per actuated joint (config/MODEL.yaml)")
+        self.wait_for = self.declare_parameter("wait_for_subscribers", 1).value
+        self.unsent: list[JointState] = []  # answers held until /joint_commands has matched
+        self.matched = False
         self.refs: dict[tuple[int, int], JointState] = {}
         self.states: dict[tuple[int, int], JointState] = {}
         self.pub = self.create_publisher(JointState, "/joint_commands", QOS)
         self.create_subscription(JointState, "/reference", self.on_reference, QOS)
         self.create_subscription(JointState, "/joint_states", self.on_state, QOS)
+        # Steady time: the sim clock stops while the plant waits for an answer.
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.flusher = self.create_timer(0.001, self.flush, clock=steady)
 
     def on_reference(self, ref: JointState) -> None:
         """Keep the reference until the state of its stamp arrives (topics keep no order)."""
@@ -59,7 +72,19 @@ class Track(Node):
             error, rate = ref.position[i] - state.position[i], ref.velocity[i] - state.velocity[i]
             cmd.name.append(state.name[i])
             cmd.effort.append(ref.effort[i] + kp * error + kd * rate)
-        self.pub.publish(cmd)
+        self.unsent.append(cmd)
+        self.flush()
+
+    def flush(self) -> None:
+        """Send the answers held, once the expected subscriptions have matched."""
+        if not self.matched:
+            if self.pub.get_subscription_count() < self.wait_for:
+                return
+            self.matched = True
+            self.flusher.cancel()
+        for cmd in self.unsent:
+            self.pub.publish(cmd)
+        self.unsent.clear()
 
 
 def main() -> None:

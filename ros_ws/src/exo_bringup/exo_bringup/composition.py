@@ -49,7 +49,8 @@ def compose(scenario: Scenario, bag_path: str | Path | None = None) -> list[Node
     takes its times from the messages. ``use_sim_time`` would only add rclpy's time source's
     own ``/clock`` subscription to each, a callback on every step (24 us each, profiled).
     ``bag_path`` (or the scenario's ``recorder: bag_path``) adds the recorder; the plant then
-    waits for it too before step 0, so that the bag holds every step.
+    waits for it too before step 0, and the controller holds its first answer until its
+    ``/joint_commands`` publisher has matched it, so that the bag holds every step.
     """
     params = scenario.node_parameters()
     recorder = dict(params.get(RECORDER, {}))
@@ -72,15 +73,17 @@ def compose(scenario: Scenario, bag_path: str | Path | None = None) -> list[Node
     specs = [
         NodeSpec("exo_plant", "plant", PLANT, plant),
         # The project's laws have an executable each; another package's runs in the generic one.
+        # Its first answer waits for its publisher to match the plant and the recorder
+        # (exo_core.ros.held: discovery is asymmetric).
         NodeSpec(
             "exo_controllers",
             name if name in CONTROLLER_NAMES else "controller",
             name,
-            dict(params[name]),
+            {**params[name], "wait_for_subscribers": 1 + int(recording)},
         ),
     ]
     if PERTURBATION in params:
-        perturbation = dict(params[PERTURBATION])
+        perturbation = {**params[PERTURBATION], "wait_for_subscribers": 1 + int(recording)}
         specs.append(NodeSpec("exo_plant", "perturbation", PERTURBATION, perturbation))
     if recording:
         specs.append(NodeSpec("exo_bag", "recorder", RECORDER, recorder))

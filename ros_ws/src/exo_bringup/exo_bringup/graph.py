@@ -50,6 +50,7 @@ from exo_core.errors import BagError, GraphError
 from exo_core.provenance import run_metadata
 from exo_core.ros.entry import keep_dds_local
 from exo_plant.config import PlantConfig, PlantNodeOptions
+from exo_plant.connection import matched_counts
 from exo_plant.nodes.perturbation_node import PerturbationNode
 from exo_plant.nodes.plant_node import PlantNode
 from exo_plant.perturbation import PerturbationConfig, PerturbationNodeOptions
@@ -269,8 +270,8 @@ class _RecorderProcess:
     """The recorder as a process of its own (as ``ros2 run exo_bag recorder`` would be).
 
     It is followed through its ``/recorder/status`` reports, taken by a node of its own
-    (``watcher``): the counts of every topic it has written. ``close`` asks it to finish the bag
-    (SIGINT) and waits for it.
+    (``watcher``): the counts of every topic it has written, and the publishers it matched.
+    ``close`` asks it to finish the bag (SIGINT) and waits for it.
     """
 
     def __init__(self, context: rclpy.Context, parameters: Mapping[str, object], tmp: Path) -> None:
@@ -278,7 +279,7 @@ class _RecorderProcess:
         values = {**parameters, "status_period_s": 0.02}
         params.write_text(yaml.safe_dump({"recorder": {"ros__parameters": values}}))
         self.counts: dict[str, int] = {}
-        self.publishers: dict[str, int] = {}
+        self.matched: dict[str, int] = {}
         self.watcher = Node(WATCHER, context=context, start_parameter_services=False)
         self.watcher.create_subscription(DiagnosticArray, STATUS_TOPIC, self._on_status, 10)
         self.proc = subprocess.Popen(
@@ -298,15 +299,13 @@ class _RecorderProcess:
         for status in msg.status:
             if status.name == "recorder/status":
                 values = {kv.key: int(kv.value) for kv in status.values}
-                prefix = "publishers "
-                self.counts = {k: v for k, v in values.items() if not k.startswith(prefix)}
-                self.publishers = {
-                    k[len(prefix) :]: v for k, v in values.items() if k.startswith(prefix)
-                }
+                # Topics are the keys that are names (the others: "publishers /t", "matched /t").
+                self.counts = {k: v for k, v in values.items() if k.startswith("/")}
+                self.matched = matched_counts([(kv.key, kv.value) for kv in status.values])
 
     def connected(self, topics: list[str]) -> bool:
-        """Whether the recorder has discovered a publisher on each of ``topics``."""
-        return all(self.publishers.get(t, 0) >= 1 for t in topics)
+        """Whether the recorder has matched a publisher on each of ``topics``."""
+        return all(self.matched.get(t, 0) >= 1 for t in topics)
 
     def received(self, topic: str) -> int:
         """Messages on ``topic`` the recorder last reported as written."""

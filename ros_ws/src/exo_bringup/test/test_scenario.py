@@ -205,10 +205,13 @@ def test_the_composition_has_one_node_per_role() -> None:
         ("exo_controllers", "lqr"),
     ]
     assert plain[0].parameters["wait_for_subscribers"] == 1
+    # The controller's first answer waits for the plant, and for the recorder when it records.
+    assert plain[1].parameters["wait_for_subscribers"] == 1
     full = compose(load_scenario("walker9_type1"), bag_path="b.mcap")
     assert [n.name for n in full] == ["plant", "periodic_lqr", "perturbation", "recorder"]
     plant, ctrl, pert, rec = (n.parameters for n in full)
     assert plant["wait_for_subscribers"] == 2 and rec["bag_path"] == "b.mcap"
+    assert ctrl["wait_for_subscribers"] == 2 == pert["wait_for_subscribers"]
     # No node reads a ROS clock (compose): none takes /clock back through rclpy's time source.
     assert all("use_sim_time" not in p for p in (plant, ctrl, pert, rec))
     assert pert["kind"] == "type1" and pert["seed"] == plant["seed"]

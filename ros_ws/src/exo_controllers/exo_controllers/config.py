@@ -141,16 +141,24 @@ class ControllerNodeOptions:
         autostart: configure (design the law) and activate at start-up; false: the node
             stays unconfigured until a lifecycle transition (``ros2 lifecycle set /NAME
             configure``, then ``activate``) or a lifecycle manager asks.
+        wait_for_subscribers: ``/joint_commands`` subscriptions its publisher must have
+            matched before the first answer goes out (the plant; and the recorder, when one
+            records: ``exo run`` and the launch file set 2 then). The first answers wait for
+            them, in order (``exo_core.ros.held``): discovery is asymmetric, and a recorder in
+            another process lost the first commands without it.
     """
 
     duration_s: float = bounded(0.0, low=0.0)
     autostart: bool = True
+    wait_for_subscribers: int = bounded(1, low=0)
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.duration_s) and self.duration_s >= 0.0):
             raise ParameterError(
                 "duration_s", self.duration_s, "must be finite and >= 0 (0: the whole reference)"
             )
+        if self.wait_for_subscribers < 0:
+            raise ParameterError("wait_for_subscribers", self.wait_for_subscribers, "must be >= 0")
 
     @classmethod
     def from_mapping(cls, values: Mapping[str, object]) -> ControllerNodeOptions:

@@ -138,6 +138,12 @@ TAPS_SUFFIX = "_taps"
 recorder, ``exo_bag.nodes.recorder_node``); the plant counts that node's endpoints as its owner's
 (``exo_plant.connection``)."""
 
+MATCHED_KEY_PREFIX = "matched "
+"""Such a node reports, on ``<its name>/status`` (a ``diagnostic_msgs/DiagnosticArray``), how many
+publishers its helper has matched on each topic, key ``matched TOPIC``: the plant cannot see
+matches between two other nodes (a controller's ``/joint_commands`` and the recorder's taps), and
+waits for this report before step 0 (``exo_plant.connection``)."""
+
 STRINGS = tuple[str, ...]
 """The annotation of a field that is a list of strings (a ROS string array)."""
 

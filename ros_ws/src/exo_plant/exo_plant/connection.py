@@ -10,11 +10,17 @@ What the plant can see: which nodes run, each topic's endpoints by node (DDS dis
 its own publishers and subscriptions how many endpoints actually matched. So the check is exact
 for every pair with the plant on one side. For two other nodes (the controller's
 ``/joint_commands`` to the recorder) it can only see that both endpoints were discovered, not
-that they matched each other; the controller answers step 0 only after the plant's first state
-has gone out, which leaves that pair the time of a round trip more.
+that they matched each other. That was not enough: discovery of the two sides is asymmetric, and
+with the recorder in a process of its own the bag lost the first commands (all of them in about
+one short run in seven, measured), the controller's writer matching the recorder's reader only
+after step 0.
 
-A node that takes its messages through a helper node named ``<name>_taps`` (the recorder,
-``exo_bag.nodes.recorder_node``) owns that node's endpoints.
+So a node that takes its messages through a helper node named ``<name>_taps`` (the recorder,
+``exo_bag.nodes.recorder_node``) owns that node's endpoints, and reports on ``<name>/status``
+how many publishers the helper has matched on each topic (``exo_core.config.MATCHED_KEY_PREFIX``).
+The plant waits for a report in which each topic's matches are at least the publishers of the
+waited nodes (and its own) that it sees on the topic. A publisher of another node that happens
+to match instead of a waited one would be counted for it: those nodes are not part of the run.
 
 Every rclpy node has endpoints on ``/rosout`` and ``/parameter_events`` from its first moment, as
 the plant does: those say only that the node exists, not that it is ready (a recorder's come
@@ -26,7 +32,7 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
-from exo_core.config import TAPS_SUFFIX
+from exo_core.config import MATCHED_KEY_PREFIX, TAPS_SUFFIX
 
 INFRASTRUCTURE_TOPICS = frozenset({"/rosout", "/parameter_events"})
 
@@ -43,6 +49,8 @@ class GraphView:
             has matched.
         matched_publishers: Per topic the plant takes, the publishers its subscription has
             matched.
+        reports: Per node with a helper (``<name>_taps``) that has reported, the publishers
+            the helper has matched on each topic it takes; a node missing here has not reported.
     """
 
     nodes: frozenset[str]
@@ -50,6 +58,24 @@ class GraphView:
     publishers: Mapping[str, Sequence[str]] = field(default_factory=dict)
     matched_subscriptions: Mapping[str, int] = field(default_factory=dict)
     matched_publishers: Mapping[str, int] = field(default_factory=dict)
+    reports: Mapping[str, Mapping[str, int]] = field(default_factory=dict)
+
+
+def reporters(nodes: frozenset[str], waited: Sequence[str]) -> list[str]:
+    """The waited nodes that run a helper (``<name>_taps``): each must report its matches."""
+    return [name for name in waited if f"{name}{TAPS_SUFFIX}" in nodes]
+
+
+def matched_counts(values: Sequence[tuple[str, str]]) -> dict[str, int]:
+    """The ``matched TOPIC`` entries of a status report's key/value pairs, by topic.
+
+    A value that is not a count is left out (that topic then counts as not matched yet).
+    """
+    counts: dict[str, int] = {}
+    for key, value in values:
+        if key.startswith(MATCHED_KEY_PREFIX) and value.isdigit():
+            counts[key[len(MATCHED_KEY_PREFIX) :]] = int(value)
+    return counts
 
 
 def _owner(node: str, waited: Sequence[str], plant: str) -> str | None:
@@ -74,7 +100,9 @@ def unmatched(
     Every node of ``waited`` must be running and have an endpoint on a topic of the plant's;
     the ``controller`` (when it is waited for) must take ``state_topic`` and publish on
     ``command_topic``; and each of the plant's publishers and subscriptions must have matched
-    every endpoint of a waited node (and of the plant itself: its sim-time clock) on its topic.
+    every endpoint of a waited node (and of the plant itself: its sim-time clock) on its topic;
+    and each waited node with a helper must have reported matching, on every topic it takes, at
+    least the publishers of waited nodes and the plant seen there (``view.publishers``).
     """
     missing: list[str] = []
     plant_topics = (
@@ -108,5 +136,16 @@ def unmatched(
                 missing.append(
                     f"{topic}: {matched[topic]} of {len(owners)} {kind}s matched "
                     f"({', '.join(sorted(set(owners)))})"
+                )
+    for name in reporters(view.nodes, waited):
+        report = view.reports.get(name)
+        if report is None:
+            missing.append(f"{name} has not reported its matches yet ({name}/status)")
+            continue
+        for topic in sorted(report):
+            owners = [n for n in view.publishers.get(topic, ()) if _owner(n, waited, plant)]
+            if report[topic] < len(owners):
+                missing.append(
+                    f"{name} matched {report[topic]} of {len(owners)} publishers on {topic}"
                 )
     return missing

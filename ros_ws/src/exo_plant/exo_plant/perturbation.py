@@ -84,16 +84,23 @@ class PerturbationNodeOptions:
             The schedule of a longer span begins with that of a shorter one, so a run's forces
             do not depend on it.
         lead_s: how far ahead of its stamp each force goes out, s.
+        wait_for_subscribers: ``/hip_force`` subscriptions its publisher must have matched
+            before the first force goes out (the plant; and the recorder, when one records:
+            ``exo run`` and the launch file set 2 then); the forces wait, in order
+            (``exo_core.ros.held``: DDS discovery is asymmetric).
     """
 
     duration_s: float = bounded(0.0, low=0.0)
     lead_s: float = bounded(0.5, low=0.0)
+    wait_for_subscribers: int = bounded(1, low=0)
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.duration_s) and self.duration_s >= 0.0):
             raise ParameterError("duration_s", self.duration_s, "must be >= 0 (0: follow /clock)")
         if not (math.isfinite(self.lead_s) and self.lead_s > 0.0):
             raise ParameterError("lead_s", self.lead_s, "must be > 0")
+        if self.wait_for_subscribers < 0:
+            raise ParameterError("wait_for_subscribers", self.wait_for_subscribers, "must be >= 0")
 
     @classmethod
     def from_mapping(cls, values: Mapping[str, object]) -> PerturbationNodeOptions:

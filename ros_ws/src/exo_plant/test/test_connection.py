@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from exo_plant.connection import GraphView, unmatched
+from exo_plant.connection import GraphView, matched_counts, unmatched
 
 NODES = frozenset({"plant", "pd", "recorder", "recorder_taps"})
 SUBS = {
@@ -20,6 +20,7 @@ def _view(**changes: object) -> GraphView:
         "publishers": PUBS,
         "matched_subscriptions": {"/clock": 3, "/joint_states": 2},
         "matched_publishers": {"/joint_commands": 1},
+        "reports": {"recorder": {"/clock": 1, "/joint_states": 1, "/joint_commands": 1}},
     }
     values.update(changes)
     return GraphView(**values)  # type: ignore[arg-type]
@@ -75,3 +76,36 @@ def test_rosout_and_parameter_events_say_only_that_a_node_exists() -> None:
     assert unmatched(view, ["pd", "recorder"]) == [
         "recorder has no endpoint on the plant's topics yet"
     ]
+
+
+def test_a_recorder_that_has_not_reported_its_matches_is_named() -> None:
+    """Its taps are there, but the plant cannot see what they matched until it says so."""
+    view = _view(reports={})
+    assert unmatched(view, ["pd", "recorder"], controller="pd") == [
+        "recorder has not reported its matches yet (recorder/status)"
+    ]
+
+
+def test_a_command_publisher_the_recorder_has_not_matched_keeps_step_0_back() -> None:
+    """The race it closes: both ends discovered, the controller's writer not matched yet."""
+    report = {"/clock": 1, "/joint_states": 1, "/joint_commands": 0}
+    view = _view(reports={"recorder": report})
+    assert unmatched(view, ["pd", "recorder"], controller="pd") == [
+        "recorder matched 0 of 1 publishers on /joint_commands"
+    ]
+
+
+def test_a_strangers_publisher_is_not_waited_for() -> None:
+    view = _view(publishers={**PUBS, "/joint_commands": ["pd", "echo"]})
+    assert unmatched(view, ["pd", "recorder"], controller="pd") == []
+
+
+def test_matched_counts_reads_the_matched_entries_only() -> None:
+    values = [
+        ("/joint_states", "12"),
+        ("publishers /joint_states", "1"),
+        ("matched /joint_states", "1"),
+        ("matched /clock", "x"),
+        ("overflows", "0"),
+    ]
+    assert matched_counts(values) == {"/joint_states": 1}

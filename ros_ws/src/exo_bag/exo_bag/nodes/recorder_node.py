@@ -65,11 +65,16 @@ Parameters:
         it): a chunk in progress is finished at least this often, for slow runs.
     drain_period_s (double): Period of taking the subscriptions' messages, s (0.01 by default;
         must be > 0).
-    status_period_s (double): Period of the ``/recorder/status`` report, s (0.1 by default; 0
-        disables it): a ``diagnostic_msgs/DiagnosticArray`` whose values are the message count
-        of every recorded topic (key: the topic) and the publishers it has discovered on it
-        (key: ``publishers TOPIC``), so a supervisor in another process knows when the recorder
-        is connected, and when it has everything before it asks it to finish.
+    status_period_s (double): Period of the ``~/status`` report (``/recorder/status``), s (0.1
+        by default; 0 disables the periodic report): a ``diagnostic_msgs/DiagnosticArray``
+        whose values are the message count of every recorded topic (key: the topic), the
+        publishers discovered on it (key: ``publishers TOPIC``) and those its subscription has
+        matched (key: ``matched TOPIC``), so a supervisor in another process knows when the
+        recorder is connected, and when it has everything before it asks it to finish. A report
+        also goes out, whatever this period, whenever a subscription's matched publishers
+        change: the plant waits for the one that says the recorder matched every publisher of
+        the run (``exo_plant.connection``). The publisher is transient local, depth 1: who
+        subscribes late gets the latest report at once.
 """
 
 from __future__ import annotations
@@ -103,9 +108,10 @@ from rclpy.utilities import try_shutdown
 from exo_bag import rosbag2
 from exo_bag.msgdefs import normalize_type_name, starts_with_stamp, type_description_hash
 from exo_bag.writer_process import TopicSpec, WriterProcess, WriterSpec
-from exo_core.config import TAPS_SUFFIX, unknown_key
+from exo_core.config import MATCHED_KEY_PREFIX, TAPS_SUFFIX, unknown_key
 from exo_core.errors import BagError, ExoError, ParameterError
 from exo_core.ros.entry import init_or_exit, spin
+from exo_core.ros.messages import REPORT_QOS
 from exo_core.ros.params import (
     Kind,
     declare_typed,
@@ -142,6 +148,7 @@ DEFAULT_TYPES: Final = (
 )
 CLOCK_TYPE: Final = "rosgraph_msgs/msg/Clock"
 STATUS_TOPIC: Final = "/recorder/status"
+"""Where the recorder of the default name reports (``~/status``, ``<namespace>/<name>/status``)."""
 TAP_DEPTH: Final = 5000
 """History depth of each recording subscription: what it holds between two drains. Fast DDS
 keeps at most 5000 samples per reader by default (its resource limits), whatever the depth."""
@@ -310,6 +317,7 @@ class RecorderNode(QuietAtShutdown, Node):
         self._type_hashes: dict[str, str] = {}
         self._offers: dict[str, dict[tuple[int, ...], rosbag2.OfferedQos]] = {}
         self._publisher_counts: dict[str, int] = {}
+        self._matched: dict[str, int] = {}  # as last reported
         self._warned: set[str] = set()
         self._status_pub: Publisher | None = None  # made last in _start (see there)
         try:
@@ -375,19 +383,32 @@ class RecorderNode(QuietAtShutdown, Node):
         self._routes.sort(key=lambda r: r.is_clock)
         # Only now an endpoint on a topic the plant also has (/diagnostics): a plant waiting for
         # this recorder (exo_plant.connection) must not see it before its taps subscribe.
-        self._status_pub = self.create_publisher(DiagnosticArray, STATUS_TOPIC, 10)
+        self._status_pub = self.create_publisher(DiagnosticArray, "~/status", REPORT_QOS)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._drain_timer = self.create_timer(config.drain_period_s, self._drain, clock=steady)
         if config.status_period_s > 0.0:
             self.create_timer(config.status_period_s, self._on_status, clock=steady)
         self._watch_publishers()  # those already there (the in-process graph's)
+        self._report()  # the first report: nothing matched yet, perhaps
         return config
 
+    def _matches(self) -> dict[str, int]:
+        """The publishers each recording subscription has matched, by topic."""
+        return {r.topic: r.subscription.get_publisher_count() for r in self._routes}
+
     def _on_status(self) -> None:
-        """Report the message count of every recorded topic."""
+        """Take what arrived, then report (the periodic report)."""
         self._drain()
+        self._report()
+
+    def _report(self) -> None:
+        """Publish the status: counts, publishers discovered and matched, overflows."""
         if not self.context.ok():
             return  # shutting down (SIGINT): the graph can no longer be asked
+        try:
+            self._matched = self._matches()
+        except RuntimeError:  # rclpy's RCLError: the context went down since the check
+            return
         publishers = self._watch_publishers()
         if publishers is None:  # rclpy's RCLError: the context went down since the check
             return
@@ -400,11 +421,15 @@ class RecorderNode(QuietAtShutdown, Node):
             message = "recording"
         status = DiagnosticStatus(
             level=DiagnosticStatus.ERROR if bad else DiagnosticStatus.OK,
-            name="recorder/status",
+            name=f"{self.get_name()}/status",
             message=message,
             hardware_id="exostack",
             values=[KeyValue(key=t, value=str(n)) for t, n in self._received.items()]
             + [KeyValue(key=f"publishers {t}", value=str(n)) for t, n in publishers.items()]
+            + [
+                KeyValue(key=f"{MATCHED_KEY_PREFIX}{t}", value=str(n))
+                for t, n in self._matched.items()
+            ]
             + [KeyValue(key="overflows", value=str(self._overflows))],
         )
         try:
@@ -532,6 +557,12 @@ class RecorderNode(QuietAtShutdown, Node):
                 )
         for topic in first:  # their publishers are known by now: their channels carry them
             self._look_at_publishers(topic)
+        try:
+            rematched = self._matches() != self._matched
+        except RuntimeError:  # the context is down
+            rematched = False
+        if rematched:
+            self._report()  # at once: a plant may be waiting for it
         if batch and self._failure is None:
             try:
                 self._bag.send(batch)

@@ -61,6 +61,7 @@ from exo_controllers.state_check import REASONS, Refusal, finite, usable_state
 from exo_core.errors import ExoError, ParameterError
 from exo_core.joint_state_cdr import CdrError, JointStateEncoder, decode_joint_state
 from exo_core.ros.entry import run_node
+from exo_core.ros.held import HeldPublisher
 from exo_core.ros.messages import LOCKSTEP_QOS, stamp_from_ns
 from exo_core.ros.params import declare_config, declare_fields
 from exo_core.ros.quiet import QuietAtShutdown
@@ -99,6 +100,7 @@ class ControllerNode(QuietAtShutdown, LifecycleNode):
         self._law: ControlLaw | None = None
         self.configure_error: ExoError | None = None  # why the last configure failed
         self._cmd_pub: Publisher | None = None
+        self._cmd_out: HeldPublisher | None = None  # _cmd_pub, held until matched
         self._subs: list[Subscription] = []
         self.answered = 0
         self._active = False
@@ -178,6 +180,7 @@ class ControllerNode(QuietAtShutdown, LifecycleNode):
     def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
         """Answer states from now on: the command publisher exists while the node is active."""
         self._cmd_pub = self.create_publisher(JointState, "/joint_commands", LOCKSTEP_QOS)
+        self._cmd_out = HeldPublisher(self, self._cmd_pub, self.options.wait_for_subscribers)
         self._active = False  # the first state addressed here starts the law afresh
         return TransitionCallbackReturn.SUCCESS
 
@@ -186,6 +189,7 @@ class ControllerNode(QuietAtShutdown, LifecycleNode):
         if self._cmd_pub is not None:
             self.destroy_publisher(self._cmd_pub)
             self._cmd_pub = None
+            self._cmd_out = None
         self._waiting = None
         return TransitionCallbackReturn.SUCCESS
 
@@ -252,7 +256,7 @@ class ControllerNode(QuietAtShutdown, LifecycleNode):
             self._on_state(data)
 
     def _on_state(self, data: bytes) -> None:
-        pub = self._cmd_pub
+        pub = self._cmd_out
         if pub is None:
             return  # configured, not active: states are not answered
         try:

@@ -6,7 +6,7 @@ from collections.abc import Sequence
 
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from exo_core.units import NS_PER_S
 
@@ -14,6 +14,15 @@ from exo_core.units import NS_PER_S
 LOCKSTEP_QOS = QoSProfile(
     history=HistoryPolicy.KEEP_LAST, depth=1000, reliability=ReliabilityPolicy.RELIABLE
 )
+REPORT_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=1,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
+"""A node's status report (the recorder's ``~/status``): the latest one, kept for late joiners
+(the plant subscribes when it sees the recorder's helper node; ``ros2 topic echo`` shows the
+current status at once)."""
 
 
 def stamp_from_ns(t_ns: int) -> Time:

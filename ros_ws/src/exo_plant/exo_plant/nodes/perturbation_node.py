@@ -4,7 +4,9 @@
 
 Parameters: the fields of ``exo_plant.perturbation.PerturbationConfig`` (``kind``, ``seed``,
 ``interval_s``, ...) and of ``PerturbationNodeOptions`` (``duration_s``, ``lead_s``), all
-read-only; ``ros2 param describe`` gives each one's entry in those docstrings. Each
+read-only; ``ros2 param describe`` gives each one's entry in those docstrings. The first
+forces wait until ``/hip_force`` has matched ``wait_for_subscribers`` subscriptions
+(``exo_core.ros.held``). Each
 ``geometry_msgs/WrenchStamped`` on ``/hip_force`` carries the sim time from which it holds in
 ``header.stamp`` and the force in ``wrench.force.x`` (N, + forward). The first ``lead_s`` of the
 schedule goes out at ``start()`` (or with the first ``/clock``), the rest as ``/clock`` advances.
@@ -17,6 +19,7 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
 from exo_core.ros.entry import run_node
+from exo_core.ros.held import HeldPublisher
 from exo_core.ros.messages import LOCKSTEP_QOS, ns_from_stamp, stamp_from_ns
 from exo_core.ros.params import declare_config
 from exo_core.ros.quiet import QuietAtShutdown
@@ -37,7 +40,11 @@ class PerturbationNode(QuietAtShutdown, Node):
             self.entries = schedule(self.config, self.options.duration_s)
         self.published = 0
         self._lead_ns = round(self.options.lead_s * NS_PER_S)
-        self._pub = self.create_publisher(WrenchStamped, "/hip_force", LOCKSTEP_QOS)
+        self._pub = HeldPublisher(
+            self,
+            self.create_publisher(WrenchStamped, "/hip_force", LOCKSTEP_QOS),
+            self.options.wait_for_subscribers,
+        )
         self.create_subscription(Clock, "/clock", self._on_clock, LOCKSTEP_QOS)
 
     def start(self) -> None:

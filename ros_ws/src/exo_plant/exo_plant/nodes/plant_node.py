@@ -72,7 +72,7 @@ from exo_core.config import shown
 from exo_core.errors import CommandError, ParameterError
 from exo_core.joint_state_cdr import CdrError, JointStateEncoder, decode_joint_state
 from exo_core.ros.entry import run_node
-from exo_core.ros.messages import LOCKSTEP_QOS, diagnostic, ns_from_stamp
+from exo_core.ros.messages import LOCKSTEP_QOS, REPORT_QOS, diagnostic, ns_from_stamp
 from exo_core.ros.params import declare_config, follow_config
 from exo_core.ros.quiet import QuietAtShutdown
 from exo_core.ros.throttle import Throttle
@@ -84,7 +84,7 @@ from exo_core.sensor_cdr import (
 )
 from exo_core.units import NS_PER_S
 from exo_plant.config import PlantConfig, PlantNodeOptions, check_node_name
-from exo_plant.connection import GraphView, unmatched
+from exo_plant.connection import GraphView, matched_counts, reporters, unmatched
 from exo_plant.nodes.policy_defaults import PolicyDefaults
 from exo_plant.nodes.skeleton_markers import SkeletonMarkers
 from exo_plant.plant_core import Measurement, PlantCore
@@ -184,6 +184,9 @@ class PlantNode(QuietAtShutdown, Node):
         self._started = False
         self._created = time.monotonic()
         self._waiting_log = Throttle(5.0)
+        # The matches reported by each waited node with a helper (exo_plant.connection).
+        self._reports: dict[str, dict[str, int]] = {}
+        self._report_subs: set[str] = set()
         self.start_failure: str | None = None  # why step 0 never came (start_timeout_s)
         self._waiting_since = 0.0
         self._pending: object | None = None  # effort accepted for the current step (paced mode)
@@ -506,12 +509,28 @@ class PlantNode(QuietAtShutdown, Node):
             self._answer(None)
 
     def graph_view(self) -> GraphView:
-        """What this node sees of the graph: nodes, endpoints by topic, its own matches."""
+        """What this node sees of the graph: nodes, endpoints by topic, its own matches.
+
+        Seeing a waited node's helper (``<name>_taps``) for the first time, it subscribes to
+        that node's ``<name>/status``, whose reports say what the helper matched.
+        """
+        nodes = frozenset(self.get_node_names())
+        for name in reporters(nodes, self.options.wait_for_nodes):
+            if name not in self._report_subs:
+                self._report_subs.add(name)
+                self.create_subscription(
+                    DiagnosticArray,
+                    f"{name}/status",
+                    lambda msg, name=name: self._on_report(name, msg),
+                    REPORT_QOS,
+                )
         own_pubs = {p.topic_name: p for p in self.publishers}
         own_subs = {s.topic_name: s for s in self.subscriptions}
-        topics = sorted(set(own_pubs) | set(own_subs))
+        reports = {name: dict(report) for name, report in self._reports.items()}
+        topics = sorted(set(own_pubs) | set(own_subs) | {t for r in reports.values() for t in r})
         return GraphView(
-            nodes=frozenset(self.get_node_names()),
+            nodes=nodes,
+            reports=reports,
             subscribers={
                 t: [i.node_name for i in self.get_subscriptions_info_by_topic(t)] for t in topics
             },
@@ -521,6 +540,15 @@ class PlantNode(QuietAtShutdown, Node):
             matched_subscriptions={t: p.get_subscription_count() for t, p in own_pubs.items()},
             matched_publishers={t: s.get_publisher_count() for t, s in own_subs.items()},
         )
+
+    def _on_report(self, name: str, msg: DiagnosticArray) -> None:
+        """A status report of the waited node ``name``: keep what its helper matched."""
+        if self._started:
+            return
+        for status in msg.status:
+            counts = matched_counts([(kv.key, kv.value) for kv in status.values])
+            if counts:
+                self._reports[name] = counts
 
     def unconnected(self) -> list[str]:
         """What keeps step 0 back (``exo_plant.connection``); empty when all is connected."""

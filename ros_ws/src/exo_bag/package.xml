@@ -8,6 +8,8 @@
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
+  <!-- the installed types' layouts (exo_bag.cdr_check); every generated message imports it -->
+  <exec_depend>rosidl_parser</exec_depend>
   <exec_depend>exo_core</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>

@@ -42,6 +42,7 @@ from __future__ import annotations
 
 import bisect
 import contextlib
+import fcntl
 import importlib
 import json
 import os
@@ -70,6 +71,12 @@ _ERROR_LINE = re.compile(r"error (\d+): ")  # the writer's failure reply (module
 CLOCK_HISTORY: Final = 4096
 """``/clock`` samples kept to stamp unstamped messages that come in a later batch."""
 _FRAME: Final = struct.Struct("<I")
+PIPE_BYTES: Final = 256 * 1024
+"""The pipe's buffer to the writer (Linux's default is 64 KiB): slack for the bursts in which the
+writer, on a busy 2-core machine, is not scheduled, so that the recorder does not block on a
+full pipe in the middle of the graph's step (measured in the note of 2026-12-23). What a kill of
+the writer itself loses grows by what the pipe holds then (at most this, about 250 ssp4 steps);
+a kill of the recorder loses none of it (the writer reads on to the end of its input)."""
 
 Batch = list[tuple[int, bytes, int]]
 """Messages taken from the subscriptions: ``(topic index, CDR bytes, source timestamp ns)``."""
@@ -183,9 +190,10 @@ def decodable_check(type_name: str) -> Callable[[bytes], bool] | None:
     The recorder takes any bytes a publisher sends; a message a standard reader cannot decode
     would make the whole bag unreadable to it (rosbags, ``ros2 bag``), so the writer keeps
     such messages out of the bag and counts them. JointStates, five a control step, are checked
-    by the project's own decoder, the clock by its fixed size (4 + 8 bytes); the rest by rclpy's
-    typesupport. Run here, in the writer's
-    process, the check costs the graph nothing.
+    by the project's own decoder, the clock by its fixed size (4 + 8 bytes); the rest by a walk
+    of their layout (``exo_bag.cdr_check``: 30 us for the plant's ``/skeleton``, where rclpy's
+    typesupport takes 488 us), and by rclpy's typesupport where the walk is not sure. Run in
+    the writer's process, the check costs the graph only the CPU it takes from it.
     """
     if type_name == "sensor_msgs/msg/JointState":
         from exo_core.joint_state_cdr import CdrError, decode_joint_state
@@ -204,10 +212,15 @@ def decodable_check(type_name: str) -> Callable[[bytes], bool] | None:
     try:
         cls = getattr(importlib.import_module(f"{package}.msg"), name)
         from rclpy.serialization import deserialize_message, serialize_message
+
+        from exo_bag.cdr_check import layout_check
     except (ImportError, AttributeError, ValueError):
         return None
+    sure = layout_check(cls) or (lambda data: None)
 
     def typed(data: bytes) -> bool:
+        if sure(data):  # the layout fits: rclpy would decode it (exo_bag.cdr_check)
+            return True
         try:
             deserialize_message(data, cls)
         except Exception:  # any failure to decode is a refusal
@@ -424,6 +437,9 @@ class WriterProcess:
             )
         except OSError as exc:
             raise BagError(f"cannot start the bag writer process: {exc}") from None
+        assert self._proc.stdin is not None
+        with contextlib.suppress(OSError, AttributeError):  # not Linux, or over the system's limit
+            fcntl.fcntl(self._proc.stdin.fileno(), fcntl.F_SETPIPE_SZ, PIPE_BYTES)
         try:
             self._send(spec)
             line = self._reply()

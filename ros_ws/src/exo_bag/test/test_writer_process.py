@@ -156,3 +156,20 @@ def test_a_writer_whose_recorder_died_finishes_the_bag_in_one_line(tmp_path: Pat
     ]
     assert is_complete(path)
     assert topic_counts(path) == {"/text": 3}
+
+
+def test_a_message_that_does_not_decode_is_kept_out_and_counted(tmp_path: Path) -> None:
+    """Through the layout walk (``exo_bag.cdr_check``) and, where it is not sure, rclpy."""
+    from rclpy.serialization import serialize_message
+    from visualization_msgs.msg import Marker, MarkerArray
+
+    topics = (*TOPICS, TopicSpec("/skeleton", "visualization_msgs/msg/MarkerArray", False, False))
+    good = serialize_message(MarkerArray(markers=[Marker(ns="leg", id=i) for i in range(3)]))
+    path = tmp_path / "u.mcap"
+    writer = WriterProcess(WriterSpec(str(path), {}, 4096, 0.0, topics))
+    writer.send([(CLOCK, _stamped(1), 1), (3, good, 2), (3, good[:-9], 3), (TEXT, b"\x00\x01", 4)])
+    writer.close()
+    assert writer.undecodable_counts == {"/skeleton": 1, "/text": 1}
+    assert topic_counts(path)["/skeleton"] == 1
+    [kept] = [m for m in read_messages(path) if m.topic == "/skeleton"]
+    assert [m.id for m in kept.msg.markers] == [0, 1, 2]

@@ -12,7 +12,7 @@ setup(
         ("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
         ("share/" + PACKAGE, ["package.xml"]),
     ],
-    package_data={PACKAGE: ["py.typed"]},
+    package_data={PACKAGE: ["py.typed", "ros/fastdds_profile.xml"]},
     install_requires=["setuptools"],
     # colcon test picks its pytest step from this (the tests live in test/, not installed)
     extras_require={"test": ["pytest"]},

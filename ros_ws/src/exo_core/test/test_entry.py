@@ -41,3 +41,36 @@ def test_unset_means_localhost_and_it_is_said_once(unset: str | None) -> None:
 def test_a_users_choice_is_kept_silently(chosen: str) -> None:
     result = _probe({**os.environ, "ROS_AUTOMATIC_DISCOVERY_RANGE": chosen})
     assert result.stdout.strip() == chosen and "DDS discovery" not in result.stderr
+
+
+def test_writers_ask_for_acknowledgements_every_50_ms_unless_the_user_has_a_profile(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """``prompt_acknowledgements``: the shipped profile, a user's own, another middleware."""
+    import xml.etree.ElementTree as ET
+
+    from exo_core.ros.entry import FASTDDS_PROFILE, PROFILE_VARIABLES, prompt_acknowledgements
+
+    for name in (*PROFILE_VARIABLES, "RMW_IMPLEMENTATION"):
+        monkeypatch.delenv(name, raising=False)
+    prompt_acknowledgements()
+    assert os.environ[PROFILE_VARIABLES[0]] == str(FASTDDS_PROFILE)
+    ns = {"f": "http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles"}
+    writer = ET.parse(FASTDDS_PROFILE).getroot().find("f:data_writer", ns)
+    assert writer is not None and writer.get("is_default_profile") == "true"
+    period = writer.find("f:times/f:heartbeatPeriod", ns)
+    assert period is not None
+    assert [period.findtext(f"f:{k}", namespaces=ns) for k in ("sec", "nanosec")] == [
+        "0",
+        "50000000",
+    ]
+    for name in PROFILE_VARIABLES:  # a profile of the user's own is kept
+        monkeypatch.delenv(PROFILE_VARIABLES[0], raising=False)
+        monkeypatch.setenv(name, "/their/profile.xml")
+        prompt_acknowledgements()
+        assert os.environ[name] == "/their/profile.xml"
+        assert name == PROFILE_VARIABLES[0] or PROFILE_VARIABLES[0] not in os.environ
+        monkeypatch.delenv(name)
+    monkeypatch.setenv("RMW_IMPLEMENTATION", "rmw_cyclonedds_cpp")
+    prompt_acknowledgements()
+    assert PROFILE_VARIABLES[0] not in os.environ

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import pathlib
 import signal
 import sys
 from collections.abc import Callable
@@ -18,6 +19,9 @@ from exo_core.errors import ExoError
 from exo_core.ros.params import params_file_refusal, refuse_unknown_parameters
 
 DISCOVERY_RANGE = "ROS_AUTOMATIC_DISCOVERY_RANGE"
+PROFILE_VARIABLES = ("FASTRTPS_DEFAULT_PROFILES_FILE", "FASTDDS_DEFAULT_PROFILES_FILE")
+"""Where Fast DDS looks for a user's profile file (the first is Fast DDS 2's, Jazzy's)."""
+FASTDDS_PROFILE = pathlib.Path(__file__).with_name("fastdds_profile.xml")
 
 
 def keep_dds_local(label: str) -> None:
@@ -36,6 +40,25 @@ def keep_dds_local(label: str) -> None:
         "set the variable to choose otherwise)",
         file=sys.stderr,
     )
+
+
+def prompt_acknowledgements() -> None:
+    """Have reliable writers ask for acknowledgements every 50 ms (Fast DDS's default: 3 s).
+
+    A plant started alone waits, before it exits, until its subscribers have acknowledged its
+    last messages (``PlantNode.wait_for_delivery``: discovery is asymmetric, a subscriber may
+    match late). Readers acknowledge when a writer's heartbeat asks, every 3 s by default, so
+    each ``ros2 run`` of the plant ended some 3 s after its last step: 2.5 s of its 8.2-9.0 s
+    (a 789-step ssp4 run with lqr and the recorder, 2026-12-23; 5.8-6.6 s with this). So
+    ``FASTRTPS_DEFAULT_PROFILES_FILE`` names ``fastdds_profile.xml`` here, unless the user has
+    set a profile file of their own (either variable) or another middleware. It changes only
+    that period; every QoS a node asks for is still its own.
+    """
+    if any(os.environ.get(name, "").strip() for name in PROFILE_VARIABLES):
+        return
+    if os.environ.get("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp") != "rmw_fastrtps_cpp":
+        return
+    os.environ[PROFILE_VARIABLES[0]] = str(FASTDDS_PROFILE)
 
 
 def exit_on_help(label: str, args: list[str] | None, text: str) -> None:
@@ -66,7 +89,8 @@ def init_or_exit(
     """``rclpy.init``; a malformed command line or params file is one line and status 2.
 
     ``help_text`` given, ``-h``/``--help`` print it (``exit_on_help``) and start nothing.
-    DDS discovery is kept on this machine first (``keep_dds_local``). A params file that
+    DDS discovery is kept on this machine first (``keep_dds_local``), and writers ask for
+    acknowledgements every 50 ms (``prompt_acknowledgements``). A params file that
     cannot be read, or is not YAML, is refused before rcl sees it (``params_file_refusal``),
     in one line. rcl refuses, for instance, a list mixing integers and doubles (``Q: [1.0,
     2]``) or an override without a value (``-p Q:=``); its own log line comes before this one.
@@ -75,6 +99,7 @@ def init_or_exit(
     if help_text is not None:
         exit_on_help(label, args, help_text)
     keep_dds_local(label)
+    prompt_acknowledgements()
     refusal = params_file_refusal(sys.argv if args is None else args)
     if refusal is not None:
         print(f"{label}: {refusal}", file=sys.stderr)

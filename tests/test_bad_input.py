@@ -168,8 +168,9 @@ class Intruder(Node):
 
 def test_an_answer_signed_by_another_controller_is_not_the_steps() -> None:
     """Addressed to ``pd``, the plant takes no answer signed ``intruder``: each is counted as
-    ``wrong_sender`` and the step waits; with no pd running every step times out, and the run
-    fails (``max_unanswered_share``)."""
+    ``wrong_sender`` and the step waits; with no pd running the step times out, which fails the
+    run whatever follows (``max_unanswered_share``: 1 of 3 steps), so the plant ends it there,
+    naming why (``PlantNode._end_early``)."""
     context = rclpy.Context()
     rclpy.init(context=context)
     try:
@@ -196,10 +197,10 @@ def test_an_answer_signed_by_another_controller_is_not_the_steps() -> None:
         )
         plant.start()
         spin_until(executor, lambda: plant.finished)
-        steps = plant.core.step_index
-        assert plant.faults == {"wrong_sender": steps, "timeout": steps}
-        assert plant.core.stats["unanswered"] == steps
-        assert plant.verdict is not None and "the run failed" in plant.verdict
+        assert plant.core.step_index == 0  # step 0 untaken: the run ended at its timeout
+        assert plant.faults == {"wrong_sender": 1, "timeout": 1}
+        assert plant.verdict is not None
+        assert plant.verdict.startswith("ended at step 0 of 3: controller 'pd' no longer answers")
         executor.shutdown()
         for node in (plant, intruder):
             node.destroy_node()

@@ -196,7 +196,10 @@ class PlantNodeOptions:
             if it runs and is active, else says why not.
         max_unanswered_share: the share of steps that may go without a valid command (zero
             effort: rejected, missing or late answers) before the run counts as failed: the
-            plant says so and exits with status 3 (exo run too), in [0, 1].
+            plant says so and exits with status 3 (exo run too), in [0, 1]. When the addressed
+            controller no longer answers (gone, deactivated) and its timeouts have failed the
+            run whatever follows, the plant ends the run there instead of timing out at every
+            remaining step.
         skeleton_period_s: sim s between two ``/skeleton`` messages (the model's skeleton as a
             ``visualization_msgs/MarkerArray``, ``exo_plant.skeleton``): one goes out with the
             first state at or after each multiple of it; 0 publishes none; at most

@@ -506,7 +506,45 @@ class PlantNode(QuietAtShutdown, Node):
                 + (f" ({why})" if why else ""),
                 self.core.t_ns,
             )
+            if why is not None and self._failed_whatever_follows():
+                self._end_early(why)
+                return
             self._answer(None)
+
+    def _failed_whatever_follows(self) -> bool:
+        """Whether this step's missing answer fails the run, however many of the rest come.
+
+        More than ``max_unanswered_share`` of the run's steps without a valid command fails it
+        (``run_verdict``); counted with this one, over every step the run would take.
+        """
+        unanswered = self.core.stats["unanswered"] + 1
+        return unanswered > self.options.max_unanswered_share * self.core.n_steps
+
+    def _end_early(self, why: str) -> None:
+        """End a run that has failed for good because its controller no longer answers.
+
+        A controller that died (or was deactivated, or lost its topics) leaves a plant started
+        alone waiting ``command_timeout_s`` at every step: hours for a long run. Once the
+        unanswered steps fail the run whatever follows, the plant ends it here, the step
+        untaken, with the verdict and why (status 3); a run that could still pass goes on.
+        """
+        step, total = self.core.step_index, self.core.n_steps
+        text = (
+            f"ended at step {step} of {total}: controller {self.active_controller!r} no longer "
+            f"answers ({why}), and the run has failed whatever follows"
+        )
+        self.diagnostics_published += 1
+        self._diag_pub.publish(
+            diagnostic(
+                CONTROLLER_STATUS,
+                DiagnosticStatus.ERROR,
+                text,
+                self.core.t_ns,
+                [("step", str(step)), ("n_steps", str(total))],
+            )
+        )
+        self._finish()
+        self.verdict = f"{text}; {self.verdict}" if self.verdict else text
 
     def graph_view(self) -> GraphView:
         """What this node sees of the graph: nodes, endpoints by topic, its own matches.

@@ -64,6 +64,10 @@ def test_writers_ask_for_acknowledgements_every_50_ms_unless_the_user_has_a_prof
         "0",
         "50000000",
     ]
+    discovery = "f:participant/f:rtps/f:builtin/f:discovery_config"
+    root = ET.parse(FASTDDS_PROFILE).getroot()
+    assert root.findtext(f"{discovery}/f:leaseDuration/f:sec", namespaces=ns) == "5"
+    assert root.findtext(f"{discovery}/f:leaseAnnouncement/f:sec", namespaces=ns) == "1"
     for name in PROFILE_VARIABLES:  # a profile of the user's own is kept
         monkeypatch.delenv(PROFILE_VARIABLES[0], raising=False)
         monkeypatch.setenv(name, "/their/profile.xml")

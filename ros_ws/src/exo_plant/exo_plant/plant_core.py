@@ -78,7 +78,7 @@ def run_verdict(
         return (
             f"{unanswered} of {steps} steps had no valid command "
             f"({100 * unanswered / steps:.0f} %, more than max_unanswered_share "
-            f"{100 * max_unanswered_share:.0f} %): the run failed"
+            f"{100 * max_unanswered_share:g} %): the run failed"
         )
     return None
 

@@ -3,7 +3,9 @@
 Every controller executable (``lqr``, ``pd``, ``fl_lqr``, ``pid``, ``ctc``, ``smc``) is this
 node with a different law, on the same topics, so controllers swap without touching the plant.
 Parameters are the fields of ``exo_controllers.config.ControllerNodeOptions`` (``duration_s``,
-the run's length), the shared fields of ``ControllerConfig`` and the node's law's own settings
+the run's length; ``autostart``; ``wait_for_subscribers``, the ``/joint_commands`` subscriptions
+to have matched before the first answer goes out: 1, the plant, or 2 with a recorder in another
+process), the shared fields of ``ControllerConfig`` and the node's law's own settings
 (``exo_controllers.settings``: ``/lqr`` has ``Q``, ``R``, ``nodes``, and no other law's), all
 read-only (the law is built from them at start-up) and described from their docstrings;
 ``controller`` is fixed by the executable. Defaults are

@@ -51,8 +51,10 @@ def prompt_acknowledgements() -> None:
     each ``ros2 run`` of the plant ended some 3 s after its last step: 2.5 s of its 8.2-9.0 s
     (a 789-step ssp4 run with lqr and the recorder, 2026-12-23; 5.8-6.6 s with this). So
     ``FASTRTPS_DEFAULT_PROFILES_FILE`` names ``fastdds_profile.xml`` here, unless the user has
-    set a profile file of their own (either variable) or another middleware. It changes only
-    that period; every QoS a node asks for is still its own.
+    set a profile file of their own (either variable) or another middleware. It changes that
+    period, and how soon a participant that stopped announcing itself counts as gone: 5 s
+    instead of 20 s (a plant whose controller was killed, SIGKILL, ended 20.4-20.6 s after the
+    kill; 3.6 s with a 3 s lease, measured). Every QoS a node asks for is still its own.
     """
     if any(os.environ.get(name, "").strip() for name in PROFILE_VARIABLES):
         return

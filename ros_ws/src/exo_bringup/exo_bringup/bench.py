@@ -250,8 +250,13 @@ def run_bench(
     build_law(controller_config)
     design_s = time.perf_counter() - t0
     graph, graph_rec, graph_own = [], [], []
+    floors, loop_floors = [], []
     with tempfile.TemporaryDirectory() as tmp:
         for i in range(repeats):
+            # The floors between the graph's runs, not after them: a multiple of the floor
+            # compares figures of the same minutes (these machines' speed drifts 2x in one).
+            floors.append(rclpy_floor_us())
+            loop_floors.append(rclpy_floor_us(loop=True))
             graph.append(run_graph(plant_config, controller_config, None).wall_s)
             graph_rec.append(
                 run_graph(plant_config, controller_config, Path(tmp) / f"b{i}.mcap").wall_s
@@ -278,8 +283,7 @@ def run_bench(
             f"residual {d.residual:.1e}, monodromy spectral radius {d.spectral_radius:.3f}, "
             f"worst cond(I - h A) {d.max_condition:.2e} at node {d.max_condition_node}"
         )
-    floor = min(rclpy_floor_us() for _ in range(repeats))
-    floor_loop = min(rclpy_floor_us(loop=True) for _ in range(repeats))
+    floor, floor_loop = min(floors), min(loop_floors)
     graph_us = per_step_graph * 1e6
     recorded_us = gr / steps * 1e6
     figures = [

@@ -39,6 +39,7 @@ QOS = QoSProfile(
     durability=DurabilityPolicy.VOLATILE,
 )
 TIMEOUT_S = 60.0  # bounds a hang only
+STRING = "std_msgs/msg/String"
 
 
 @pytest.fixture
@@ -61,6 +62,15 @@ def _spin_until(executor: SingleThreadedExecutor, condition: Callable[[], bool])
 
 def _subscribed(publisher: Publisher) -> Callable[[], bool]:
     return lambda: publisher.get_subscription_count() >= 1
+
+
+def _text_recorder(ctx: Context, bag: Path, topic: str, **more: object) -> RecorderNode:
+    """A recorder of one ``std_msgs/String`` topic into ``bag``, with ``more`` parameters."""
+    values: dict[str, object] = {"bag_path": str(bag), "topics": [topic], "types": [STRING]}
+    values.update(more)
+    return RecorderNode(
+        context=ctx, parameter_overrides=[Parameter(k, value=v) for k, v in values.items()]
+    )
 
 
 def test_stamp_from_cdr_both_endians() -> None:
@@ -189,14 +199,7 @@ def test_log_time_is_header_stamp_else_latest_clock(ctx: Context, tmp_path: Path
 
 def test_a_full_queue_is_reported_not_silent(ctx: Context, tmp_path: Path) -> None:
     topic = f"/exo_rec_{uuid.uuid4().hex[:8]}/text"
-    recorder = RecorderNode(
-        context=ctx,
-        parameter_overrides=[
-            Parameter("bag_path", value=str(tmp_path / "full.mcap")),
-            Parameter("topics", value=[topic]),
-            Parameter("types", value=["std_msgs/msg/String"]),
-        ],
-    )
+    recorder = _text_recorder(ctx, tmp_path / "full.mcap", topic)
     publisher_node = rclpy.create_node(f"full_pub_{os.getpid()}", context=ctx)
     executor = SingleThreadedExecutor(context=ctx)
     executor.add_node(publisher_node)  # not the recorder: nothing drains while we publish
@@ -265,15 +268,7 @@ def test_the_status_says_what_the_taps_matched_at_once_and_to_late_subscribers(
     from exo_core.ros.messages import REPORT_QOS
 
     topic = f"/exo_rec_{uuid.uuid4().hex[:8]}/matched"
-    recorder = RecorderNode(
-        context=ctx,
-        parameter_overrides=[
-            Parameter("bag_path", value=str(tmp_path / "m.mcap")),
-            Parameter("topics", value=[topic]),
-            Parameter("types", value=["std_msgs/msg/String"]),
-            Parameter("status_period_s", value=0.0),
-        ],
-    )
+    recorder = _text_recorder(ctx, tmp_path / "m.mcap", topic, status_period_s=0.0)
     late = rclpy.create_node(f"late_{os.getpid()}", context=ctx)
     reports: list[dict[str, str]] = []
     late.create_subscription(

@@ -9,6 +9,7 @@ the node counts the refusal by reason, logs it (throttled) and reports the count
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from typing import NamedTuple
 
@@ -65,8 +66,10 @@ def usable_state(
         where = {n: i for i, n in enumerate(names)}
         order = [where[n] for n in expected]
         q, qd = position[order], velocity[order]
-    # One comparison each in the usual case: NaN fails it as a value past the limit does.
-    if np.abs(q).max(initial=0.0) <= STATE_LIMIT and np.abs(qd).max(initial=0.0) <= STATE_LIMIT:
+    # One chained comparison a value in the usual case, as Python floats (a few values: 2.4 us
+    # where numpy's abs and max took 7.8, timeit): NaN fails it as a value past the limit does.
+    lim = STATE_LIMIT
+    if all(-lim <= v <= lim for v in q.tolist()) and all(-lim <= v <= lim for v in qd.tolist()):
         return q, qd
     if not (np.isfinite(q).all() and np.isfinite(qd).all()):
         return Refusal("non_finite", f"position {q.tolist()}, velocity {qd.tolist()}")
@@ -74,5 +77,8 @@ def usable_state(
 
 
 def finite(values: FloatArray) -> bool:
-    """Whether every value is finite (an effort before it is sent, a measured input)."""
-    return bool(np.isfinite(values).all())
+    """Whether every value is finite (an effort before it is sent, a measured input).
+
+    As Python floats: a few values, 0.9 us where numpy's ``isfinite().all()`` took 2.6 (timeit).
+    """
+    return all(map(math.isfinite, values.tolist()))

@@ -173,3 +173,38 @@ def test_a_ground_reaction_it_cannot_use_is_refused() -> None:
         node.destroy_node()
     finally:
         context.try_shutdown()
+
+
+def test_the_first_answer_waits_for_every_expected_subscription() -> None:
+    """``wait_for_subscribers`` 2 (a recorder records): the answer goes out once both have matched.
+
+    It is held, not dropped, so the subscription that matched first gets it too, and it holds
+    from activation on, so a controller activated mid-run (a switch) waits the same way.
+    """
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    executor = SingleThreadedExecutor(context=context)
+    pid = ControllerNode(
+        "pid", context=context, parameter_overrides=[Parameter("wait_for_subscribers", value=2)]
+    )
+    hostile = Hostile(context)
+    late = Node("late_recorder", context=context)
+    taken: list[JointState] = []
+    try:
+        for node in (pid, hostile, late):
+            executor.add_node(node)
+        spin_until(executor, lambda: hostile.states.get_subscription_count() >= 1)
+        spin_until(executor, lambda: pid.count_publishers("/joint_states") >= 1)
+        hostile.send(0, NAMES, Q, Q)
+        spin_until(executor, lambda: pid.answered == 1)
+        for _ in range(20):  # the one subscription it has: the answer is held
+            executor.spin_once(timeout_sec=0.01)
+        assert hostile.commands == []
+        late.create_subscription(JointState, "/joint_commands", taken.append, LOCKSTEP_QOS)
+        spin_until(executor, lambda: len(hostile.commands) == 1 and len(taken) == 1)
+        assert hostile.commands[0].header.stamp == taken[0].header.stamp == stamp_from_ns(0)
+    finally:
+        executor.shutdown()
+        for node in (pid, hostile, late):
+            node.destroy_node()
+        rclpy.shutdown(context=context)

@@ -58,7 +58,9 @@ def compose(scenario: Scenario, bag_path: str | Path | None = None) -> list[Node
         recorder["bag_path"] = str(bag_path)
     recording = bool(recorder.get("bag_path"))
     name = scenario.controller.controller
-    waits = max(scenario.plant_options.wait_for_subscribers, 1 + int(recording))
+    # Each lockstep topic's subscribers: the node it goes to, and the recorder when one records.
+    takers = 1 + int(recording)
+    waits = max(scenario.plant_options.wait_for_subscribers, takers)
     # The plant starts once each of the scenario's other nodes is connected to it.
     others = [
         name,
@@ -79,11 +81,11 @@ def compose(scenario: Scenario, bag_path: str | Path | None = None) -> list[Node
             "exo_controllers",
             name if name in CONTROLLER_NAMES else "controller",
             name,
-            {**params[name], "wait_for_subscribers": 1 + int(recording)},
+            {**params[name], "wait_for_subscribers": takers},
         ),
     ]
     if PERTURBATION in params:
-        perturbation = {**params[PERTURBATION], "wait_for_subscribers": 1 + int(recording)}
+        perturbation = {**params[PERTURBATION], "wait_for_subscribers": takers}
         specs.append(NodeSpec("exo_plant", "perturbation", PERTURBATION, perturbation))
     if recording:
         specs.append(NodeSpec("exo_bag", "recorder", RECORDER, recorder))

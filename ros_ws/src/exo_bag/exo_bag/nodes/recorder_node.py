@@ -401,12 +401,15 @@ class RecorderNode(QuietAtShutdown, Node):
         self._drain()
         self._report()
 
-    def _report(self) -> None:
-        """Publish the status: counts, publishers discovered and matched, overflows."""
+    def _report(self, matched: dict[str, int] | None = None) -> None:
+        """Publish the status: counts, publishers discovered and ``matched``, overflows.
+
+        ``matched`` is what the subscriptions matched, when the caller has just asked them.
+        """
         if not self.context.ok():
             return  # shutting down (SIGINT): the graph can no longer be asked
         try:
-            self._matched = self._matches()
+            self._matched = self._matches() if matched is None else matched
         except RuntimeError:  # rclpy's RCLError: the context went down since the check
             return
         publishers = self._watch_publishers()
@@ -558,11 +561,11 @@ class RecorderNode(QuietAtShutdown, Node):
         for topic in first:  # their publishers are known by now: their channels carry them
             self._look_at_publishers(topic)
         try:
-            rematched = self._matches() != self._matched
+            matched = self._matches()
         except RuntimeError:  # the context is down
-            rematched = False
-        if rematched:
-            self._report()  # at once: a plant may be waiting for it
+            matched = self._matched
+        if matched != self._matched:
+            self._report(matched)  # at once: a plant may be waiting for it
         if batch and self._failure is None:
             try:
                 self._bag.send(batch)

@@ -63,9 +63,11 @@ class HeldPublisher:
 
     def publish(self, msg: object) -> None:
         """Publish ``msg`` (a message or its serialized bytes) now, or once matched, in order."""
-        if self._open or self._matched():
-            self._open = True
-            self._flush()
+        if self._open:  # every message after the first ones: nothing else to do
+            self._publisher.publish(msg)
+            return
+        if self._matched():
+            self._release()
             self._publisher.publish(msg)
             return
         if len(self._held) == MAX_HELD:
@@ -84,10 +86,11 @@ class HeldPublisher:
 
     def _on_check(self) -> None:
         if self._matched():
-            self._open = True
-            self._flush()
+            self._release()
 
-    def _flush(self) -> None:
+    def _release(self) -> None:
+        """Open for good: send what is held, in order, and stop looking (once)."""
+        self._open = True
         while self._held:
             self._publisher.publish(self._held.popleft())
         if self._timer is not None:

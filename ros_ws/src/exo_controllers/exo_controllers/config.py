@@ -157,6 +157,8 @@ class ControllerNodeOptions:
             raise ParameterError(
                 "duration_s", self.duration_s, "must be finite and >= 0 (0: the whole reference)"
             )
+        if self.wait_for_subscribers < 0:
+            raise ParameterError("wait_for_subscribers", self.wait_for_subscribers, "must be >= 0")
 
     @classmethod
     def from_mapping(cls, values: Mapping[str, object]) -> ControllerNodeOptions:

@@ -99,6 +99,8 @@ class PerturbationNodeOptions:
             raise ParameterError("duration_s", self.duration_s, "must be >= 0 (0: follow /clock)")
         if not (math.isfinite(self.lead_s) and self.lead_s > 0.0):
             raise ParameterError("lead_s", self.lead_s, "must be > 0")
+        if self.wait_for_subscribers < 0:
+            raise ParameterError("wait_for_subscribers", self.wait_for_subscribers, "must be >= 0")
 
     @classmethod
     def from_mapping(cls, values: Mapping[str, object]) -> PerturbationNodeOptions:

@@ -3,6 +3,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from plant_runs import compiled_and_reference
@@ -61,3 +63,46 @@ def test_a_plant_steps_compiled_by_default_and_as_the_reference_on_request() -> 
 def test_only_rk4_is_compiled() -> None:
     with pytest.raises(ParameterError, match="integrator"):
         Prosthesis3Model().compiled_step("rosenbrock")
+
+
+def test_the_saturated_tanh_is_maths_tanh_to_the_bit() -> None:
+    from exo_plant.models.prosthesis3_kernel import TANH_SATURATED, tanh
+
+    edge = np.nextafter(TANH_SATURATED, 0.0)
+    xs = np.concatenate(
+        (
+            np.linspace(-40.0, 40.0, 4001),
+            [TANH_SATURATED, edge, 19.0, 1e300, np.inf, 0.0, -0.0, 5e-324],
+        )
+    )
+    for x in (*xs, *(-xs)):
+        got, want = tanh(float(x)), math.tanh(float(x))
+        assert got == want and math.copysign(1.0, got) == math.copysign(1.0, want), x
+    assert math.isnan(tanh(math.nan))
+
+
+def test_off_the_belt_the_forces_are_the_zeros_the_tanh_would_give() -> None:
+    """The belt skips the friction's ``tanh`` off the belt; its forces keep their signed zeros."""
+    from exo_plant.models import prosthesis3_kernel as pk
+
+    p = pk.plant_constants(Prosthesis3Model())
+    rng = np.random.default_rng(3)
+    for _ in range(500):
+        q1 = -float(rng.uniform(1.0, 2.0))  # the foot far off the belt: depth < 0
+        q2, q3, d2, d3 = (float(v) for v in rng.normal(0.0, 1.0, 4))
+        s2, c2, s3, c3 = math.sin(q2), math.cos(q2), math.sin(q3), math.cos(q3)
+        s23, c23 = s2 * c3 + c2 * s3, c2 * c3 - s2 * s3
+        l2, l3 = p[pk.L2], p[pk.L3]
+        depth = q1 + l2 * s2 + l3 * s23 - p[pk.STANDOFF]
+        assert depth < 0.0
+        fz = p[pk.BELT_K] * depth * 0.0
+        vw = -d2 * (l2 * s2 + l3 * s23) - d3 * l3 * s23
+        fx = -p[pk.BELT_MU] * fz * math.tanh((vw - p[pk.BELT_V]) / (2.0 * p[pk.BELT_V0]))
+        want = (
+            fz,
+            fz * (l2 * c2 + l3 * c23) + fx * (l2 * s2 + l3 * s23),
+            fz * l3 * c23 + fx * l3 * s23,
+        )
+        got = pk.belt(p, q1, s2, c2, s23, c23, d2, d3)
+        for g, w in zip(got, want, strict=True):
+            assert g == w == 0.0 and math.copysign(1.0, g) == math.copysign(1.0, w)

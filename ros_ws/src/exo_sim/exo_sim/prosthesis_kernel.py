@@ -42,7 +42,10 @@ from exo_plant.models.prosthesis3_kernel import (
 )
 from exo_plant.models.prosthesis3_kernel import belt as _belt
 from exo_plant.models.prosthesis3_kernel import rhs as _rhs
+from exo_plant.models.prosthesis3_kernel import rhs_from as _rhs_from
+from exo_plant.models.prosthesis3_kernel import tanh as _tanh
 from exo_plant.models.prosthesis3_kernel import terms as _terms
+from exo_plant.models.prosthesis3_kernel import trig as _trig
 
 # Indices into the constants vector ``p`` (see ``prosthesis_batch.kernel_constants``): the
 # plant's (``exo_plant.models.prosthesis3_kernel``), then the limits and the law's gains.
@@ -144,9 +147,9 @@ def walk_many(
             if k:
                 z = decay * z + (decay - 1.0) / a_c * w_prev
             q1, q2, q3, qd1, qd2, qd3 = x[0], x[1], x[2], x[3], x[4], x[5]
-            s2, c2, s3, c3 = math.sin(q2), math.cos(q2), math.sin(q3), math.cos(q3)
-            s23, c23 = s2 * c3 + c2 * s3, c2 * c3 - s2 * s3
+            s2, c2, s3, c3, s23, c23 = _trig(q2, q3)
             te1, te2, te3 = _belt(p, q1, s2, c2, s23, c23, qd2, qd3)
+            coulomb_tanh = _tanh(qd1 / _VC)
             f_r = 1.0 / i_t
             kd = b_t - i_t * lam[2] + a_c * i_t
             kp = k_t + a_c * i_t * lam[2]
@@ -165,7 +168,7 @@ def walk_many(
             m1 = m1 - p3 * (qd2 + qd3) * v3 - _G * mt
             m2 = m12 * a1 + m22 * a2 + m23 * a3 - hh * qd3 * v2 - hh * (qd2 + qd3) * v3 - _G * m12
             m3 = m13 * a1 + m23 * a2 + p[M33] * a3 + hh * qd2 * v2 - _G * m13
-            u1 = m1 + p[COULOMB] * math.tanh(qd1 / _VC) - p[K1] * (qd1 - v1) + te1
+            u1 = m1 + p[COULOMB] * coulomb_tanh - p[K1] * (qd1 - v1) + te1
             u2 = m2 + p[B2] * qd2 - p[K2] * (qd2 - v2) + te2
             u3 = m3 + p[B3] * qd3 - k_ic[c] * (qd3 - v3) + te3 + back_emf * qd3
             w_prev = w
@@ -184,8 +187,14 @@ def walk_many(
             u3_real = a_t * r3 * drive_v / res
             tau0 = u3_real - back_emf * qd3
             rate0 = qd3
-            for _ in range(substeps):
-                _rhs(p, x, u1, u2, r3, supply, k1)
+            for sub in range(substeps):
+                if sub == 0:  # at the law's state: its trig, belt and Coulomb term, once
+                    _rhs_from(
+                        p, x, u1, u2, r3, supply, k1,
+                        s2, c2, s3, c3, s23, c23, te1, te2, te3, coulomb_tanh,
+                    )  # fmt: skip
+                else:
+                    _rhs(p, x, u1, u2, r3, supply, k1)
                 for m in range(N_STATE):
                     tmp[m] = x[m] + 0.5 * h * k1[m]
                 _rhs(p, tmp, u1, u2, r3, supply, k2)

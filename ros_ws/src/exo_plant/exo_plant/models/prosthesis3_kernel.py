@@ -80,16 +80,42 @@ def plant_constants(robot: Prosthesis3Model, out: np.ndarray | None = None) -> n
     return p
 
 
+# Where ``tanh`` is exactly +-1: glibc's ``tanh`` returns ``1 - tiny`` (1.0 once rounded) for
+# ``|x| >= 22`` without computing (its ``s_tanh.c``); the true value is then within 2e-19 of 1,
+# so any faithful ``tanh`` rounds it to 1.0 there too.
+TANH_SATURATED = 22.0
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def tanh(x: float) -> float:
+    """``math.tanh(x)``, bit for bit, without the call where it is +-1 (``TANH_SATURATED``).
+
+    The tuners' walk spends a third of its time in ``tanh`` and ``sincos``; the Coulomb term's
+    ``tanh(qd1 / 0.01)`` and the belt's slip are saturated for much of a stride.
+    """
+    if x >= TANH_SATURATED:
+        return 1.0
+    if x <= -TANH_SATURATED:
+        return -1.0
+    return math.tanh(x)
+
+
 @njit(cache=True, inline="always", error_model="numpy")
 def belt(
     p: np.ndarray, q1: float, s2: float, c2: float, s23: float, c23: float, d2: float, d3: float
 ) -> tuple[float, float, float]:
-    """``(T_e1, T_e2, T_e3)`` of ``Treadmill.generalized_parts``."""
+    """``(T_e1, T_e2, T_e3)`` of ``Treadmill.generalized_parts``.
+
+    Off the belt (``depth <= 0``, ``fz`` a signed zero) the friction's ``tanh`` is replaced by
+    a zero of its sign, which gives ``fx`` the very zero (and sign) that the product with the
+    ``tanh`` gives, without computing it: the result is the same to the bit.
+    """
     l2, l3 = p[L2], p[L3]
     depth = q1 + l2 * s2 + l3 * s23 - p[STANDOFF]
     fz = p[BELT_K] * depth * (1.0 if depth > 0.0 else 0.0)
     vw = -d2 * (l2 * s2 + l3 * s23) - d3 * l3 * s23
-    fx = -p[BELT_MU] * fz * math.tanh((vw - p[BELT_V]) / (2.0 * p[BELT_V0]))
+    slip = (vw - p[BELT_V]) / (2.0 * p[BELT_V0])
+    fx = -p[BELT_MU] * fz * (tanh(slip) if depth > 0.0 else math.copysign(0.0, slip))
     return (
         fz,
         fz * (l2 * c2 + l3 * c23) + fx * (l2 * s2 + l3 * s23),
@@ -110,23 +136,57 @@ def terms(
     return m12, m13, p[M22] + 2.0 * p[H0] * cos3, p[M23] + p[H0] * cos3, p2, p3, h
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def trig(q2: float, q3: float) -> tuple[float, float, float, float, float, float]:
+    """``(sin q2, cos q2, sin q3, cos q3, sin(q2 + q3), cos(q2 + q3))``: two ``sincos``."""
+    s2, c2, s3, c3 = math.sin(q2), math.cos(q2), math.sin(q3), math.cos(q3)
+    return s2, c2, s3, c3, s2 * c3 + c2 * s3, c2 * c3 - s2 * s3  # four calls instead of six
+
+
 @njit(cache=True, inline="always", error_model="numpy")  # inlined: 8 % off the tuners' walk
 def rhs(
     p: np.ndarray, s: np.ndarray, u1: float, u2: float, r3: float, supply: float, out: np.ndarray
 ) -> None:
     """``Prosthesis3Model.rhs`` of one state ``s`` into ``out`` (the drive input held)."""
-    q1, q2, q3, d1, d2, d3, charge = s[0], s[1], s[2], s[3], s[4], s[5], s[6]
+    s2, c2, s3, c3, s23, c23 = trig(s[1], s[2])
+    t1, t2, t3 = belt(p, s[0], s2, c2, s23, c23, s[4], s[5])
+    rhs_from(p, s, u1, u2, r3, supply, out, s2, c2, s3, c3, s23, c23, t1, t2, t3, tanh(s[3] / _VC))
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def rhs_from(
+    p: np.ndarray,
+    s: np.ndarray,
+    u1: float,
+    u2: float,
+    r3: float,
+    supply: float,
+    out: np.ndarray,
+    s2: float,
+    c2: float,
+    s3: float,
+    cos3: float,
+    s23: float,
+    c23: float,
+    t1: float,
+    t2: float,
+    t3: float,
+    coulomb_tanh: float,
+) -> None:
+    """``rhs`` given the state's ``trig``, ``belt`` and ``tanh(qd1 / V_c)``.
+
+    The tuners' walk has them from the impedance law, which needs them at the same state
+    (its first RK4 stage): computing them once is bit for bit the same.
+    """
+    d1, d2, d3, charge = s[3], s[4], s[5], s[6]
     a_t, res = p[A_T], p[RES]
     volts = supply if supply > 0.0 else charge / p[CAP]
     current = (r3 * volts - a_t * d3) / res
     tau_m = a_t * current
-    s2, c2, s3, c3 = math.sin(q2), math.cos(q2), math.sin(q3), math.cos(q3)
-    s23, c23 = s2 * c3 + c2 * s3, c2 * c3 - s2 * s3  # four calls instead of six
-    t1, t2, t3 = belt(p, q1, s2, c2, s23, c23, d2, d3)
-    m12, m13, m22, m23, p2, p3, h = terms(p, s2, c2, s23, c23, s3, c3)
+    m12, m13, m22, m23, p2, p3, h = terms(p, s2, c2, s23, c23, s3, cos3)
     mt = p[MT]
     # ClosedForm.solve: qdd for the joint forces by LDL^T of M.
-    b1 = (u1 - p[COULOMB] * math.tanh(d1 / _VC) - t1) + p2 * d2 * d2
+    b1 = (u1 - p[COULOMB] * coulomb_tanh - t1) + p2 * d2 * d2
     b1 = b1 + 2.0 * p3 * d2 * d3 + p3 * d3 * d3 + _G * mt
     b2 = (u2 - p[B2] * d2 - t2) + h * (2.0 * d2 * d3 + d3 * d3) + _G * m12
     b3 = (tau_m - p[B3] * d3 - t3) - h * d2 * d2 + _G * m13

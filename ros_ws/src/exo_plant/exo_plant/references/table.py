@@ -67,6 +67,7 @@ class ReferenceTable:
         self.actuated = actuated_indices(model)
         # Off-grid stamps: (q0, qd0, qdd0, u0).
         self._cache: dict[int, tuple[FloatArray, FloatArray, FloatArray, FloatArray]] = {}
+        self._end: tuple[FloatArray, FloatArray, FloatArray, FloatArray] | None = None  # past it
         self.grid_ns = 0
         self.grid_steps = 0
         if control_period_s is None:
@@ -104,17 +105,33 @@ class ReferenceTable:
         return -1
 
     def _off_grid(self, t_ns: int) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-        """``(q0, qd0, qdd0, u0)`` evaluated directly at ``t_ns``, cached."""
+        """``(q0, qd0, qdd0, u0)`` evaluated directly at ``t_ns``, cached.
+
+        Past the reference's end every time gives the end's values (``Reference.sample``
+        clamps into its span; ssp4's clamps the phase's local time, which a time within
+        rounding of the end can miss by an ulp, so they are evaluated well past it), so they
+        are made once: a run that goes on past the end (the
+        plant warns of it) looks them up instead of evaluating the reference at every step,
+        which cost 190 us a step on ssp4, more than the rest of the graph's step.
+        """
+        t = t_ns / NS_PER_S
+        end = self.reference.duration_s
+        if t > end:
+            if self._end is None:  # evaluated well past the end, where every clamp has acted
+                self._end = self._evaluate(2.0 * end + 1.0)
+            return self._end
         hit = self._cache.get(t_ns)
         if hit is None:
-            t = t_ns / NS_PER_S
-            s = self.reference.sample(t)
-            many = ReferenceSample(s.q[np.newaxis], s.qd[np.newaxis], s.qdd[np.newaxis])
-            u0 = nominal_effort_many(self.model, self.reference, np.array([t]), many)[0]
-            hit = (s.q, s.qd, s.qdd, u0)
+            hit = self._evaluate(t)
             if len(self._cache) < 100_000:
                 self._cache[t_ns] = hit
         return hit
+
+    def _evaluate(self, t: float) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        s = self.reference.sample(t)
+        many = ReferenceSample(s.q[np.newaxis], s.qd[np.newaxis], s.qdd[np.newaxis])
+        u0 = nominal_effort_many(self.model, self.reference, np.array([t]), many)[0]
+        return s.q, s.qd, s.qdd, u0
 
     def at(self, t_ns: int) -> tuple[FloatArray, FloatArray, FloatArray]:
         """``q0``, ``qd0`` and ``u0`` at ``t_ns``."""

@@ -90,8 +90,9 @@ TANH_SATURATED = 22.0
 def tanh(x: float) -> float:
     """``math.tanh(x)``, bit for bit, without the call where it is +-1 (``TANH_SATURATED``).
 
-    The tuners' walk spends a third of its time in ``tanh`` and ``sincos``; the Coulomb term's
-    ``tanh(qd1 / 0.01)`` and the belt's slip are saturated for much of a stride.
+    The tuners' walk spends almost half of its time in libm's ``sincos`` and ``tanh`` (``perf``,
+    docs/results/2026-12-24.md); the Coulomb term's ``tanh(qd1 / 0.01)`` saturates whenever the
+    hip moves faster than 0.22 m/s.
     """
     if x >= TANH_SATURATED:
         return 1.0

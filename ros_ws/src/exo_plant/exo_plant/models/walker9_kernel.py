@@ -48,6 +48,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from exo_core.errors import EngineError
 from exo_plant.models.small_linalg import cholesky_solve as _cholesky_solve
 from exo_plant.models.walker9 import Walker9Params
 from exo_plant.models.walker9_batch import Walker9Batch
@@ -115,18 +116,44 @@ def kernel_tables(
         ]
     )
     lower, upper = pp.limits_rad()
+    vec_seg, chain, path_index, columns = structure = _structure(b)
+    if not all(
+        np.array_equal(got, want)
+        for got, want in zip(structure, (_VEC_SEG, _CHAIN, _PATHS, _COLUMNS), strict=True)
+    ):
+        raise EngineError("walker9's compiled kernel is built for the packaged chain's structure")
     return KernelTables(
         np.ascontiguousarray(b._vec_local),
-        np.ascontiguousarray(b._vec_seg, dtype=np.int64),
-        np.ascontiguousarray(b._chain),
+        vec_seg,
+        chain,
         np.ascontiguousarray(b._mass),
         np.ascontiguousarray(b._m_rot),
         consts,
         np.ascontiguousarray(lower),
         np.ascontiguousarray(upper),
+        path_index,
+        columns,
+    )
+
+
+def _structure(b: Walker9Batch) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``vec_seg``, ``chain``, ``path_index`` and ``columns`` of ``KernelTables``.
+
+    The chain's structure: no parameter changes it (``Walker9Batch`` builds it from the
+    segment tree alone).
+    """
+    return (
+        np.ascontiguousarray(b._vec_seg, dtype=np.int64),
+        np.ascontiguousarray(b._chain),
         _sparse_rows(b._paths, 3),
         _sparse_rows(b._mask, 6, (0, 1)),
     )
+
+
+# The structure as module constants: numba compiles a global array into the code as constants,
+# so the loops over paths and Jacobian columns have known bounds and indices (a Rosenbrock step
+# about 10 % faster than with the same tables passed in, docs/results/2026-12-24.md).
+_VEC_SEG, _CHAIN, _PATHS, _COLUMNS = _structure(Walker9Batch(Walker9Params.from_yaml()))
 
 
 # Rows of the scratch array ``ws`` (``scratch()``): per segment (angle, rate), (cos, sin); the
@@ -156,27 +183,27 @@ def _kinematics(
         ws[_WS_SEG + s, 1] = 0.0
     for i in range(7):
         for s in range(7):
-            if t.chain[i, s] != 0.0:
+            if _CHAIN[i, s] != 0.0:
                 ws[_WS_SEG + s, 0] += q[2 + i]
                 ws[_WS_SEG + s, 1] += qd[2 + i]
     for s in range(7):
         ws[_WS_TRIG + s, 0] = math.cos(ws[_WS_SEG + s, 0])
         ws[_WS_TRIG + s, 1] = math.sin(ws[_WS_SEG + s, 0])
     for v in range(_N_VEC):
-        s = t.vec_seg[v]
+        s = _VEC_SEG[v]
         c, sn = ws[_WS_TRIG + s, 0], ws[_WS_TRIG + s, 1]
         lx, ly = t.vec_local[0, v], t.vec_local[1, v]
         ws[_WS_VEC + v, 0] = lx * c - ly * sn
         ws[_WS_VEC + v, 1] = lx * sn + ly * c
-    n_rows = t.path_index.shape[0]
+    n_rows = _PATHS.shape[0]
     for p in range(n_rows):
         px, py, bx, by = q[0], q[1], 0.0, 0.0
-        for c in range(t.path_index.shape[1]):
-            v = t.path_index[p, c]
+        for c in range(_PATHS.shape[1]):
+            v = _PATHS[p, c]
             if v < 0:
                 break
             vx, vy = ws[_WS_VEC + v, 0], ws[_WS_VEC + v, 1]
-            rate = ws[_WS_SEG + t.vec_seg[v], 1]
+            rate = ws[_WS_SEG + _VEC_SEG[v], 1]
             px += vx
             py += vy
             bx -= rate * rate * vx
@@ -191,8 +218,8 @@ def _kinematics(
     for p in range(_N_POINTS):
         jac[p, 0, 0] = 1.0
         jac[p, 1, 1] = 1.0
-        for c in range(2, t.columns.shape[1]):
-            j = t.columns[p, c]
+        for c in range(2, _COLUMNS.shape[1]):
+            j = _COLUMNS[p, c]
             if j < 0:
                 break
             jac[p, 0, j] = ws[_WS_ORIGIN + j, 1] - pos[p, 1]
@@ -205,8 +232,8 @@ def _point_velocity(
 ) -> tuple[float, float]:
     """World velocity ``J_p qd`` of point ``p`` (its Jacobian's columns only)."""
     xd, yd = 0.0, 0.0
-    for cj in range(t.columns.shape[1]):
-        j = t.columns[p, cj]
+    for cj in range(_COLUMNS.shape[1]):
+        j = _COLUMNS[p, cj]
         if j < 0:
             break
         xd += jac[p, 0, j] * qd[j]
@@ -244,18 +271,18 @@ def _mass_and_forces(
         for j in range(NQ):
             mass[i, j] = t.m_rot[i, j]
         rhs[i] = 0.0
-    width = t.columns.shape[1]
+    width = _COLUMNS.shape[1]
     for b in range(_N_BODIES):
         m = t.mass[b]
         wx, wy = -bias[b, 0] * m, (-g - bias[b, 1]) * m
         for ci in range(width):
-            i = t.columns[b, ci]
+            i = _COLUMNS[b, ci]
             if i < 0:
                 break
             ji0, ji1 = jac[b, 0, i], jac[b, 1, i]
             rhs[i] += ji0 * wx + ji1 * wy
             for cj in range(ci, width):
-                j = t.columns[b, cj]
+                j = _COLUMNS[b, cj]
                 if j < 0:
                     break
                 mass[i, j] += m * (ji0 * jac[b, 0, j] + ji1 * jac[b, 1, j])
@@ -295,12 +322,12 @@ def _mass_and_forces(
                 dfx_dxd = -mu * fy * (1.0 - s * s) / (2.0 * v0)
                 dfx_dyd = -mu * s * dfy_dyd
                 for ci in range(width):
-                    i = t.columns[p, ci]
+                    i = _COLUMNS[p, ci]
                     if i < 0:
                         break
                     jx, jy = jac[p, 0, i], jac[p, 1, i]
                     for cj in range(width):
-                        j = t.columns[p, cj]
+                        j = _COLUMNS[p, cj]
                         if j < 0:
                             break
                         ax, ay = jac[p, 0, j], jac[p, 1, j]
@@ -309,7 +336,7 @@ def _mass_and_forces(
         if c == 0:
             fx += hip_force_x_n
         for cj in range(width):
-            j = t.columns[p, cj]
+            j = _COLUMNS[p, cj]
             if j < 0:
                 break
             rhs[j] += jac[p, 0, j] * fx + jac[p, 1, j] * fy

@@ -37,7 +37,7 @@ from exo_controllers.nodes.controller_node import ControllerNode
 from exo_controllers.settings import LqrSettings
 from exo_core.config import RANGE
 from exo_core.errors import ParameterError
-from exo_core.ros.params import declare_config, docstring_entries
+from exo_core.ros.params import declare_config, docstring_entries, refuse_dropped_overrides
 from exo_plant.config import PlantConfig, PlantNodeOptions
 from exo_plant.nodes.perturbation_node import PerturbationNode
 from exo_plant.nodes.plant_node import LIVE_OPTIONS, PlantNode
@@ -399,6 +399,52 @@ def test_a_string_for_a_double_in_a_params_file(tmp_path: Path) -> None:
     params.write_text("plant:\n  ros__parameters:\n    command_timeout_s: soon\n")
     with pytest.raises(ParameterError, match=r"^invalid parameter 'command_timeout_s' = 'soon': "):
         _in_context(["--ros-args", "--params-file", str(params)], lambda c: PlantNode(context=c))
+
+
+@pytest.mark.parametrize(
+    ("section", "given", "override", "expected"),
+    [
+        ("/**", "duration_s: 2.0", "duration_s:=soon", "'duration_s' = 'soon': must be a number"),
+        (
+            "plant",
+            "command_timeout_s: 3.0",
+            "plant:command_timeout_s:=[1.0]",
+            "'command_timeout_s' = [1.0]: must be a number",
+        ),
+        ("/**", "duration_s: 2", "duration_s:=2.5", "'duration_s' = 2.5: not applied: rcl kept"),
+    ],
+)
+def test_a_minus_p_that_rcl_drops_after_a_params_file_is_refused(
+    tmp_path: Path, section: str, given: str, override: str, expected: str
+) -> None:
+    """rcl keeps a params file's value when a later ``-p`` has another YAML type, without a
+    word (a double after an integer too); the node refuses that ``-p``, naming it."""
+    params = tmp_path / "scenario.yaml"
+    params.write_text(f"{section}:\n  ros__parameters:\n    {given}\n")
+    args = ["--ros-args", "--params-file", str(params), "-p", override]
+    node = _in_context(args, lambda ctx: PlantNode(context=ctx))
+    try:
+        name, _, file_value = given.partition(": ")
+        assert node.get_parameter(name).value == float(file_value)  # what rcl applied
+        with pytest.raises(ParameterError) as info:
+            refuse_dropped_overrides(node, args)
+        assert str(info.value).startswith(f"invalid parameter {expected}")
+        # A file after the -p sets it again: nothing dropped.
+        refuse_dropped_overrides(node, [*args, "--params-file", str(params)])
+    finally:
+        _close(node)
+
+
+def test_a_minus_p_applied_over_a_params_file_is_not_refused(tmp_path: Path) -> None:
+    params = tmp_path / "scenario.yaml"
+    params.write_text("/**:\n  ros__parameters:\n    duration_s: 2.0\n    seed: 3\n")
+    args = ["--ros-args", "--params-file", str(params), "-p", "duration_s:=1", "-p", "seed:=4"]
+    node = _in_context(args, lambda ctx: PlantNode(context=ctx))
+    try:
+        assert node.config.duration_s == 1.0 and node.config.seed == 4  # type: ignore[attr-defined]
+        refuse_dropped_overrides(node, args)
+    finally:
+        _close(node)
 
 
 def test_an_override_out_of_range_names_the_range(context: rclpy.Context) -> None:

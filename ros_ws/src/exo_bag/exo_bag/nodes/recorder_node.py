@@ -116,6 +116,7 @@ from exo_core.ros.params import (
     Kind,
     declare_typed,
     docstring_entries,
+    refuse_dropped_overrides,
     refuse_unknown_parameters,
 )
 from exo_core.ros.quiet import QuietAtShutdown
@@ -334,6 +335,7 @@ class RecorderNode(QuietAtShutdown, Node):
         """Check every parameter, then create the bag, subscribe and start the timers."""
         config = self._read_parameters()
         refuse_unknown_parameters(self, argv)
+        refuse_dropped_overrides(self, argv)
         declared = set(self.list_parameters([], 0).names)
         for given in overrides:
             if given.name not in declared:

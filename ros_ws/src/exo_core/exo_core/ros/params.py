@@ -384,3 +384,69 @@ def refuse_unknown_parameters(node: Node, argv: Sequence[str]) -> None:
     for name, value in given_parameters(node, argv).items():
         if name not in declared:
             raise unknown_key(name, value, declared, f"parameter of /{node.get_name()}")
+
+
+def _last_overrides(node: Node, argv: Sequence[str]) -> dict[str, tuple[str, bool]]:
+    """``(text, set_before)`` of each parameter of ``node`` last set by a ``-p``.
+
+    ``set_before``: an earlier params file (its section for the node, or ``/**``) or ``-p``
+    set it too. A params file after the ``-p`` sets it again: then it is not listed.
+    """
+    names = {node.get_name(), node.get_fully_qualified_name(), f"/{node.get_name()}"}
+    last: dict[str, tuple[str, bool]] = {}
+    seen: set[str] = set()
+    for token, value in ros_arguments(argv):
+        if token == "--params-file":
+            try:
+                doc = yaml_text.load(open(value, encoding="utf-8").read(), value)  # noqa: SIM115
+            except (OSError, UnicodeDecodeError, ExoError):
+                continue  # rcl has refused it already, naming the file
+            for section, body in (doc or {}).items() if isinstance(doc, dict) else ():
+                params = body.get("ros__parameters") if isinstance(body, dict) else None
+                if (section in names or section == "/**") and isinstance(params, dict):
+                    for name in params:
+                        last.pop(name, None)
+                        seen.add(name)
+        elif token in ("-p", "--param") and ":=" in value:
+            target, _, text = value.partition(":=")
+            prefix, _, name = target.rpartition(":")
+            if not prefix or prefix in names:
+                last[name] = (text, name in seen)
+                seen.add(name)
+    return last
+
+
+def refuse_dropped_overrides(node: Node, argv: Sequence[str]) -> None:
+    """A ``-p NAME:=VALUE`` that rcl did not apply is refused, naming why.
+
+    rcl merges the command line in order, a later setting over an earlier one, except that
+    when a params file (or a ``-p``) has set the parameter before, a ``-p`` of another YAML
+    type keeps the earlier value without a word whenever the earlier type comes first in
+    rcl's order bool, integer, double, string, arrays: ``--params-file ssp4_lqr.yaml -p
+    duration_s:=soon`` ran the file's 2 s, and so did ``-p duration_s:=2.5`` after a file's
+    ``duration_s: 2``. Without the earlier setting the same ``-p`` is applied, or refused by
+    the node's typed declaration (``declare_typed``); this refuses it when it was dropped.
+
+    Raises:
+        ParameterError: The last ``-p`` of a declared parameter does not convert to its type
+            (the type's rule), or rcl kept an earlier value over it.
+    """
+    for name, (text, set_before) in _last_overrides(node, argv).items():
+        if not set_before or not node.has_parameter(name):
+            continue  # applied as given (``refuse_unknown_parameters`` names the typos)
+        kind = Kind(node.describe_parameter(name).type)
+        if kind not in _FIELD_TYPES and kind != Kind.STRING_ARRAY:
+            continue  # not a type of ours (dynamically typed, or an integer array)
+        try:
+            value = yaml_text.load(text, f"-p {name}")
+        except ExoError:
+            continue  # rcl has refused it already
+        wanted = coerce(name, kind, value)
+        applied = coerce(name, kind, node.get_parameter(name).value)
+        if repr(wanted) != repr(applied):  # repr: a NaN equals a NaN
+            raise ParameterError(
+                name,
+                value,
+                f"not applied: rcl kept the {applied!r} set before it, as it does for a -p "
+                "of another type (give the parameter once, or in the earlier one's type)",
+            )

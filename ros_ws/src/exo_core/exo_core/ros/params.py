@@ -24,7 +24,7 @@ import array
 import inspect
 import math
 import re
-from collections.abc import Callable, Collection, Mapping, Sequence
+from collections.abc import Callable, Collection, Iterator, Mapping, Sequence
 from dataclasses import MISSING, fields
 from typing import Any, get_args, get_origin, get_type_hints
 
@@ -346,15 +346,14 @@ def params_file_refusal(argv: Sequence[str]) -> str | None:
     return None
 
 
-def given_parameters(node: Node, argv: Sequence[str]) -> dict[str, object]:
-    """The parameters the command line gives ``node`` by its name.
+def _settings(node: Node, argv: Sequence[str]) -> Iterator[tuple[str, str, object]]:
+    """Each setting the command line makes for ``node``, in order: ``(source, name, value)``.
 
-    Its own sections of every ``--params-file`` (named after the node, with or without its
-    namespace) and its ``-p`` overrides; ``/**`` is left out, since it holds keys for every
-    node of a scenario.
+    ``source``: ``"own"`` for a ``--params-file`` section named after the node (with or
+    without its namespace), ``"all"`` for its ``/**`` section, ``"-p"`` for an override
+    (``value``: its text, which rcl reads as YAML).
     """
     names = {node.get_name(), node.get_fully_qualified_name(), f"/{node.get_name()}"}
-    given: dict[str, object] = {}
     for token, value in ros_arguments(argv):
         if token == "--params-file":
             try:
@@ -362,16 +361,26 @@ def given_parameters(node: Node, argv: Sequence[str]) -> dict[str, object]:
             except (OSError, UnicodeDecodeError, ExoError):
                 continue  # rcl has refused it already, naming the file
             for section, body in (doc or {}).items() if isinstance(doc, dict) else ():
-                if section in names and isinstance(body, dict):
-                    params = body.get("ros__parameters")
-                    if isinstance(params, dict):
-                        given.update(params)
+                params = body.get("ros__parameters") if isinstance(body, dict) else None
+                if isinstance(params, dict) and (section in names or section == "/**"):
+                    source = "all" if section == "/**" else "own"
+                    for name, given in params.items():
+                        yield source, name, given
         elif token in ("-p", "--param") and ":=" in value:
-            target, _, _ = value.partition(":=")
+            target, _, text = value.partition(":=")
             prefix, _, name = target.rpartition(":")
             if not prefix or prefix in names:
-                given[name] = value.partition(":=")[2]
-    return given
+                yield "-p", name, text
+
+
+def given_parameters(node: Node, argv: Sequence[str]) -> dict[str, object]:
+    """The parameters the command line gives ``node`` by its name.
+
+    Its own sections of every ``--params-file`` (named after the node, with or without its
+    namespace) and its ``-p`` overrides; ``/**`` is left out, since it holds keys for every
+    node of a scenario.
+    """
+    return {name: value for source, name, value in _settings(node, argv) if source != "all"}
 
 
 def refuse_unknown_parameters(node: Node, argv: Sequence[str]) -> None:
@@ -392,27 +401,14 @@ def _last_overrides(node: Node, argv: Sequence[str]) -> dict[str, tuple[str, boo
     ``set_before``: an earlier params file (its section for the node, or ``/**``) or ``-p``
     set it too. A params file after the ``-p`` sets it again: then it is not listed.
     """
-    names = {node.get_name(), node.get_fully_qualified_name(), f"/{node.get_name()}"}
     last: dict[str, tuple[str, bool]] = {}
     seen: set[str] = set()
-    for token, value in ros_arguments(argv):
-        if token == "--params-file":
-            try:
-                doc = yaml_text.load(open(value, encoding="utf-8").read(), value)  # noqa: SIM115
-            except (OSError, UnicodeDecodeError, ExoError):
-                continue  # rcl has refused it already, naming the file
-            for section, body in (doc or {}).items() if isinstance(doc, dict) else ():
-                params = body.get("ros__parameters") if isinstance(body, dict) else None
-                if (section in names or section == "/**") and isinstance(params, dict):
-                    for name in params:
-                        last.pop(name, None)
-                        seen.add(name)
-        elif token in ("-p", "--param") and ":=" in value:
-            target, _, text = value.partition(":=")
-            prefix, _, name = target.rpartition(":")
-            if not prefix or prefix in names:
-                last[name] = (text, name in seen)
-                seen.add(name)
+    for source, name, value in _settings(node, argv):
+        if source == "-p":
+            last[name] = (str(value), name in seen)
+        else:
+            last.pop(name, None)
+        seen.add(name)
     return last
 
 

@@ -110,9 +110,9 @@ class ReferenceTable:
         Past the reference's end every time gives the end's values (``Reference.sample``
         clamps into its span; ssp4's clamps the phase's local time, which a time within
         rounding of the end can miss by an ulp, so they are evaluated well past it), so they
-        are made once: a run that goes on past the end (the
-        plant warns of it) looks them up instead of evaluating the reference at every step,
-        which cost 190 us a step on ssp4, more than the rest of the graph's step.
+        are made once. A run that goes on past the end (the plant warns of it) then looks them
+        up instead of evaluating the reference, which took 190 us a call, three calls a step on
+        ssp4 (its graph step 3.5x longer).
         """
         t = t_ns / NS_PER_S
         end = self.reference.duration_s

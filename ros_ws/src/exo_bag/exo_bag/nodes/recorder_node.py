@@ -116,8 +116,7 @@ from exo_core.ros.params import (
     Kind,
     declare_typed,
     docstring_entries,
-    refuse_dropped_overrides,
-    refuse_unknown_parameters,
+    refuse_given_parameters,
 )
 from exo_core.ros.quiet import QuietAtShutdown
 
@@ -286,7 +285,7 @@ class RecorderNode(QuietAtShutdown, Node):
         parameter_overrides: Parameter values, as for any node.
         cli_args: Node-specific command-line arguments.
         argv: The process's command line, whose parameters for this node are checked
-            (``refuse_unknown_parameters``); empty in-process.
+            (``refuse_given_parameters``); empty in-process.
 
     Raises:
         ParameterError: A parameter is missing, invalid or unknown.
@@ -334,8 +333,7 @@ class RecorderNode(QuietAtShutdown, Node):
     def _start(self, argv: Sequence[str], overrides: Sequence[Parameter]) -> RecorderConfig:
         """Check every parameter, then create the bag, subscribe and start the timers."""
         config = self._read_parameters()
-        refuse_unknown_parameters(self, argv)
-        refuse_dropped_overrides(self, argv)
+        refuse_given_parameters(self, argv)
         declared = set(self.list_parameters([], 0).names)
         for given in overrides:
             if given.name not in declared:

@@ -16,11 +16,7 @@ from rclpy.impl.implementation_singleton import rclpy_implementation
 from rclpy.node import Node
 
 from exo_core.errors import ExoError
-from exo_core.ros.params import (
-    params_file_refusal,
-    refuse_dropped_overrides,
-    refuse_unknown_parameters,
-)
+from exo_core.ros.params import params_file_refusal, refuse_given_parameters
 
 DISCOVERY_RANGE = "ROS_AUTOMATIC_DISCOVERY_RANGE"
 PROFILE_VARIABLES = ("FASTRTPS_DEFAULT_PROFILES_FILE", "FASTDDS_DEFAULT_PROFILES_FILE")
@@ -180,8 +176,7 @@ def run_node[N: Node](
         rclpy.try_shutdown()
         raise SystemExit(128 + stop.signum) from None
     try:
-        refuse_unknown_parameters(node, sys.argv if args is None else args)
-        refuse_dropped_overrides(node, sys.argv if args is None else args)
+        refuse_given_parameters(node, sys.argv if args is None else args)
     except ExoError as err:
         print(f"{label}: {err}", file=sys.stderr)
         node.destroy_node()

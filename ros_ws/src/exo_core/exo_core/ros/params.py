@@ -380,7 +380,22 @@ def given_parameters(node: Node, argv: Sequence[str]) -> dict[str, object]:
     namespace) and its ``-p`` overrides; ``/**`` is left out, since it holds keys for every
     node of a scenario.
     """
-    return {name: value for source, name, value in _settings(node, argv) if source != "all"}
+    return _by_name(list(_settings(node, argv)))
+
+
+def _by_name(settings: Sequence[tuple[str, str, object]]) -> dict[str, object]:
+    return {name: value for source, name, value in settings if source != "all"}
+
+
+def refuse_given_parameters(node: Node, argv: Sequence[str]) -> None:
+    """``refuse_unknown_parameters`` and ``refuse_dropped_overrides``, the command line read once.
+
+    Raises:
+        ParameterError: What either check refuses, the unknown parameter first.
+    """
+    settings = list(_settings(node, argv))
+    _refuse_unknown(node, settings)
+    _refuse_dropped(node, settings)
 
 
 def refuse_unknown_parameters(node: Node, argv: Sequence[str]) -> None:
@@ -389,13 +404,17 @@ def refuse_unknown_parameters(node: Node, argv: Sequence[str]) -> None:
     ROS itself ignores such a parameter silently (the node runs with the default); this says
     which one, the nearest declared name, and the known ones (``ParameterError``).
     """
+    _refuse_unknown(node, list(_settings(node, argv)))
+
+
+def _refuse_unknown(node: Node, settings: Sequence[tuple[str, str, object]]) -> None:
     declared = set(node.list_parameters([], 0).names)
-    for name, value in given_parameters(node, argv).items():
+    for name, value in _by_name(settings).items():
         if name not in declared:
             raise unknown_key(name, value, declared, f"parameter of /{node.get_name()}")
 
 
-def _last_overrides(node: Node, argv: Sequence[str]) -> dict[str, tuple[str, bool]]:
+def _last_overrides(settings: Sequence[tuple[str, str, object]]) -> dict[str, tuple[str, bool]]:
     """``(text, set_before)`` of each parameter of ``node`` last set by a ``-p``.
 
     ``set_before``: an earlier params file (its section for the node, or ``/**``) or ``-p``
@@ -403,7 +422,7 @@ def _last_overrides(node: Node, argv: Sequence[str]) -> dict[str, tuple[str, boo
     """
     last: dict[str, tuple[str, bool]] = {}
     seen: set[str] = set()
-    for source, name, value in _settings(node, argv):
+    for source, name, value in settings:
         if source == "-p":
             last[name] = (str(value), name in seen)
         else:
@@ -427,7 +446,11 @@ def refuse_dropped_overrides(node: Node, argv: Sequence[str]) -> None:
         ParameterError: The last ``-p`` of a declared parameter does not convert to its type
             (the type's rule), or rcl kept an earlier value over it.
     """
-    for name, (text, set_before) in _last_overrides(node, argv).items():
+    _refuse_dropped(node, list(_settings(node, argv)))
+
+
+def _refuse_dropped(node: Node, settings: Sequence[tuple[str, str, object]]) -> None:
+    for name, (text, set_before) in _last_overrides(settings).items():
         if not set_before or not node.has_parameter(name):
             continue  # applied as given (``refuse_unknown_parameters`` names the typos)
         kind = Kind(node.describe_parameter(name).type)

@@ -48,7 +48,6 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from exo_core.errors import EngineError
 from exo_plant.models.small_linalg import cholesky_solve as _cholesky_solve
 from exo_plant.models.walker9 import Walker9Params
 from exo_plant.models.walker9_batch import Walker9Batch
@@ -65,25 +64,18 @@ ROS2_GAMMA = 1.0 + 1.0 / math.sqrt(2.0)
 class KernelTables(NamedTuple):
     """The numbers the compiled functions read; built once per model by ``kernel_tables``.
 
-    ``vec_local``: local segment vectors ``(2, 15)``; ``vec_seg`` (15) the segment of each;
-    ``chain`` (7, 7) coordinate ``q[2 + i]`` -> segment; ``mass`` (7); ``m_rot`` (9, 9);
+    ``vec_local``: local segment vectors ``(2, 15)``; ``mass`` (7); ``m_rot`` (9, 9);
     ``consts``: gravity, the contact law's k, b, mu, v0, the passive law's k1, k2, b, and the
-    flags passive, contact (1.0 or 0.0); ``lower``, ``upper`` (6) the passive ranges;
-    ``path_index`` (24, 3) the vectors summed to each point and joint origin (``Walker9Batch``'s
-    paths, -1: none) and ``columns`` (17, 6) the coordinates each point's Jacobian has (``0, 1``
-    and its chain, from ``Walker9Batch``'s mask; -1: none).
+    flags passive, contact (1.0 or 0.0); ``lower``, ``upper`` (6) the passive ranges. The
+    chain's structure, which no parameter changes, is the module's constants (``_structure``).
     """
 
     vec_local: np.ndarray
-    vec_seg: np.ndarray
-    chain: np.ndarray
     mass: np.ndarray
     m_rot: np.ndarray
     consts: np.ndarray
     lower: np.ndarray
     upper: np.ndarray
-    path_index: np.ndarray
-    columns: np.ndarray
 
 
 def _sparse_rows(dense: np.ndarray, width: int, first: tuple[int, ...] = ()) -> np.ndarray:
@@ -116,31 +108,23 @@ def kernel_tables(
         ]
     )
     lower, upper = pp.limits_rad()
-    vec_seg, chain, path_index, columns = structure = _structure(b)
-    if not all(
-        np.array_equal(got, want)
-        for got, want in zip(structure, (_VEC_SEG, _CHAIN, _PATHS, _COLUMNS), strict=True)
-    ):
-        raise EngineError("walker9's compiled kernel is built for the packaged chain's structure")
     return KernelTables(
         np.ascontiguousarray(b._vec_local),
-        vec_seg,
-        chain,
         np.ascontiguousarray(b._mass),
         np.ascontiguousarray(b._m_rot),
         consts,
         np.ascontiguousarray(lower),
         np.ascontiguousarray(upper),
-        path_index,
-        columns,
     )
 
 
 def _structure(b: Walker9Batch) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """``vec_seg``, ``chain``, ``path_index`` and ``columns`` of ``KernelTables``.
+    """The chain's structure: ``Walker9Batch`` builds it from the segment tree, no parameter.
 
-    The chain's structure: no parameter changes it (``Walker9Batch`` builds it from the
-    segment tree alone).
+    ``vec_seg`` (15) the segment of each vector; ``chain`` (7, 7) coordinate ``q[2 + i]`` ->
+    segment; ``path_index`` (24, 3) the vectors summed to each point and joint origin
+    (``Walker9Batch``'s paths, -1: none); ``columns`` (17, 6) the coordinates each point's
+    Jacobian has (``0, 1`` and its chain, from ``Walker9Batch``'s mask; -1: none).
     """
     return (
         np.ascontiguousarray(b._vec_seg, dtype=np.int64),

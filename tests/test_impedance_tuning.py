@@ -24,7 +24,13 @@ from exo_controllers.settings import IMPEDANCE_PRESETS
 from exo_core.errors import ParameterError
 from exo_plant.config import PlantConfig
 from exo_tuner.impedance.comparison import compare_fronts, load_front
-from exo_tuner.impedance.evaluation import FAILED_F, SCORE_FIELDS, evaluate_many, objectives
+from exo_tuner.impedance.evaluation import (
+    FAILED_F,
+    SCORE_FIELDS,
+    ImpedanceTuningProblem,
+    evaluate_many,
+    objectives,
+)
 from exo_tuner.impedance.report import report, write_parameter_file
 from exo_tuner.impedance.search import (
     TuneImpedanceResult,
@@ -125,6 +131,7 @@ def test_objectives_are_finite_and_the_front_lies_within_table3(
     assert np.all((low <= r.x) & (r.x <= high))
     assert all(_within_table3(p) for p in r.params)
     assert 4 <= r.evaluations <= 8 and r.generations == 2
+    assert 1 <= r.simulations <= r.evaluations
     assert r.evaluations_per_s > 0.0 and r.wall_time_s > 0.0
     assert 0 <= r.chosen < len(r.f)
     usable = np.isfinite(r.pseudo_weights[:, 0])  # eq. 34 over the eligible points
@@ -170,6 +177,24 @@ def test_a_resumed_run_equals_an_uninterrupted_one(
     junk.write_bytes(b"not a checkpoint")
     with pytest.raises(ParameterError, match="resume"):
         tune_impedance(SMALL, resume=junk)
+
+
+def test_a_candidate_walked_before_keeps_its_scores_and_is_not_walked_again() -> None:
+    problem = ImpedanceTuningProblem(SMALL)
+    rng = np.random.default_rng(7)
+    a, b, c = problem.xl + (problem.xu - problem.xl) * rng.random((3, problem.n_var))
+    first = problem.evaluate(np.array([a, b, a]), return_as_dictionary=True)
+    assert problem.simulations == 2  # a twice in one generation: walked once
+    again = problem.evaluate(np.array([b, c, a, c]), return_as_dictionary=True)
+    assert problem.simulations == 3  # only c is new
+    alone = evaluate_many([decode(row, SMALL.kind, SMALL.knots) for row in (a, b, c)], SMALL)
+    np.testing.assert_array_equal(first["scores"], alone[[0, 1, 0]])  # to the bit
+    np.testing.assert_array_equal(again["scores"], alone[[1, 2, 0, 2]])
+    np.testing.assert_array_equal(again["F"], objectives(alone[[1, 2, 0, 2]]))
+    near = a.copy()
+    near[0] = np.nextafter(near[0], np.inf)  # one ulp away is another candidate
+    problem.evaluate(near[None, :], return_as_dictionary=True)
+    assert problem.simulations == 4
 
 
 def test_spline_search_keeps_every_profile_within_table3() -> None:

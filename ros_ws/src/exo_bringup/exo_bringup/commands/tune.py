@@ -188,7 +188,8 @@ def cmd_tune_impedance(args: argparse.Namespace) -> int:
         return 0
     print(
         f"kind: {config.kind}   seed: {config.seed}   generations: {result.generations}   "
-        f"evaluations: {result.evaluations}   {result.wall_time_s:.1f} s "
+        f"evaluations: {result.evaluations} ({result.simulations} walked)   "
+        f"{result.wall_time_s:.1f} s "
         f"({result.evaluations_per_s:.3g} evaluations/s)"
     )
     mean = "geometric mean of the knots" if config.kind == "spline" else ""

@@ -169,6 +169,15 @@ class ImpedanceTuningProblem(Problem):  # type: ignore[misc]
     Besides ``F`` each evaluation stores its ``SCORE_FIELDS`` row as the individuals'
     ``"scores"``, so the front's tracking error and energy change travel with the population
     (and with a checkpoint).
+
+    A candidate's scores are a pure function of its variables (``evaluate_many``), so each
+    distinct row of variables is walked once and its scores kept, keyed by the row's bytes:
+    NSBBO's migration brings back candidates it evaluated generations ago and has dropped since
+    (pymoo removes only duplicates of the current population); at the paper's constant budget
+    2368 of 16 326 evaluations (14.5 %) repeat an earlier one to the bit. ``simulations`` counts
+    the walks this problem ran. The scores kept are those a new walk would give, bit for bit,
+    so the front is the same with or without them; a run resumed from a checkpoint starts with
+    none (the checkpoint carries the algorithm, not the problem).
     """
 
     def __init__(self, config: ImpedanceTuningConfig, executor: Executor | None = None) -> None:
@@ -176,10 +185,23 @@ class ImpedanceTuningProblem(Problem):  # type: ignore[misc]
         super().__init__(n_var=len(xl), n_obj=3, xl=xl, xu=xu)
         self.config = config
         self.executor = executor
+        self.simulations = 0
+        self._scores: dict[bytes, FloatArray] = {}
 
     def _evaluate(self, x: FloatArray, out: dict[str, Any], *args: Any, **kwargs: Any) -> None:
         cfg = self.config
-        params = [decode(row, cfg.kind, cfg.knots) for row in np.atleast_2d(x)]
-        scores = evaluate_many(params, cfg, self.executor)
+        rows = np.atleast_2d(np.asarray(x, dtype=float))
+        keys = [row.tobytes() for row in rows]
+        first: dict[bytes, int] = {}  # each distinct row's first index, in order
+        for i, key in enumerate(keys):
+            first.setdefault(key, i)
+        new = [key for key in first if key not in self._scores]
+        if new:
+            params = [decode(rows[first[key]], cfg.kind, cfg.knots) for key in new]
+            walked = evaluate_many(params, cfg, self.executor)
+            self._scores.update(zip(new, walked, strict=True))
+            self.simulations += len(new)
+        scores = np.array([self._scores[key] for key in keys], dtype=float)
+        scores = scores.reshape(len(keys), len(SCORE_FIELDS))
         out["F"] = objectives(scores)
         out["scores"] = scores

@@ -74,6 +74,7 @@ def report(result: TuneImpedanceResult, params_file: Path | None = None) -> dict
         "target_w": list(cfg.target_w),
         "generations": result.generations,
         "evaluations": result.evaluations,
+        "simulations": result.simulations,
         "wall_time_s": result.wall_time_s,
         "evaluations_per_s": result.evaluations_per_s,
         "params_file": None if params_file is None else str(params_file),

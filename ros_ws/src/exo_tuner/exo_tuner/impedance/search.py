@@ -62,9 +62,12 @@ class TuneImpedanceResult:
             others (over the whole front when fewer than two are eligible).
         chosen: The eligible row whose pseudo-weights are closest to ``config.target_w``.
         generations: Generations completed.
-        evaluations: Simulations in all (resumed runs included).
+        evaluations: Evaluations in all (resumed runs included), as pymoo counts them.
+        simulations: Walks this process's search ran: its evaluations less those of a
+            candidate it had already walked (``ImpedanceTuningProblem``); the rate check's
+            walks are not counted.
         wall_time_s: Time of this process's part of the search, s.
-        evaluations_per_s: This process's simulations per second of ``wall_time_s``.
+        evaluations_per_s: This process's evaluations per second of ``wall_time_s``.
         rate_scores: ``SCORE_FIELDS`` of each row at ``config.rate_check`` times the control
             rate, (N, 8); empty without the check.
         rate_converged: Whether each row's scores hold at that rate (all True without it).
@@ -79,6 +82,7 @@ class TuneImpedanceResult:
     chosen: int
     generations: int
     evaluations: int
+    simulations: int
     wall_time_s: float
     evaluations_per_s: float
     rate_scores: FloatArray
@@ -162,6 +166,7 @@ def tune_impedance(
                 )
         res = algorithm.result()
         wall = time.perf_counter() - start
+        simulations = problem.simulations
         opt = res.opt
         f = np.atleast_2d(np.asarray(opt.get("F"), dtype=float))
         x = np.atleast_2d(np.asarray(opt.get("X"), dtype=float))
@@ -194,6 +199,7 @@ def tune_impedance(
         chosen=choose(weights, config.target_w, allowed),
         generations=int(algorithm.n_gen) - 1,  # pymoo counts the generation under way
         evaluations=evaluations,
+        simulations=simulations,
         wall_time_s=wall,
         evaluations_per_s=session / wall if wall > 0.0 else math.nan,
         rate_scores=rate_scores,

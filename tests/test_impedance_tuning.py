@@ -167,10 +167,16 @@ def test_a_resumed_run_equals_an_uninterrupted_one(
     small_run: TuneImpedanceResult, tmp_path: Path
 ) -> None:
     ck = tmp_path / "search.ck"
-    seen: list[int] = []
-    tune_impedance(replace(SMALL, generations=1), checkpoint=ck)
-    resumed = tune_impedance(SMALL, resume=ck, progress=lambda p: seen.append(p.generation))
-    assert _same(resumed, small_run) and seen == [2]
+    seen: list[tuple[int, int, int]] = []
+    first = tune_impedance(replace(SMALL, generations=1), checkpoint=ck)
+    resumed = tune_impedance(
+        SMALL,
+        resume=ck,
+        progress=lambda p: seen.append((p.generation, p.evaluations, p.simulations)),
+    )
+    assert _same(resumed, small_run) and [g for g, _, _ in seen] == [2]
+    # this process's walks only: at most the evaluations made since the checkpoint
+    assert seen[0][2] == resumed.simulations <= resumed.evaluations - first.evaluations
     with pytest.raises(ParameterError, match="resume"):
         tune_impedance(replace(SMALL, seed=5), resume=ck)
     junk = tmp_path / "junk.ck"

@@ -166,7 +166,8 @@ def cmd_tune_impedance(args: argparse.Namespace) -> int:
     def progress(p: TuneProgress) -> None:
         update(
             p.generation,
-            f"gen {p.generation}/{p.generations}  evals {p.evaluations}  "
+            f"gen {p.generation}/{p.generations}  evals {p.evaluations} "
+            f"({p.simulations} walked)  "
             f"best f1 {p.best_f1_rad:.5f} rad  best energy change {p.best_energy_change_j:+.2f} J",
         )
 

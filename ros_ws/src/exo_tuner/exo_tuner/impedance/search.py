@@ -46,6 +46,7 @@ class TuneProgress(NamedTuple):
     best_f1_rad: float  # least f1 over the current front
     best_energy_change_j: float  # greatest energy change over the current front
     wall_time_s: float  # since this process started (or resumed) the search
+    simulations: int  # walks this process ran: its evaluations less repeats (the problem's)
 
 
 @dataclass(frozen=True)
@@ -162,6 +163,7 @@ def tune_impedance(
                         float(ok[:, 0].min()) if len(ok) else math.nan,
                         float(ok[:, 3].max()) if len(ok) else math.nan,
                         time.perf_counter() - start,
+                        problem.simulations,
                     )
                 )
         res = algorithm.result()

@@ -192,12 +192,9 @@ class ImpedanceTuningProblem(Problem):  # type: ignore[misc]
         cfg = self.config
         rows = np.atleast_2d(np.asarray(x, dtype=float))
         keys = [row.tobytes() for row in rows]
-        first: dict[bytes, int] = {}  # each distinct row's first index, in order
-        for i, key in enumerate(keys):
-            first.setdefault(key, i)
-        new = [key for key in first if key not in self._scores]
-        if new:
-            params = [decode(rows[first[key]], cfg.kind, cfg.knots) for key in new]
+        new = [key for key in dict.fromkeys(keys) if key not in self._scores]  # distinct, in order
+        if new:  # a key is its row's bytes: the row again, exactly
+            params = [decode(np.frombuffer(key), cfg.kind, cfg.knots) for key in new]
             walked = evaluate_many(params, cfg, self.executor)
             self._scores.update(zip(new, walked, strict=True))
             self.simulations += len(new)

@@ -168,7 +168,6 @@ def tune_impedance(
                 )
         res = algorithm.result()
         wall = time.perf_counter() - start
-        simulations = problem.simulations
         opt = res.opt
         f = np.atleast_2d(np.asarray(opt.get("F"), dtype=float))
         x = np.atleast_2d(np.asarray(opt.get("X"), dtype=float))
@@ -201,7 +200,7 @@ def tune_impedance(
         chosen=choose(weights, config.target_w, allowed),
         generations=int(algorithm.n_gen) - 1,  # pymoo counts the generation under way
         evaluations=evaluations,
-        simulations=simulations,
+        simulations=problem.simulations,
         wall_time_s=wall,
         evaluations_per_s=session / wall if wall > 0.0 else math.nan,
         rate_scores=rate_scores,

@@ -80,8 +80,13 @@ def test_param_set_switches_and_refuses_with_reasons_across_processes() -> None:
         refused = switch("mpc")
         assert not refused.successful
         assert "no such controller is running (running: pd)" in refused.reason
-        # The plant sees pid and its endpoints once DDS discovery brings them (a few ms here).
-        unconfigured = retry(lambda: switch("pid"), lambda r: "no such" not in r.reason)
+        # The plant sees pid and its endpoints once DDS discovery brings them (a few ms here), in
+        # parts: its name can come before its lifecycle services, and until they do the plant
+        # rightly finds a node that is not a controller (seen on CI's 2-core machine).
+        unconfigured = retry(
+            lambda: switch("pid"),
+            lambda r: "no such" not in r.reason and "not a controller" not in r.reason,
+        )
         assert not unconfigured.successful and "pid is not configured" in unconfigured.reason
         assert lifecycle(Transition.TRANSITION_CONFIGURE)
         inactive = retry(lambda: switch("pid"), lambda r: "not configured" not in r.reason)

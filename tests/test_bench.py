@@ -3,11 +3,15 @@
 from __future__ import annotations
 
 import json
+from collections import Counter
+from pathlib import Path
 
 import pytest
 
-from exo_bringup.bench import run_bench
+from exo_bag.reader import read_messages
+from exo_bringup.bench import contract_messages, run_bench
 from exo_bringup.cli import main
+from exo_bringup.graph import run_graph
 from exo_controllers.config import ControllerConfig
 from exo_plant.config import PlantConfig
 
@@ -18,7 +22,8 @@ KEYS = {  # the stable keys of exo bench --json, with their units
     "recorder_overhead_pct", "graph_recorder_process_rtf", "recorder_process_overhead_pct",
     "dynamics_step_us", "law_step_us", "messaging_step_us", "graph_step_us",
     "floor_round_trip_us", "graph_step_floor_multiple", "floor_loop_round_trip_us",
-    "graph_step_loop_floor_multiple", "graph_recorded_step_us",
+    "graph_step_loop_floor_multiple", "contract_floor_round_trip_us",
+    "graph_step_contract_floor_multiple", "graph_recorded_step_us",
     "graph_recorded_step_floor_multiple", "graph_recorded_step_loop_floor_multiple", "repeats",
     "numpy_version",
 }  # fmt: skip
@@ -47,6 +52,40 @@ def test_bench_reports_the_compiled_paths(plant: PlantConfig, controller: Contro
     assert isinstance(report["floor_loop_round_trip_us"], float)
     assert report["floor_loop_round_trip_us"] > 0.0
     assert report["graph_recorded_step_loop_floor_multiple"] > 0.0
+    assert isinstance(report["contract_floor_round_trip_us"], float)
+    assert report["graph_step_contract_floor_multiple"] > 0.0
+
+
+@pytest.mark.parametrize(
+    ("plant", "controller"),
+    [
+        (PlantConfig(duration_s=0.01), ControllerConfig.of()),
+        (
+            PlantConfig(model="prosthesis3", control_period_s=5e-5, duration_s=0.001),
+            ControllerConfig.of(controller="impedance", model="prosthesis3", control_period_s=5e-5),
+        ),
+    ],
+    ids=["ssp4", "prosthesis3"],
+)
+def test_the_contract_floor_publishes_what_the_plant_publishes_every_step(
+    tmp_path: Path, plant: PlantConfig, controller: ControllerConfig
+) -> None:
+    """The floor's other messages are the plant's other topics of every step, of their types:
+    in a recorded run, the topics with one message per state besides the state and the
+    command. The impedance law's controller takes ``/ground_reaction``, and so does the
+    floor's."""
+    bag = tmp_path / "run.mcap"
+    run_graph(plant, controller, bag)
+    counts = Counter(m.topic for m in read_messages(bag))
+    types = {m.topic: type(m.msg).__name__ for m in read_messages(bag)}
+    steps = counts["/joint_states"]
+    every_step = {t for t, n in counts.items() if n == steps} - {"/joint_states", "/joint_commands"}
+    messages = contract_messages(plant, controller)
+    assert {m.topic for m in messages} == every_step and len(messages) == len(every_step)
+    assert all(m.message_type.__name__ == types[m.topic] for m in messages)
+    assert [m.topic for m in messages if m.taken] == (
+        ["/ground_reaction"] if plant.model == "prosthesis3" else []
+    )
 
 
 def test_bench_json_prints_the_stable_keys(capfd: pytest.CaptureFixture[str]) -> None:

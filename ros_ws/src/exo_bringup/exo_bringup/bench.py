@@ -128,7 +128,65 @@ class Figure:
 FLOOR_TOPICS = ("/exo_bench_floor/state", "/exo_bench_floor/command")
 
 
-def rclpy_floor_us(round_trips: int = 2000, warmup: int = 200, loop: bool = False) -> float:
+@dataclass(frozen=True)
+class StepMessage:
+    """One more message the floor's plant publishes each round trip (``rclpy_floor_us``).
+
+    ``topic``: the plant's topic it stands for (the floor publishes on one of its own);
+    ``taken``: the floor's controller takes it too (a raw subscription that does nothing).
+    """
+
+    topic: str
+    message_type: type
+    data: bytes
+    taken: bool = False
+
+
+def contract_messages(
+    plant_config: PlantConfig, controller_config: ControllerConfig
+) -> tuple[StepMessage, ...]:
+    """The plant's other messages of every step, beside the state (docs/architecture.md).
+
+    ``/clock``, ``/reference`` and ``/ground_truth/joint_states`` for every model; a model
+    with sensors of its own (prosthesis3) adds ``/ground_reaction``, which a
+    ``GroundReactionLaw`` takes, and ``/capacitor``. Of the plant's types and sizes (the
+    model's joints), with values that do not matter to the cost: what the topic contract
+    costs a step with no model, no law and no conversion (``PlantNode._publish_state``
+    publishes the same).
+    """
+    from geometry_msgs.msg import WrenchStamped
+    from rclpy.serialization import serialize_message
+    from rosgraph_msgs.msg import Clock
+    from sensor_msgs.msg import BatteryState, JointState
+
+    core = PlantCore(plant_config)
+    n = len(core.joint_names)
+    joints = serialize_message(
+        JointState(name=list(core.joint_names), position=[0.1] * n, velocity=[0.2] * n,
+                   effort=[0.0] * n)
+    )  # fmt: skip
+    messages = [
+        StepMessage("/clock", Clock, serialize_message(Clock())),
+        StepMessage("/reference", JointState, joints),
+        StepMessage("/ground_truth/joint_states", JointState, joints),
+    ]
+    if core.measure().ground_reaction is not None:
+        wrench = WrenchStamped()
+        wrench.header.frame_id = "treadmill"
+        taken = isinstance(build_law(controller_config), GroundReactionLaw)
+        messages.append(
+            StepMessage("/ground_reaction", WrenchStamped, serialize_message(wrench), taken)
+        )
+        messages.append(StepMessage("/capacitor", BatteryState, serialize_message(BatteryState())))
+    return tuple(messages)
+
+
+def rclpy_floor_us(
+    round_trips: int = 2000,
+    warmup: int = 200,
+    loop: bool = False,
+    also: tuple[StepMessage, ...] = (),
+) -> float:
     """Median round trip, us, of rclpy's own lockstep: the floor of a graph step.
 
     Two nodes in one process on one EventsExecutor; one publishes a 4-joint JointState
@@ -137,6 +195,9 @@ def rclpy_floor_us(round_trips: int = 2000, warmup: int = 200, loop: bool = Fals
     Turned one event per ``spin_once`` (the floor as the issue that set the targets measured
     it), or with ``loop`` in the executor's own loop (``spin_until_future_complete``), which
     is how the graph steps (``graph._Run.run_until``): the least rclpy itself can do.
+
+    ``also``: the plant publishes these too before each state, each on a topic of its own
+    (``contract_messages``: the floor of the graph's topic contract).
     """
     import rclpy
     from rclpy.experimental import EventsExecutor
@@ -158,9 +219,25 @@ def rclpy_floor_us(round_trips: int = 2000, warmup: int = 200, loop: bool = Fals
         command = serialize_message(JointState(name=names, effort=[1.0] * 4))
         state_pub = plant.create_publisher(JointState, FLOOR_TOPICS[0], LOCKSTEP_QOS)
         command_pub = controller.create_publisher(JointState, FLOOR_TOPICS[1], LOCKSTEP_QOS)
+        extra = []  # (publisher, bytes) of ``also``
+        matched = [state_pub, command_pub]  # publishers that must see their subscriber first
+        for i, m in enumerate(also):
+            topic = f"{FLOOR_TOPICS[0]}_also{i}"
+            extra.append((plant.create_publisher(m.message_type, topic, LOCKSTEP_QOS), m.data))
+            if m.taken:
+                controller.create_subscription(
+                    m.message_type, topic, _ignore, LOCKSTEP_QOS, raw=True
+                )
+                matched.append(extra[-1][0])
         times: list[float] = []
         sent = [0.0]
         done = Future()
+
+        def publish_step() -> None:
+            sent[0] = time.perf_counter()
+            for pub, message in extra:
+                pub.publish(message)
+            state_pub.publish(state)
 
         def on_state(data: bytes) -> None:
             command_pub.publish(command)
@@ -169,8 +246,7 @@ def rclpy_floor_us(round_trips: int = 2000, warmup: int = 200, loop: bool = Fals
             now = time.perf_counter()
             times.append(now - sent[0])
             if len(times) < warmup + round_trips:
-                sent[0] = time.perf_counter()
-                state_pub.publish(state)
+                publish_step()
             else:
                 done.set_result(True)
 
@@ -182,12 +258,11 @@ def rclpy_floor_us(round_trips: int = 2000, warmup: int = 200, loop: bool = Fals
         executor.add_node(plant)
         executor.add_node(controller)
         deadline = time.monotonic() + 30.0
-        while not (state_pub.get_subscription_count() and command_pub.get_subscription_count()):
+        while not all(pub.get_subscription_count() for pub in matched):
             if time.monotonic() > deadline:
                 raise RuntimeError("bench: the floor's two nodes did not match within 30 s")
             executor.spin_once(timeout_sec=0.01)
-        sent[0] = time.perf_counter()
-        state_pub.publish(state)
+        publish_step()
         while len(times) < warmup + round_trips:
             if loop:
                 executor.spin_until_future_complete(done, timeout_sec=1.0)
@@ -199,6 +274,10 @@ def rclpy_floor_us(round_trips: int = 2000, warmup: int = 200, loop: bool = Fals
     finally:
         context.try_shutdown()
     return statistics.median(times[warmup:]) * 1e6
+
+
+def _ignore(data: bytes) -> None:
+    """A floor subscription's callback: the message taken, nothing done with it."""
 
 
 def run_bench(
@@ -250,13 +329,15 @@ def run_bench(
     build_law(controller_config)
     design_s = time.perf_counter() - t0
     graph, graph_rec, graph_own = [], [], []
-    floors, loop_floors = [], []
+    floors, loop_floors, contract_floors = [], [], []
+    contract = contract_messages(plant_config, controller_config)
     with tempfile.TemporaryDirectory() as tmp:
         for i in range(repeats):
             # The floors between the graph's runs, not after them: a multiple of the floor
             # compares figures of the same minutes (these machines' speed drifts 2x in one).
             floors.append(rclpy_floor_us())
             loop_floors.append(rclpy_floor_us(loop=True))
+            contract_floors.append(rclpy_floor_us(loop=True, also=contract))
             graph.append(run_graph(plant_config, controller_config, None).wall_s)
             graph_rec.append(
                 run_graph(plant_config, controller_config, Path(tmp) / f"b{i}.mcap").wall_s
@@ -283,7 +364,7 @@ def run_bench(
             f"residual {d.residual:.1e}, monodromy spectral radius {d.spectral_radius:.3f}, "
             f"worst cond(I - h A) {d.max_condition:.2e} at node {d.max_condition_node}"
         )
-    floor, floor_loop = min(floors), min(loop_floors)
+    floor, floor_loop, floor_contract = min(floors), min(loop_floors), min(contract_floors)
     graph_us = per_step_graph * 1e6
     recorded_us = gr / steps * 1e6
     figures = [
@@ -379,6 +460,17 @@ def run_bench(
             "graph_step_loop_floor_multiple",
             "graph step as a multiple of the loop floor",
             round(graph_us / floor_loop, 2),
+        ),
+        Figure(
+            "contract_floor_round_trip_us",
+            f"loop floor with the step's {len(contract)} other messages of the topic contract, "
+            "no model, no law (us, median)",
+            round(floor_contract, 1),
+        ),
+        Figure(
+            "graph_step_contract_floor_multiple",
+            "graph step as a multiple of the contract's floor",
+            round(graph_us / floor_contract, 2),
         ),
         Figure(
             "graph_recorded_step_us", "per step: graph with recorder (us)", round(recorded_us, 1)

@@ -145,7 +145,7 @@ class StepMessage:
 def contract_messages(
     plant_config: PlantConfig, controller_config: ControllerConfig
 ) -> tuple[StepMessage, ...]:
-    """The plant's other messages of every step, beside the state (docs/architecture.md).
+    """The plant's other messages of every step, beside the state (docs/architecture.md, "Data flow").
 
     ``/clock``, ``/reference`` and ``/ground_truth/joint_states`` for every model; a model
     with sensors of its own (prosthesis3) adds ``/ground_reaction``, which a
@@ -160,11 +160,11 @@ def contract_messages(
     from sensor_msgs.msg import BatteryState, JointState
 
     core = PlantCore(plant_config)
-    n = len(core.joint_names)
+    names = list(core.joint_names)
+    values = [0.1] * len(names)
     joints = serialize_message(
-        JointState(name=list(core.joint_names), position=[0.1] * n, velocity=[0.2] * n,
-                   effort=[0.0] * n)
-    )  # fmt: skip
+        JointState(name=names, position=values, velocity=values, effort=values)
+    )
     messages = [
         StepMessage("/clock", Clock, serialize_message(Clock())),
         StepMessage("/reference", JointState, joints),

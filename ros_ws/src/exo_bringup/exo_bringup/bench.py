@@ -145,7 +145,7 @@ class StepMessage:
 def contract_messages(
     plant_config: PlantConfig, controller_config: ControllerConfig
 ) -> tuple[StepMessage, ...]:
-    """The plant's other messages of every step, beside the state (docs/architecture.md, "Data flow").
+    """The plant's other messages of every step, beside the state (architecture.md, Data flow).
 
     ``/clock``, ``/reference`` and ``/ground_truth/joint_states`` for every model; a model
     with sensors of its own (prosthesis3) adds ``/ground_reaction``, which a

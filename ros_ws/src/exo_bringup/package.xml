@@ -19,6 +19,8 @@
   <exec_depend>rclpy</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
   <!-- The launch files only; nothing else here needs them. -->
   <exec_depend>launch</exec_depend>
   <exec_depend>launch_ros</exec_depend>

@@ -9,11 +9,14 @@ law is being designed.
 
 from __future__ import annotations
 
+import ctypes
 import math
+import os
 import signal
 import subprocess
 import sys
 import textwrap
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -151,6 +154,58 @@ def test_a_signal_while_the_node_is_built_ends_it_with_one_line(sig: signal.Sign
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 128 + sig
     assert err.strip().splitlines() == [f"slow: {sig.name} while starting; stopped"]
+
+
+TGKILL = {"x86_64": 234, "aarch64": 131}.get(os.uname().machine)
+
+
+def _takers(pid: int, sig: signal.Signals) -> list[int]:
+    """The threads of process ``pid`` other than its main one that do not block ``sig``."""
+    takers = []
+    for tid in sorted(int(t) for t in os.listdir(f"/proc/{pid}/task")):
+        status = Path(f"/proc/{pid}/task/{tid}/status").read_text()
+        blocked = int(status.split("SigBlk:")[1].split()[0], 16)
+        if tid != pid and not blocked & (1 << (int(sig) - 1)):
+            takers.append(tid)
+    return takers
+
+
+@pytest.mark.skipif(
+    TGKILL is None, reason="tgkill's system call number is known for x86_64 and aarch64"
+)
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
+def test_a_signal_taken_by_another_thread_ends_the_build_too(sig: signal.Signals) -> None:
+    """A signal the kernel gives to another thread than the main one (rmw's; the case that
+    lost four signals of five under load, ``exo_core.ros.signal_wake``), while the main thread
+    computes in Python: sent with ``tgkill`` to each thread that could take it, one process
+    each, the first signal ends the build."""
+    libc = ctypes.CDLL(None, use_errno=True)
+    index = 0
+    while True:
+        proc = subprocess.Popen(
+            [sys.executable, "-c", SLOW_START],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        assert proc.stdout is not None and proc.stdout.readline() == "building\n"
+        takers = _takers(proc.pid, sig)
+        assert takers  # rclpy.init has started threads that take signals
+        if index >= len(takers):
+            proc.kill()
+            proc.communicate()
+            break
+        assert libc.syscall(TGKILL, proc.pid, takers[index], int(sig)) == 0
+        try:
+            _, err = proc.communicate(timeout=60)  # bounds a hang only: it ends at once
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.communicate()
+            raise AssertionError(f"{sig.name} taken by thread {index} did not end it") from None
+        assert proc.returncode == 128 + sig
+        assert err.strip().splitlines() == [f"slow: {sig.name} while starting; stopped"]
+        index += 1
+    assert index >= 2  # rmw's threads, not only the helper's
 
 
 def test_a_ground_reaction_it_cannot_use_is_refused() -> None:

@@ -141,8 +141,8 @@ SLOW_START = textwrap.dedent(
 )
 
 
-@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
-def test_a_signal_while_the_node_is_built_ends_it_with_one_line(sig: signal.Signals) -> None:
+def _building() -> subprocess.Popen[str]:
+    """A process of ``SLOW_START``, once it is building its node (rclpy initialised)."""
     proc = subprocess.Popen(
         [sys.executable, "-c", SLOW_START],
         stdout=subprocess.PIPE,
@@ -150,6 +150,12 @@ def test_a_signal_while_the_node_is_built_ends_it_with_one_line(sig: signal.Sign
         text=True,
     )
     assert proc.stdout is not None and proc.stdout.readline() == "building\n"
+    return proc
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
+def test_a_signal_while_the_node_is_built_ends_it_with_one_line(sig: signal.Signals) -> None:
+    proc = _building()
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 128 + sig
@@ -182,13 +188,7 @@ def test_a_signal_taken_by_another_thread_ends_the_build_too(sig: signal.Signals
     libc = ctypes.CDLL(None, use_errno=True)
     index = 0
     while True:
-        proc = subprocess.Popen(
-            [sys.executable, "-c", SLOW_START],
-            stdout=subprocess.PIPE,
-            stderr=subprocess.PIPE,
-            text=True,
-        )
-        assert proc.stdout is not None and proc.stdout.readline() == "building\n"
+        proc = _building()
         takers = _takers(proc.pid, sig)
         assert takers  # rclpy.init has started threads that take signals
         if index >= len(takers):

@@ -49,7 +49,6 @@ from exo_core.config import TAPS_SUFFIX
 from exo_core.errors import BagError, GraphError
 from exo_core.provenance import run_metadata
 from exo_core.ros.entry import keep_dds_local
-from exo_core.ros.signal_wake import MainThreadWake
 from exo_plant.config import PlantConfig, PlantNodeOptions
 from exo_plant.connection import matched_counts
 from exo_plant.nodes.perturbation_node import PerturbationNode
@@ -162,13 +161,11 @@ class SignalStop:
         self.signals: list[int] = []
         self._armed = False
         self._previous: dict[int, _Handler] = {}
-        self._wake = MainThreadWake()  # a signal rmw's threads take interrupts a design too
 
     def __enter__(self) -> Self:
         for sig in (signal.SIGINT, signal.SIGTERM):
             if signal.getsignal(sig) is not signal.SIG_IGN:
                 self._previous[sig] = signal.signal(sig, self._on_signal)
-        self._wake.__enter__()
         return self
 
     def __exit__(
@@ -177,7 +174,6 @@ class SignalStop:
         exc: BaseException | None,
         traceback: TracebackType | None,
     ) -> None:
-        self._wake.__exit__(exc_type, exc, traceback)
         for sig, handler in self._previous.items():
             signal.signal(sig, handler)
         self._previous.clear()

@@ -18,9 +18,16 @@ after step 0.
 So a node that takes its messages through a helper node named ``<name>_taps`` (the recorder,
 ``exo_bag.nodes.recorder_node``) owns that node's endpoints, and reports on ``<name>/status``
 how many publishers the helper has matched on each topic (``exo_core.config.MATCHED_KEY_PREFIX``).
-The plant waits for a report in which each topic's matches are at least the publishers of the
-waited nodes (and its own) that it sees on the topic. A publisher of another node that happens
-to match instead of a waited one would be counted for it: those nodes are not part of the run.
+The plant waits for a report in which each topic's matches are at least the publishers it sees
+on the topic.
+
+A match count says how many, not whose. So every endpoint seen on a topic counts, a stranger's
+too (a ``ros2 topic echo``, an outside tool): had only the waited nodes' counted, a stranger that
+matched first would stand in for a controller that had not, and step 0 went out before the
+controller could take it (found by a new user's trial, 2026-12-24: 3 runs of 5 lost step 0 with
+an echo on ``/joint_states``). An endpoint whose QoS can never match the counting one (a
+transient-local subscription on a volatile publisher; ``GraphView.unmatchable``) is not waited
+for.
 
 Every rclpy node has endpoints on ``/rosout`` and ``/parameter_events`` from its first moment, as
 the plant does: those say only that the node exists, not that it is ready (a recorder's come
@@ -51,6 +58,9 @@ class GraphView:
             matched.
         reports: Per node with a helper (``<name>_taps``) that has reported, the publishers
             the helper has matched on each topic it takes; a node missing here has not reported.
+        unmatchable: Per counting node (the plant, or a node of ``reports``) and topic, the
+            node of each endpoint there whose QoS can never match the counting node's endpoint
+            (one entry per endpoint): those are not waited for.
     """
 
     nodes: frozenset[str]
@@ -59,6 +69,7 @@ class GraphView:
     matched_subscriptions: Mapping[str, int] = field(default_factory=dict)
     matched_publishers: Mapping[str, int] = field(default_factory=dict)
     reports: Mapping[str, Mapping[str, int]] = field(default_factory=dict)
+    unmatchable: Mapping[str, Mapping[str, Sequence[str]]] = field(default_factory=dict)
 
 
 def reporters(nodes: frozenset[str], waited: Sequence[str]) -> list[str]:
@@ -87,6 +98,15 @@ def _owner(node: str, waited: Sequence[str], plant: str) -> str | None:
     return None
 
 
+def _matchable(endpoints: Sequence[str], never: Sequence[str]) -> list[str]:
+    """The nodes of ``endpoints`` less one entry for each of ``never`` (those cannot match)."""
+    left = list(endpoints)
+    for name in never:
+        if name in left:
+            left.remove(name)
+    return left
+
+
 def unmatched(
     view: GraphView,
     waited: Sequence[str],
@@ -100,9 +120,10 @@ def unmatched(
     Every node of ``waited`` must be running and have an endpoint on a topic of the plant's;
     the ``controller`` (when it is waited for) must take ``state_topic`` and publish on
     ``command_topic``; and each of the plant's publishers and subscriptions must have matched
-    every endpoint of a waited node (and of the plant itself: its sim-time clock) on its topic;
-    and each waited node with a helper must have reported matching, on every topic it takes, at
-    least the publishers of waited nodes and the plant seen there (``view.publishers``).
+    every endpoint it sees on its topic (a stranger's too, see the module's text), and each
+    waited node with a helper must have reported matching, on every topic it takes, at least
+    the publishers seen there (``view.publishers``); endpoints whose QoS can never match are
+    left out (``view.unmatchable``).
     """
     missing: list[str] = []
     plant_topics = (
@@ -130,22 +151,25 @@ def unmatched(
         ("subscription", view.subscribers, view.matched_subscriptions),
         ("publisher", view.publishers, view.matched_publishers),
     ):
+        never = view.unmatchable.get(plant, {})
         for topic in sorted(set(matched) - INFRASTRUCTURE_TOPICS):
-            owners = [o for n in endpoints.get(topic, ()) if (o := _owner(n, waited, plant))]
-            if matched[topic] < len(owners):
+            present = _matchable(endpoints.get(topic, ()), never.get(topic, ()))
+            if matched[topic] < len(present):
+                shown = sorted({_owner(n, waited, plant) or n for n in present})
                 missing.append(
-                    f"{topic}: {matched[topic]} of {len(owners)} {kind}s matched "
-                    f"({', '.join(sorted(set(owners)))})"
+                    f"{topic}: {matched[topic]} of {len(present)} {kind}s matched "
+                    f"({', '.join(shown)})"
                 )
     for name in reporters(view.nodes, waited):
         report = view.reports.get(name)
         if report is None:
             missing.append(f"{name} has not reported its matches yet ({name}/status)")
             continue
+        never = view.unmatchable.get(name, {})
         for topic in sorted(report):
-            owners = [n for n in view.publishers.get(topic, ()) if _owner(n, waited, plant)]
-            if report[topic] < len(owners):
+            present = _matchable(view.publishers.get(topic, ()), never.get(topic, ()))
+            if report[topic] < len(present):
                 missing.append(
-                    f"{name} matched {report[topic]} of {len(owners)} publishers on {topic}"
+                    f"{name} matched {report[topic]} of {len(present)} publishers on {topic}"
                 )
     return missing

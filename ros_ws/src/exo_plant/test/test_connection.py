@@ -52,13 +52,37 @@ def test_a_controller_that_does_not_answer_is_named() -> None:
     ]
 
 
-def test_a_node_with_no_endpoint_yet_and_strangers_do_not_count() -> None:
+def test_a_node_with_no_endpoint_yet_is_named_and_a_stranger_matched_is_not() -> None:
     view = _view(
         nodes=NODES | {"perturbation", "echo"},
         subscribers={**SUBS, "/joint_states": ["pd", "recorder_taps", "echo"]},
+        matched_subscriptions={"/clock": 3, "/joint_states": 3},
     )
     missing = unmatched(view, ["pd", "recorder", "perturbation"])
     assert missing == ["perturbation has no endpoint on the plant's topics yet"]
+
+
+def test_a_stranger_that_matched_first_does_not_stand_in_for_the_controller() -> None:
+    """The trial's lost step 0: an echo on /joint_states matched, pd not yet, two matches of
+    the three endpoints seen. A count cannot say whose, so every endpoint seen counts."""
+    view = _view(
+        nodes=NODES | {"echo"},
+        subscribers={**SUBS, "/joint_states": ["pd", "recorder_taps", "echo"]},
+    )
+    assert unmatched(view, ["pd", "recorder"], controller="pd") == [
+        "/joint_states: 2 of 3 subscriptions matched (echo, pd, recorder)"
+    ]
+
+
+def test_an_endpoint_whose_qos_can_never_match_is_not_waited_for() -> None:
+    """A transient-local echo on a volatile /joint_states never matches: waiting for it
+    would hold step 0 for good."""
+    view = _view(
+        nodes=NODES | {"echo"},
+        subscribers={**SUBS, "/joint_states": ["pd", "recorder_taps", "echo"]},
+        unmatchable={"plant": {"/joint_states": ["echo"]}},
+    )
+    assert unmatched(view, ["pd", "recorder"], controller="pd") == []
 
 
 def test_rosout_and_parameter_events_say_only_that_a_node_exists() -> None:
@@ -95,8 +119,19 @@ def test_a_command_publisher_the_recorder_has_not_matched_keeps_step_0_back() ->
     ]
 
 
-def test_a_strangers_publisher_is_not_waited_for() -> None:
+def test_a_strangers_publisher_is_waited_for_unless_it_can_never_match() -> None:
+    """A stranger's command publisher (a hostile node) is matched before step 0 like pd's,
+    by the plant and by the recorder's taps, or its match could stand in for pd's."""
     view = _view(publishers={**PUBS, "/joint_commands": ["pd", "echo"]})
+    assert unmatched(view, ["pd", "recorder"], controller="pd") == [
+        "/joint_commands: 1 of 2 publishers matched (echo, pd)",
+        "recorder matched 1 of 2 publishers on /joint_commands",
+    ]
+    never = {"/joint_commands": ["echo"]}  # a best-effort publisher: never matches either
+    view = _view(
+        publishers={**PUBS, "/joint_commands": ["pd", "echo"]},
+        unmatchable={"plant": never, "recorder": never},
+    )
     assert unmatched(view, ["pd", "recorder"], controller="pd") == []
 
 

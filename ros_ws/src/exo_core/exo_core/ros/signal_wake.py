@@ -16,7 +16,7 @@ SIGTERM, one busy loop on the same core: 2026-12-24).
 signal's number to a wakeup file descriptor (``signal.set_wakeup_fd``), which this object's
 helper thread waits on. The byte wakes the helper, whose taking of the GIL makes the main
 thread look at its pending signals and run the handler. No polling, nothing done per signal
-beyond a one-byte read.
+beyond a one-byte read. ``exo_core.ros.entry.run_node`` enters it while a node is built.
 """
 
 from __future__ import annotations

@@ -63,12 +63,14 @@ from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.qos import QoSCompatibility, QoSProfile, qos_check_compatible
+from rclpy.topic_endpoint_info import TopicEndpointInfo
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import BatteryState, JointState
 from std_msgs.msg import String
 from visualization_msgs.msg import MarkerArray
 
-from exo_core.config import shown
+from exo_core.config import TAPS_SUFFIX, shown
 from exo_core.errors import CommandError, ParameterError
 from exo_core.joint_state_cdr import CdrError, JointStateEncoder, decode_joint_state
 from exo_core.ros.entry import run_node
@@ -566,17 +568,38 @@ class PlantNode(QuietAtShutdown, Node):
         own_subs = {s.topic_name: s for s in self.subscriptions}
         reports = {name: dict(report) for name, report in self._reports.items()}
         topics = sorted(set(own_pubs) | set(own_subs) | {t for r in reports.values() for t in r})
+        subs = {t: self.get_subscriptions_info_by_topic(t) for t in topics}
+        pubs = {t: self.get_publishers_info_by_topic(t) for t in topics}
+
+        def never(mine: QoSProfile, others: list[TopicEndpointInfo], publishing: bool) -> list[str]:
+            """The nodes of ``others`` whose endpoint can never match one of QoS ``mine``."""
+            pairs = ((mine, i.qos_profile) if publishing else (i.qos_profile, mine) for i in others)
+            return [
+                i.node_name
+                for i, pair in zip(others, pairs, strict=True)
+                if qos_check_compatible(*pair)[0] == QoSCompatibility.ERROR
+            ]
+
+        unmatchable: dict[str, dict[str, list[str]]] = {self.get_name(): {}}
+        for t, pub in own_pubs.items():
+            unmatchable[self.get_name()][t] = never(pub.qos_profile, subs[t], publishing=True)
+        for t, sub in own_subs.items():
+            unmatchable[self.get_name()][t] = never(sub.qos_profile, pubs[t], publishing=False)
+        for name, report in reports.items():
+            taps = f"{name}{TAPS_SUFFIX}"
+            unmatchable[name] = {
+                t: never(taken[0].qos_profile, pubs[t], publishing=False)
+                for t in report
+                if (taken := [i for i in subs[t] if i.node_name == taps])
+            }
         return GraphView(
             nodes=nodes,
             reports=reports,
-            subscribers={
-                t: [i.node_name for i in self.get_subscriptions_info_by_topic(t)] for t in topics
-            },
-            publishers={
-                t: [i.node_name for i in self.get_publishers_info_by_topic(t)] for t in topics
-            },
+            subscribers={t: [i.node_name for i in subs[t]] for t in topics},
+            publishers={t: [i.node_name for i in pubs[t]] for t in topics},
             matched_subscriptions={t: p.get_subscription_count() for t, p in own_pubs.items()},
             matched_publishers={t: s.get_publisher_count() for t, s in own_subs.items()},
+            unmatchable=unmatchable,
         )
 
     def _on_report(self, name: str, msg: DiagnosticArray) -> None:

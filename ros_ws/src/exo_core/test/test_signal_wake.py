@@ -10,7 +10,7 @@ import os
 import signal
 import threading
 
-from exo_core.ros.signal_wake import MainThreadWake
+from exo_core.ros.signal_wake import main_thread_wake
 
 
 def test_entered_it_owns_the_wakeup_fd_and_leaving_restores_the_previous_one() -> None:
@@ -19,7 +19,7 @@ def test_entered_it_owns_the_wakeup_fd_and_leaving_restores_the_previous_one() -
     os.set_blocking(w, False)
     previous = signal.set_wakeup_fd(w)
     try:
-        with MainThreadWake():
+        with main_thread_wake():
             current = signal.set_wakeup_fd(-1)
             signal.set_wakeup_fd(current)
             assert current not in (-1, w)  # its own
@@ -35,7 +35,7 @@ def test_outside_the_main_thread_it_does_nothing() -> None:
     seen: list[int] = []
 
     def enter() -> None:
-        with MainThreadWake():
+        with main_thread_wake():
             seen.append(threading.active_count())
 
     thread = threading.Thread(target=enter)

@@ -26,8 +26,8 @@ too (a ``ros2 topic echo``, an outside tool): had only the waited nodes' counted
 matched first would stand in for a controller that had not, and step 0 went out before the
 controller could take it (found by a new user's trial, 2026-12-24: 3 runs of 5 lost step 0 with
 an echo on ``/joint_states``). An endpoint whose QoS can never match the counting one (a
-transient-local subscription on a volatile publisher; ``GraphView.unmatchable``) is not waited
-for.
+transient-local subscription on a volatile publisher; ``GraphView.unmatchable_subscriptions``
+and ``unmatchable_publishers``) is not waited for.
 
 Every rclpy node has endpoints on ``/rosout`` and ``/parameter_events`` from its first moment, as
 the plant does: those say only that the node exists, not that it is ready (a recorder's come
@@ -36,6 +36,7 @@ the plant does: those say only that the node exists, not that it is ready (a rec
 
 from __future__ import annotations
 
+from collections import Counter
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
@@ -58,9 +59,11 @@ class GraphView:
             matched.
         reports: Per node with a helper (``<name>_taps``) that has reported, the publishers
             the helper has matched on each topic it takes; a node missing here has not reported.
-        unmatchable: Per counting node (the plant, or a node of ``reports``) and topic, the
-            node of each endpoint there whose QoS can never match the counting node's endpoint
-            (one entry per endpoint): those are not waited for.
+        unmatchable_subscriptions: Per topic the plant publishes, the node of each subscription
+            there whose QoS can never match the plant's publisher (one entry per endpoint).
+        unmatchable_publishers: Per counting node (the plant, or a node of ``reports``) and
+            topic it takes, the node of each publisher there whose QoS can never match that
+            node's subscription (its helper's). Neither kind is waited for.
     """
 
     nodes: frozenset[str]
@@ -69,7 +72,8 @@ class GraphView:
     matched_subscriptions: Mapping[str, int] = field(default_factory=dict)
     matched_publishers: Mapping[str, int] = field(default_factory=dict)
     reports: Mapping[str, Mapping[str, int]] = field(default_factory=dict)
-    unmatchable: Mapping[str, Mapping[str, Sequence[str]]] = field(default_factory=dict)
+    unmatchable_subscriptions: Mapping[str, Sequence[str]] = field(default_factory=dict)
+    unmatchable_publishers: Mapping[str, Mapping[str, Sequence[str]]] = field(default_factory=dict)
 
 
 def reporters(nodes: frozenset[str], waited: Sequence[str]) -> list[str]:
@@ -100,11 +104,7 @@ def _owner(node: str, waited: Sequence[str], plant: str) -> str | None:
 
 def _matchable(endpoints: Sequence[str], never: Sequence[str]) -> list[str]:
     """The nodes of ``endpoints`` less one entry for each of ``never`` (those cannot match)."""
-    left = list(endpoints)
-    for name in never:
-        if name in left:
-            left.remove(name)
-    return left
+    return list((Counter(endpoints) - Counter(never)).elements())
 
 
 def unmatched(
@@ -123,7 +123,7 @@ def unmatched(
     every endpoint it sees on its topic (a stranger's too, see the module's text), and each
     waited node with a helper must have reported matching, on every topic it takes, at least
     the publishers seen there (``view.publishers``); endpoints whose QoS can never match are
-    left out (``view.unmatchable``).
+    left out (``view.unmatchable_subscriptions``, ``view.unmatchable_publishers``).
     """
     missing: list[str] = []
     plant_topics = (
@@ -147,11 +147,20 @@ def unmatched(
             missing.append(f"{controller} does not take {state_topic}")
         if controller not in answerers:
             missing.append(f"{controller} does not publish {command_topic}")
-    for kind, endpoints, matched in (
-        ("subscription", view.subscribers, view.matched_subscriptions),
-        ("publisher", view.publishers, view.matched_publishers),
+    for kind, endpoints, matched, never in (
+        (
+            "subscription",
+            view.subscribers,
+            view.matched_subscriptions,
+            view.unmatchable_subscriptions,
+        ),
+        (
+            "publisher",
+            view.publishers,
+            view.matched_publishers,
+            view.unmatchable_publishers.get(plant, {}),
+        ),
     ):
-        never = view.unmatchable.get(plant, {})
         for topic in sorted(set(matched) - INFRASTRUCTURE_TOPICS):
             present = _matchable(endpoints.get(topic, ()), never.get(topic, ()))
             if matched[topic] < len(present):
@@ -165,9 +174,9 @@ def unmatched(
         if report is None:
             missing.append(f"{name} has not reported its matches yet ({name}/status)")
             continue
-        never = view.unmatchable.get(name, {})
+        cannot = view.unmatchable_publishers.get(name, {})
         for topic in sorted(report):
-            present = _matchable(view.publishers.get(topic, ()), never.get(topic, ()))
+            present = _matchable(view.publishers.get(topic, ()), cannot.get(topic, ()))
             if report[topic] < len(present):
                 missing.append(
                     f"{name} matched {report[topic]} of {len(present)} publishers on {topic}"

@@ -80,7 +80,7 @@ def test_an_endpoint_whose_qos_can_never_match_is_not_waited_for() -> None:
     view = _view(
         nodes=NODES | {"echo"},
         subscribers={**SUBS, "/joint_states": ["pd", "recorder_taps", "echo"]},
-        unmatchable={"plant": {"/joint_states": ["echo"]}},
+        unmatchable_subscriptions={"/joint_states": ["echo"]},
     )
     assert unmatched(view, ["pd", "recorder"], controller="pd") == []
 
@@ -130,7 +130,7 @@ def test_a_strangers_publisher_is_waited_for_unless_it_can_never_match() -> None
     never = {"/joint_commands": ["echo"]}  # a best-effort publisher: never matches either
     view = _view(
         publishers={**PUBS, "/joint_commands": ["pd", "echo"]},
-        unmatchable={"plant": never, "recorder": never},
+        unmatchable_publishers={"plant": never, "recorder": never},
     )
     assert unmatched(view, ["pd", "recorder"], controller="pd") == []
 

@@ -17,7 +17,7 @@ from rclpy.node import Node
 
 from exo_core.errors import ExoError
 from exo_core.ros.params import params_file_refusal, refuse_given_parameters
-from exo_core.ros.signal_wake import MainThreadWake
+from exo_core.ros.signal_wake import main_thread_wake
 
 DISCOVERY_RANGE = "ROS_AUTOMATIC_DISCOVERY_RANGE"
 PROFILE_VARIABLES = ("FASTRTPS_DEFAULT_PROFILES_FILE", "FASTDDS_DEFAULT_PROFILES_FILE")
@@ -149,7 +149,7 @@ def run_node[N: Node](
     the construction, and the process ends with one line and status 128 + the signal's number
     (130, 143). Python takes a pending signal between bytecodes, so a design computing in
     Python and NumPy stops within milliseconds, also when one of rmw's threads took the
-    signal (``MainThreadWake``); one long call into C (a single blocking wait) finishes first.
+    signal (``main_thread_wake``); one long call into C (a single blocking wait) finishes first.
     """
     module = sys.modules.get(getattr(make, "__module__", ""), None)
     exit_on_help(label, args, (module.__doc__ or "") if module is not None else "")
@@ -164,7 +164,7 @@ def run_node[N: Node](
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, interrupt)
     try:
-        with MainThreadWake():  # a signal taken by rmw's threads interrupts the build too
+        with main_thread_wake():  # a signal taken by rmw's threads interrupts the build too
             init_or_exit(label, args)
             node = make()
     except errors as err:

@@ -12,8 +12,8 @@ stopped only at a second signal. On this 2-core machine under load, four signals
 were lost that way (a node computing ``while True: sum(range(1000))`` after ``rclpy.init``,
 SIGTERM, one busy loop on the same core: 2026-12-24).
 
-``MainThreadWake`` closes that gap for the time it is entered: Python's C handler writes each
-signal's number to a wakeup file descriptor (``signal.set_wakeup_fd``), which this object's
+``main_thread_wake`` closes that gap for the time it is entered: Python's C handler writes each
+signal's number to a wakeup file descriptor (``signal.set_wakeup_fd``), which its
 helper thread waits on. The byte wakes the helper, whose taking of the GIL makes the main
 thread look at its pending signals and run the handler. No polling, nothing done per signal
 beyond a one-byte read. ``exo_core.ros.entry.run_node`` enters it while a node is built.
@@ -25,56 +25,38 @@ import contextlib
 import os
 import signal
 import threading
-from types import TracebackType
-from typing import Self
+from collections.abc import Iterator
 
 
-class MainThreadWake:
+def _wake(read: int) -> None:
+    """Wait without the GIL for a signal's byte; taking the GIL back alerts the main thread.
+
+    Ends when the pipe's write end is closed (``main_thread_wake`` on leaving).
+    """
+    with contextlib.suppress(OSError):
+        while os.read(read, 64):
+            pass
+
+
+@contextlib.contextmanager
+def main_thread_wake() -> Iterator[None]:
     """While entered (in the main thread), a signal's Python handler runs within milliseconds.
 
     The previous wakeup file descriptor is restored on leaving. Outside the main thread no
-    signal handler or wakeup fd can be installed at all; entering is then a no-op. Not
-    reentrant: one ``with`` at a time per object.
+    signal handler or wakeup fd can be installed at all; entering is then a no-op.
     """
-
-    def __init__(self) -> None:
-        self._read = self._write = -1
-        self._previous = -1
-        self._thread: threading.Thread | None = None
-        self._stop = threading.Event()
-
-    def __enter__(self) -> Self:
-        if threading.current_thread() is not threading.main_thread():
-            return self
-        self._read, self._write = os.pipe()
-        os.set_blocking(self._write, False)
-        self._previous = signal.set_wakeup_fd(self._write, warn_on_full_buffer=False)
-        self._thread = threading.Thread(target=self._wake, name="exo-signal-wake", daemon=True)
-        self._thread.start()
-        return self
-
-    def _wake(self) -> None:
-        """Wait without the GIL for a signal's byte; taking the GIL back alerts the main thread."""
-        while not self._stop.is_set():
-            try:
-                if not os.read(self._read, 64):
-                    return
-            except OSError:
-                return
-
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        traceback: TracebackType | None,
-    ) -> None:
-        if self._thread is None:
-            return
-        signal.set_wakeup_fd(self._previous)
-        self._stop.set()
-        with contextlib.suppress(BlockingIOError):  # full of signals' bytes: it wakes anyway
-            os.write(self._write, b"\0")
-        self._thread.join()
-        self._thread = None
-        os.close(self._read)
-        os.close(self._write)
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    read, write = os.pipe()
+    os.set_blocking(write, False)
+    previous = signal.set_wakeup_fd(write, warn_on_full_buffer=False)
+    thread = threading.Thread(target=_wake, args=(read,), name="exo-signal-wake", daemon=True)
+    thread.start()
+    try:
+        yield
+    finally:
+        signal.set_wakeup_fd(previous)
+        os.close(write)  # the helper's read returns b"": it ends
+        thread.join()
+        os.close(read)

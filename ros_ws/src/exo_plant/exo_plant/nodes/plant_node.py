@@ -571,27 +571,16 @@ class PlantNode(QuietAtShutdown, Node):
         subs = {t: self.get_subscriptions_info_by_topic(t) for t in topics}
         pubs = {t: self.get_publishers_info_by_topic(t) for t in topics}
 
-        def never(mine: QoSProfile, others: list[TopicEndpointInfo], publishing: bool) -> list[str]:
-            """The nodes of ``others`` whose endpoint can never match one of QoS ``mine``."""
-            pairs = ((mine, i.qos_profile) if publishing else (i.qos_profile, mine) for i in others)
-            return [
-                i.node_name
-                for i, pair in zip(others, pairs, strict=True)
-                if qos_check_compatible(*pair)[0] == QoSCompatibility.ERROR
-            ]
-
-        unmatchable: dict[str, dict[str, list[str]]] = {self.get_name(): {}}
-        for t, pub in own_pubs.items():
-            unmatchable[self.get_name()][t] = never(pub.qos_profile, subs[t], publishing=True)
-        for t, sub in own_subs.items():
-            unmatchable[self.get_name()][t] = never(sub.qos_profile, pubs[t], publishing=False)
-        for name, report in reports.items():
-            taps = f"{name}{TAPS_SUFFIX}"
-            unmatchable[name] = {
-                t: never(taken[0].qos_profile, pubs[t], publishing=False)
+        me = self.get_name()
+        by_plant = {t: _never(s.qos_profile, pubs[t]) for t, s in own_subs.items()}
+        by_taps = {
+            name: {
+                t: _never(taps[0].qos_profile, pubs[t])
                 for t in report
-                if (taken := [i for i in subs[t] if i.node_name == taps])
+                if (taps := [i for i in subs[t] if i.node_name == f"{name}{TAPS_SUFFIX}"])
             }
+            for name, report in reports.items()
+        }
         return GraphView(
             nodes=nodes,
             reports=reports,
@@ -599,7 +588,10 @@ class PlantNode(QuietAtShutdown, Node):
             publishers={t: [i.node_name for i in pubs[t]] for t in topics},
             matched_subscriptions={t: p.get_subscription_count() for t, p in own_pubs.items()},
             matched_publishers={t: s.get_publisher_count() for t, s in own_subs.items()},
-            unmatchable=unmatchable,
+            unmatchable_subscriptions={
+                t: _never(p.qos_profile, subs[t], publishing=True) for t, p in own_pubs.items()
+            },
+            unmatchable_publishers={me: by_plant, **by_taps},
         )
 
     def _on_report(self, name: str, msg: DiagnosticArray) -> None:
@@ -794,6 +786,22 @@ class PlantNode(QuietAtShutdown, Node):
         )
         if self.on_finished is not None:
             self.on_finished()
+
+
+def _never(
+    mine: QoSProfile, others: list[TopicEndpointInfo], publishing: bool = False
+) -> list[str]:
+    """The nodes of ``others`` whose endpoint can never match one of QoS ``mine``.
+
+    ``mine`` is a publisher's when ``publishing``, else a subscription's; never means that
+    ``qos_check_compatible`` says ERROR (a warning may still match).
+    """
+    never = []
+    for other in others:
+        pub, sub = (mine, other.qos_profile) if publishing else (other.qos_profile, mine)
+        if qos_check_compatible(pub, sub)[0] == QoSCompatibility.ERROR:
+            never.append(other.node_name)
+    return never
 
 
 def _exit_when_done(node: PlantNode) -> None:

@@ -43,6 +43,7 @@ class BadController(Node):
     def _send(self, t_ns: int, names: list[str], effort: list[float]) -> None:
         msg = JointState(name=names, effort=effort)
         msg.header.stamp = stamp_from_ns(t_ns)
+        msg.header.frame_id = "bad_controller"  # signed: the plant asks this node
         self.pub.publish(msg)
 
     def _on_state(self, msg: JointState) -> None:
@@ -76,6 +77,7 @@ def test_bad_commands_and_timeout_are_survived_counted_and_recorded(tmp_path: Pa
             parameter_overrides=[
                 Parameter("duration_s", value=0.02),
                 Parameter("command_timeout_s", value=1.0),
+                Parameter("controller", value="bad_controller"),
                 Parameter("autostart", value=False),
                 Parameter("exit_when_done", value=False),
             ],
@@ -201,6 +203,47 @@ def test_an_answer_signed_by_another_controller_is_not_the_steps() -> None:
         assert plant.faults == {"wrong_sender": 1, "timeout": 1}
         assert plant.verdict is not None
         assert plant.verdict.startswith("ended at step 0 of 3: controller 'pd' no longer answers")
+        executor.shutdown()
+        for node in (plant, intruder):
+            node.destroy_node()
+    finally:
+        context.try_shutdown()
+
+
+def test_a_plant_started_by_hand_asks_its_models_own_controller_and_waits_for_it() -> None:
+    """Given no ``controller``, the plant asks its model's own (ssp4: ``lqr``), as ``exo run``
+    asks the scenario's: step 0 waits for that node by name, so a stranger that takes the
+    states and answers them does not start the run; once started, its answers are refused."""
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    try:
+        plant = PlantNode(
+            context=context,
+            parameter_overrides=[
+                Parameter("duration_s", value=0.003),
+                Parameter("command_timeout_s", value=0.2),
+                Parameter("autostart", value=False),
+                Parameter("exit_when_done", value=False),
+            ],
+        )
+        assert plant.get_parameter("controller").value == plant.active_controller == "lqr"
+        assert plant.waited_nodes == ("lqr",)
+        intruder = Intruder(context)
+        executor = EventsExecutor(context=context)
+        for node in (plant, intruder):
+            executor.add_node(node)
+        spin_until(
+            executor,
+            lambda: (
+                plant._state_pub.get_subscription_count() >= 1
+                and intruder.pub.get_subscription_count() >= 1
+            ),
+        )
+        assert "lqr is not running" in plant.unconnected()
+        plant.start()  # started anyway: the stranger's answers are not the step's
+        spin_until(executor, lambda: plant.finished)
+        assert plant.core.step_index == 0
+        assert plant.faults["wrong_sender"] >= 1
         executor.shutdown()
         for node in (plant, intruder):
             node.destroy_node()
@@ -393,13 +436,27 @@ def test_cli_reference_outside_the_joint_limits(tmp_path: Path) -> None:
     assert "reference_amplitudes_deg" in proc.stderr and "joint 2" in proc.stderr
 
 
-def test_a_plant_process_whose_run_failed_exits_3() -> None:
-    """No controller at all: every step times out, and the plant says so and exits with 3."""
+@pytest.mark.parametrize(
+    ("asks", "verdict"),
+    [
+        # The model's own (lqr), not running: the run has failed at step 0's timeout.
+        ([], "ended at step 0 of 2: controller 'lqr' no longer answers (no such controller"),
+        (["-p", "controller:=''"], "steps had no valid command"),  # any: every step times out
+    ],
+)
+def test_a_plant_process_whose_run_failed_exits_3(asks: list[str], verdict: str) -> None:
+    """No controller at all: the steps time out, and the plant says so and exits with 3."""
     result = _plant(
-        "-p", "duration_s:=0.002", "-p", "command_timeout_s:=0.05", "-p", "wait_for_subscribers:=0"
+        "-p",
+        "duration_s:=0.002",
+        "-p",
+        "command_timeout_s:=0.05",
+        "-p",
+        "wait_for_subscribers:=0",
+        *asks,
     )
     assert result.returncode == 3, result.stderr
-    assert "steps had no valid command" in result.stderr
+    assert verdict in result.stderr
     assert "Traceback" not in result.stderr
 
 

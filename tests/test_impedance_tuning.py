@@ -494,6 +494,7 @@ def test_cli_refuses_a_scenario_it_cannot_walk(
 ) -> None:
     (tmp_path / "pd.yaml").write_text(
         "/**:\n  ros__parameters: {model: prosthesis3}\npd:\n  ros__parameters: {}\n"
+        "plant:\n  ros__parameters: {controller: pd}\n"
     )
     source = str(tmp_path / scenario) if scenario.endswith(".yaml") else scenario
     out = tmp_path / "knee.yaml"

@@ -27,6 +27,9 @@ from exo_bringup.scenario import find_scenario
 CASES = {"ssp4": ("ssp4_lqr", 0.39, 0.02), "leg7": ("leg7_compare", 0.5, 0.02)}
 
 
+ASK_TRACK = ("-p", "controller:=track")  # the plant asks the outside controller
+
+
 def _processes(scenario: Path, gains: Path, bag: Path) -> None:
     """The plant, the recorder and the outside controller, each a process of its own."""
     args = ["--ros-args", "--params-file", str(scenario), "-p", "use_sim_time:=true"]
@@ -40,7 +43,7 @@ def _processes(scenario: Path, gains: Path, bag: Path) -> None:
         procs.append(subprocess.Popen(track))
         wait_for_recorder(["/joint_commands"], joint_state_subscribers=2)
         plant = subprocess.Popen(
-            [executable("exo_plant", "plant"), *args, "-p", "wait_for_subscribers:=2"]
+            [executable("exo_plant", "plant"), *args, "-p", "wait_for_subscribers:=2", *ASK_TRACK]
         )
         procs.append(plant)
         assert plant.wait(timeout=300) == 0

@@ -53,6 +53,7 @@ def _exo(*argv: str) -> dict[str, object]:
 def _run_processes(scenario: Path, controller: str, bag: Path) -> None:
     """The graph as separate processes, each reading the scenario file."""
     args = ["--ros-args", "--params-file", str(scenario)]
+    asks = ("-p", f"controller:={controller}")
     procs: list[subprocess.Popen[bytes]] = []
     try:
         recorder = subprocess.Popen(
@@ -63,7 +64,8 @@ def _run_processes(scenario: Path, controller: str, bag: Path) -> None:
         procs.append(subprocess.Popen([executable("exo_controllers", controller), *args]))
         wait_for_recorder(["/joint_commands"])
         plant = subprocess.Popen(
-            [executable("exo_plant", "plant"), *args, "-p", "wait_for_subscribers:=2"]
+            # The controller it asks: the file's choice, as exo run's --controller makes it.
+            [executable("exo_plant", "plant"), *args, "-p", "wait_for_subscribers:=2", *asks]
         )
         procs.append(plant)
         assert plant.wait(timeout=300) == 0

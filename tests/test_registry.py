@@ -83,13 +83,14 @@ def test_the_law_is_found_by_name(outside_law: Path) -> None:
 
 def test_a_scenario_section_names_it(outside_law: Path, tmp_path: Path) -> None:
     path = tmp_path / "soft.yaml"
-    path.write_text(f"{LAW}:\n  ros__parameters: {{kp: [150.0, 40.0, 10.0, 2.0]}}\n")
+    asks = f"plant:\n  ros__parameters: {{controller: {LAW}}}\n"  # whom a plant from it asks
+    path.write_text(f"{LAW}:\n  ros__parameters: {{kp: [150.0, 40.0, 10.0, 2.0]}}\n{asks}")
     scenario = load_scenario(path)
     assert scenario.controller.controller == LAW and scenario.controller.settings.kp[1] == 40.0
     # Its own parameter type: its keys, not another law's, and the shared ones.
-    path.write_text(f"{LAW}:\n  ros__parameters: {{softness: 0.2}}\n")
+    path.write_text(f"{LAW}:\n  ros__parameters: {{softness: 0.2}}\n{asks}")
     assert load_scenario(path).controller.settings.softness == 0.2
-    path.write_text(f"{LAW}:\n  ros__parameters: {{nodes: 20}}\n")
+    path.write_text(f"{LAW}:\n  ros__parameters: {{nodes: 20}}\n{asks}")
     with pytest.raises(ExoError, match=r"nodes.*unknown soft_pd parameter.*known: .*softness"):
         load_scenario(path)
 

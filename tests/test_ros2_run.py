@@ -51,6 +51,8 @@ def test_three_processes_in_lockstep(tmp_path: Path) -> None:
                 "duration_s:=0.05",
                 "-p",
                 "wait_for_subscribers:=2",
+                "-p",
+                "controller:=pd",  # it asks pd, not ssp4's own lqr
             ]
         )
         procs.append(plant)

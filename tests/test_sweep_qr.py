@@ -106,6 +106,7 @@ def test_a_bad_setting_in_a_worker_is_one_line(
     scenario = tmp_path / "bad_pd.yaml"
     scenario.write_text(
         "/**:\n  ros__parameters: {model: walker9}\npd:\n  ros__parameters: {kp: [1.0]}\n"
+        "plant:\n  ros__parameters: {controller: pd}\n"
     )
     flags = ["sweep", "qr", "--ratios", "1", "--seeds", "1", "--cycles", "1", "--workers", "2"]
     assert main([*flags, "--scenario", str(scenario)]) == 2

@@ -29,7 +29,7 @@ given both in ``/**`` and in a node's own section, and a value of the wrong type
 from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
 
 import yaml
@@ -313,7 +313,9 @@ def load_scenario(
             (``seed`` reaches the plant and the perturbation, ``model`` the plant and the
             controller).
         controller: the controller to run; None: the plant's ``controller`` parameter, else the
-            file's only controller section, else the model's own (``ModelPolicy.controller``).
+            model's own (``ModelPolicy.controller``; ``_controller_name``). The plant asks the
+            controller that runs (its ``controller`` is set to it) unless the file's plant
+            section names one and no flag does.
         impedance: ``impedance``'s parameters: a preset name or a parameter file of them.
         replaced_controller: a node of the user's own replaces the scenario's controller
             (``exo_bringup.testing``): the file's controller sections do not run, and the
@@ -331,12 +333,16 @@ def load_scenario(
         path = find_scenario(source)
         where = str(path)
         sections = read_sections(path)
-    plant = _plant(_node_values(sections, PLANT, overrides))
+    plant_values = _node_values(sections, PLANT, overrides)
+    plant = _plant(plant_values)
     if replaced_controller:
         if controller is not None:
             raise ScenarioError("a replaced controller takes no --controller")
         controller = model_policy(plant[0].model).controller
-    name = _controller_name(sections, controller, plant)
+    chosen = "controller" in plant_values  # the plant's section (or /**) names whom it asks
+    name = _controller_name(sections, controller, plant, chosen)
+    if controller is not None or not chosen:  # the plant asks the scenario's controller
+        plant = (plant[0], replace(plant[1], controller=name))
     ctrl_values = _node_values(sections, name, overrides)
     if impedance is not None:
         if name != "impedance":
@@ -375,16 +381,32 @@ def _controller_name(
     sections: Mapping[str, object],
     controller: str | None,
     plant: tuple[PlantConfig, PlantNodeOptions],
+    chosen: bool,
 ) -> str:
-    present = [n for n in sections if n in law_names()]
+    """The scenario's controller: ``controller`` (a flag), else the plant's ``controller``.
+
+    Else the model's own (``ModelPolicy.controller``), which is what a plant started from the
+    file with ``ros2 run`` asks for (its ``controller`` default): so a file whose controller
+    sections do not include the model's own is refused unless the plant's section names one
+    (``chosen``; "" asks any controller and takes the file's only section), else the plant
+    started by hand would wait for a controller the file does not run.
+    """
+    present = controller_names_in(sections)
     name = controller or plant[1].controller
     if not name:
+        own = model_policy(plant[0].model).controller
         if len(present) > 1:
             raise ScenarioError(
                 f"the scenario has sections for {', '.join(present)}: choose one "
                 "(--controller, or controller:= in the launch file)"
             )
-        name = present[0] if present else model_policy(plant[0].model).controller
+        if present and present[0] != own and not chosen:
+            raise ScenarioError(
+                f"the scenario's controller section is {present[0]}, but a plant started from "
+                f"the file asks {plant[0].model}'s own controller, {own}: name it in the "
+                f"plant's section (controller: {present[0]}) or choose with --controller"
+            )
+        name = present[0] if present else own
     if name not in law_names():
         raise ParameterError("controller", name, f"must be one of {', '.join(law_names())}")
     return name

@@ -138,19 +138,36 @@ def test_a_file_that_is_not_utf8_or_not_there_is_refused(tmp_path: Path) -> None
     assert "neither a file nor an installed one" in _one_line(err)
 
 
-def test_the_controller_is_the_flag_else_the_files_only_section_else_the_models(
+def test_the_controller_is_the_flag_else_the_plants_else_the_models_and_the_plant_asks_it(
     tmp_path: Path,
 ) -> None:
+    """The plant answers only the controller it asks (its ``controller``): the scenario sets
+    it to the one that runs, and refuses a file whose only controller section is not the one a
+    plant started from the file asks (the model's own, unless the plant's section names one)."""
+    assert load_scenario().plant_options.controller == "lqr"
     one = _file(tmp_path, "pid:\n  ros__parameters: {feedforward: true}\n")
-    assert load_scenario(one).controller.controller == "pid"
-    assert load_scenario(one).controller.settings.feedforward is True
-    assert load_scenario(one, controller="lqr").controller.controller == "lqr"
+    with pytest.raises(ScenarioError) as err:
+        load_scenario(one)
+    assert "controller: pid" in _one_line(err) and "ssp4's own controller, lqr" in _one_line(err)
+    named = tmp_path / "named.yaml"
+    named.write_text(one.read_text() + "plant:\n  ros__parameters: {controller: pid}\n")
+    s = load_scenario(named)
+    assert (s.controller.controller, s.plant_options.controller) == ("pid", "pid")
+    assert s.controller.settings.feedforward is True
+    flagged = load_scenario(one, controller="lqr")
+    assert (flagged.controller.controller, flagged.plant_options.controller) == ("lqr", "lqr")
+    assert load_scenario(named, controller="smc").plant_options.controller == "smc"
+    anyone = tmp_path / "any.yaml"
+    anyone.write_text(one.read_text() + "plant:\n  ros__parameters: {controller: ''}\n")
+    s = load_scenario(anyone)  # "" asks any controller: the file's only section runs
+    assert (s.controller.controller, s.plant_options.controller) == ("pid", "")
     two = tmp_path / "two.yaml"
     two.write_text("pid:\n  ros__parameters: {}\nsmc:\n  ros__parameters: {}\n")
     with pytest.raises(ScenarioError) as err:
         load_scenario(two)
     assert "--controller" in _one_line(err)
-    assert load_scenario(two, controller="smc").controller.controller == "smc"
+    s = load_scenario(two, controller="smc")
+    assert (s.controller.controller, s.plant_options.controller) == ("smc", "smc")
 
 
 def test_impedance_values_refuse_a_file_without_them(tmp_path: Path) -> None:
@@ -205,6 +222,7 @@ def test_the_composition_has_one_node_per_role() -> None:
         ("exo_controllers", "lqr"),
     ]
     assert plain[0].parameters["wait_for_subscribers"] == 1
+    assert plain[0].parameters["controller"] == "lqr"  # the plant asks the controller that runs
     # The controller's first answer waits for the plant, and for the recorder when it records.
     assert plain[1].parameters["wait_for_subscribers"] == 1
     full = compose(load_scenario("walker9_type1"), bag_path="b.mcap")

@@ -191,9 +191,13 @@ class PlantNodeOptions:
         exit_when_done: shut down after the last step.
         autostart: start by itself once ``wait_for_subscribers`` are there (the in-process graph
             sets it false and starts the plant when every topic is matched).
-        controller: the node name of the active controller ("" addresses any); live:
-            ``ros2 param set /plant controller NAME`` hands control to NAME at the next step
-            if it runs and is active, else says why not.
+        controller: the node name of the active controller, the only one whose answers are
+            taken (others are counted as ``wrong_sender``) and, unless ``wait_for_subscribers``
+            is 0, one of the nodes step 0 waits for; the plant node's default is the model's
+            own (``ModelPolicy.controller``: lqr, periodic_lqr, impedance), as ``exo run`` and
+            the launch file set the scenario's; "" asks any controller. Live: ``ros2 param
+            set /plant controller NAME`` hands control to NAME at the next step if it runs and
+            is active, else says why not.
         max_unanswered_share: the share of steps that may go without a valid command (zero
             effort: rejected, missing or late answers) before the run counts as failed: the
             plant says so and exits with status 3 (exo run too), in [0, 1]. When the addressed

@@ -55,6 +55,15 @@ class ModelPolicy:
             "phases": self.phases(duration_s),
         }
 
+    def plant_node_defaults(self) -> dict[str, object]:
+        """The ``PlantNodeOptions`` defaults of this model: the controller the plant asks.
+
+        A plant answers only commands signed by the controller it asks (``controller``);
+        started by hand from a scenario file, that is the model's own, as ``exo run`` and the
+        launch file ask the scenario's (``exo_bringup.scenario._controller_name``).
+        """
+        return {"controller": self.controller}
+
     def controller_defaults(self, duration_s: float) -> dict[str, object]:
         """The controller's defaults that must equal the plant's (its tables' grid and span)."""
         return {"control_period_s": self.control_period_s, "phases": self.phases(duration_s)}

@@ -31,7 +31,9 @@ Controller switching (like ros2_control's switch_controller, with standard inter
 several controller nodes may run at once; the plant addresses each state to the active one by
 its node name in ``header.frame_id`` and only that controller answers (each answer carries the
 answering controller's name in its own ``frame_id``, so the bag records who answered every
-step). The active controller is the live parameter ``controller`` ("" addresses any):
+step). The active controller is the live parameter ``controller`` (by default the model's own,
+``exo run`` and the launch file set the scenario's; "" addresses any; answers signed by
+another node are refused as ``wrong_sender``, and step 0 waits for it by name):
 ``ros2 param set /plant controller NAME`` is accepted only when NAME runs (takes
 ``/joint_states``) and is active (publishes ``/joint_commands``; the project's lifecycle
 controllers hold that publisher only while active), else refused with the reason, and an
@@ -90,7 +92,7 @@ from exo_plant.connection import GraphView, matched_counts, reporters, unmatched
 from exo_plant.nodes.policy_defaults import PolicyDefaults
 from exo_plant.nodes.skeleton_markers import SkeletonMarkers
 from exo_plant.plant_core import Measurement, PlantCore
-from exo_plant.policy import ModelPolicy
+from exo_plant.policy import ModelPolicy, model_policy
 from exo_plant.skeleton import next_due_ns
 
 ACK_TIMEOUT_S = 10.0  # s, at exit: how long subscribers get to acknowledge the last messages
@@ -114,7 +116,11 @@ class PlantNode(QuietAtShutdown, Node):
         super().__init__("plant", **kwargs)  # type: ignore[arg-type]
         policy = PolicyDefaults(self, ModelPolicy.plant_defaults)
         self.config: PlantConfig = declare_config(self, PlantConfig, defaults=policy)
-        self.options: PlantNodeOptions = declare_config(self, PlantNodeOptions, live=LIVE_OPTIONS)
+        # The controller asked by default is the model's own, as a scenario's (ModelPolicy).
+        own = ModelPolicy.plant_node_defaults(model_policy(self.config.model))
+        self.options: PlantNodeOptions = declare_config(
+            self, PlantNodeOptions, defaults=own, live=LIVE_OPTIONS
+        )
         self.active_controller = self.options.controller
         self._pending_switch: str | None = None
         self.core = PlantCore(self.config)
@@ -232,6 +238,20 @@ class PlantNode(QuietAtShutdown, Node):
     def exit_when_done(self) -> bool:
         """``exit_when_done``."""
         return self.options.exit_when_done
+
+    @property
+    def waited_nodes(self) -> tuple[str, ...]:
+        """The nodes step 0 waits for: ``wait_for_nodes`` and the controller it asks.
+
+        A plant started by hand asks its model's own controller (or ``controller``) and so
+        waits for it by name, not for whichever node takes ``/joint_states`` first; with
+        ``wait_for_subscribers`` 0 (start at once) it waits for none but ``wait_for_nodes``.
+        """
+        waited = self.options.wait_for_nodes
+        asked = self.active_controller
+        if not asked or asked in waited or self.wait_for == 0:
+            return waited
+        return (*waited, asked)
 
     def _watchdog_period_s(self) -> float:
         return min(0.05, self.timeout_s / 4)
@@ -555,7 +575,7 @@ class PlantNode(QuietAtShutdown, Node):
         that node's ``<name>/status``, whose reports say what the helper matched.
         """
         nodes = frozenset(self.get_node_names())
-        for name in reporters(nodes, self.options.wait_for_nodes):
+        for name in reporters(nodes, self.waited_nodes):
             if name not in self._report_subs:
                 self._report_subs.add(name)
                 self.create_subscription(
@@ -606,7 +626,7 @@ class PlantNode(QuietAtShutdown, Node):
     def unconnected(self) -> list[str]:
         """What keeps step 0 back (``exo_plant.connection``); empty when all is connected."""
         missing = unmatched(
-            self.graph_view(), self.options.wait_for_nodes, self.active_controller, self.get_name()
+            self.graph_view(), self.waited_nodes, self.active_controller, self.get_name()
         )
         have = self._state_pub.get_subscription_count()
         if have < self.wait_for:
@@ -617,10 +637,8 @@ class PlantNode(QuietAtShutdown, Node):
         """Start once everything is connected; say what is missing, and give up on time."""
         missing = self.unconnected()
         if not missing:
-            if self.options.wait_for_nodes:
-                self.get_logger().info(
-                    f"connected: {', '.join(self.options.wait_for_nodes)}; step 0 at t=0"
-                )
+            if self.waited_nodes:
+                self.get_logger().info(f"connected: {', '.join(self.waited_nodes)}; step 0 at t=0")
             self.start()
             return
         waited = time.monotonic() - self._created

@@ -52,3 +52,33 @@ def test_a_run_behind_its_pace_says_so_once(tmp_path: Path) -> None:
     assert "instead of real_time_factor 10" in paces[0].message
     achieved = float({kv.key: kv.value for kv in paces[0].values}["achieved_rtf"])
     assert 0.0 < achieved < 10.0
+
+
+class LateStart(Slow):
+    """Answers step 0 1.2 s late (past ``PACE_LAG_S``), every other state at once."""
+
+    def on_state(self, state: JointState) -> None:
+        if state.header.stamp.sec == 0 and state.header.stamp.nanosec == 0:
+            time.sleep(1.2)
+        answer = JointState(header=state.header, name=list(state.name), effort=[0.0] * 4)
+        answer.header.frame_id = self.get_name()
+        self.pub.publish(answer)
+
+
+def test_a_late_step_0_says_how_late_not_0x(tmp_path: Path) -> None:
+    """At step 0 no pace has been achieved: the warning gives the lag, not "0x real time"."""
+    run = run_own_controller(
+        "ssp4_lqr", LateStart, tmp_path / "late.mcap", {"duration_s": 0.01, "real_time_factor": 1.0}
+    )
+    assert run.scores.overall.steps_unanswered == 0
+    paces = [
+        s
+        for m in read_messages(run.bag)
+        if m.topic == "/diagnostics"
+        for s in m.msg.status
+        if s.name == "plant/pace"
+    ]
+    assert len(paces) == 1
+    assert paces[0].message.startswith("behind its pace: step 0 taken ")
+    assert "s after it was due at real_time_factor 1 (" in paces[0].message
+    assert "0x" not in paces[0].message

@@ -482,23 +482,29 @@ class PlantNode(QuietAtShutdown, Node):
             return
         effort, self._pending = self._pending, None
         if not self._behind_reported and time.monotonic() - due > PACE_LAG_S:
-            self._report_behind()
+            self._report_behind(time.monotonic() - due)
         self._step(None if effort is False else effort)
 
-    def _report_behind(self) -> None:
+    def _report_behind(self, lag_s: float) -> None:
         """Say once (per pace set) that the run cannot keep its ``real_time_factor``.
 
         A paced step waits for its time and for its answer; when the answers come later than
-        the pace by more than ``PACE_LAG_S`` of wall time, the run goes as fast as they come.
-        Sim time and the results are unaffected; the pace a user asked for is not kept.
+        the pace by more than ``PACE_LAG_S`` of wall time (``lag_s``), the run goes as fast as
+        they come. Sim time and the results are unaffected; the pace a user asked for is not
+        kept. At step 0 (its answer late, or timed out) no speed has been achieved yet: the
+        message gives the lag alone, not "0x real time".
         """
         self._behind_reported = True
         elapsed = max(time.monotonic() - self._wall0, 1e-9)
         achieved = self.core.t_ns * 1e-9 / elapsed
+        so_far = (
+            f"{achieved:.2g}x real time instead of real_time_factor {self.rtf:g}"
+            if self.core.t_ns > 0
+            else f"step 0 taken {lag_s:.3g} s after it was due at real_time_factor {self.rtf:g}"
+        )
         message = (
-            f"behind its pace: {achieved:.2g}x real time instead of real_time_factor "
-            f"{self.rtf:g} (the controller or this machine cannot keep up; sim time and the "
-            "results are unaffected)"
+            f"behind its pace: {so_far} (the controller or this machine cannot keep up; sim "
+            "time and the results are unaffected)"
         )
         self.get_logger().warning(message)
         self.diagnostics_published += 1

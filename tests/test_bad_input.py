@@ -440,7 +440,8 @@ def test_cli_reference_outside_the_joint_limits(tmp_path: Path) -> None:
     ("asks", "verdict"),
     [
         # The model's own (lqr), not running: the run has failed at step 0's timeout.
-        ([], "ended at step 0 of 2: controller 'lqr' no longer answers (no such controller"),
+        # (Why it does not answer depends on what else runs in the domain: not asserted.)
+        ([], "ended at step 0 of 2: controller 'lqr' no longer answers ("),
         (["-p", "controller:=''"], "steps had no valid command"),  # any: every step times out
     ],
 )

@@ -16,6 +16,7 @@ import signal
 import subprocess
 import sys
 import textwrap
+import time
 from pathlib import Path
 
 import numpy as np
@@ -176,6 +177,16 @@ def _takers(pid: int, sig: signal.Signals) -> list[int]:
     return takers
 
 
+def _takers_at_least(pid: int, sig: signal.Signals, n: int) -> list[int]:
+    """``_takers`` once there are ``n`` of them (the bound only ends a hang: 60 s)."""
+    for _ in range(1200):
+        takers = _takers(pid, sig)
+        if len(takers) >= n:
+            return takers
+        time.sleep(0.05)
+    raise AssertionError(f"process {pid} has {len(takers)} threads taking {sig.name}, not {n}")
+
+
 @pytest.mark.skipif(
     TGKILL is None, reason="tgkill's system call number is known for x86_64 and aarch64"
 )
@@ -186,15 +197,13 @@ def test_a_signal_taken_by_another_thread_ends_the_build_too(sig: signal.Signals
     computes in Python: sent with ``tgkill`` to each thread that could take it, one process
     each, the first signal ends the build."""
     libc = ctypes.CDLL(None, use_errno=True)
-    index = 0
-    while True:
+    index, count = 0, 2  # rmw's threads, not only the helper's: at least 2 take signals
+    while index < count:
         proc = _building()
-        takers = _takers(proc.pid, sig)
-        assert takers  # rclpy.init has started threads that take signals
-        if index >= len(takers):
-            proc.kill()
-            proc.communicate()
-            break
+        # Fast DDS starts some of its threads after rclpy.init returns: wait for them (on a
+        # loaded machine the first look found one taker, and the test ended short).
+        takers = _takers_at_least(proc.pid, sig, max(index + 1, 2))
+        count = max(count, len(takers)) if index == 0 else count
         assert libc.syscall(TGKILL, proc.pid, takers[index], int(sig)) == 0
         try:
             _, err = proc.communicate(timeout=60)  # bounds a hang only: it ends at once
@@ -205,7 +214,6 @@ def test_a_signal_taken_by_another_thread_ends_the_build_too(sig: signal.Signals
         assert proc.returncode == 128 + sig
         assert err.strip().splitlines() == [f"slow: {sig.name} while starting; stopped"]
         index += 1
-    assert index >= 2  # rmw's threads, not only the helper's
 
 
 def test_a_ground_reaction_it_cannot_use_is_refused() -> None:

@@ -239,7 +239,11 @@ def test_a_plant_started_by_hand_asks_its_models_own_controller_and_waits_for_it
                 and intruder.pub.get_subscription_count() >= 1
             ),
         )
-        assert "lqr is not running" in plant.unconnected()
+        # It names what runs instead: asking that node is for the user to choose.
+        assert plant.unconnected() == [
+            "lqr is not running (the controller the plant asks; intruder runs: "
+            "-p controller:=intruder asks it)"
+        ]
         plant.start()  # started anyway: the stranger's answers are not the step's
         spin_until(executor, lambda: plant.finished)
         assert plant.core.step_index == 0

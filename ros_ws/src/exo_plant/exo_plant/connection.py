@@ -107,6 +107,27 @@ def _matchable(endpoints: Sequence[str], never: Sequence[str]) -> list[str]:
     return list((Counter(endpoints) - Counter(never)).elements())
 
 
+def _asked_hint(
+    view: GraphView, asked: str, plant: str, state_topic: str, command_topic: str
+) -> str:
+    """Why the asked controller is waited for, and the nodes that would answer in its place.
+
+    A plant started by hand asks its model's own controller: a user who started another one
+    sees which, and how to ask it (a new user's trial, 2026-12-24).
+    """
+    takers = set(view.subscribers.get(state_topic, ()))
+    others = sorted((takers & set(view.publishers.get(command_topic, ()))) - {plant, asked})
+    if len(others) == 1:
+        other = others[0]
+        return f" (the controller the plant asks; {other} runs: -p controller:={other} asks it)"
+    if others:
+        return (
+            f" (the controller the plant asks; running: {', '.join(others)}: "
+            "-p controller:=NAME asks one)"
+        )
+    return " (the controller the plant asks; -p controller:=NAME asks another)"
+
+
 def unmatched(
     view: GraphView,
     waited: Sequence[str],
@@ -137,7 +158,8 @@ def unmatched(
             )
     for name in waited:
         if name not in view.nodes:
-            missing.append(f"{name} is not running")
+            hint = _asked_hint(view, name, plant, state_topic, command_topic)
+            missing.append(f"{name} is not running{hint if name == controller else ''}")
         elif name not in touching:
             missing.append(f"{name} has no endpoint on the plant's topics yet")
     if controller and controller in waited and controller in view.nodes:

@@ -35,6 +35,22 @@ def test_a_node_not_running_is_named() -> None:
     assert "recorder is not running" in unmatched(view, ["pd", "recorder"], controller="pd")
 
 
+def test_the_asked_controller_missing_names_the_one_that_runs_instead() -> None:
+    """A plant asking lqr while pd answers says so, and how to ask pd."""
+    view = _view(nodes=frozenset({"plant", "pd", "recorder", "recorder_taps"}))
+    missing = unmatched(view, ["lqr", "recorder"], controller="lqr")
+    assert (
+        "lqr is not running (the controller the plant asks; pd runs: -p controller:=pd asks it)"
+        in missing
+    )
+    alone = _view(nodes=frozenset({"plant"}), subscribers={}, publishers={})
+    assert unmatched(alone, ["lqr"], controller="lqr") == [
+        "lqr is not running (the controller the plant asks; -p controller:=NAME asks another)"
+    ]
+    # Not the asked one: no hint.
+    assert "recorder is not running" in unmatched(alone, ["lqr", "recorder"], controller="lqr")
+
+
 def test_the_recorder_owns_its_taps_and_a_short_match_is_named() -> None:
     view = _view(matched_subscriptions={"/clock": 3, "/joint_states": 1})
     assert unmatched(view, ["pd", "recorder"]) == [

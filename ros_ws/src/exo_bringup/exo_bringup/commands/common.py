@@ -62,7 +62,9 @@ def add_scenario_flags(p: argparse.ArgumentParser) -> None:
     g.add_argument(
         "--controller",
         choices=law_names(),
-        help="controller (default: the model's; any installed law, exo_controllers.registry)",
+        help="controller, the one the plant asks (default: the plant section's controller, "
+        "else the model's; a file whose only controller section is another is refused; any "
+        "installed law, exo_controllers.registry)",
     )
     g.add_argument(
         "--duration", type=float, help="simulated seconds (default: the whole reference)"

@@ -490,7 +490,8 @@ class PlantNode(QuietAtShutdown, Node):
 
         A paced step waits for its time and for its answer; when the answers come later than
         the pace by more than ``PACE_LAG_S`` of wall time (``lag_s``), the run goes as fast as
-        they come. Sim time and the results are unaffected; the pace a user asked for is not
+        they come. The pace itself changes neither sim time nor the results (a timeout that
+        made a step late does, and is reported as one); the pace a user asked for is not
         kept. At step 0 (its answer late, or timed out) no speed has been achieved yet: the
         message gives the lag alone, not "0x real time".
         """
@@ -503,8 +504,8 @@ class PlantNode(QuietAtShutdown, Node):
             else f"step 0 taken {lag_s:.3g} s after it was due at real_time_factor {self.rtf:g}"
         )
         message = (
-            f"behind its pace: {so_far} (the controller or this machine cannot keep up; sim "
-            "time and the results are unaffected)"
+            f"behind its pace: {so_far} (the controller or this machine cannot keep up; the "
+            "pace itself changes neither sim time nor the results)"
         )
         self.get_logger().warning(message)
         self.diagnostics_published += 1

@@ -118,7 +118,8 @@ def test_bad_commands_and_timeout_are_survived_counted_and_recorded(tmp_path: Pa
         }
         assert plant.core.stats["unanswered"] == 6
         assert plant.verdict is not None and plant.verdict.startswith("6 of 20 steps")
-        spin_until(executor, lambda: recorder.received("/diagnostics") >= 8)
+        # The nine faults' reports and the plant's summary.
+        spin_until(executor, lambda: recorder.received("/diagnostics") >= 10)
         spin_until(executor, lambda: recorder.received("/joint_states") >= 21)
         recorder.close()
         executor.shutdown()
@@ -139,6 +140,9 @@ def test_bad_commands_and_timeout_are_survived_counted_and_recorded(tmp_path: Pa
     )
     run = run_data_from_bag(bag)
     assert run.steps_unanswered == 6 and run.steps_late == 1
+    # What was no answer at all is no step's, and the scores say it was there.
+    dropped = [n for n in run.notes if n.startswith("the plant dropped 2 messages")]
+    assert dropped and "(malformed 1, stale 1;" in dropped[0]
     # The bytes that were no JointState were kept out of the bag: a standard reader decodes
     # every message in it.
     from rosbags.highlevel import AnyReader

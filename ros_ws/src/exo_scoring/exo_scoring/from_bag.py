@@ -12,7 +12,9 @@ Topics used (all ``sensor_msgs/msg/JointState`` except the diagnostics):
   ``plant/command`` reports one step whose command was not used as is; its ``reason`` value
   ``late`` counts as late, ``timeout`` or a rejection (``nan``, ``joint_count``,
   ``unknown_joint``) as unanswered; messages that were no answer (``malformed``,
-  ``wrong_sender``, ``stale``) consumed no step and count as neither.
+  ``wrong_sender``, ``stale``) consumed no step and count as neither; the summary's count of
+  them (``plant/summary``, ``fault_<reason>``) becomes a note, so that scores of a run with an
+  intruder or a flood of garbage say so.
 
 Samples are matched by ``header.stamp``; only stamps present in the state, effort and reference
 topics alike are kept. A bag without any ``/reference`` (a controller that tracks nothing) still
@@ -36,7 +38,7 @@ from exo_core.errors import BagError, ScoringError
 from exo_core.joint_state_cdr import CdrError, decode_joint_state
 from exo_core.records import RunData
 from exo_core.units import FloatArray
-from exo_plant.plant_core import LATE_REASON, UNANSWERED_REASONS
+from exo_plant.plant_core import IGNORED_REASONS, LATE_REASON, UNANSWERED_REASONS
 
 STATE_TOPIC: Final = "/joint_states"
 TRUTH_TOPIC: Final = "/ground_truth/joint_states"
@@ -141,6 +143,20 @@ def _reference(
     return _columns(references, stamps, order, field, REFERENCE_TOPIC, required=required)
 
 
+def _ignored_counts(status: SimpleNamespace) -> dict[str, int]:
+    """The plant summary's counts of messages that were no answer (``IGNORED_REASONS``).
+
+    Its ``fault_<reason>`` values count every such message of the run; ``plant/command``
+    reports only the first of each reason in a step. A value that is not a count is left out.
+    """
+    counts = {}
+    for pair in status.values:
+        reason = str(pair.key).removeprefix("fault_")
+        if pair.key.startswith("fault_") and reason in IGNORED_REASONS and pair.value.isdigit():
+            counts[reason] = int(pair.value)
+    return {r: counts[r] for r in IGNORED_REASONS if counts.get(r)}
+
+
 def _reason(status: SimpleNamespace) -> str | None:
     """The ``reason`` value of a diagnostic status, if it has one."""
     for pair in status.values:
@@ -170,6 +186,7 @@ def run_data_from_bag(path: pathlib.Path | str) -> RunData:
     fall_s: float | None = None
     commands = 0  # counted, never decoded
     finished = False
+    ignored: dict[str, int] = {}  # messages that were no step's answer, by reason (the summary)
     wanted = (STATE_TOPIC, TRUTH_TOPIC, REFERENCE_TOPIC, DIAGNOSTICS_TOPIC, COMMAND_TOPIC)
     for message in read_messages(path, wanted):
         if message.topic == COMMAND_TOPIC:
@@ -193,7 +210,9 @@ def run_data_from_bag(path: pathlib.Path | str) -> RunData:
             for status in message.msg.status:
                 if status.name == FALL_STATUS:
                     fall_s = _stamp_ns(message.msg) * 1e-9
-                finished = finished or status.name == SUMMARY_STATUS
+                if status.name == SUMMARY_STATUS:
+                    finished = True
+                    ignored = _ignored_counts(status)
                 if status.name != COMMAND_STATUS:
                     continue
                 reason = _reason(status)
@@ -218,6 +237,13 @@ def run_data_from_bag(path: pathlib.Path | str) -> RunData:
         path, steps_total, max(states), bool(truth), bool(references), bool(commands), finished
     )
     notes += _unmatched(states, {true_topic: true_states, REFERENCE_TOPIC: references})
+    if ignored:
+        counts = ", ".join(f"{reason} {n}" for reason, n in ignored.items())
+        notes.append(
+            f"the plant dropped {sum(ignored.values())} messages on {COMMAND_TOPIC} that were "
+            f"no step's answer ({counts}; wrong_sender: signed by another node than the "
+            "controller it asked): the scores are those of the answers it took"
+        )
     columns = {
         "q": _columns(true_states, stamps, order, "position", true_topic, required=True),
         "qd": _columns(true_states, stamps, order, "velocity", true_topic, required=True),

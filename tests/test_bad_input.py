@@ -143,6 +143,15 @@ def test_bad_commands_and_timeout_are_survived_counted_and_recorded(tmp_path: Pa
     # What was no answer at all is no step's, and the scores say it was there.
     dropped = [n for n in run.notes if n.startswith("the plant dropped 2 messages")]
     assert dropped and "(malformed 1, stale 1;" in dropped[0]
+    (summary,) = [
+        s
+        for m in read_messages(bag)
+        if m.topic == "/diagnostics"
+        for s in m.msg.status
+        if s.name == "plant/summary"
+    ]
+    assert summary.level == 1  # WARN: the run had faults
+    assert summary.message.startswith("run complete; faults: joint_count 1, late 1, malformed 1")
     # The bytes that were no JointState were kept out of the bag: a standard reader decodes
     # every message in it.
     from rosbags.highlevel import AnyReader

@@ -799,11 +799,13 @@ class PlantNode(QuietAtShutdown, Node):
         self.verdict = self.core.verdict(self.options.max_unanswered_share)
         self.diagnostics_published += 1
         stats = self.core.stats
+        # A run with faults (refused, late or missing answers) says so in its last word too.
+        faults = ", ".join(f"{k} {v}" for k, v in sorted(self.faults.items()))
         self._diag_pub.publish(
             diagnostic(
                 "plant/summary",
-                DiagnosticStatus.OK,
-                "run complete",
+                DiagnosticStatus.WARN if faults else DiagnosticStatus.OK,
+                f"run complete; faults: {faults}" if faults else "run complete",
                 self.core.t_ns,
                 [(k, str(v)) for k, v in stats.items()]
                 + [(f"fault_{k}", str(v)) for k, v in self.faults.items()],

@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import subprocess
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -181,11 +182,9 @@ class Intruder(Node):
         self.pub.publish(answer)
 
 
-def test_an_answer_signed_by_another_controller_is_not_the_steps() -> None:
-    """Addressed to ``pd``, the plant takes no answer signed ``intruder``: each is counted as
-    ``wrong_sender`` and the step waits; with no pd running the step times out, which fails the
-    run whatever follows (``max_unanswered_share``: 1 of 3 steps), so the plant ends it there,
-    naming why (``PlantNode._end_early``)."""
+@contextlib.contextmanager
+def _plant_beside_intruder(*asks: Parameter) -> Iterator[tuple[PlantNode, EventsExecutor]]:
+    """A 3-step ssp4 plant (``asks``: its ``controller``, if any) and an ``Intruder``, matched."""
     context = rclpy.Context()
     rclpy.init(context=context)
     try:
@@ -194,7 +193,7 @@ def test_an_answer_signed_by_another_controller_is_not_the_steps() -> None:
             parameter_overrides=[
                 Parameter("duration_s", value=0.003),
                 Parameter("command_timeout_s", value=0.2),
-                Parameter("controller", value="pd"),
+                *asks,
                 Parameter("autostart", value=False),
                 Parameter("exit_when_done", value=False),
             ],
@@ -210,12 +209,7 @@ def test_an_answer_signed_by_another_controller_is_not_the_steps() -> None:
                 and intruder.pub.get_subscription_count() >= 1
             ),
         )
-        plant.start()
-        spin_until(executor, lambda: plant.finished)
-        assert plant.core.step_index == 0  # step 0 untaken: the run ended at its timeout
-        assert plant.faults == {"wrong_sender": 1, "timeout": 1}
-        assert plant.verdict is not None
-        assert plant.verdict.startswith("ended at step 0 of 3: controller 'pd' no longer answers")
+        yield plant, executor
         executor.shutdown()
         for node in (plant, intruder):
             node.destroy_node()
@@ -223,35 +217,27 @@ def test_an_answer_signed_by_another_controller_is_not_the_steps() -> None:
         context.try_shutdown()
 
 
+def test_an_answer_signed_by_another_controller_is_not_the_steps() -> None:
+    """Addressed to ``pd``, the plant takes no answer signed ``intruder``: each is counted as
+    ``wrong_sender`` and the step waits; with no pd running the step times out, which fails the
+    run whatever follows (``max_unanswered_share``: 1 of 3 steps), so the plant ends it there,
+    naming why (``PlantNode._end_early``)."""
+    with _plant_beside_intruder(Parameter("controller", value="pd")) as (plant, executor):
+        plant.start()
+        spin_until(executor, lambda: plant.finished)
+        assert plant.core.step_index == 0  # step 0 untaken: the run ended at its timeout
+        assert plant.faults == {"wrong_sender": 1, "timeout": 1}
+        assert plant.verdict is not None
+        assert plant.verdict.startswith("ended at step 0 of 3: controller 'pd' no longer answers")
+
+
 def test_a_plant_started_by_hand_asks_its_models_own_controller_and_waits_for_it() -> None:
     """Given no ``controller``, the plant asks its model's own (ssp4: ``lqr``), as ``exo run``
     asks the scenario's: step 0 waits for that node by name, so a stranger that takes the
     states and answers them does not start the run; once started, its answers are refused."""
-    context = rclpy.Context()
-    rclpy.init(context=context)
-    try:
-        plant = PlantNode(
-            context=context,
-            parameter_overrides=[
-                Parameter("duration_s", value=0.003),
-                Parameter("command_timeout_s", value=0.2),
-                Parameter("autostart", value=False),
-                Parameter("exit_when_done", value=False),
-            ],
-        )
+    with _plant_beside_intruder() as (plant, executor):
         assert plant.get_parameter("controller").value == plant.active_controller == "lqr"
         assert plant.waited_nodes == ("lqr",)
-        intruder = Intruder(context)
-        executor = EventsExecutor(context=context)
-        for node in (plant, intruder):
-            executor.add_node(node)
-        spin_until(
-            executor,
-            lambda: (
-                plant._state_pub.get_subscription_count() >= 1
-                and intruder.pub.get_subscription_count() >= 1
-            ),
-        )
         # It names what runs instead: asking that node is for the user to choose.
         assert plant.unconnected() == [
             "lqr is not running (the controller the plant asks; intruder runs: "
@@ -261,11 +247,6 @@ def test_a_plant_started_by_hand_asks_its_models_own_controller_and_waits_for_it
         spin_until(executor, lambda: plant.finished)
         assert plant.core.step_index == 0
         assert plant.faults["wrong_sender"] >= 1
-        executor.shutdown()
-        for node in (plant, intruder):
-            node.destroy_node()
-    finally:
-        context.try_shutdown()
 
 
 @pytest.mark.parametrize(

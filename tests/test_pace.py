@@ -28,8 +28,12 @@ class Slow(Node):
         self.pub = self.create_publisher(JointState, "/joint_commands", LOCKSTEP_QOS)
         self.create_subscription(JointState, "/joint_states", self.on_state, LOCKSTEP_QOS)
 
+    def delay_s(self, state: JointState) -> float:
+        """Wall s to wait before answering ``state``."""
+        return 0.005
+
     def on_state(self, state: JointState) -> None:
-        time.sleep(0.005)
+        time.sleep(self.delay_s(state))
         answer = JointState(header=state.header, name=list(state.name), effort=[0.0] * 4)
         answer.header.frame_id = self.get_name()
         self.pub.publish(answer)
@@ -57,12 +61,9 @@ def test_a_run_behind_its_pace_says_so_once(tmp_path: Path) -> None:
 class LateStart(Slow):
     """Answers step 0 1.2 s late (past ``PACE_LAG_S``), every other state at once."""
 
-    def on_state(self, state: JointState) -> None:
-        if state.header.stamp.sec == 0 and state.header.stamp.nanosec == 0:
-            time.sleep(1.2)
-        answer = JointState(header=state.header, name=list(state.name), effort=[0.0] * 4)
-        answer.header.frame_id = self.get_name()
-        self.pub.publish(answer)
+    def delay_s(self, state: JointState) -> float:
+        """1.2 s for step 0, none after."""
+        return 1.2 if state.header.stamp.sec == 0 and state.header.stamp.nanosec == 0 else 0.0
 
 
 def test_a_late_step_0_says_how_late_not_0x(tmp_path: Path) -> None:

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import time
 from pathlib import Path
+from typing import Any
 
 import rclpy
 from rclpy.node import Node
@@ -39,18 +40,23 @@ class Slow(Node):
         self.pub.publish(answer)
 
 
+def _paces(bag: Path) -> list[Any]:
+    """The plant's pace warnings (``plant/pace``) in ``bag``."""
+    return [
+        s
+        for m in read_messages(bag)
+        if m.topic == "/diagnostics"
+        for s in m.msg.status
+        if s.name == "plant/pace"
+    ]
+
+
 def test_a_run_behind_its_pace_says_so_once(tmp_path: Path) -> None:
     run = run_own_controller(
         "ssp4_lqr", Slow, tmp_path / "slow.mcap", {"duration_s": 0.3, "real_time_factor": 10.0}
     )
     assert run.scores.overall.steps_unanswered == 0  # slow, but every step answered
-    paces = [
-        s
-        for m in read_messages(run.bag)
-        if m.topic == "/diagnostics"
-        for s in m.msg.status
-        if s.name == "plant/pace"
-    ]
+    paces = _paces(run.bag)
     assert len(paces) == 1
     assert paces[0].message.startswith("behind its pace: ")
     assert "instead of real_time_factor 10" in paces[0].message
@@ -72,13 +78,7 @@ def test_a_late_step_0_says_how_late_not_0x(tmp_path: Path) -> None:
         "ssp4_lqr", LateStart, tmp_path / "late.mcap", {"duration_s": 0.01, "real_time_factor": 1.0}
     )
     assert run.scores.overall.steps_unanswered == 0
-    paces = [
-        s
-        for m in read_messages(run.bag)
-        if m.topic == "/diagnostics"
-        for s in m.msg.status
-        if s.name == "plant/pace"
-    ]
+    paces = _paces(run.bag)
     assert len(paces) == 1
     assert paces[0].message.startswith("behind its pace: step 0 taken ")
     assert "s after it was due at real_time_factor 1 (" in paces[0].message

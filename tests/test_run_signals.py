@@ -178,3 +178,48 @@ def test_a_signal_while_the_nodes_are_built_stops_at_once(
     assert str(info.value) == "interrupted (SIGTERM) while starting"
     assert info.value.status == 143
     assert not bag.exists()
+
+
+TGKILL = {"x86_64": 234, "aarch64": 131}.get(os.uname().machine)
+
+
+@pytest.mark.skipif(TGKILL is None, reason="tgkill's number is known for x86_64 and aarch64")
+def test_a_signal_another_thread_takes_while_the_nodes_are_built_stops_at_once(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The kernel may give a signal to one of rmw's threads; while the main thread computes in
+    Python (a long design), CPython noticed it only when stepping began
+    (``exo_core.ros.signal_wake``). Sent to such a thread here, it stops the construction."""
+    import ctypes
+    import time
+
+    from exo_bringup import graph
+    from exo_bringup.scenario import load_scenario
+
+    libc = ctypes.CDLL(None, use_errno=True)
+    original = graph.compose
+    ran_out = {"loop": False}
+
+    def designing(*args: object) -> object:
+        me = os.getpid()
+        takers = []
+        for tid in sorted(int(t) for t in os.listdir(f"/proc/{me}/task")):
+            status = Path(f"/proc/{me}/task/{tid}/status").read_text()
+            blocked = int(status.split("SigBlk:")[1].split()[0], 16)
+            if tid != me and not blocked & (1 << (signal.SIGTERM - 1)):
+                takers.append(tid)
+        assert takers  # rclpy.init has started them
+        assert libc.syscall(TGKILL, me, takers[0], int(signal.SIGTERM)) == 0
+        start = time.monotonic()
+        while time.monotonic() - start < HANG_S:  # bounds a hang only: it stops at once
+            sum(range(1000))  # a design computing without letting the GIL go
+        ran_out["loop"] = True  # a store, no call: the signal may be noticed only after it
+        return original(*args)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(graph, "compose", designing)
+    bag = tmp_path / "never.mcap"
+    with graph.SignalStop() as stop, pytest.raises(graph.RunInterrupted) as info:
+        graph.run_scenario(load_scenario(None, {"duration_s": 0.1}), bag, stop=stop)
+    assert not ran_out["loop"]  # the design was cut short, not run to its bound
+    assert str(info.value) == "interrupted (SIGTERM) while starting"
+    assert not bag.exists()

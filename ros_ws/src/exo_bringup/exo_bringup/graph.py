@@ -49,6 +49,7 @@ from exo_core.config import TAPS_SUFFIX
 from exo_core.errors import BagError, GraphError
 from exo_core.provenance import run_metadata
 from exo_core.ros.entry import keep_dds_local
+from exo_core.ros.signal_wake import main_thread_wake
 from exo_plant.config import PlantConfig, PlantNodeOptions
 from exo_plant.connection import matched_counts
 from exo_plant.nodes.perturbation_node import PerturbationNode
@@ -151,7 +152,8 @@ class SignalStop:
     ``STEP_SLICE_S``) and stops there: it freezes the graph,
     lets the recorder take every message published so far, finishes the bag and raises
     ``RunInterrupted``. While the nodes are being built (a law's design may take seconds) no
-    callback runs, and the first signal stops the construction at once. A second signal cuts
+    callback runs, and the first signal stops the construction at once, one taken by rmw's
+    threads too (``exo_core.ros.signal_wake.main_thread_wake`` is entered meanwhile). A second signal cuts
     the wait for the recorder short. Leaving the ``with`` block restores the previous handlers.
     A signal the process was started ignoring (SIGINT in a shell's background job) stays
     ignored, as Python itself leaves it.
@@ -580,7 +582,9 @@ def run_scenario(
     tmp = tempfile.TemporaryDirectory()
     plant_config, controller_config = scenario.plant, scenario.controller
     try:
-        with run.stop.armed():  # building: no callback runs yet, a signal stops it at once
+        # Building: no callback runs yet, a signal stops it at once, one that rmw's threads
+        # take too (main_thread_wake: else a long design ran on until stepping began).
+        with main_thread_wake(), run.stop.armed():
             specs = compose(scenario, bag_path)
             own = None if controller is None else _own_controller(controller, context)
             addressed = None if own is None else own.get_name()

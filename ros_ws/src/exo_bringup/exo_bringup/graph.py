@@ -153,10 +153,10 @@ class SignalStop:
     lets the recorder take every message published so far, finishes the bag and raises
     ``RunInterrupted``. While the nodes are being built (a law's design may take seconds) no
     callback runs, and the first signal stops the construction at once, one taken by rmw's
-    threads too (``exo_core.ros.signal_wake.main_thread_wake`` is entered meanwhile). A second signal cuts
-    the wait for the recorder short. Leaving the ``with`` block restores the previous handlers.
-    A signal the process was started ignoring (SIGINT in a shell's background job) stays
-    ignored, as Python itself leaves it.
+    threads too (``exo_core.ros.signal_wake.main_thread_wake`` is entered meanwhile). A second
+    signal cuts the wait for the recorder short. Leaving the ``with`` block restores the
+    previous handlers. A signal the process was started ignoring (SIGINT in a shell's
+    background job) stays ignored, as Python itself leaves it.
     """
 
     def __init__(self) -> None:

@@ -24,7 +24,9 @@ Topics (all reliable, keep-last 1000):
                                                         the state (exo_plant.skeleton,
                                                         nodes/skeleton_markers.py)
   /joint_commands  (sub)      sensor_msgs/JointState    name + effort, stamp = the state answered
-  /hip_force       (sub)      geometry_msgs/WrenchStamped  force.x fore-aft, N, held from its stamp
+  /hip_force       (sub)      geometry_msgs/WrenchStamped  force.x fore-aft, N, held from its stamp;
+                                                        an open input: taken from any node (the
+                                                        perturbation node, a script of one's own)
   /controller_switch (sub)    std_msgs/String           the controller to hand control to
 
 Controller switching (like ros2_control's switch_controller, with standard interfaces only):

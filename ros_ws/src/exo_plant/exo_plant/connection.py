@@ -158,8 +158,9 @@ def unmatched(
             )
     for name in waited:
         if name not in view.nodes:
-            hint = _asked_hint(view, name, plant, state_topic, command_topic)
-            missing.append(f"{name} is not running{hint if name == controller else ''}")
+            asked = name == controller
+            hint = _asked_hint(view, name, plant, state_topic, command_topic) if asked else ""
+            missing.append(f"{name} is not running{hint}")
         elif name not in touching:
             missing.append(f"{name} has no endpoint on the plant's topics yet")
     if controller and controller in waited and controller in view.nodes:

@@ -55,6 +55,10 @@ IGNORED_REASONS = ("malformed", "wrong_sender", "stale")
 # The step's answer, rejected whole: the step runs with zero effort.
 REJECTION_REASONS = ("nan", "joint_count", "unknown_joint")
 UNANSWERED_REASONS = ("timeout", *REJECTION_REASONS)  # the step ran with zero effort
+# The plant's last word on /diagnostics (the run finished): its step counts, and each fault
+# reason's count of the whole run under FAULT_KEY_PREFIX + reason (read by the scoring).
+SUMMARY_STATUS = "plant/summary"
+FAULT_KEY_PREFIX = "fault_"
 
 
 def run_verdict(

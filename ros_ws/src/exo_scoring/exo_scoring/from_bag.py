@@ -38,7 +38,13 @@ from exo_core.errors import BagError, ScoringError
 from exo_core.joint_state_cdr import CdrError, decode_joint_state
 from exo_core.records import RunData
 from exo_core.units import FloatArray
-from exo_plant.plant_core import IGNORED_REASONS, LATE_REASON, UNANSWERED_REASONS
+from exo_plant.plant_core import (
+    FAULT_KEY_PREFIX,
+    IGNORED_REASONS,
+    LATE_REASON,
+    SUMMARY_STATUS,
+    UNANSWERED_REASONS,
+)
 
 STATE_TOPIC: Final = "/joint_states"
 TRUTH_TOPIC: Final = "/ground_truth/joint_states"
@@ -49,7 +55,6 @@ JOINT_STATE_TYPE: Final = "sensor_msgs/msg/JointState"
 DIAGNOSTIC_ARRAY_TYPE: Final = "diagnostic_msgs/msg/DiagnosticArray"
 COMMAND_STATUS: Final = "plant/command"
 FALL_STATUS: Final = "plant/fall"
-SUMMARY_STATUS: Final = "plant/summary"  # the plant's last word: the run finished
 LATE_REASONS: Final = frozenset({LATE_REASON})
 UNANSWERED: Final = frozenset(UNANSWERED_REASONS)
 
@@ -151,8 +156,12 @@ def _ignored_counts(status: SimpleNamespace) -> dict[str, int]:
     """
     counts = {}
     for pair in status.values:
-        reason = str(pair.key).removeprefix("fault_")
-        if pair.key.startswith("fault_") and reason in IGNORED_REASONS and pair.value.isdigit():
+        reason = str(pair.key).removeprefix(FAULT_KEY_PREFIX)
+        if (
+            pair.key.startswith(FAULT_KEY_PREFIX)
+            and reason in IGNORED_REASONS
+            and pair.value.isdigit()
+        ):
             counts[reason] = int(pair.value)
     return {r: counts[r] for r in IGNORED_REASONS if counts.get(r)}
 

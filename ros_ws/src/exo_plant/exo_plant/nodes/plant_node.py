@@ -93,7 +93,7 @@ from exo_plant.config import PlantConfig, PlantNodeOptions, check_node_name
 from exo_plant.connection import GraphView, matched_counts, reporters, unmatched
 from exo_plant.nodes.policy_defaults import PolicyDefaults
 from exo_plant.nodes.skeleton_markers import SkeletonMarkers
-from exo_plant.plant_core import Measurement, PlantCore
+from exo_plant.plant_core import FAULT_KEY_PREFIX, SUMMARY_STATUS, Measurement, PlantCore
 from exo_plant.policy import ModelPolicy, model_policy
 from exo_plant.skeleton import next_due_ns
 
@@ -119,7 +119,7 @@ class PlantNode(QuietAtShutdown, Node):
         policy = PolicyDefaults(self, ModelPolicy.plant_defaults)
         self.config: PlantConfig = declare_config(self, PlantConfig, defaults=policy)
         # The controller asked by default is the model's own, as a scenario's (ModelPolicy).
-        own = ModelPolicy.plant_node_defaults(model_policy(self.config.model))
+        own = model_policy(self.config.model).plant_node_defaults()
         self.options: PlantNodeOptions = declare_config(
             self, PlantNodeOptions, defaults=own, live=LIVE_OPTIONS
         )
@@ -483,8 +483,9 @@ class PlantNode(QuietAtShutdown, Node):
         if time.monotonic() < due:
             return
         effort, self._pending = self._pending, None
-        if not self._behind_reported and time.monotonic() - due > PACE_LAG_S:
-            self._report_behind(time.monotonic() - due)
+        lag_s = time.monotonic() - due
+        if not self._behind_reported and lag_s > PACE_LAG_S:
+            self._report_behind(lag_s)
         self._step(None if effort is False else effort)
 
     def _report_behind(self, lag_s: float) -> None:
@@ -805,12 +806,12 @@ class PlantNode(QuietAtShutdown, Node):
         faults = ", ".join(f"{k} {v}" for k, v in sorted(self.faults.items()))
         self._diag_pub.publish(
             diagnostic(
-                "plant/summary",
+                SUMMARY_STATUS,
                 DiagnosticStatus.WARN if faults else DiagnosticStatus.OK,
                 f"run complete; faults: {faults}" if faults else "run complete",
                 self.core.t_ns,
                 [(k, str(v)) for k, v in stats.items()]
-                + [(f"fault_{k}", str(v)) for k, v in self.faults.items()],
+                + [(f"{FAULT_KEY_PREFIX}{k}", str(v)) for k, v in self.faults.items()],
             )
         )
         if self.on_finished is not None:

@@ -12,12 +12,14 @@ from __future__ import annotations
 import copy
 import itertools
 from collections.abc import Sequence
+from typing import NamedTuple
 
 import numpy as np
 import numpy.typing as npt
 import scipy.linalg
 
 from exo_controllers.laws.base import TrackingLaw
+from exo_controllers.laws.scheduled_kernel import scheduled_command
 from exo_core.errors import ParameterError
 from exo_core.units import NS_PER_S, FloatArray
 from exo_plant.models.base import Model
@@ -126,6 +128,16 @@ def lqr_gain(a: FloatArray, b: FloatArray, q: FloatArray, r: FloatArray) -> Floa
     return np.asarray(np.linalg.solve(r, b.T @ care(a, b, q, r)))
 
 
+class GridTables(NamedTuple):
+    """``scheduled_command``'s tables on the control grid, rows per step, each C-contiguous."""
+
+    u0: FloatArray  # (rows, inputs): the feedforward
+    gain_q: FloatArray  # (rows, inputs, n): the feedback on q - q0
+    gain_qd: FloatArray  # (rows, inputs, n): on qd - qd0
+    q0: FloatArray  # (rows, n)
+    qd0: FloatArray  # (rows, n)
+
+
 class ScheduledGainLaw(TrackingLaw):
     """``u = u0(t) - K(t) (x - x0(t))`` with ``K(t)`` interpolated linearly between gain nodes.
 
@@ -142,10 +154,25 @@ class ScheduledGainLaw(TrackingLaw):
         self._phase_s = self.reference.phase_duration_s
         self._phases = max(1, round(self.reference.duration_s / self._phase_s))
         self._table_of_gains: FloatArray | None = None  # on the control grid, made on first use
+        self._grid: GridTables | None = None  # the compiled step's tables, made with it
 
     def prepare(self) -> None:
         """Make the gain table now (a node calls it at configure, not inside its first step)."""
-        self.gain_table  # noqa: B018 - built on first access
+        self._grid_tables()
+
+    def _grid_tables(self) -> GridTables:
+        """``scheduled_command``'s tables: the reference rows and the gains split in two."""
+        if self._grid is None:
+            q_t, qd_t, u_t = self.reference_table
+            gains, n = self.gain_table, self.model.nq
+            self._grid = GridTables(
+                np.ascontiguousarray(u_t),
+                np.ascontiguousarray(gains[:, :, :n]),
+                np.ascontiguousarray(gains[:, :, n:]),
+                np.ascontiguousarray(q_t),
+                np.ascontiguousarray(qd_t),
+            )
+        return self._grid
 
     @property
     def gain_table(self) -> FloatArray:
@@ -184,14 +211,10 @@ class ScheduledGainLaw(TrackingLaw):
         return np.array([self.gain_at(int(t)) for t in t_ns])
 
     def command(self, t_ns: int, q: FloatArray, qd: FloatArray) -> FloatArray:
-        """``u0(t) - K(t) (x - x0(t))``."""
+        """``u0(t) - K(t) (x - x0(t))``; on the control grid in compiled form (the same bits)."""
         k = self.grid_index(t_ns)
         if k >= 0:
-            q_t, qd_t, u_t = self.reference_table
-            gain = self.gain_table[k]
-            u: FloatArray = (
-                u_t[k] - gain[:, : q.size] @ (q - q_t[k]) - gain[:, q.size :] @ (qd - qd_t[k])
-            )
+            u: FloatArray = scheduled_command(*(self._grid or self._grid_tables()), k, q, qd)
             return u
         _, _, u0 = self.reference_at(t_ns)
         return u0 - self.gain_at(t_ns) @ self.state_error(t_ns, q, qd)

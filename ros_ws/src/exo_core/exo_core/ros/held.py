@@ -26,6 +26,8 @@ from rclpy.node import Node
 from rclpy.publisher import Publisher
 from rclpy.timer import Timer
 
+from exo_core.ros.messages import raw_publish
+
 CHECK_PERIOD_S: Final = 0.001
 """Wall s between two looks at the publisher's matches while messages are held."""
 MAX_HELD: Final = 1000
@@ -44,6 +46,7 @@ class HeldPublisher:
     def __init__(self, node: Node, publisher: Publisher, expected: int) -> None:
         self._node = node
         self._publisher = publisher
+        self._raw = raw_publish(publisher)  # serialized messages, straight to rclpy's handle
         self._expected = expected
         self._open = expected <= 0
         self._held: deque[object] = deque(maxlen=MAX_HELD)
@@ -64,7 +67,10 @@ class HeldPublisher:
     def publish(self, msg: object) -> None:
         """Publish ``msg`` (a message or its serialized bytes) now, or once matched, in order."""
         if self._open:  # every message after the first ones: nothing else to do
-            self._publisher.publish(msg)
+            if type(msg) is bytes:
+                self._raw(msg)
+            else:
+                self._publisher.publish(msg)
             return
         if self._matched():
             self._release()

@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.publisher import Publisher
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from exo_core.units import NS_PER_S
@@ -49,3 +50,19 @@ def diagnostic(
     out = DiagnosticArray(status=[status])
     out.header.stamp = stamp_from_ns(t_ns)
     return out
+
+
+def raw_publish(publisher: Publisher) -> Callable[[bytes], None]:
+    """``publisher``'s publish of a serialized message, without ``Publisher.publish`` around it.
+
+    ``Publisher.publish`` checks which of a message or bytes it was given and holds the handle
+    for the call, so that another thread cannot destroy the publisher meanwhile; for serialized
+    bytes it then calls the handle's ``publish_raw``. Of the 2.2 us a serialized JointState's
+    publish takes (no subscriber; ``timeit``, 2026-12-24) those checks are 1.2 us, and the
+    lockstep step publishes five to seven messages. The nodes call this only from their own
+    callbacks, in the node's one callback group, and destroy a publisher only from those
+    callbacks or once the node has stopped spinning, so the hold has nothing to guard there.
+    Where rclpy's handle has no ``publish_raw`` (another rclpy), ``publisher.publish`` itself.
+    """
+    raw = getattr(getattr(publisher, "handle", None), "publish_raw", None)
+    return raw if callable(raw) else publisher.publish

@@ -78,7 +78,13 @@ from exo_core.config import TAPS_SUFFIX, shown
 from exo_core.errors import CommandError, ParameterError
 from exo_core.joint_state_cdr import CdrError, JointStateEncoder, decode_joint_state
 from exo_core.ros.entry import run_node
-from exo_core.ros.messages import LOCKSTEP_QOS, REPORT_QOS, diagnostic, ns_from_stamp
+from exo_core.ros.messages import (
+    LOCKSTEP_QOS,
+    REPORT_QOS,
+    diagnostic,
+    ns_from_stamp,
+    raw_publish,
+)
 from exo_core.ros.params import declare_config, follow_config
 from exo_core.ros.quiet import QuietAtShutdown
 from exo_core.ros.throttle import Throttle
@@ -163,12 +169,19 @@ class PlantNode(QuietAtShutdown, Node):
             "/diagnostics",
             LOCKSTEP_QOS,
         )
+        # Every step's messages are serialized here and go straight to rclpy's handle.
+        self._send_clock = raw_publish(self._clock_pub)
+        self._send_reference = raw_publish(self._ref_pub)
+        self._send_state = raw_publish(self._state_pub)
+        self._send_truth = raw_publish(self._truth_pub)
         # Models with sensors of their own (prosthesis3): the belt force and the capacitor.
         self._grf_pub = self._cap_pub = None
         self._backup_reported = False
         if self.core.measure().ground_reaction is not None:
             self._grf_pub = self.create_publisher(WrenchStamped, "/ground_reaction", LOCKSTEP_QOS)
             self._cap_pub = self.create_publisher(BatteryState, "/capacitor", LOCKSTEP_QOS)
+            self._send_ground = raw_publish(self._grf_pub)
+            self._send_capacitor = raw_publish(self._cap_pub)
             # Serialized in place (exo_core.sensor_cdr): rclpy's conversion of the two cost
             # about 28 us a step.
             self._grf_encoder = WrenchStampedEncoder("treadmill")
@@ -302,7 +315,7 @@ class PlantNode(QuietAtShutdown, Node):
 
     def _publish_state(self) -> None:
         m = self.core.measure()
-        self._clock_pub.publish(encode_clock(m.t_ns))  # serialized here (sensor_cdr)
+        self._send_clock(encode_clock(m.t_ns))  # serialized here (sensor_cdr)
         if self._pending_switch is not None:  # a switch takes effect at the next control step
             self.active_controller, self._pending_switch = self._pending_switch, None
             self._controller_status(
@@ -312,11 +325,11 @@ class PlantNode(QuietAtShutdown, Node):
             self._publish_sensors(m)
         encode = self._encoder.encode  # float64 arrays are written as they are
         q0, qd0, u0 = self.core.reference_at(m.t_ns)
-        self._ref_pub.publish(encode(m.t_ns, q0, qd0, self.core.on_every_coordinate(u0), ""))
+        self._send_reference(encode(m.t_ns, q0, qd0, self.core.on_every_coordinate(u0), ""))
         qd, effort = m.qd, m.effort_applied
         # header.frame_id addresses the state to the active controller ("": any controller).
-        self._state_pub.publish(encode(m.t_ns, m.q_measured, qd, effort, self.active_controller))
-        self._truth_pub.publish(encode(m.t_ns, m.q_true, qd, effort))
+        self._send_state(encode(m.t_ns, m.q_measured, qd, effort, self.active_controller))
+        self._send_truth(encode(m.t_ns, m.q_true, qd, effort))
         if self._skeleton_pub is not None and m.t_ns >= self._skeleton_due_ns:
             self._publish_skeleton(m.t_ns)
         self.published += 1
@@ -350,7 +363,7 @@ class PlantNode(QuietAtShutdown, Node):
         ground, knee, t_ns = m.ground_reaction, m.knee_energy, m.t_ns
         if ground is None or knee is None:  # a model without sensors of its own
             return
-        self._grf_pub.publish(  # type: ignore[union-attr]
+        self._send_ground(
             self._grf_encoder.encode(t_ns, (ground.fx_n, 0.0, ground.fz_n), (0.0, 0.0, 0.0))
         )
         charge_c = knee.capacitor_c
@@ -372,7 +385,7 @@ class PlantNode(QuietAtShutdown, Node):
             if current > 0.0
             else BatteryState.POWER_SUPPLY_STATUS_DISCHARGING,
         )
-        self._cap_pub.publish(self._cap_encoder.encode(t_ns, reading))  # type: ignore[union-attr]
+        self._send_capacitor(self._cap_encoder.encode(t_ns, reading))
         if m.drive is not None and m.drive.backup and not self._backup_reported:
             self._backup_reported = True
             self.diagnostics_published += 1

@@ -14,7 +14,7 @@ counted from the header's end, strings as a uint32 length (NUL included) and the
 from __future__ import annotations
 
 import struct
-from dataclasses import dataclass
+from typing import NamedTuple
 
 from exo_core.joint_state_cdr import HEADER_LE, STAMP, U32, CdrError, cdr_string, pad
 from exo_core.units import NS_PER_S
@@ -36,9 +36,11 @@ def encode_clock(t_ns: int) -> bytes:
     return _CLOCK.pack(HEADER_LE, sec, nanosec)
 
 
-@dataclass(frozen=True)
-class WrenchData:
-    """The fields of one WrenchStamped: stamp, frame, force and torque (N, N m)."""
+class WrenchData(NamedTuple):
+    """The fields of one WrenchStamped: stamp, frame, force and torque (N, N m).
+
+    A named tuple, as ``BatteryReading``: prosthesis3's controller decodes one every step.
+    """
 
     t_ns: int
     frame_id: str
@@ -83,14 +85,14 @@ def decode_wrench_stamped(data: bytes) -> WrenchData:
     )
 
 
-@dataclass(frozen=True)
-class BatteryReading:
+class BatteryReading(NamedTuple):
     """What prosthesis3's plant reports of its capacitor (``sensor_msgs/BatteryState`` fields).
 
     Volts, amperes (negative discharging), ampere-hours, a fraction for ``percentage``;
     ``status`` is a ``POWER_SUPPLY_STATUS_*`` constant. The temperature is not measured; it is
     sent as 0 (the message's own default), not the NaN its definition suggests, since nothing
-    of this project publishes a NaN. The cell arrays are empty.
+    of this project publishes a NaN. The cell arrays are empty. A named tuple: the plant makes
+    one every step (a frozen dataclass of these seven fields took 2.2 us, ``timeit``).
     """
 
     voltage: float

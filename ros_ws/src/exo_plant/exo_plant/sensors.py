@@ -4,23 +4,25 @@ A model with sensors of its own (``Prosthesis3Model.sensors``) reports them per 
 plant core adds what its knee drive realised over the last period; ``Measurement`` carries each
 as an optional field (None for the models without them), so a reader asks for a field by name
 and the type checker knows it is there, instead of a dict keyed by strings.
+
+Named tuples, not frozen dataclasses: prosthesis3's plant makes three of them every step (up to
+40 000 a second of sim time), and a frozen dataclass sets each field through
+``object.__setattr__`` (``KneeEnergy``'s six: 1.6 us against 0.5, ``timeit``, 2026-12-24).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 
-@dataclass(frozen=True, slots=True)
-class GroundReaction:
+class GroundReaction(NamedTuple):
     """The ground's force on the foot (prosthesis3: the belt's), N, x forward, z up."""
 
     fx_n: float
     fz_n: float
 
 
-@dataclass(frozen=True, slots=True)
-class KneeEnergy:
+class KneeEnergy(NamedTuple):
     """The regenerative knee's ultracapacitor and the energy integrals of the state.
 
     Attributes:
@@ -40,8 +42,7 @@ class KneeEnergy:
     e_backup_j: float
 
 
-@dataclass(frozen=True, slots=True)
-class DriveInput:
+class DriveInput(NamedTuple):
     """What the knee drive realised over the last period (all zero before the first).
 
     Attributes:

@@ -162,6 +162,8 @@ class ImpedanceLaw(TrackingLaw):
         self.stiffness = PeriodicProfile(params.stiffness, stride)
         self._lam = np.array([*params.lam_mc, params.lam_ic])
         self._k = np.array([*params.k_mc, params.k_ic])
+        self._lam_floats = tuple(self._lam.tolist())  # command's, joint by joint
+        self._k_floats = tuple(self._k.tolist())
         self._a = params.compensator_a
         self._back_emf = model.drive.back_emf_damping
         self._grf = (0.0, 0.0)
@@ -202,29 +204,47 @@ class ImpedanceLaw(TrackingLaw):
         return dt
 
     def command(self, t_ns: int, q: FloatArray, qd: FloatArray) -> FloatArray:
-        """``[F_hip, tau_thigh, u3]`` for the measured state and the last ground reaction."""
+        """``[F_hip, tau_thigh, u3]`` for the measured state and the last ground reaction.
+
+        Written in floats, joint by joint, with the operations of the vector form (eqs 9-13,
+        17) in the same order: float and numpy arithmetic round alike, so the commands are
+        the vector form's to the bit (``exo_controllers/test/test_impedance_floats.py``), at a
+        third of its cost (numpy's per-call overhead on 3-vectors was most of the law).
+        """
         grf = self._filtered_grf(self._advance_z(t_ns))
         q0, qd0, _ = self.reference_at(t_ns)
         qdd0 = self.reference_acc_at(t_ns)
-        e, ed = q - q0, qd - qd0
+        q1, q2, q3 = q.tolist()
+        d1, d2, d3 = qd.tolist()
+        r1, r2, r3 = q0.tolist()
+        rd1, rd2, rd3 = qd0.tolist()
+        ra1, ra2, ra3 = qdd0.tolist()
+        e1, e2, e3 = q1 - r1, q2 - r2, q3 - r3
+        ed1, ed2, ed3 = d1 - rd1, d2 - rd2, d3 - rd3
         t_s = t_ns / NS_PER_S
         inertia, b, k = self.inertia(t_s), self.damping(t_s), self.stiffness(t_s)
-        a_c, lam = self._a, self._lam
+        a_c, z = self._a, self.z
+        lam1, lam2, lam3 = self._lam_floats
+        k1, k2, k3 = self._k_floats
         robot = self.robot
-        t_e = robot.treadmill.external_torques(q, *grf)
-        f_r, kd, kp, kf = compensator_gains(inertia, b, k, lam[2], a_c)
-        w = kp * e[2] + kd * ed[2] + kf * t_e[2]  # eq. 8's input
-        zd = a_c * self.z + w
-        v = qd0 - lam * e
-        acc = qdd0 - lam * ed
-        v[2] -= f_r * self.z
-        acc[2] -= f_r * zd
-        r = qd - v
-        model_part = robot.closed_form.passivity_terms(float(q[1]), float(q[2]), qd, v, acc)
-        vc = np.asarray(model_part) + robot.friction(qd) - self._k * r + t_e
-        vc[2] += self._back_emf * qd[2]  # eq. 5
+        te1, te2, te3 = robot.treadmill.external_torque_parts(q2, q3, *grf)
+        f_r, kd, kp, kf = compensator_gains(inertia, b, k, lam3, a_c)
+        w = kp * e3 + kd * ed3 + kf * te3  # eq. 8's input
+        zd = a_c * z + w
+        v1, v2, v3 = rd1 - lam1 * e1, rd2 - lam2 * e2, rd3 - lam3 * e3
+        a1, a2, a3 = ra1 - lam1 * ed1, ra2 - lam2 * ed2, ra3 - lam3 * ed3
+        v3 -= f_r * z
+        a3 -= f_r * zd
+        m1, m2, m3 = robot.closed_form.passivity_parts(q2, q3, d2, d3, v2, v3, a1, a2, a3)
+        f1, f2, f3 = robot.friction_parts(d1, d2, d3)
         self._z_input = w
-        return vc
+        return np.array(
+            [
+                m1 + f1 - k1 * (d1 - v1) + te1,
+                m2 + f2 - k2 * (d2 - v2) + te2,
+                m3 + f3 - k3 * (d3 - v3) + te3 + self._back_emf * d3,  # eq. 5
+            ]
+        )
 
     def warnings(self) -> list[str]:
         """What is accepted but doubtful: Table III's domain, and the sampled knee loop."""

@@ -337,12 +337,14 @@ class Prosthesis3Model:
     # -- the rigid body with friction (no ground, no electrics) -------------------------------
     def friction(self, qd: FloatArray) -> FloatArray:
         """``R(qd)`` of eq. 4 without the back-emf term: Coulomb on q1, viscous on q2 and q3."""
-        return np.array(
-            [
-                self.params.coulomb1_n * math.tanh(float(qd[0]) / V_COULOMB_M_S),
-                self._damping[1] * float(qd[1]),
-                self._damping[2] * float(qd[2]),
-            ]
+        return np.array(self.friction_parts(float(qd[0]), float(qd[1]), float(qd[2])))
+
+    def friction_parts(self, d1: float, d2: float, d3: float) -> tuple[float, float, float]:
+        """``friction`` of the velocities ``(d1, d2, d3)``, in floats."""
+        return (
+            self.params.coulomb1_n * math.tanh(d1 / V_COULOMB_M_S),
+            float(self._damping[1]) * d2,
+            float(self._damping[2]) * d3,
         )
 
     def mass_matrix(self, q: FloatArray) -> FloatArray:

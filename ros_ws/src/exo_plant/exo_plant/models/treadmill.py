@@ -137,16 +137,19 @@ class Treadmill:
 
     def external_torques(self, q: FloatArray, fx: float, fz: float) -> FloatArray:
         """Eq. 29's ``T_e`` for a measured belt force ``(fx, fz)`` on the foot."""
+        return np.array(self.external_torque_parts(float(q[1]), float(q[2]), fx, fz))
+
+    def external_torque_parts(
+        self, q2: float, q3: float, fx: float, fz: float
+    ) -> tuple[float, float, float]:
+        """``external_torques`` at thigh and knee angles ``q2``, ``q3``, in floats."""
         if fx == 0.0 and fz == 0.0:
-            return np.zeros(3)
-        q2, q3 = float(q[1]), float(q[2])
+            return 0.0, 0.0, 0.0
         s2, c2 = math.sin(q2), math.cos(q2)
         s23, c23 = math.sin(q2 + q3), math.cos(q2 + q3)
         l2, l3 = self.l2, self.l3
-        return np.array(
-            [
-                fz,
-                fz * (l2 * c2 + l3 * c23) + fx * (l2 * s2 + l3 * s23),
-                fz * l3 * c23 + fx * l3 * s23,
-            ]
+        return (
+            fz,
+            fz * (l2 * c2 + l3 * c23) + fx * (l2 * s2 + l3 * s23),
+            fz * l3 * c23 + fx * l3 * s23,
         )

@@ -203,6 +203,46 @@ _MAX_LAYOUTS = 64  # in all
 _LE_F8 = np.dtype("<f8")
 
 
+class EffortReader:
+    """The stamp and efforts of a command in the one layout the plant expects from its controller.
+
+    The answer of the controller the plant asks, as ``JointStateEncoder`` writes it, has a
+    layout known before it comes: that controller's name in ``header.frame_id``, the command's
+    joint names, no positions or velocities, one effort a joint, zero padding. Everything but
+    the stamp and the efforts is then a fixed run of bytes, compared in place, and the efforts
+    are one ``struct`` read of Python floats, what the plant's command check takes: 0.85 us
+    where ``decode_joint_state`` and ``effort.tolist()`` take 4.5 (``timeit``, 2026-12-24; in
+    the graph, 2.4 us off a 165 us ssp4 step, within the noise of 12 rounds).
+
+    ``read`` gives what ``decode_joint_state`` would for bytes in exactly that layout (tested)
+    and None for any other bytes, which the caller then decodes in full (and so refuses or
+    reads them as it always did): another signer, other names, values of other kinds, the other
+    endianness, nonzero padding (rclpy leaves padding uninitialised), a byte more or less.
+    """
+
+    def __init__(self, names: Sequence[str]) -> None:
+        self._encoder = JointStateEncoder(names)
+        self._n = len(tuple(names))
+        self._layouts: dict[str, tuple[int, bytes, int, struct.Struct]] = {}
+
+    def _layout(self, frame_id: str) -> tuple[int, bytes, int, struct.Struct]:
+        """``(length, fixed bytes from offset 12, efforts' offset, their struct)`` of a frame."""
+        sample = self._encoder.encode(0, (), (), [0.0] * self._n, frame_id)
+        at = len(sample) - 8 * self._n
+        layout = (len(sample), sample[12:at], at, struct.Struct(f"<{self._n}d"))
+        if len(self._layouts) < 64:  # the controllers of a run: a handful
+            self._layouts[frame_id] = layout
+        return layout
+
+    def read(self, data: bytes, frame_id: str) -> tuple[int, tuple[float, ...]] | None:
+        """``(t_ns, efforts)`` of ``data`` signed ``frame_id`` in the layout, else None."""
+        length, fixed, at, values = self._layouts.get(frame_id) or self._layout(frame_id)
+        if len(data) != length or not data.startswith(HEADER_LE) or not data.startswith(fixed, 12):
+            return None
+        sec, nanosec = STAMP.unpack_from(data, 4)
+        return sec * NS_PER_S + nanosec, values.unpack_from(data, at)
+
+
 def decode_joint_state(data: bytes) -> JointStateData:
     """Parse a JointState (either endianness); ``CdrError`` if the bytes do not fit.
 

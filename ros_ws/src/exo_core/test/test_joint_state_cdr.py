@@ -6,8 +6,14 @@ import numpy as np
 import pytest
 from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import JointState
+from std_msgs.msg import Header
 
-from exo_core.joint_state_cdr import CdrError, JointStateEncoder, decode_joint_state
+from exo_core.joint_state_cdr import (
+    CdrError,
+    EffortReader,
+    JointStateEncoder,
+    decode_joint_state,
+)
 
 CASES = [
     (["a"], [1.0], [], []),
@@ -127,3 +133,48 @@ def test_a_memoryview_decodes_as_its_bytes() -> None:
     data = JointStateEncoder(["a", "b"]).encode(5, [1.0, 2.0], [3.0, 4.0], [5.0, 6.0], "x")
     for _ in range(2):  # parsed, then at its layout
         assert _same(decode_joint_state(memoryview(data)), decode_joint_state(data))
+
+
+COMMAND = ("hip_vertical", "thigh", "knee")
+
+
+@pytest.mark.parametrize("frame", ["lqr", "impedance", "a_longer_controller_name"])
+def test_the_effort_reader_reads_what_the_decoder_reads(frame: str) -> None:
+    """The asked controller's answers: the same stamp and efforts, NaN and inf included."""
+    reader, encoder = EffortReader(COMMAND), JointStateEncoder(COMMAND)
+    rng = np.random.default_rng(5)
+    for t_ns in (0, 1_000_000, 7_000_000_001, 2**31 * 1_000_000_000 - 1):
+        for eff in (rng.normal(0.0, 100.0, 3), np.array([np.nan, np.inf, -0.0])):
+            data = encoder.encode(t_ns, (), (), eff, frame)
+            got = reader.read(data, frame)
+            msg = decode_joint_state(data)
+            assert got is not None
+            assert got[0] == msg.t_ns == t_ns
+            assert np.array(got[1]).tobytes() == msg.effort.tobytes()
+
+
+def test_the_effort_reader_leaves_every_other_layout_to_the_decoder() -> None:
+    reader, encoder = EffortReader(COMMAND), JointStateEncoder(COMMAND)
+    good = encoder.encode(5_000_000, (), (), [1.0, 2.0, 3.0], "lqr")
+    assert reader.read(good, "lqr") is not None
+    others = {
+        "another signer": encoder.encode(5_000_000, (), (), [1.0, 2.0, 3.0], "pd"),
+        "other names": JointStateEncoder(("a", "b", "c")).encode(
+            5_000_000, (), (), [1.0] * 3, "lqr"
+        ),
+        "two names": JointStateEncoder(COMMAND[:2]).encode(5_000_000, (), (), [1.0] * 2, "lqr"),
+        "positions too": encoder.encode(5_000_000, [0.0] * 3, (), [1.0] * 3, "lqr"),
+        "an effort short": encoder.encode(5_000_000, (), (), [1.0] * 2, "lqr"),
+        "truncated": good[:-1],
+        "a byte more": good + b"\x00",
+        "big endian": b"\x00\x00" + good[2:],
+        "nonzero padding": good[:-25] + b"\x01" + good[-24:],
+    }
+    for why, data in others.items():
+        assert reader.read(data, "lqr") is None, why
+    serialized = serialize_message(
+        JointState(name=list(COMMAND), effort=[1.0, 2.0, 3.0], header=Header(frame_id="lqr"))
+    )
+    got = reader.read(serialized, "lqr")  # rclpy's own bytes: read only where they agree
+    if got is not None:
+        assert got[1] == (1.0, 2.0, 3.0)

@@ -76,7 +76,12 @@ from visualization_msgs.msg import MarkerArray
 
 from exo_core.config import TAPS_SUFFIX, shown
 from exo_core.errors import CommandError, ParameterError
-from exo_core.joint_state_cdr import CdrError, JointStateEncoder, decode_joint_state
+from exo_core.joint_state_cdr import (
+    CdrError,
+    EffortReader,
+    JointStateEncoder,
+    decode_joint_state,
+)
 from exo_core.ros.entry import run_node
 from exo_core.ros.messages import (
     LOCKSTEP_QOS,
@@ -158,6 +163,7 @@ class PlantNode(QuietAtShutdown, Node):
         self._names = list(self.core.joint_names)
         # JointStates go out as CDR built here (see joint_state_cdr: 2x faster than rclpy).
         self._encoder = JointStateEncoder(self._names)
+        self._answers = EffortReader(self.core.command_names)  # the asked controller's answers
         self._clock_pub = self.create_publisher(ClockMsg, "/clock", LOCKSTEP_QOS)
         self._ref_pub = self.create_publisher(JointState, "/reference", LOCKSTEP_QOS)
         self._state_pub = self.create_publisher(JointState, "/joint_states", LOCKSTEP_QOS)
@@ -439,20 +445,28 @@ class PlantNode(QuietAtShutdown, Node):
         now = self.core.t_ns
         # Only a decodable answer, signed by the addressed controller, for this step is the
         # step's answer; anything else is counted by reason and the step keeps waiting.
-        try:
-            msg = decode_joint_state(data)
-        except CdrError as err:
-            self._fault("malformed", f"undecodable command: {err}", now)
-            return
         addressed = self.active_controller
-        if addressed and msg.frame_id != addressed:
-            self._fault(
-                "wrong_sender",
-                f"command signed {shown(msg.frame_id)!r}; the step is addressed to {addressed!r}",
-                now,
-            )
-            return
-        t_ns = msg.t_ns
+        # The addressed controller's answer as its encoder writes it is read in place (one
+        # layout); anything else is decoded in full.
+        fast = self._answers.read(data, addressed) if addressed else None
+        if fast is not None:
+            t_ns, efforts = fast
+            names: tuple[str, ...] = self.core.command_names
+        else:
+            try:
+                msg = decode_joint_state(data)
+            except CdrError as err:
+                self._fault("malformed", f"undecodable command: {err}", now)
+                return
+            if addressed and msg.frame_id != addressed:
+                self._fault(
+                    "wrong_sender",
+                    f"command signed {shown(msg.frame_id)!r}; the step is addressed to "
+                    f"{addressed!r}",
+                    now,
+                )
+                return
+            t_ns, names, efforts = msg.t_ns, msg.names, tuple(msg.effort.tolist())
         if t_ns < now:
             self._fault("late", f"command for t={t_ns} ns arrived at t={now} ns", now)
             return
@@ -462,7 +476,7 @@ class PlantNode(QuietAtShutdown, Node):
         if self._pending is not None:
             return  # already answered (paced mode waits for the tick)
         try:
-            effort = self.core.check_command(msg.names, msg.effort.tolist())
+            effort = self.core.check_command(names, efforts)
         except CommandError as err:
             self._fault(err.reason, str(err), now)
             self._answer(None)

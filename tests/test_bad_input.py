@@ -8,6 +8,7 @@ import math
 import subprocess
 from collections.abc import Callable, Iterator
 from pathlib import Path
+from types import SimpleNamespace
 from typing import Any
 
 import pytest
@@ -22,8 +23,9 @@ from exo_bag.nodes.recorder_node import RecorderNode
 from exo_bag.reader import read_messages, read_metadata
 from exo_controllers.nodes.controller_node import ControllerNode
 from exo_core.errors import ParameterError
+from exo_core.joint_state_cdr import JointStateEncoder
 from exo_core.ros.messages import LOCKSTEP_QOS, ns_from_stamp, stamp_from_ns
-from exo_plant.nodes.plant_node import PlantNode
+from exo_plant.nodes.plant_node import PlantNode, _verdict_status
 from exo_scoring.from_bag import run_data_from_bag
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -432,6 +434,40 @@ def test_cli_reference_outside_the_joint_limits(tmp_path: Path) -> None:
     proc = _exo("sim", "--model", "leg7", "--params", str(params))
     _assert_one_line_error(proc)
     assert "reference_amplitudes_deg" in proc.stderr and "joint 2" in proc.stderr
+
+
+def test_each_kind_of_fault_gets_its_log_line(capfd: pytest.CaptureFixture[str]) -> None:
+    """Faults of several kinds within a second: one log line each, naming the reason and its
+    count; a second one of a kind within the second is counted, not logged. (One throttle for
+    all reasons logged a run's first fault only: a new user's trial, 2026-12-24.)"""
+    encoder = JointStateEncoder(NAMES)
+    with _plant_beside_intruder(Parameter("controller", value="pd")) as (plant, _):
+        plant.start()
+        plant._on_command(b"\x00\x01\x00\x00garbage")
+        plant._on_command(encoder.encode(0, (), (), [0.0] * 4, "stranger"))
+        plant._on_command(encoder.encode(5_000_000, (), (), [0.0] * 4, "pd"))
+        plant._on_command(b"\x00\x01\x00\x00more garbage")
+        assert plant.faults == {"malformed": 2, "wrong_sender": 1, "stale": 1}
+    err = capfd.readouterr().err
+    logged = [line for line in err.splitlines() if "so far)" in line]
+    assert len(logged) == 3, err
+    for reason in ("malformed", "wrong_sender", "stale"):
+        assert sum(f"(1 {reason} so far)" in line for line in logged) == 1, err
+
+
+def test_a_run_that_passed_with_faults_says_so_as_its_last_line(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    """The plant process's closing line: none for a clean run, the summary for one with faults."""
+    clean = SimpleNamespace(start_failure=None, verdict=None, faults={}, summary="run complete")
+    assert _verdict_status(clean) == 0  # type: ignore[arg-type]
+    assert capsys.readouterr().err == ""
+    faults = {"late": 2, "wrong_sender": 1}
+    faulty = SimpleNamespace(
+        start_failure=None, verdict=None, faults=faults, summary="run complete; faults: late 2"
+    )
+    assert _verdict_status(faulty) == 0  # type: ignore[arg-type]
+    assert capsys.readouterr().err == "plant: run complete; faults: late 2\n"
 
 
 @pytest.mark.parametrize(

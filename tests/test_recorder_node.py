@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import os
+import subprocess
+import sys
 
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 os.environ.setdefault("ROS_DOMAIN_ID", "61")
@@ -388,3 +390,43 @@ def test_the_bag_holds_the_qos_each_publisher_offered_and_the_types_hash(
                 typestore.deserialize_cdr(raw, c.msgtype).data for c, _, raw in reader.messages()
             ]
         assert texts == ["first", "second"]
+
+
+STOPPED_WHILE_BUILT = """
+import os, signal, sys, time
+import rclpy
+import exo_bag.writer_process as wp
+from exo_bag.nodes import recorder_node
+
+started = wp.WriterProcess.__init__
+
+def start_then_signal(self, *args, **kwargs):
+    # The moment of a new user's trial: the writer runs, the taps are not made yet, and a
+    # SIGINT shuts the context down (rclpy's handlers, from their own thread).
+    started(self, *args, **kwargs)
+    os.kill(os.getpid(), signal.SIGINT)
+    deadline = time.monotonic() + 60.0  # bounds a hang only
+    while rclpy.ok() and time.monotonic() < deadline:
+        time.sleep(0.01)
+
+wp.WriterProcess.__init__ = start_then_signal
+recorder_node.main(sys.argv[1:])
+"""
+
+
+def test_a_signal_between_the_writers_start_and_the_taps_ends_it_with_one_line(
+    tmp_path: Path,
+) -> None:
+    """It ended in ``NotInitializedException``'s traceback and status 1 (found 2026-12-24)."""
+    bag = tmp_path / "b.mcap"
+    env = {**os.environ, "ROS_DOMAIN_ID": str(1 + (os.getpid() + 11) % 100)}
+    result = subprocess.run(
+        [sys.executable, "-c", STOPPED_WHILE_BUILT, "--ros-args", "-p", f"bag_path:={bag}"],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=120,
+    )
+    assert result.returncode == 130, result.stderr
+    assert "Traceback" not in result.stderr
+    assert result.stderr.strip().splitlines()[-1] == "recorder: SIGINT while starting; stopped"

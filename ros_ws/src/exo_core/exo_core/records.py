@@ -95,7 +95,10 @@ class RunData:
         q_ref: Reference positions, rad, shape (N, n).
         qd_ref: Reference velocities, rad/s, shape (N, n) (NaN where none was given).
         steps_total: Plant steps in the run.
-        steps_late: Steps whose command arrived late.
+        steps_late: Steps during which an answer for a step already gone by arrived and was
+            dropped (the plant's ``late`` reports, one a step at most): no step runs on a late
+            answer, so a step that timed out and whose answer came after it counts once in
+            ``steps_unanswered`` and once here, at the step its answer came in.
         steps_unanswered: Steps with no usable command (timeout or rejected).
         time_to_fall_s: When the plant ended the run early (walker9's fall), s; None: it did not.
         notes: What the reader found and how the data was taken (a bag cut off, a topic

@@ -78,3 +78,19 @@ def test_writers_ask_for_acknowledgements_every_50_ms_unless_the_user_has_a_prof
     monkeypatch.setenv("RMW_IMPLEMENTATION", "rmw_cyclonedds_cpp")
     prompt_acknowledgements()
     assert PROFILE_VARIABLES[0] not in os.environ
+
+
+def test_the_signal_that_closed_the_context_is_the_one_noted() -> None:
+    """``signal_that_closed``: None while the context is up; the noted signal once it is down;
+    None (a real error) when it is down and no signal came."""
+    import rclpy
+
+    from exo_core.ros.entry import signal_that_closed
+
+    rclpy.init(domain_id=1 + os.getpid() % 100)
+    try:
+        assert signal_that_closed([2]) is None
+    finally:
+        rclpy.shutdown()
+    assert signal_that_closed([15, 2]) == 15
+    assert signal_that_closed([], wait_s=0.05) is None

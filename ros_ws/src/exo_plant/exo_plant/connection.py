@@ -107,6 +107,10 @@ def _matchable(endpoints: Sequence[str], never: Sequence[str]) -> list[str]:
     return list((Counter(endpoints) - Counter(never)).elements())
 
 
+UNNAMED_NODE = "_NODE_NAME_UNKNOWN_"
+"""rmw's name for the node of an endpoint that discovery has seen before the node's name."""
+
+
 def _asked_hint(
     view: GraphView, asked: str, plant: str, state_topic: str, command_topic: str
 ) -> str:
@@ -116,7 +120,11 @@ def _asked_hint(
     sees which, and how to ask it (a new user's trial, 2026-12-24).
     """
     takers = set(view.subscribers.get(state_topic, ()))
-    others = sorted((takers & set(view.publishers.get(command_topic, ()))) - {plant, asked})
+    # An endpoint whose node discovery has not named yet is not a node to ask (it was named
+    # "_NODE_NAME_UNKNOWN_" in a hint of a new user's trial, 2026-12-24).
+    others = sorted(
+        (takers & set(view.publishers.get(command_topic, ()))) - {plant, asked, UNNAMED_NODE}
+    )
     if len(others) == 1:
         other = others[0]
         return f" (the controller the plant asks; {other} runs: -p controller:={other} asks it)"

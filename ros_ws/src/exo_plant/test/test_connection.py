@@ -49,6 +49,16 @@ def test_the_asked_controller_missing_names_the_one_that_runs_instead() -> None:
     ]
     # Not the asked one: no hint.
     assert "recorder is not running" in unmatched(alone, ["lqr", "recorder"], controller="lqr")
+    # An endpoint discovery has not named yet is not offered as a node to ask.
+    unnamed = _view(
+        nodes=frozenset({"plant"}),
+        subscribers={"/joint_states": ["_NODE_NAME_UNKNOWN_"]},
+        publishers={"/joint_states": ["plant"], "/joint_commands": ["_NODE_NAME_UNKNOWN_"]},
+    )
+    assert (
+        "lqr is not running (the controller the plant asks; -p controller:=NAME asks another)"
+        in (unmatched(unnamed, ["lqr"], controller="lqr"))
+    )
 
 
 def test_the_recorder_owns_its_taps_and_a_short_match_is_named() -> None:

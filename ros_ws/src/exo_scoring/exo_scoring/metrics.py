@@ -117,9 +117,11 @@ class ScoreTable:
             "",
             f"combined peak power [W]: {overall.combined_peak_power_w:.4g}",
             f"total absolute work [J]: {overall.total_work_j:.4g}",
+            # steps_late counts the steps during which an answer for a past step came and was
+            # dropped (a timed-out step's own answer, or a stray): no step ran on a late answer.
             (
-                f"steps: {overall.steps_total} total, {overall.steps_late} late, "
-                f"{overall.steps_unanswered} unanswered"
+                f"steps: {overall.steps_total} total, {overall.steps_unanswered} unanswered, "
+                f"{overall.steps_late} with a late answer dropped"
             ),
         ]
         if overall.time_to_fall_s is not None:

@@ -173,7 +173,7 @@ def test_to_dict_and_table() -> None:
     # Right-aligned columns: the rows end where the header ends.
     assert len(lines[0]) == len(lines[2]) == len(lines[3])
     assert "5" in lines[2].split()[2]  # NRMSE 5 %
-    assert "steps: 3 total, 1 late, 2 unanswered" in text
+    assert "steps: 3 total, 2 unanswered, 1 with a late answer dropped" in text
 
 
 @pytest.mark.parametrize(

@@ -7,6 +7,7 @@ import os
 import pathlib
 import signal
 import sys
+import time
 from collections.abc import Callable
 from types import FrameType
 
@@ -164,13 +165,19 @@ def run_node[N: Node](
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, interrupt)
     try:
-        with main_thread_wake():  # a signal taken by rmw's threads interrupts the build too
-            init_or_exit(label, args)
-            node = make()
-    except errors as err:
-        print(f"{label}: {err}", file=sys.stderr)
-        rclpy.try_shutdown()
-        raise SystemExit(2) from None
+        try:
+            with main_thread_wake():  # a signal taken by rmw's threads interrupts the build too
+                init_or_exit(label, args)
+                node = make()
+        except errors as err:
+            print(f"{label}: {err}", file=sys.stderr)
+            rclpy.try_shutdown()
+            raise SystemExit(2) from None
+        except Exception:
+            signum = signal_that_closed(stopped_by)  # our handler may raise _Interrupted here
+            if signum is None:
+                raise
+            raise _Interrupted(signum) from None
     except _Interrupted as stop:
         print(
             f"{label}: {signal.Signals(stop.signum).name} while starting; stopped", file=sys.stderr
@@ -236,6 +243,27 @@ def spin(node: Node, until: Callable[[], bool] | None = None) -> None:
             executor.spin_until_future_complete(never, timeout_sec=SPIN_SLICE_S)
     finally:
         executor.shutdown()
+
+
+def signal_that_closed(stopped_by: list[int], wait_s: float = 1.0) -> int | None:
+    """The SIGINT or SIGTERM that shut the context down under a node's construction, or None.
+
+    rclpy's own handlers (``SignalHandlerOptions.ALL``) shut the context down from a thread of
+    their own at once; the Python handler that notes the signal in ``stopped_by`` runs when the
+    main thread next runs bytecode. A construction that was in rclpy's C code then, or that
+    goes on after the note (the recorder's handler only notes), fails on the closed context
+    (``NotInitializedException``: "cannot create node"; an ``RCLError``) instead of stopping
+    for the signal. Found in a new user's trial (2026-12-24): the recorder stopped 0.6-0.8 s
+    after its start ended in that traceback and status 1. Returns the signal noted, waiting up
+    to ``wait_s`` for the note; None while the context is up, or when no signal came (a real
+    error, for the caller to raise).
+    """
+    if rclpy.ok():
+        return None
+    deadline = time.monotonic() + wait_s
+    while not stopped_by and time.monotonic() < deadline:
+        time.sleep(0.01)
+    return stopped_by[0] if stopped_by else None
 
 
 class _Interrupted(BaseException):

@@ -143,6 +143,7 @@ class PlantNode(QuietAtShutdown, Node):
             self.get_logger().warning(note)
         self.finished = False
         self.verdict: str | None = None  # why the run failed (PlantCore.verdict), once finished
+        self.summary = ""  # the run's last word on /diagnostics, once finished
         self.on_finished: Callable[[], None] | None = None
         # Whoever runs the plant in its own loop (the in-process graph) may hold it: asked
         # before each step, True leaves the step untaken and calls on_held (once).
@@ -154,7 +155,9 @@ class PlantNode(QuietAtShutdown, Node):
         self.final_answered = False  # the addressed controller answered the final state
         self.faults: dict[str, int] = {}
         self._fault_reported: dict[str, int] = {}  # reason: the step it was last reported at
-        self._fault_log = Throttle(1.0)
+        # One log throttle per fault reason: a flood of one kind must not hide the others (a
+        # new user's trial, 2026-12-24: a shared one logged the first fault of the run only).
+        self._fault_logs: dict[str, Throttle] = {}
         self.switches_refused = 0  # /controller_switch requests refused (_controller_status)
         self._switch_log = Throttle(1.0)
         self._switch_logged = 0
@@ -795,9 +798,12 @@ class PlantNode(QuietAtShutdown, Node):
         bad messages cannot flood ``/diagnostics`` too (and slow the plant until good answers
         time out), and which reports a run has depends on sim time only.
         """
-        self.faults[reason] = self.faults.get(reason, 0) + 1
-        if self._fault_log.due():  # at most once a second, decided cheaply (throttle.py)
-            self.get_logger().warning(f"step t={t_ns} ns: {detail}")
+        count = self.faults[reason] = self.faults.get(reason, 0) + 1
+        log = self._fault_logs.get(reason)
+        if log is None:
+            log = self._fault_logs[reason] = Throttle(1.0)
+        if log.due():  # at most once a second per reason, decided cheaply (throttle.py)
+            self.get_logger().warning(f"step t={t_ns} ns: {detail} ({count} {reason} so far)")
         if self._fault_reported.get(reason) == t_ns:
             return
         self._fault_reported[reason] = t_ns
@@ -831,11 +837,12 @@ class PlantNode(QuietAtShutdown, Node):
         stats = self.core.stats
         # A run with faults (refused, late or missing answers) says so in its last word too.
         faults = ", ".join(f"{k} {v}" for k, v in sorted(self.faults.items()))
+        self.summary = f"run complete; faults: {faults}" if faults else "run complete"
         self._diag_pub.publish(
             diagnostic(
                 SUMMARY_STATUS,
                 DiagnosticStatus.WARN if faults else DiagnosticStatus.OK,
-                f"run complete; faults: {faults}" if faults else "run complete",
+                self.summary,
                 self.core.t_ns,
                 [(k, str(v)) for k, v in stats.items()]
                 + [(f"{FAULT_KEY_PREFIX}{k}", str(v)) for k, v in self.faults.items()],
@@ -886,6 +893,8 @@ def _verdict_status(node: PlantNode) -> int:
         print(f"plant: {node.start_failure}", file=sys.stderr)
         return 4
     if node.verdict is None:
+        if node.faults:  # a run that passed with faults says so as its last line too
+            print(f"plant: {node.summary}", file=sys.stderr)
         return 0
     print(f"plant: {node.verdict}", file=sys.stderr)
     return 3

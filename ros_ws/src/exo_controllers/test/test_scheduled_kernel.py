@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 
@@ -51,3 +54,20 @@ def test_a_reweighted_law_steps_on_its_own_gains() -> None:
     t_ns = 40 * law.grid_ns
     assert other.command(t_ns, q, qd).tobytes() == _numpy_command(other, 40, q, qd).tobytes()
     assert other.command(t_ns, q, qd).tobytes() != law.command(t_ns, q, qd).tobytes()
+
+
+def test_prepare_compiles_the_step_before_any_state_comes() -> None:
+    """In a fresh process the compiled step exists once ``prepare`` returns (a node calls it at
+    configure): numba's load or compile (0.4-1.5 s) must not fall inside step 0's wait."""
+    probe = (
+        "from exo_controllers.config import ControllerConfig, build_law\n"
+        "from exo_controllers.laws.scheduled_kernel import scheduled_command\n"
+        "law = build_law(ControllerConfig.of('lqr', model='ssp4'))\n"
+        "before = len(scheduled_command.signatures)\n"
+        "law.prepare()\n"
+        "print(before, len(scheduled_command.signatures))\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", probe], capture_output=True, text=True, check=True, timeout=300
+    )
+    assert out.stdout.split() == ["0", "1"]

@@ -157,8 +157,15 @@ class ScheduledGainLaw(TrackingLaw):
         self._grid: GridTables | None = None  # the compiled step's tables, made with it
 
     def prepare(self) -> None:
-        """Make the gain table now (a node calls it at configure, not inside its first step)."""
-        self._grid_tables()
+        """Make the gain table now (a node calls it at configure, not inside its first step).
+
+        The compiled step is called once here too: numba loads it from its cache (0.4 s in a
+        fresh process) or compiles it (1.5 s without a cache, measured 2026-12-24), which must
+        not fall inside step 0's wait for the answer (``command_timeout_s``).
+        """
+        tables = self._grid_tables()
+        if len(tables.u0):
+            scheduled_command(*tables, 0, tables.q0[0].copy(), tables.qd0[0].copy())
 
     def _grid_tables(self) -> GridTables:
         """``scheduled_command``'s tables: the reference rows and the gains split in two."""

@@ -18,7 +18,7 @@ def _vector_command(law: ImpedanceLaw, t_ns: int, q: FloatArray, qd: FloatArray)
     e, ed = q - q0, qd - qd0
     t_s = t_ns / NS_PER_S
     inertia, b, k = law.inertia(t_s), law.damping(t_s), law.stiffness(t_s)
-    a_c, lam = law._a, law._lam
+    a_c, lam = law._a, np.array(law._lam)
     robot = law.robot
     t_e = robot.treadmill.external_torques(q, *grf)
     f_r, kd, kp, kf = compensator_gains(inertia, b, k, lam[2], a_c)
@@ -30,7 +30,7 @@ def _vector_command(law: ImpedanceLaw, t_ns: int, q: FloatArray, qd: FloatArray)
     acc[2] -= f_r * zd
     r = qd - v
     model_part = robot.closed_form.passivity_terms(float(q[1]), float(q[2]), qd, v, acc)
-    vc = np.asarray(model_part) + robot.friction(qd) - law._k * r + t_e
+    vc = np.asarray(model_part) + robot.friction(qd) - np.array(law._k) * r + t_e
     vc[2] += law._back_emf * qd[2]
     law._z_input = w
     return np.asarray(vc)

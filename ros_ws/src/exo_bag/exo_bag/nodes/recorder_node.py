@@ -110,7 +110,7 @@ from exo_bag.msgdefs import normalize_type_name, starts_with_stamp, type_descrip
 from exo_bag.writer_process import TopicSpec, WriterProcess, WriterSpec
 from exo_core.config import MATCHED_KEY_PREFIX, TAPS_SUFFIX, unknown_key
 from exo_core.errors import BagError, ExoError, ParameterError
-from exo_core.ros.entry import init_or_exit, signal_that_closed, spin
+from exo_core.ros.entry import init_or_exit, signal_that_closed, spin, stopped_while_starting
 from exo_core.ros.messages import REPORT_QOS
 from exo_core.ros.params import (
     Kind,
@@ -715,9 +715,7 @@ def main(args: list[str] | None = None) -> None:
         signum = signal_that_closed(_stop_signals)
         if signum is None:
             raise
-        print(f"recorder: {signal.Signals(signum).name} while starting; stopped", file=sys.stderr)
-        try_shutdown()
-        raise SystemExit(128 + signum) from None
+        stopped_while_starting("recorder", signum)
     try:  # served as every executable is (EventsExecutor, in slices); a signal ends a slice
         spin(node, until=lambda: bool(_stop_signals) or node.failure is not None)
     except (KeyboardInterrupt, ExternalShutdownException):

@@ -160,10 +160,9 @@ class ImpedanceLaw(TrackingLaw):
         self.inertia = PeriodicProfile(params.inertia, stride)
         self.damping = PeriodicProfile(params.damping, stride)
         self.stiffness = PeriodicProfile(params.stiffness, stride)
-        self._lam = np.array([*params.lam_mc, params.lam_ic])
-        self._k = np.array([*params.k_mc, params.k_ic])
-        self._lam_floats = tuple(self._lam.tolist())  # command's, joint by joint
-        self._k_floats = tuple(self._k.tolist())
+        # Lambda and K of eqs 10-13 and 9, per joint (MC, MC, IC), as floats: command's.
+        self._lam = (*map(float, params.lam_mc), float(params.lam_ic))
+        self._k = (*map(float, params.k_mc), float(params.k_ic))
         self._a = params.compensator_a
         self._back_emf = model.drive.back_emf_damping
         self._grf = (0.0, 0.0)
@@ -224,8 +223,8 @@ class ImpedanceLaw(TrackingLaw):
         t_s = t_ns / NS_PER_S
         inertia, b, k = self.inertia(t_s), self.damping(t_s), self.stiffness(t_s)
         a_c, z = self._a, self.z
-        lam1, lam2, lam3 = self._lam_floats
-        k1, k2, k3 = self._k_floats
+        lam1, lam2, lam3 = self._lam
+        k1, k2, k3 = self._k
         robot = self.robot
         te1, te2, te3 = robot.treadmill.external_torque_parts(q2, q3, *grf)
         f_r, kd, kp, kf = compensator_gains(inertia, b, k, lam3, a_c)

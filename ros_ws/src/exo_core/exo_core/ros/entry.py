@@ -10,6 +10,7 @@ import sys
 import time
 from collections.abc import Callable
 from types import FrameType
+from typing import NoReturn
 
 import rclpy
 from rclpy.executors import ExternalShutdownException
@@ -179,11 +180,7 @@ def run_node[N: Node](
                 raise
             raise _Interrupted(signum) from None
     except _Interrupted as stop:
-        print(
-            f"{label}: {signal.Signals(stop.signum).name} while starting; stopped", file=sys.stderr
-        )
-        rclpy.try_shutdown()
-        raise SystemExit(128 + stop.signum) from None
+        stopped_while_starting(label, stop.signum)
     try:
         refuse_given_parameters(node, sys.argv if args is None else args)
     except ExoError as err:
@@ -264,6 +261,13 @@ def signal_that_closed(stopped_by: list[int], wait_s: float = 1.0) -> int | None
     while not stopped_by and time.monotonic() < deadline:
         time.sleep(0.01)
     return stopped_by[0] if stopped_by else None
+
+
+def stopped_while_starting(label: str, signum: int) -> NoReturn:
+    """End a process that a signal stopped while its node was built: one line, 128 + signum."""
+    print(f"{label}: {signal.Signals(signum).name} while starting; stopped", file=sys.stderr)
+    rclpy.try_shutdown()
+    raise SystemExit(128 + signum) from None
 
 
 class _Interrupted(BaseException):

@@ -25,3 +25,18 @@ class Throttle:
             return False
         self._next = now + self.period_s
         return True
+
+
+class Throttles:
+    """One ``Throttle`` per key (a fault's reason): a flood of one kind hides no other kind."""
+
+    def __init__(self, period_s: float = 1.0) -> None:
+        self.period_s = period_s
+        self._by_key: dict[str, Throttle] = {}
+
+    def due(self, key: str) -> bool:
+        """Whether a line about ``key`` may go out now (``Throttle.due`` of that key's)."""
+        throttle = self._by_key.get(key)
+        if throttle is None:
+            throttle = self._by_key[key] = Throttle(self.period_s)
+        return throttle.due()

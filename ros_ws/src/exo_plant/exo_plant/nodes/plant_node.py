@@ -57,7 +57,7 @@ from __future__ import annotations
 
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
@@ -92,7 +92,7 @@ from exo_core.ros.messages import (
 )
 from exo_core.ros.params import declare_config, follow_config
 from exo_core.ros.quiet import QuietAtShutdown
-from exo_core.ros.throttle import Throttle
+from exo_core.ros.throttle import Throttle, Throttles
 from exo_core.sensor_cdr import (
     BatteryReading,
     BatteryStateEncoder,
@@ -157,7 +157,7 @@ class PlantNode(QuietAtShutdown, Node):
         self._fault_reported: dict[str, int] = {}  # reason: the step it was last reported at
         # One log throttle per fault reason: a flood of one kind must not hide the others (a
         # new user's trial, 2026-12-24: a shared one logged the first fault of the run only).
-        self._fault_logs: dict[str, Throttle] = {}
+        self._fault_logs = Throttles(1.0)
         self.switches_refused = 0  # /controller_switch requests refused (_controller_status)
         self._switch_log = Throttle(1.0)
         self._switch_logged = 0
@@ -452,9 +452,11 @@ class PlantNode(QuietAtShutdown, Node):
         # The addressed controller's answer as its encoder writes it is read in place (one
         # layout); anything else is decoded in full.
         fast = self._answers.read(data, addressed) if addressed else None
+        names: tuple[str, ...]
+        efforts: Sequence[float]
         if fast is not None:
             t_ns, efforts = fast
-            names: tuple[str, ...] = self.core.command_names
+            names = self.core.command_names
         else:
             try:
                 msg = decode_joint_state(data)
@@ -469,7 +471,7 @@ class PlantNode(QuietAtShutdown, Node):
                     now,
                 )
                 return
-            t_ns, names, efforts = msg.t_ns, msg.names, tuple(msg.effort.tolist())
+            t_ns, names, efforts = msg.t_ns, msg.names, msg.effort.tolist()
         if t_ns < now:
             self._fault("late", f"command for t={t_ns} ns arrived at t={now} ns", now)
             return
@@ -799,10 +801,7 @@ class PlantNode(QuietAtShutdown, Node):
         time out), and which reports a run has depends on sim time only.
         """
         count = self.faults[reason] = self.faults.get(reason, 0) + 1
-        log = self._fault_logs.get(reason)
-        if log is None:
-            log = self._fault_logs[reason] = Throttle(1.0)
-        if log.due():  # at most once a second per reason, decided cheaply (throttle.py)
+        if self._fault_logs.due(reason):  # once a second per reason, decided cheaply
             self.get_logger().warning(f"step t={t_ns} ns: {detail} ({count} {reason} so far)")
         if self._fault_reported.get(reason) == t_ns:
             return

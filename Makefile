@@ -2,6 +2,9 @@
 # Every rclpy process started from here keeps DDS discovery on this machine.
 SHELL := /bin/bash
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
+# NumPy's kernels as every exostack process has them (exo_core/numerics.py; a unit test keeps
+# this value equal to NUMPY_DISABLED_FEATURES there), for the unit tests' processes.
+export NPY_DISABLE_CPU_FEATURES ?= X86_V4 AVX512_ICL AVX512_SPR
 # A domain of this invocation's own (1..100), so that two runs on one machine never meet.
 ifeq ($(origin ROS_DOMAIN_ID),undefined)
 ROS_DOMAIN_ID := $(shell echo $$(( $$$$ % 100 + 1 )))

@@ -1,11 +1,17 @@
 """Test-wide setup: DDS discovery stays on this machine, in a domain of this test run's own;
-SIGINT is taken as Python takes it by default, however the run was started."""
+NumPy's kernels are those of every exostack process; SIGINT is taken as Python takes it by
+default, however the run was started."""
 
 from __future__ import annotations
 
 import os
 import signal
 
+from exo_core.numerics import pin_numpy_dispatch
+
+# NumPy's kernels as every exostack process has them (exo_core.numerics), before any import of
+# NumPy: the tests compare runs in this process with runs of the exo command and executables.
+assert pin_numpy_dispatch(), "NumPy was imported before tests/conftest.py"
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ.setdefault("ROS_DOMAIN_ID", str(1 + os.getpid() % 100))
 

@@ -30,6 +30,7 @@ from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 
 from exo_controllers.nodes.controller_node import ControllerNode
+from exo_controllers.state_check import REASONS
 from exo_core.ros.messages import LOCKSTEP_QOS, stamp_from_ns
 
 NAMES = ["phi_stance_leg", "theta1_swing_thigh", "theta2_swing_shank", "thetaA_swing_foot"]
@@ -103,6 +104,20 @@ def test_bad_states_are_refused_by_reason_and_good_ones_answered(graph) -> None:
     hostile.send(len(BAD_STATES) + 1, NAMES, Q, [0.0] * 4)
     spin_until(executor, lambda: len(hostile.commands) == 2)
     assert np.isfinite(np.array(hostile.commands[1].effort)).all()
+
+
+def test_each_reason_of_refusal_gets_its_log_line(graph, capfd: pytest.CaptureFixture[str]) -> None:  # type: ignore[no-untyped-def]
+    """Refusals of several reasons within a second: one log line each, with its count; a second
+    one of a reason within the second is counted, not logged (as the plant's faults are)."""
+    _, executor, pid, hostile = graph
+    for k, (names, q, qd, _) in enumerate(BAD_STATES):
+        hostile.send(k, names, q, qd)
+    spin_until(executor, lambda: sum(pid.refused.values()) == len(BAD_STATES))
+    logged = [line for line in capfd.readouterr().err.splitlines() if "so far)" in line]
+    reasons = sorted({reason for *_, reason in BAD_STATES})
+    assert len(logged) == len(reasons), logged
+    for reason in reasons:  # each line names its reason in words, and the count
+        assert sum(f"{REASONS[reason]}:" in line and "(1 so far)" in line for line in logged) == 1
 
 
 def test_a_non_finite_answer_is_not_sent_and_resets_the_law(graph) -> None:  # type: ignore[no-untyped-def]

@@ -17,6 +17,7 @@ from types import ModuleType
 from typing import NoReturn
 
 from exo_core.errors import ExoError
+from exo_core.numerics import pin_numpy_dispatch
 
 
 def commands() -> tuple[ModuleType, ...]:
@@ -65,6 +66,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; returns the exit code."""
+    pin_numpy_dispatch()  # before any command imports NumPy (exo_core.numerics)
     try:
         args = build_parser().parse_args(argv)
     except KeyboardInterrupt:  # Ctrl-C while the commands are being imported

@@ -18,6 +18,8 @@ import sys
 from collections.abc import Callable
 from types import FrameType
 
+from exo_core.numerics import pin_numpy_dispatch
+
 
 class _Stopped(BaseException):
     """A signal that came while the executable was importing."""
@@ -35,8 +37,10 @@ def _stop(signum: int, frame: FrameType | None) -> None:
 def start(label: str, target: str, *args: object) -> None:
     """Import ``target`` (``module:function``) under the handlers above, then call it.
 
-    ``args`` are passed to the function (the law's name for a controller executable).
+    ``args`` are passed to the function (the law's name for a controller executable). NumPy's
+    kernels are pinned first (``exo_core.numerics``): the node's module imports NumPy.
     """
+    pin_numpy_dispatch()
     previous = {sig: signal.signal(sig, _stop) for sig in (signal.SIGINT, signal.SIGTERM)}
     module, _, name = target.partition(":")
     try:

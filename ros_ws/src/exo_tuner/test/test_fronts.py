@@ -10,6 +10,7 @@ from pymoo.mcdm.pseudo_weights import PseudoWeights
 
 from exo_core.errors import ParameterError
 from exo_tuner.optim.fronts import (
+    closest_weights,
     hypervolume,
     non_dominated,
     normalized_hypervolume,
@@ -124,6 +125,27 @@ def test_select_by_pseudo_weight() -> None:
     assert select_by_pseudo_weight(F, [1.0, 0.0]) == 0
     assert select_by_pseudo_weight(F, (0.55, 0.45)) == 1
     assert select_by_pseudo_weight(F, [0.0, 1.0]) == 2
+
+
+def test_a_tie_in_l1_goes_to_the_euclidean_nearest_whatever_the_last_bits() -> None:
+    """Table V's P3 over a front whose third weight is 0 throughout: every point with
+    0.36 <= w_1 <= 0.85 is at L1 distance 0.98. The choice must not come down to rounding:
+    one ulp more or less on any of them leaves it on the point nearest (0.605, 0.395)."""
+    target = (0.36, 0.15, 0.49)
+    w1 = np.array([0.95, 0.776, 0.716, 0.644, 0.611, 0.575, 0.534, 0.476, 0.405, 0.2])
+    weights = np.column_stack((w1, 1.0 - w1, np.zeros_like(w1)))
+    assert closest_weights(weights, target) == 4
+    rng = np.random.default_rng(3)
+    for _ in range(50):
+        ulps = rng.integers(-2, 3, size=weights.shape)
+        noisy = weights + ulps * np.spacing(weights)
+        assert closest_weights(noisy, target) == 4
+    # Without a tie it is pymoo's L1 choice; only allowed rows; NaN rows never win.
+    assert closest_weights(weights, (0.9, 0.1, 0.0)) == 0
+    assert closest_weights(weights, target, weights[:, 0] < 0.6) == 5
+    holed = weights.copy()
+    holed[4] = np.nan
+    assert closest_weights(holed, target) == 5
 
 
 # --- eq. 35 and the first front --------------------------------------------------------------

@@ -25,9 +25,10 @@ A state whose ``header.frame_id`` names another controller is not answered (the 
 the active controller; see ``exo_plant.nodes.plant_node``); answers carry this node's name in
 ``header.frame_id``. A state that cannot be used (undecodable, names or array lengths that do
 not match the model's, a NaN, infinite or out-of-range value: ``exo_controllers.state_check``)
-and a law's non-finite answer are not answered: each is counted by reason, logged (throttled)
-and reported on ``/diagnostics`` (at most once a second of wall time, when the counts change),
-and a law that gave a non-finite answer is reset, so its memory (PID's integral) never keeps a
+and a law's non-finite answer are not answered: each is counted by reason, logged (at most
+once a second for each reason, with its count so far: a flood of one kind hides no other) and
+reported on ``/diagnostics`` (at most once a second of wall time, when the counts change), and a
+law that gave a non-finite answer is reset, so its memory (PID's integral) never keeps a
 non-finite value.
 
   /diagnostics    (pub)  diagnostic_msgs/DiagnosticArray  refused states and answers by reason
@@ -67,7 +68,7 @@ from exo_core.ros.held import HeldPublisher
 from exo_core.ros.messages import LOCKSTEP_QOS, stamp_from_ns
 from exo_core.ros.params import declare_config, declare_fields
 from exo_core.ros.quiet import QuietAtShutdown
-from exo_core.ros.throttle import Throttle
+from exo_core.ros.throttle import Throttles
 from exo_core.sensor_cdr import decode_wrench_stamped
 from exo_plant.models.base import actuated_indices
 from exo_plant.nodes.policy_defaults import PolicyDefaults
@@ -118,7 +119,7 @@ class ControllerNode(QuietAtShutdown, LifecycleNode):
         # Refusals by reason (state_check.REASONS, plus "undecodable"), reported on a steady
         # clock: the sim clock stops when the plant does.
         self.refused: Counter[str] = Counter()
-        self._refusal_log = Throttle(1.0)
+        self._refusal_logs = Throttles(1.0)  # one per reason: a flood hides no other kind
         self._reported: Counter[str] = Counter()
         self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         self.create_timer(1.0, self._report, clock=Clock(clock_type=ClockType.STEADY_TIME))
@@ -214,9 +215,9 @@ class ControllerNode(QuietAtShutdown, LifecycleNode):
             self._law.reset()
 
     def _refuse(self, refusal: Refusal) -> None:
-        """Count a refusal and log it, at most once a second."""
+        """Count a refusal and log it, at most once a second for each reason."""
         self.refused[refusal.reason] += 1
-        if not self._refusal_log.due():  # at most once a second, decided cheaply (throttle.py)
+        if not self._refusal_logs.due(refusal.reason):  # decided cheaply (throttle.py)
             return
         what = REASONS.get(refusal.reason, refusal.reason)
         self.get_logger().error(

@@ -26,7 +26,7 @@ from exo_tuner.impedance.settings import ImpedanceTuningConfig, _bad
 from exo_tuner.impedance.variables import decode
 from exo_tuner.optim.checkpoint import load_checkpoint, save_checkpoint
 from exo_tuner.optim.executors import evaluation_pool
-from exo_tuner.optim.fronts import pseudo_weights
+from exo_tuner.optim.fronts import closest_weights, pseudo_weights
 
 # The control-rate check: the front walked again at ``config.rate_check`` x the rate. A point
 # holds when its energy change and knee error agree within these tolerances (measured on the
@@ -252,10 +252,7 @@ def rate_converged(scores: ArrayLike, faster: ArrayLike) -> NDArray[np.bool_]:
 def choose(weights: FloatArray, target_w: Sequence[float], allowed: NDArray[np.bool_]) -> int:
     """Row of the pseudo-weights closest to ``target_w`` among ``allowed`` (all if none is).
 
-    The distance of ``fronts.select_by_pseudo_weight`` (L1, ties to the first row), with the
-    weights of the whole front.
+    ``fronts.closest_weights``: L1, ties within ``fronts.TIE_TOL`` to the Euclidean nearest, then
+    to the first row; with the weights of the whole front when none is allowed.
     """
-    cost = np.abs(weights - np.asarray(target_w, dtype=float)).sum(axis=1)
-    if allowed.any():
-        cost = np.where(allowed, cost, np.inf)
-    return int(np.argmin(cost))
+    return closest_weights(weights, target_w, allowed)

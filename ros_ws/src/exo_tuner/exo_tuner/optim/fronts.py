@@ -3,7 +3,8 @@
 Every objective is minimized, and an objective matrix ``F`` has one row per point and one column
 per objective.
 
-* ``pseudo_weights`` (eq. 34) and ``select_by_pseudo_weight``: the paper's way to pick a point.
+* ``pseudo_weights`` (eq. 34) and ``select_by_pseudo_weight``: the paper's way to pick a point
+  (``closest_weights``: the distance it picks by, ties included).
 * ``paper_normalized_hypervolume`` (eq. 35): the number Table VII reports, which despite its name
   is neither normalized nor a hypervolume; ``hypervolume`` and ``normalized_hypervolume`` are the
   real indicator (pymoo's HV) for comparing fronts.
@@ -64,11 +65,58 @@ def pseudo_weights(F: ArrayLike) -> FloatArray:
     return weights
 
 
+TIE_TOL = 1e-9
+"""L1 distances to the wanted weights this close to the least are a tie (``closest_weights``)."""
+
+
+def closest_weights(
+    weights: FloatArray,
+    target_w: Sequence[float] | FloatArray,
+    allowed: NDArray[np.bool_] | None = None,
+) -> int:
+    """The row of ``weights`` closest to ``target_w``: L1 first, then L2 among the tied.
+
+    L1, as pymoo's ``PseudoWeights`` decision maker (the paper does not say which distance).
+    The L1 distance is flat wherever the target's weights cannot all be met: with Table V's P3
+    ``(0.36, 0.15, 0.49)`` and a front whose third weight is 0 throughout (the constant
+    impedance's hyperextension is 0 on every eligible point), every point with
+    ``0.36 <= w_1 <= 0.85`` is at L1 distance 0.98, and which of them was least came down to the
+    last bit of their weights, which moved between two machines (the seed-1 front at the paper's
+    budget chose its 7th point on one and its 11th on another, the same front). So distances
+    within ``TIE_TOL`` of the least are a tie, broken by the Euclidean distance (the point
+    nearest the target's projection onto what the front can reach), then by the first row.
+    Without a tie the row is pymoo's.
+
+    Args:
+        weights: Pseudo-weights (eq. 34), shape (N, M); NaN rows never win.
+        target_w: Wanted weights, M values, used as given (not renormalized).
+        allowed: Rows that may be chosen; None or none allowed: every row.
+
+    Returns:
+        Row index into ``weights``.
+    """
+    w = np.asarray(weights, dtype=float)
+    target = np.asarray(target_w, dtype=float)
+    with np.errstate(invalid="ignore"):
+        l1 = np.abs(w - target).sum(axis=1)
+        l2 = np.sqrt(((w - target) ** 2).sum(axis=1))
+    ok = ~np.isnan(l1)
+    if allowed is not None and np.any(allowed & ok):
+        ok &= allowed
+    if not ok.any():
+        return 0
+    least = l1[ok].min()
+    tied = ok & (l1 <= least + TIE_TOL)
+    l2_least = l2[tied].min()
+    return int(np.flatnonzero(tied & (l2 <= l2_least + TIE_TOL))[0])
+
+
 def select_by_pseudo_weight(F: ArrayLike, target_w: Sequence[float] | FloatArray) -> int:
     """The row of ``F`` whose pseudo-weight vector is closest to ``target_w``.
 
-    Closest in the L1 norm, as pymoo's ``PseudoWeights`` decision maker (the paper does not
-    say); ties go to the first such row. ``target_w`` is used as given, not renormalized.
+    Closest as ``closest_weights`` says: in the L1 norm, as pymoo's ``PseudoWeights`` decision
+    maker (the paper does not say), L1 distances within ``TIE_TOL`` broken by the Euclidean one,
+    then by the first row. ``target_w`` is used as given, not renormalized.
 
     Args:
         F: Objectives, shape (N, M).
@@ -87,7 +135,7 @@ def select_by_pseudo_weight(F: ArrayLike, target_w: Sequence[float] | FloatArray
         raise ParameterError(
             "target_w", target.tolist(), f"need {w.shape[1]} finite weights, one per objective"
         )
-    return int(np.argmin(np.abs(w - target).sum(axis=1)))
+    return closest_weights(w, target)
 
 
 def paper_normalized_hypervolume(F: ArrayLike) -> float:

@@ -7,11 +7,13 @@ from __future__ import annotations
 import os
 import signal
 
-from exo_core.numerics import pin_numpy_dispatch
+from exo_core.numerics import VARIABLE, pin_numpy_dispatch
 
 # NumPy's kernels as every exostack process has them (exo_core.numerics), before any import of
 # NumPy: the tests compare runs in this process with runs of the exo command and executables.
-assert pin_numpy_dispatch(), "NumPy was imported before tests/conftest.py"
+# (Set in the environment from the start, as the Makefile does, NumPy read it whenever it came.)
+_GIVEN = VARIABLE in os.environ
+assert pin_numpy_dispatch() or _GIVEN, "NumPy was imported before tests/conftest.py"
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ.setdefault("ROS_DOMAIN_ID", str(1 + os.getpid() % 100))
 

@@ -185,6 +185,27 @@ def test_a_resumed_run_equals_an_uninterrupted_one(
         tune_impedance(SMALL, resume=junk)
 
 
+def test_the_summary_is_strict_json_and_reads_back(
+    small_run: TuneImpedanceResult, tmp_path: Path
+) -> None:
+    """A point that is not eligible has no pseudo-weights and a failed walk no scores: null in
+    the summary, not NaN, which is no JSON (a new user's trial: jq refused the summary)."""
+    weights = small_run.pseudo_weights.copy()
+    weights[0] = np.nan
+    scores = small_run.scores.copy()
+    scores[-1, :-1], scores[-1, -1] = np.nan, 1.0
+    run = replace(small_run, pseudo_weights=weights, scores=scores, evaluations_per_s=np.nan)
+    doc = report(run)
+    text = json.dumps(doc, allow_nan=False)  # raises on any NaN or infinity
+    assert doc["front"][0]["pseudo_weight"] == [None, None, None]
+    assert doc["front"][-1]["scores"]["f1_knee_rms_rad"] is None
+    assert doc["front"][-1]["scores"]["failed"] is True and doc["evaluations_per_s"] is None
+    path = tmp_path / "summary.json"
+    path.write_text(text)
+    front = load_front(path)  # tune compare reads it: null is NaN again
+    assert np.isnan(front.f1[-1]) and np.isfinite(front.f1[0])
+
+
 def test_a_candidate_walked_before_keeps_its_scores_and_is_not_walked_again() -> None:
     problem = ImpedanceTuningProblem(SMALL)
     rng = np.random.default_rng(7)

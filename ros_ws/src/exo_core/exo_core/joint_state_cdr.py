@@ -331,8 +331,12 @@ def _parse(data: bytes) -> JointStateData:
             else:
                 arrays_at.append(4 + pos)
                 arrays.append(np.zeros(0))
-    except (struct.error, UnicodeDecodeError) as err:
-        raise CdrError(f"not a JointState: {err}") from None
+    except struct.error:  # a count or length that runs past the end: said so, not in struct's words
+        raise CdrError(
+            f"{len(data)} bytes that end inside a field (truncated, or not CDR)"
+        ) from None
+    except UnicodeDecodeError:
+        raise CdrError(f"{len(data)} bytes whose frame_id or a name is not UTF-8") from None
     if end == "<" and sum(map(len, _LAYOUTS.values())) < _MAX_LAYOUTS:
         _LAYOUTS.setdefault(len(data), []).append(
             _Layout(

@@ -19,14 +19,13 @@ joints' works, J), and the step counters of the run (total, answered late, unans
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Final
 
 import numpy as np
 
 from exo_core.records import RunData
-from exo_core.units import FloatArray
+from exo_core.units import FloatArray, json_float
 
 _JOINT_COLUMNS: Final = (
     ("joint", ""),
@@ -64,11 +63,6 @@ class OverallScore:
     time_to_fall_s: float | None = None
 
 
-def _json_float(value: float) -> float | None:
-    """NaN and infinities are not JSON; report them as null."""
-    return value if math.isfinite(value) else None
-
-
 @dataclass(frozen=True)
 class ScoreTable:
     """Per-joint and overall metrics of a run."""
@@ -81,14 +75,14 @@ class ScoreTable:
         joints: dict[str, object] = {}
         for joint in self.joints:
             joints[joint.name] = {
-                key: _json_float(getattr(joint, key)) for _, key in _JOINT_COLUMNS[1:]
+                key: json_float(getattr(joint, key)) for _, key in _JOINT_COLUMNS[1:]
             }
         overall = self.overall
         return {
             "joints": joints,
             "overall": {
-                "combined_peak_power_w": _json_float(overall.combined_peak_power_w),
-                "total_work_j": _json_float(overall.total_work_j),
+                "combined_peak_power_w": json_float(overall.combined_peak_power_w),
+                "total_work_j": json_float(overall.total_work_j),
                 "steps_total": overall.steps_total,
                 "steps_late": overall.steps_late,
                 "steps_unanswered": overall.steps_unanswered,

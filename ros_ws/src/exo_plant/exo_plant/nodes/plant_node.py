@@ -593,9 +593,12 @@ class PlantNode(QuietAtShutdown, Node):
         untaken, with the verdict and why (status 3); a run that could still pass goes on.
         """
         step, total = self.core.step_index, self.core.n_steps
+        missing = self.core.stats["unanswered"] + 1  # this step's, untaken, is one of them
         text = (
             f"ended at step {step} of {total}: controller {self.active_controller!r} no longer "
-            f"answers ({why}), and the run has failed whatever follows"
+            f"answers ({why}), and the run has failed whatever follows (its {missing} missing "
+            f"commands, this step's with them, are more than "
+            f"{self.options.max_unanswered_share:.0%} of {total} steps)"
         )
         self.diagnostics_published += 1
         self._diag_pub.publish(

@@ -127,6 +127,11 @@ class SavedFront(NamedTuple):
     rate_converged: NDArray[np.bool_]  # all True for a run without the control-rate check
 
 
+def _number(value: object) -> float:
+    """A score read back: null (or absent) is NaN."""
+    return math.nan if value is None else float(value)  # type: ignore[arg-type]
+
+
 def load_front(path: Path) -> SavedFront:
     """The front of a ``tune impedance`` summary (the JSON written next to ``--out``).
 
@@ -139,7 +144,8 @@ def load_front(path: Path) -> SavedFront:
         f = np.array([point["f"] for point in front], dtype=float)
         kind = str(doc["kind"])
         scores = [point.get("scores", {}) for point in front]
-        column = [[float(s.get(k, math.nan)) for s in scores] for k in SCORE_FIELDS[:5]]
+        # A failed walk's scores are null (written by report.report; NaN is not JSON).
+        column = [[_number(s.get(k)) for s in scores] for k in SCORE_FIELDS[:5]]
         held = np.array([bool(point.get("rate_converged", True)) for point in front])
     except FileNotFoundError:
         raise ExoTunerError(f"{path}: no such file") from None

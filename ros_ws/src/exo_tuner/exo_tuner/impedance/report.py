@@ -10,6 +10,7 @@ import numpy as np
 import yaml
 
 from exo_controllers.laws.impedance import ImpedanceParams
+from exo_core.units import json_float
 from exo_tuner.impedance.evaluation import OBJECTIVES, SCORE_FIELDS
 from exo_tuner.impedance.search import TuneImpedanceResult
 from exo_tuner.impedance.variables import GAINS, PROFILES, variable_names
@@ -39,21 +40,26 @@ def report(result: TuneImpedanceResult, params_file: Path | None = None) -> dict
     front = []
     for i in range(len(result.f)):
         params = result.params[i]
-        score = {k: float(v) for k, v in zip(SCORE_FIELDS, result.scores[i], strict=True)}
-        score["failed"] = bool(score["failed"])
+        score: dict[str, Any] = {
+            k: json_float(v) for k, v in zip(SCORE_FIELDS, result.scores[i], strict=True)
+        }
+        score["failed"] = bool(result.scores[i][-1])
         front.append(
             {
                 "f": [float(v) for v in result.f[i]],
                 "x": [float(v) for v in result.x[i]],
                 "params": parameter_document(params)["impedance"]["ros__parameters"],
                 "scores": score,
-                "pseudo_weight": [float(v) for v in result.pseudo_weights[i]],
+                # null where the point was not eligible (NaN has no JSON)
+                "pseudo_weight": [json_float(v) for v in result.pseudo_weights[i]],
                 "rate_converged": bool(result.rate_converged[i]),
             }
         )
         if len(result.rate_scores):
-            rate = {k: float(v) for k, v in zip(SCORE_FIELDS, result.rate_scores[i], strict=True)}
-            rate["failed"] = bool(rate["failed"])
+            rate: dict[str, Any] = {
+                k: json_float(v) for k, v in zip(SCORE_FIELDS, result.rate_scores[i], strict=True)
+            }
+            rate["failed"] = bool(result.rate_scores[i][-1])
             front[-1]["rate_check_scores"] = rate
     return {
         "kind": cfg.kind,
@@ -76,7 +82,7 @@ def report(result: TuneImpedanceResult, params_file: Path | None = None) -> dict
         "evaluations": result.evaluations,
         "simulations": result.simulations,
         "wall_time_s": result.wall_time_s,
-        "evaluations_per_s": result.evaluations_per_s,
+        "evaluations_per_s": json_float(result.evaluations_per_s),
         "params_file": None if params_file is None else str(params_file),
         "versions": versions(),
     }

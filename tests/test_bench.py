@@ -25,7 +25,7 @@ KEYS = {  # the stable keys of exo bench --json, with their units
     "graph_step_loop_floor_multiple", "contract_floor_round_trip_us",
     "graph_step_contract_floor_multiple", "graph_recorded_step_us",
     "graph_recorded_step_floor_multiple", "graph_recorded_step_loop_floor_multiple", "repeats",
-    "numpy_version",
+    "numpy_version", "numpy_disabled_cpu_features", "cpu",
 }  # fmt: skip
 
 
@@ -54,6 +54,8 @@ def test_bench_reports_the_compiled_paths(plant: PlantConfig, controller: Contro
     assert report["graph_recorded_step_loop_floor_multiple"] > 0.0
     assert isinstance(report["contract_floor_round_trip_us"], float)
     assert report["graph_step_contract_floor_multiple"] > 0.0
+    assert report["numpy_disabled_cpu_features"] == "X86_V4 AVX512_ICL AVX512_SPR"  # conftest's
+    assert isinstance(report["cpu"], str) and report["cpu"]
 
 
 @pytest.mark.parametrize(

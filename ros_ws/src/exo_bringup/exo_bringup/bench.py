@@ -12,6 +12,7 @@ The report is a list of ``Figure``: a stable snake_case key with its unit in the
 
 from __future__ import annotations
 
+import os
 import statistics
 import tempfile
 import time
@@ -25,6 +26,7 @@ import numpy as np
 from exo_bringup.graph import run_graph
 from exo_controllers.config import ControllerConfig, build_law
 from exo_controllers.laws.base import GroundReactionLaw
+from exo_core.numerics import VARIABLE as NUMPY_VARIABLE
 from exo_plant.config import PlantConfig
 from exo_plant.plant_core import PlantCore
 from exo_sim.engine import (
@@ -488,8 +490,23 @@ def run_bench(
         *mujoco_figures,
         Figure("repeats", "repeats", repeats),
         Figure("numpy_version", "numpy", np.__version__),
+        # What decides the last bits on this machine (exo_core.numerics): NumPy's kernels left
+        # out, and the CPU numba compiles for.
+        Figure(
+            "numpy_disabled_cpu_features",
+            "numpy: CPU features left out (NPY_DISABLE_CPU_FEATURES)",
+            os.environ.get(NUMPY_VARIABLE, ""),
+        ),
+        Figure("cpu", "CPU (numba's target)", _host_cpu()),
     ]
     return figures
+
+
+def _host_cpu() -> str:
+    """The CPU name LLVM gives this machine, which numba compiles for (``znver5``, ...)."""
+    import llvmlite.binding
+
+    return str(llvmlite.binding.get_host_cpu_name())
 
 
 def _mujoco_figures(seconds: float, repeats: int, compiled_rtf: float | None) -> list[Figure]:

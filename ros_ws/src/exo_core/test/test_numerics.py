@@ -13,7 +13,7 @@ import pytest
 from exo_core.numerics import NUMPY_DISABLED_FEATURES, VARIABLE, pin_numpy_dispatch
 
 PROBE = (
-    "import sys; from exo_core.numerics import pin_numpy_dispatch; "
+    "from exo_core.numerics import pin_numpy_dispatch; "
     "print(pin_numpy_dispatch()); import numpy as np; "
     "from numpy._core._multiarray_umath import __cpu_features__ as f; "
     "print(f.get('X86_V4'), f.get('AVX512_ICL'))"

@@ -575,14 +575,18 @@ class PlantNode(QuietAtShutdown, Node):
                 return
             self._answer(None)
 
+    def _missing_with_this_step(self) -> int:
+        """The steps without a valid command so far, this step's (unanswered, untaken) with them."""
+        return self.core.stats["unanswered"] + 1
+
     def _failed_whatever_follows(self) -> bool:
         """Whether this step's missing answer fails the run, however many of the rest come.
 
         More than ``max_unanswered_share`` of the run's steps without a valid command fails it
         (``run_verdict``); counted with this one, over every step the run would take.
         """
-        unanswered = self.core.stats["unanswered"] + 1
-        return unanswered > self.options.max_unanswered_share * self.core.n_steps
+        missing = self._missing_with_this_step()
+        return missing > self.options.max_unanswered_share * self.core.n_steps
 
     def _end_early(self, why: str) -> None:
         """End a run that has failed for good because its controller no longer answers.
@@ -593,7 +597,7 @@ class PlantNode(QuietAtShutdown, Node):
         untaken, with the verdict and why (status 3); a run that could still pass goes on.
         """
         step, total = self.core.step_index, self.core.n_steps
-        missing = self.core.stats["unanswered"] + 1  # this step's, untaken, is one of them
+        missing = self._missing_with_this_step()
         text = (
             f"ended at step {step} of {total}: controller {self.active_controller!r} no longer "
             f"answers ({why}), and the run has failed whatever follows (its {missing} missing "

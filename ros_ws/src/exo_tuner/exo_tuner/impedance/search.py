@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from concurrent.futures import Executor
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -249,10 +249,6 @@ def rate_converged(scores: ArrayLike, faster: ArrayLike) -> NDArray[np.bool_]:
     return np.asarray(ok & energy & f1, dtype=bool)
 
 
-def choose(weights: FloatArray, target_w: Sequence[float], allowed: NDArray[np.bool_]) -> int:
-    """Row of the pseudo-weights closest to ``target_w`` among ``allowed`` (all if none is).
-
-    ``fronts.closest_weights``: L1, ties within ``fronts.TIE_TOL`` to the Euclidean nearest, then
-    to the first row; with the weights of the whole front when none is allowed.
-    """
-    return closest_weights(weights, target_w, allowed)
+# The row of the pseudo-weights closest to ``target_w`` among ``allowed`` (all if none is):
+# ``fronts.closest_weights``, L1 with ties within ``fronts.TIE_TOL`` to the Euclidean nearest.
+choose = closest_weights

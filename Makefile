@@ -39,8 +39,12 @@ $(WS)/install/.stamp: $(VENV)/.stamp $(SRC_FILES)
 	  --base-paths src ../examples --build-base build --install-base install \
 	  --event-handlers console_cohesion- status- summary+ >/dev/null
 	@touch $@
+	@# numba checks a cached function against its own file only, not against the kernels it
+	@# calls from other files: after a change to one, a caller's cache would run the old code
+	@# (or crash on its old layout). A build therefore starts the caches afresh.
+	@find $(WS)/install \( -name '*.nbi' -o -name '*.nbc' \) -delete
 	@# ssp4's and walker9's plant steps are compiled by numba on first use and cached beside
-	@# them: do it here, once per build, so that the first `exo sim` does not sit 3-15 s silent.
+	@# them: do it here, once per build, so that the first `exo sim` does not sit 3-35 s silent.
 	@./exo sim --duration 0.002 --json >/dev/null
 	@./exo sim --model walker9 --duration 0.002 --json >/dev/null
 

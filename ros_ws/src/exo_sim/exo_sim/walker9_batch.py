@@ -31,7 +31,7 @@ from exo_core.records import Trajectory
 from exo_plant.config import PlantConfig
 from exo_plant.integrators import INTEGRATORS
 from exo_plant.models.walker9 import NQ, Walker9Model
-from exo_plant.models.walker9_kernel import KernelTables, kernel_tables, step
+from exo_plant.models.walker9_kernel import KernelTables, kernel_tables, step_in_place, work
 from exo_plant.plant_core import PlantCore
 from exo_sim.batch import SHARED_FIELDS
 
@@ -115,7 +115,7 @@ def walk(
     Run ``r`` starts at ``x0[r]``; at row ``k`` its command is ``u_ff - K (x - x_ref)`` with
     ``K`` interpolated between nodes ``node_index[r, k]`` and the next, clipped to
     ``limit[r]`` and held with ``force[r, k]`` over ``substeps`` steps of ``h`` by
-    ``walker9_kernel.step``. A state past ``state_limit`` or not finite ends the run at the
+    ``walker9_kernel.step_in_place``. A state past ``state_limit`` or not finite ends the run at the
     last usable row (``stop = -(k + 1)``); the hip below ``fall_height`` ends it at that row
     (``stop = k + 1``), as the plant stops. Returns ``q, qd, effort`` (B, rows, 9), ``command``
     (B, rows, 6; NaN where no step follows), each run's last row and its ``stop`` (0: none).
@@ -131,8 +131,10 @@ def walk(
     err = np.empty(2 * NQ)
     u = np.empty(n_act)
     effort = np.zeros(n_act)
+    arrays = work()  # the step's arrays, made once; ``arrays.x`` is the run's state
+    x = arrays.x
     for r in range(batch):
-        x = x0[r].copy()
+        x[:] = x0[r]
         effort[:] = 0.0
         for k in range(rows):
             q_out[r, k] = x[:NQ]
@@ -152,16 +154,15 @@ def walk(
                 cmd = u_ff[r, k, a] - fb
                 cmd_out[r, k, a] = cmd
                 u[a] = min(max(cmd, -limit[r, a]), limit[r, a])
-            nxt = step(tables, method, x, u, force[r, k], h, substeps)
+            step_in_place(tables, method, arrays, u, force[r, k], h, substeps)
             usable = True
             for j in range(2 * NQ):
-                if not abs(nxt[j]) <= state_limit:  # NaN is not
+                if not abs(x[j]) <= state_limit:  # NaN is not
                     usable = False
             if not usable:
                 stop[r] = -(k + 1)
                 end[r] = k
                 break
-            x = nxt
             effort[:] = u
             if x[1] < fall_height:
                 stop[r] = k + 1

@@ -92,7 +92,7 @@ def acceleration(
         rhs[k] = u[k] + acc + g * y[k] * s[k] - damping[k] * qd[k]
     if hip != 0.0:
         rhs[0] += hip * c[0]
-    cholesky_solve(m, rhs, out)
+    cholesky_solve(m, rhs, out, NQ)
 
 
 @njit(cache=True, error_model="numpy")

@@ -1,0 +1,274 @@
+"""walker9's mass matrix and forces written out as straight-line code, for the compiled step.
+
+This module is the definition of what ``walker9_dynamics`` (generated from it, checked in)
+computes for one state ``x = [q, qd]``: Kane's equations of the planar chain of
+``Walker9Batch`` (its segment vectors, paths, chains and masses), ``M qdd = rhs`` with
+
+* ``M = m_rot + sum_b m_b J_b^T J_b`` over the seven bodies' centres of mass;
+* ``rhs = sum_b J_b^T m_b (-a_bias_b - g e_y) + B u + tau_passive + sum_c J_c^T F_c``: gravity
+  and the velocity products, the six joint torques, the passive moments of
+  ``passive_joint_moments`` and the contact law of ``contact.contact_force`` at the ten points
+  (the fore-aft hip force added to the first, the trunk's centre of mass);
+* with ``partials``, the stiff part of the forces' Jacobian that the Rosenbrock-W step uses
+  (``walker9_kernel``): ``tau_q = sum_c J_c^T F_p J_c``, ``tau_v = sum_c J_c^T F_v J_c`` with
+  ``contact.contact_partials``' ``F_p``, ``F_v``, and the passive moments' diagonal stiffness
+  and damping.
+
+Why generated: the chain's structure (which coordinates move which point, which vectors sum to
+it) is fixed, and a loop over it reads index tables and branches at every term. Written out
+with the indices as constants, the same operations in the same order run 1.6-1.9x faster
+(nopart 1.21 -> 0.65 us, with partials 1.81 -> 1.14 us, 2026-12-24, docs/results) and give
+the same bits as the loops did (checked over 200 random states when it was written; the golden
+scores hold the result to 1e-12). Numba caches compiled code per source file, so the generated
+code is a file of the package, not an ``exec``: ``python -m exo_plant.models.walker9_codegen
+PATH`` writes it, and ``exo_plant/test/test_walker9_codegen.py`` fails when it is not current.
+
+Exactness rules the emitted text: sums are accumulated in the loops' order, products keep the
+loops' grouping (``a * b * c`` is ``(a * b) * c``), and the constant Jacobian entries of the
+base columns are the literals ``1.0`` and ``0.0`` (LLVM folds ``1.0 * a`` to ``a``, exact, and
+keeps ``0.0 * a``, which is not ``0.0`` when ``a`` is not finite).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Callable
+from functools import partial
+from pathlib import Path
+
+import numpy as np
+
+from exo_plant.models.walker9 import NQ, Walker9Params
+from exo_plant.models.walker9_batch import Walker9Batch
+
+N_BODIES = 7
+N_POINTS = 17  # 7 centres of mass, then the 10 contact points
+N_CONTACT = 10
+
+
+def _sparse_rows(dense: np.ndarray, first: tuple[int, ...] = ()) -> list[list[int]]:
+    """Each row's nonzero columns, after ``first``."""
+    return [[*first, *np.flatnonzero(row).tolist()] for row in dense]
+
+
+class Structure:
+    """The chain's structure, which no parameter changes (``Walker9Batch`` builds it).
+
+    ``vec_seg``: the segment of each of the 15 segment vectors; ``chain[i]``: the segments
+    coordinate ``q[2 + i]`` turns; ``paths``: the vectors summed to each of the 17 points, then
+    to the joint origins of coordinates 2 to 8; ``columns``: the coordinates each point's
+    Jacobian has (``0, 1`` and its chain).
+    """
+
+    def __init__(self, b: Walker9Batch) -> None:
+        self.vec_seg = [int(s) for s in b._vec_seg]
+        self.chain = [np.flatnonzero(row).tolist() for row in b._chain]
+        self.paths = _sparse_rows(b._paths)
+        self.columns = _sparse_rows(b._mask, (0, 1))
+
+
+def _jacobian_entry(p: int, row: int, j: int) -> str:
+    """The name (or literal) of ``J_p[row, j]``: the base columns are constants."""
+    if j < 2:
+        return "1.0" if row == j else "0.0"
+    return f"j{'xy'[row]}{p}_{j}"
+
+
+def _passive(emit: Callable[[str], None], partials: bool) -> None:
+    """The passive moments (``passive_joint_moments``) or, ``partials``, their derivatives."""
+    emit("    if cs[8] != 0.0:")
+    emit("        k1, k2, bp = cs[5], cs[6], cs[7]")
+    for i in range(6):
+        emit(f"        th = x[{3 + i}]")
+        emit(f"        over = max(th - t.upper[{i}], 0.0)")
+        emit(f"        under = min(th - t.lower[{i}], 0.0)")
+        if partials:
+            emit(f"        Q{3 + i}_{3 + i} += -k1 - 2.0 * k2 * (over - under)")
+            emit(f"        V{3 + i}_{3 + i} -= bp")
+        else:
+            damping = f"bp * x[{NQ + 3 + i}]"
+            emit(f"        f{3 + i} += -k1 * th - {damping} - k2 * (over * over - under * under)")
+
+
+def _kinematics(emit: Callable[[str], None], s: Structure) -> None:
+    """The kinematics as locals.
+
+    Segment angles and rates, the turned vectors, the points (``pNx``, ``pNy``), the bodies'
+    bias accelerations (``pNbx``, ``pNby``), the joint origins (``oJx``, ``oJy``) and the
+    Jacobian columns (``jxN_J``, ``jyN_J``).
+    """
+    for seg in range(7):
+        emit(f"    a{seg} = 0.0")
+        emit(f"    r{seg} = 0.0")
+    for i, segs in enumerate(s.chain):
+        for seg in segs:
+            emit(f"    a{seg} += x[{2 + i}]")
+            emit(f"    r{seg} += x[{NQ + 2 + i}]")
+    for seg in range(7):
+        emit(f"    c{seg} = math.cos(a{seg})")
+        emit(f"    s{seg} = math.sin(a{seg})")
+    for v, seg in enumerate(s.vec_seg):
+        emit(f"    lx, ly = vl[0, {v}], vl[1, {v}]")
+        emit(f"    vx{v} = lx * c{seg} - ly * s{seg}")
+        emit(f"    vy{v} = lx * s{seg} + ly * c{seg}")
+    for p, path in enumerate(s.paths):
+        tag = f"p{p}" if p < N_POINTS else f"o{p - N_POINTS + 2}"
+        bias = p < N_BODIES  # the bodies' bias accelerations are the only ones used
+        emit(f"    {tag}x, {tag}y = x[0], x[1]")
+        if bias:
+            emit(f"    {tag}bx, {tag}by = 0.0, 0.0")
+        for v in path:
+            seg = s.vec_seg[v]
+            emit(f"    {tag}x += vx{v}")
+            emit(f"    {tag}y += vy{v}")
+            if bias:
+                emit(f"    {tag}bx -= r{seg} * r{seg} * vx{v}")
+                emit(f"    {tag}by -= r{seg} * r{seg} * vy{v}")
+    for p in range(N_POINTS):
+        for j in s.columns[p][2:]:
+            emit(f"    jx{p}_{j} = o{j}y - p{p}y")
+            emit(f"    jy{p}_{j} = p{p}x - o{j}x")
+
+
+def _contact(emit: Callable[[str], None], s: Structure, partials: bool) -> None:
+    """The contact law at the ten points into ``f`` and, ``partials``, ``Q``, ``V``."""
+    emit("    k, bc, mu, v0 = cs[1], cs[2], cs[3], cs[4]")
+    emit("    use_contact = cs[9] != 0.0")
+    for c in range(N_CONTACT):
+        p = N_BODIES + c
+        cols = s.columns[p]
+        J = partial(_jacobian_entry, p)
+        emit(f"    # {p}: contact point {c}")
+        emit("    fx, fy = 0.0, 0.0")
+        emit("    if use_contact:")
+        emit("        xd, yd = 0.0, 0.0")
+        for j in cols:
+            emit(f"        xd += {J(0, j)} * x[{NQ + j}]")
+            emit(f"        yd += {J(1, j)} * x[{NQ + j}]")
+        emit(f"        y = p{p}y")
+        emit("        d = 0.5 * (abs(y) - y)")
+        emit("        spring = k * d * d * d - y")
+        emit("        damping = 1.0 - bc * yd")
+        emit("        fy = spring * damping")
+        emit("        sg = math.tanh(xd / (2.0 * v0))")
+        emit("        fx = -mu * fy * sg")
+        if partials:
+            emit("        dfy_dy = -(3.0 * k * d * d + 1.0) * damping")
+            emit("        dfy_dyd = -bc * spring")
+            emit("        dfx_dy = -mu * sg * dfy_dy")
+            emit("        dfx_dxd = -mu * fy * (1.0 - sg * sg) / (2.0 * v0)")
+            emit("        dfx_dyd = -mu * sg * dfy_dyd")
+            for i in cols:
+                emit(f"        rq = {J(0, i)} * dfx_dy + {J(1, i)} * dfy_dy")
+                emit(f"        rv = {J(1, i)} * dfy_dyd")
+                for j in cols:
+                    ax, ay = J(0, j), J(1, j)
+                    emit(f"        Q{i}_{j} += rq * {ay}")
+                    jx, row = J(0, i), f"(dfx_dxd * {ax} + dfx_dyd * {ay})"
+                    emit(f"        V{i}_{j} += {jx} * {row} + rv * {ay}")
+        if c == 0:
+            emit("    fx += hip")
+        for j in cols:
+            emit(f"    f{j} += {J(0, j)} * fx + {J(1, j)} * fy")
+
+
+def _function(s: Structure, partials: bool) -> list[str]:
+    """One generated function's lines."""
+    lines: list[str] = []
+    emit = lines.append
+    name = "mass_forces_and_partials" if partials else "mass_and_forces"
+    extra = ", tau_q: np.ndarray, tau_v: np.ndarray" if partials else ""
+    what = "``M``, ``rhs``, the partials ``tau_q``, ``tau_v``" if partials else "``M``, ``rhs``"
+    emit("")
+    emit("")
+    emit('@njit(cache=True, error_model="numpy")')
+    emit(f"def {name}(")
+    emit("    t: KernelTables,")
+    emit("    x: np.ndarray,")
+    emit("    u: np.ndarray,")
+    emit("    hip: float,")
+    emit("    mass: np.ndarray,")
+    emit(f"    rhs: np.ndarray{extra},")
+    emit(") -> None:")
+    emit(f'    """{what} (9, 9 / 9) at ``x = [q, qd]``, hip force ``hip``: see the module."""')
+    emit("    vl, tm, mr, cs = t.vec_local, t.mass, t.m_rot, t.consts")
+    _kinematics(emit, s)
+    for i in range(NQ):
+        for j in range(i, NQ):
+            emit(f"    M{i}_{j} = mr[{i}, {j}]")
+        emit(f"    f{i} = 0.0")
+    emit("    g = cs[0]")
+    for b in range(N_BODIES):
+        cols = s.columns[b]
+        J = partial(_jacobian_entry, b)
+        emit(f"    m = tm[{b}]")
+        emit(f"    wx, wy = -p{b}bx * m, (-g - p{b}by) * m")
+        for ci, i in enumerate(cols):
+            emit(f"    f{i} += {J(0, i)} * wx + {J(1, i)} * wy")
+            for j in cols[ci:]:
+                emit(f"    M{i}_{j} += m * ({J(0, i)} * {J(0, j)} + {J(1, i)} * {J(1, j)})")
+    for i in range(6):
+        emit(f"    f{3 + i} += u[{i}]")
+    _passive(emit, False)
+    if partials:
+        for i in range(NQ):
+            for j in range(NQ):
+                emit(f"    Q{i}_{j} = 0.0")
+                emit(f"    V{i}_{j} = 0.0")
+    _contact(emit, s, partials)
+    for i in range(NQ):
+        for j in range(NQ):
+            emit(f"    mass[{i}, {j}] = M{min(i, j)}_{max(i, j)}")
+        emit(f"    rhs[{i}] = f{i}")
+    if partials:
+        _passive(emit, True)
+        for i in range(NQ):
+            for j in range(NQ):
+                emit(f"    tau_q[{i}, {j}] = Q{i}_{j}")
+                emit(f"    tau_v[{i}, {j}] = V{i}_{j}")
+    return lines
+
+
+HEADER = '''"""walker9's mass matrix and forces, straight-line: GENERATED by walker9_codegen.
+
+Do not edit: ``python -m exo_plant.models.walker9_codegen PATH`` rewrites it (PATH: this file,
+``ros_ws/src/exo_plant/exo_plant/models/walker9_dynamics.py``), and
+``exo_plant/test/test_walker9_codegen.py`` fails when it is not current. What it computes, and
+why it is generated, is in ``walker9_codegen``'s docstring.
+"""
+
+# ruff: noqa: E501, F841
+# fmt: off
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numba import njit
+
+if TYPE_CHECKING:
+    from exo_plant.models.walker9_kernel import KernelTables
+'''
+
+
+def source() -> str:
+    """The text of ``walker9_dynamics.py`` for the chain of the default walker."""
+    s = Structure(Walker9Batch(Walker9Params.from_yaml()))
+    lines = [*_function(s, False), *_function(s, True)]
+    return HEADER + "\n".join(lines) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Write the generated module to PATH."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("path", type=Path, help="where to write walker9_dynamics.py")
+    args = parser.parse_args(argv)
+    args.path.write_text(source())
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,60 @@
+"""The generated walker9 dynamics are current; the partials' function agrees with the other.
+
+What they compute is checked against Pinocchio through the kernel (``test_walker9_kernel``).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from exo_plant.models import walker9_dynamics as dyn
+from exo_plant.models.walker9 import NQ, Walker9Params
+from exo_plant.models.walker9_codegen import main, source
+from exo_plant.models.walker9_kernel import kernel_tables
+
+
+def test_the_generated_module_is_what_the_generator_writes() -> None:
+    assert Path(dyn.__file__).read_text() == source(), (
+        "walker9_dynamics.py is not current: python -m exo_plant.models.walker9_codegen "
+        "ros_ws/src/exo_plant/exo_plant/models/walker9_dynamics.py"
+    )
+
+
+def test_the_command_writes_the_module(tmp_path: Path) -> None:
+    out = tmp_path / "walker9_dynamics.py"
+    assert main([str(out)]) == 0
+    assert out.read_text() == source()
+
+
+def test_the_partials_function_gives_the_same_forces_and_the_velocity_derivatives() -> None:
+    """``tau_v`` is the exact derivative of the contact and passive forces by ``qd`` (their
+    Jacobians do not depend on it): central differences of those forces alone."""
+    params = Walker9Params.from_yaml()
+    tables, free = kernel_tables(params, True, True), kernel_tables(params, False, False)
+    rng = np.random.default_rng(7)
+    m1, m2, tau_q, tau_v = (np.zeros((NQ, NQ)) for _ in range(4))
+    r1, r2 = np.zeros(NQ), np.zeros(NQ)
+
+    def stiff(state: np.ndarray, u: np.ndarray) -> np.ndarray:
+        dyn.mass_and_forces(tables, state, u, 0.0, m1, r1)
+        with_them = r1.copy()
+        dyn.mass_and_forces(free, state, u, 0.0, m1, r1)
+        return with_them - r1
+
+    for _ in range(20):
+        x = np.concatenate(
+            ([0.0, 0.9 + 0.1 * rng.normal()], 0.4 * rng.normal(size=NQ - 2), rng.normal(size=NQ))
+        )  # some points below the ground, some above
+        u, hip = 20.0 * rng.normal(size=6), 30.0 * rng.normal()
+        dyn.mass_and_forces(tables, x, u, hip, m1, r1)
+        dyn.mass_forces_and_partials(tables, x, u, hip, m2, r2, tau_q, tau_v)
+        assert np.array_equal(m1, m2) and np.array_equal(r1, r2)
+        want = tau_v.copy()
+        scale = abs(want).max()  # the differences lose ~1e-5 N s to the rhs' size
+        for j in range(NQ):
+            e = np.zeros(2 * NQ)
+            e[NQ + j] = 1e-6
+            d = (stiff(x + e, u) - stiff(x - e, u)) / 2e-6
+            np.testing.assert_allclose(d, want[:, j], rtol=1e-6, atol=1e-4 + 1e-8 * scale)

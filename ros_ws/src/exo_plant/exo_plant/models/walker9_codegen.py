@@ -16,17 +16,22 @@ computes for one state ``x = [q, qd]``: Kane's equations of the planar chain of
 
 Why generated: the chain's structure (which coordinates move which point, which vectors sum to
 it) is fixed, and a loop over it reads index tables and branches at every term. Written out
-with the indices as constants, the same operations in the same order run 1.6-1.9x faster
-(nopart 1.21 -> 0.65 us, with partials 1.81 -> 1.14 us, 2026-12-24, docs/results) and give
-the same bits as the loops did (checked over 200 random states when it was written; the golden
-scores hold the result to 1e-12). Numba caches compiled code per source file, so the generated
-code is a file of the package, not an ``exec``: ``python -m exo_plant.models.walker9_codegen
-PATH`` writes it, and ``exo_plant/test/test_walker9_codegen.py`` fails when it is not current.
+with the indices as constants, the same operations in the same order run 1.6-1.9x faster: 0.52
+against 0.98 us without the partials, 0.96 against 1.50 us with them (the loops it replaced in
+``walker9_kernel`` at ef851fd, timed in one process, 2026-12-24, docs/results/2026-12-24.md).
+Numba caches compiled code per source file, so the generated code is a file of the package,
+not an ``exec``: ``python -m exo_plant.models.walker9_codegen PATH`` writes it, and
+``exo_plant/test/test_walker9_codegen.py`` fails when it is not current.
 
-Exactness rules the emitted text: sums are accumulated in the loops' order, products keep the
-loops' grouping (``a * b * c`` is ``(a * b) * c``), and the constant Jacobian entries of the
-base columns are the literals ``1.0`` and ``0.0`` (LLVM folds ``1.0 * a`` to ``a``, exact, and
-keeps ``0.0 * a``, which is not ``0.0`` when ``a`` is not finite).
+Exactness rules the emitted text, so that it gives the loops' bits: sums are accumulated in the
+loops' order, products keep their grouping (``a * b * c`` is ``(a * b) * c``, a factor that is
+not a name is parenthesized), and the constant Jacobian entries of the base columns (``1``,
+``0``) are folded: a product with ``1.0`` is its other factor (exact), and a term with a factor
+``0.0`` is left out. That is exact for finite numbers but for the sign of a zero sum, which
+nothing here can turn into a nonzero difference (no division by it, no ``atan2``); a state
+that is not finite ends the run anyway. Measured when it was written: the loops' ``M``,
+``rhs``, ``tau_q`` and ``tau_v`` equal bit for bit over 500 random states, the walks' states
+bit for bit, and every golden score of ``tests/test_golden_scores.py`` to its 1e-12.
 """
 
 from __future__ import annotations
@@ -73,6 +78,34 @@ def _jacobian_entry(p: int, row: int, j: int) -> str:
     if j < 2:
         return "1.0" if row == j else "0.0"
     return f"j{'xy'[row]}{p}_{j}"
+
+
+def _group(e: str) -> str:
+    """``e`` as one operand: a name or literal as it is, anything else in parentheses."""
+    return e if e.replace("_", "").replace(".", "").isalnum() else f"({e})"
+
+
+def _mul(a: str, b: str) -> str:
+    """``a * b``, with the literal ``0.0`` and ``1.0`` of the base columns folded."""
+    if "0.0" in (a, b):
+        return "0.0"
+    if a == "1.0":
+        return b
+    if b == "1.0":
+        return a
+    return f"{_group(a)} * {_group(b)}"
+
+
+def _add(*terms: str) -> str:
+    """The sum of ``terms``, left to right, the ``0.0`` ones left out."""
+    kept = [t for t in terms if t != "0.0"]
+    return " + ".join(kept) if kept else "0.0"
+
+
+def _accumulate(emit: Callable[[str], None], indent: str, target: str, e: str) -> None:
+    """``target += e``, unless ``e`` is the literal zero."""
+    if e != "0.0":
+        emit(f"{indent}{target} += {e}")
 
 
 def _passive(emit: Callable[[str], None], partials: bool) -> None:
@@ -144,8 +177,8 @@ def _contact(emit: Callable[[str], None], s: Structure, partials: bool) -> None:
         emit("    if use_contact:")
         emit("        xd, yd = 0.0, 0.0")
         for j in cols:
-            emit(f"        xd += {J(0, j)} * x[{NQ + j}]")
-            emit(f"        yd += {J(1, j)} * x[{NQ + j}]")
+            _accumulate(emit, "        ", "xd", _mul(J(0, j), f"x[{NQ + j}]"))
+            _accumulate(emit, "        ", "yd", _mul(J(1, j), f"x[{NQ + j}]"))
         emit(f"        y = p{p}y")
         emit("        d = 0.5 * (abs(y) - y)")
         emit("        spring = k * d * d * d - y")
@@ -160,17 +193,24 @@ def _contact(emit: Callable[[str], None], s: Structure, partials: bool) -> None:
             emit("        dfx_dxd = -mu * fy * (1.0 - sg * sg) / (2.0 * v0)")
             emit("        dfx_dyd = -mu * sg * dfy_dyd")
             for i in cols:
-                emit(f"        rq = {J(0, i)} * dfx_dy + {J(1, i)} * dfy_dy")
-                emit(f"        rv = {J(1, i)} * dfy_dyd")
+                rq = _add(_mul(J(0, i), "dfx_dy"), _mul(J(1, i), "dfy_dy"))
+                rv = _mul(J(1, i), "dfy_dyd")
+                if _group(rq) != rq:  # a sum or product: computed once for the row
+                    emit(f"        rq = {rq}")
+                    rq = "rq"
+                if _group(rv) != rv:
+                    emit(f"        rv = {rv}")
+                    rv = "rv"
                 for j in cols:
                     ax, ay = J(0, j), J(1, j)
-                    emit(f"        Q{i}_{j} += rq * {ay}")
-                    jx, row = J(0, i), f"(dfx_dxd * {ax} + dfx_dyd * {ay})"
-                    emit(f"        V{i}_{j} += {jx} * {row} + rv * {ay}")
+                    _accumulate(emit, "        ", f"Q{i}_{j}", _mul(rq, ay))
+                    row = _add(_mul("dfx_dxd", ax), _mul("dfx_dyd", ay))
+                    v = _add(_mul(J(0, i), row), _mul(rv, ay))
+                    _accumulate(emit, "        ", f"V{i}_{j}", v)
         if c == 0:
             emit("    fx += hip")
         for j in cols:
-            emit(f"    f{j} += {J(0, j)} * fx + {J(1, j)} * fy")
+            _accumulate(emit, "    ", f"f{j}", _add(_mul(J(0, j), "fx"), _mul(J(1, j), "fy")))
 
 
 def _function(s: Structure, partials: bool) -> list[str]:
@@ -205,9 +245,10 @@ def _function(s: Structure, partials: bool) -> list[str]:
         emit(f"    m = tm[{b}]")
         emit(f"    wx, wy = -p{b}bx * m, (-g - p{b}by) * m")
         for ci, i in enumerate(cols):
-            emit(f"    f{i} += {J(0, i)} * wx + {J(1, i)} * wy")
+            _accumulate(emit, "    ", f"f{i}", _add(_mul(J(0, i), "wx"), _mul(J(1, i), "wy")))
             for j in cols[ci:]:
-                emit(f"    M{i}_{j} += m * ({J(0, i)} * {J(0, j)} + {J(1, i)} * {J(1, j)})")
+                inner = _add(_mul(J(0, i), J(0, j)), _mul(J(1, i), J(1, j)))
+                _accumulate(emit, "    ", f"M{i}_{j}", _mul("m", inner))
     for i in range(6):
         emit(f"    f{3 + i} += u[{i}]")
     _passive(emit, False)

@@ -134,8 +134,10 @@ def test_walker9_run_and_score_report_from_the_bag(
     assert main(["run", *flags, "--bag", str(bag)]) == 0
     run = json.loads(capfd.readouterr().out)["walker9"]
     assert main(["score", str(bag), "--json"]) == 0
-    scored = json.loads(capfd.readouterr().out)["walker9"]
+    out, err = capfd.readouterr()
+    scored = json.loads(out)["walker9"]
     assert run["table2"] is not None and scored["table2"] is None  # the bag names no controller
+    assert "walker9's Table 2 is left out" in err  # and the report says so
     assert scored["rms_state_error"] == run["rms_state_error"]
     assert scored["rms_total_torque_nm"] == run["rms_total_torque_nm"]
 

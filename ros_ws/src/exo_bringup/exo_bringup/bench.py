@@ -73,7 +73,10 @@ _BATCHES = {
     "walker9_batch": (DEFAULT_BATCH, True),
     "prosthesis3_batch": (25, True),
 }
-_INTEGRATOR_NAMES = {"rk4": "RK4", "rosenbrock": "Rosenbrock-W (ROS2), compiled"}
+_INTEGRATOR_NAMES = {
+    "rk4": "RK4",
+    "rosenbrock": "Rosenbrock-W, two stages (Verwer et al. 1999), compiled",
+}
 _NO_FAST_ENGINE = 256  # the batch size the report names when no fast engine takes the scenario
 
 

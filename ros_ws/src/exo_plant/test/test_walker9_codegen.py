@@ -8,6 +8,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from exo_plant.models import walker9_dynamics as dyn
 from exo_plant.models.walker9 import NQ, Walker9Params
@@ -22,10 +23,16 @@ def test_the_generated_module_is_what_the_generator_writes() -> None:
     )
 
 
-def test_the_command_writes_the_module(tmp_path: Path) -> None:
+def test_the_command_writes_the_module_or_says_in_one_line_why_not(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     out = tmp_path / "walker9_dynamics.py"
     assert main([str(out)]) == 0
     assert out.read_text() == source()
+    assert main([str(tmp_path / "no" / "such.py")]) == 1
+    err = capsys.readouterr().err
+    assert err.startswith("walker9_codegen: cannot write") and err.count("\n") == 1
+    assert main([str(tmp_path)]) == 1  # a directory
 
 
 def test_the_partials_function_gives_the_same_forces_and_the_velocity_derivatives() -> None:

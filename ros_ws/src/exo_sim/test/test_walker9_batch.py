@@ -38,8 +38,9 @@ def test_closed_form_equals_pinocchio_with_contact_passive_and_hip_force() -> No
 
 @pytest.mark.parametrize("integrator", ["rk4", "rosenbrock"])
 def test_the_compiled_loop_equals_the_plant_for_either_integrator(integrator: str) -> None:
-    """The compiled loop and ``PlantCore`` take one step definition (``walker9_kernel.step``
-    for the Rosenbrock step; Pinocchio's RK4 and the kernel's to 1e-14 for RK4)."""
+    """The compiled loop and ``PlantCore`` take one step definition (``walker9_kernel``'s
+    ``step_in_place`` for the Rosenbrock step; Pinocchio's RK4 and the kernel's to 1e-14 for
+    RK4)."""
     plant = PlantConfig(
         model="walker9", duration_s=0.5, seed=3, sensor_noise_std_rad=0.0, integrator=integrator
     )

@@ -212,6 +212,12 @@ def walker9_report(
 
             cycles = max(1, math.ceil(float(run.t_s[-1]) / WALKER9_CYCLE_S - 1e-9))
             reference = Walker9Reference(cycles, gait=controller.gait)
+    else:
+        print(
+            "note: walker9's Table 2 is left out: its feedback contributions need the "
+            "controller's gain, which a bag does not hold (exo sim and exo run give it)",
+            file=sys.stderr,
+        )
     scores = score_walker9(run, gain, reference=reference)
     if not args.json:
         print()

@@ -307,7 +307,11 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("path", type=Path, help="where to write walker9_dynamics.py")
     args = parser.parse_args(argv)
-    args.path.write_text(source())
+    try:
+        args.path.write_text(source())
+    except OSError as err:
+        print(f"walker9_codegen: cannot write {args.path}: {err.strerror or err}", file=sys.stderr)
+        return 1
     return 0
 
 

@@ -3,7 +3,7 @@
 Each run keeps its own seed (initial offset), hip-force schedule, effort limit and controller
 (``pd`` or a scheduled gain such as ``periodic_lqr``); they share the control period, the
 integrator, the substeps and the number of steps. The plant side is ``walker9_kernel``'s step
-(``step_in_place`` on one ``Work`` per loop, which the plant's ``step_from`` takes too: the
+(``step_in_place`` on one ``Work`` per loop, the plant's ``step`` on one per call: the
 closed-form dynamics, equal to the Pinocchio model to 1e-14, by the plant's configured
 integrator: RK4 or the Rosenbrock-W step); the control side uses each law's own start-up
 tables as one form ``u = u_ff - K (x - x_ref)`` (the PD law's ``K`` constant, the scheduled

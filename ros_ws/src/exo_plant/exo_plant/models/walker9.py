@@ -600,8 +600,6 @@ class Walker9Model:
 
         The same dynamics as ``rhs`` (Kane's closed form, equal to Pinocchio's to 1e-14,
         ``test_walker9_kernel``), compiled; ``rk4`` there is the reference scheme to round-off.
-        The step keeps its work arrays (``walker9_kernel.Work``) between calls: one allocation
-        per call, the state it returns.
         """
         from functools import partial
 
@@ -611,9 +609,7 @@ class Walker9Model:
         if integrator not in INTEGRATORS:
             raise ParameterError("integrator", integrator, f"must be one of {INTEGRATORS}")
         tables = walker9_kernel.kernel_tables(self.params, self.passive, self.contact)
-        return partial(
-            walker9_kernel.step_from, tables, INTEGRATORS.index(integrator), walker9_kernel.work()
-        )
+        return partial(walker9_kernel.step, tables, INTEGRATORS.index(integrator))
 
     def inverse_dynamics(self, q: FloatArray, qd: FloatArray, qdd: FloatArray) -> FloatArray:
         """The 9 generalized forces, beyond contact, passive moments and gravity, giving ``qdd``.

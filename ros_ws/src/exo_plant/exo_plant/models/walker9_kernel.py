@@ -268,25 +268,15 @@ def step_in_place(
 
 
 @njit(cache=True, error_model="numpy")
-def step_from(
-    t: KernelTables,
-    method: int,
-    w: Work,
-    x: np.ndarray,
-    u: np.ndarray,
-    hip: float,
-    h: float,
-    steps: int,
-) -> np.ndarray:
-    """``steps`` steps of ``h`` from ``x`` by ``INTEGRATORS[method]`` in ``w`` (a new array)."""
-    w.x[:] = x
-    step_in_place(t, method, w, u, hip, h, steps)
-    return w.x.copy()
-
-
-@njit(cache=True, error_model="numpy")
 def step(
     t: KernelTables, method: int, x: np.ndarray, u: np.ndarray, hip: float, h: float, steps: int
 ) -> np.ndarray:
-    """``steps`` steps of ``h`` from ``x`` by ``INTEGRATORS[method]`` (a new array)."""
-    return step_from(t, method, work(), x, u, hip, h, steps)
+    """``steps`` steps of ``h`` from ``x`` by ``INTEGRATORS[method]`` (a new array).
+
+    It makes its ``Work`` inside (about 1 us): passing one in from Python would cost more, as
+    numba types each of its twenty arrays at every call (6.3 against 4.1 us a call, measured).
+    """
+    w = work()
+    w.x[:] = x
+    step_in_place(t, method, w, u, hip, h, steps)
+    return w.x

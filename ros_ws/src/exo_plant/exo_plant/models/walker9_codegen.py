@@ -97,9 +97,14 @@ def _mul(a: str, b: str) -> str:
 
 
 def _add(*terms: str) -> str:
-    """The sum of ``terms``, left to right, the ``0.0`` ones left out."""
+    """The sum of ``terms``, left to right, the ``0.0`` ones left out.
+
+    A term after the first that is itself a sum is parenthesized, so that it is added as one.
+    """
     kept = [t for t in terms if t != "0.0"]
-    return " + ".join(kept) if kept else "0.0"
+    if not kept:
+        return "0.0"
+    return " + ".join([kept[0], *(f"({t})" if " + " in t else t for t in kept[1:])])
 
 
 def _accumulate(emit: Callable[[str], None], indent: str, target: str, e: str) -> None:

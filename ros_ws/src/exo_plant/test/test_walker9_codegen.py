@@ -1,4 +1,4 @@
-"""The generated walker9 dynamics are current; the partials' function agrees with the other.
+"""The generated walker9 dynamics are current; with the partials they give the same forces.
 
 What they compute is checked against Pinocchio through the kernel (``test_walker9_kernel``).
 """
@@ -35,7 +35,7 @@ def test_the_command_writes_the_module_or_says_in_one_line_why_not(
     assert main([str(tmp_path)]) == 1  # a directory
 
 
-def test_the_partials_function_gives_the_same_forces_and_the_velocity_derivatives() -> None:
+def test_with_the_partials_the_same_forces_and_the_velocity_derivatives() -> None:
     """``tau_v`` is the exact derivative of the contact and passive forces by ``qd`` (their
     Jacobians do not depend on it): central differences of those forces alone."""
     params = Walker9Params.from_yaml()
@@ -45,9 +45,9 @@ def test_the_partials_function_gives_the_same_forces_and_the_velocity_derivative
     r1, r2 = np.zeros(NQ), np.zeros(NQ)
 
     def stiff(state: np.ndarray, u: np.ndarray) -> np.ndarray:
-        dyn.mass_and_forces(tables, state, u, 0.0, m1, r1)
+        dyn.mass_and_forces(tables, state, u, 0.0, m1, r1, tau_q, tau_v, False)
         with_them = r1.copy()
-        dyn.mass_and_forces(free, state, u, 0.0, m1, r1)
+        dyn.mass_and_forces(free, state, u, 0.0, m1, r1, tau_q, tau_v, False)
         return with_them - r1
 
     for _ in range(20):
@@ -55,10 +55,11 @@ def test_the_partials_function_gives_the_same_forces_and_the_velocity_derivative
             ([0.0, 0.9 + 0.1 * rng.normal()], 0.4 * rng.normal(size=NQ - 2), rng.normal(size=NQ))
         )  # some points below the ground, some above
         u, hip = 20.0 * rng.normal(size=6), 30.0 * rng.normal()
-        dyn.mass_and_forces(tables, x, u, hip, m1, r1)
-        dyn.mass_forces_and_partials(tables, x, u, hip, m2, r2, tau_q, tau_v)
+        dyn.mass_and_forces(tables, x, u, hip, m2, r2, tau_q, tau_v, True)
+        want_q, want = tau_q.copy(), tau_v.copy()
+        dyn.mass_and_forces(tables, x, u, hip, m1, r1, tau_q, tau_v, False)
         assert np.array_equal(m1, m2) and np.array_equal(r1, r2)
-        want = tau_v.copy()
+        assert np.array_equal(tau_q, want_q) and np.array_equal(tau_v, want)  # not touched
         scale = abs(want).max()  # the differences lose ~1e-5 N s to the rhs' size
         for j in range(NQ):
             e = np.zeros(2 * NQ)

@@ -1,7 +1,7 @@
 """walker9's mass matrix and forces written out as straight-line code, for the compiled step.
 
-This module is the definition of what ``walker9_dynamics`` (generated from it, checked in)
-computes for one state ``x = [q, qd]``: Kane's equations of the planar chain of
+This module is the definition of what ``walker9_dynamics.mass_and_forces`` (generated from it,
+checked in) computes for one state ``x = [q, qd]``: Kane's equations of the planar chain of
 ``Walker9Batch`` (its segment vectors, paths, chains and masses), ``M qdd = rhs`` with
 
 * ``M = m_rot + sum_b m_b J_b^T J_b`` over the seven bodies' centres of mass;
@@ -16,9 +16,11 @@ computes for one state ``x = [q, qd]``: Kane's equations of the planar chain of
 
 Why generated: the chain's structure (which coordinates move which point, which vectors sum to
 it) is fixed, and a loop over it reads index tables and branches at every term. Written out
-with the indices as constants, the same operations in the same order run 1.6-1.9x faster: 0.52
-against 0.98 us without the partials, 0.96 against 1.50 us with them (the loops it replaced in
+with the indices as constants, the same operations in the same order run 1.6-2.2x faster: 0.44
+against 0.97 us without the partials, 0.95 against 1.50 us with them (the loops it replaced in
 ``walker9_kernel`` at ef851fd, timed in one process, 2026-12-24, docs/results/2026-12-24.md).
+One function with a ``partials`` flag, which numba compiles once for each constant value the
+callers pass, so that the two forms are one text.
 Numba caches compiled code per source file, so the generated code is a file of the package,
 not an ``exec``: ``python -m exo_plant.models.walker9_codegen PATH`` writes it, and
 ``exo_plant/test/test_walker9_codegen.py`` fails when it is not current.
@@ -115,7 +117,7 @@ def _accumulate(emit: Callable[[str], None], indent: str, target: str, e: str) -
 
 def _passive(emit: Callable[[str], None], partials: bool) -> None:
     """The passive moments (``passive_joint_moments``) or, ``partials``, their derivatives."""
-    emit("    if cs[8] != 0.0:")
+    emit("    if partials and cs[8] != 0.0:" if partials else "    if cs[8] != 0.0:")
     emit("        k1, k2, bp = cs[5], cs[6], cs[7]")
     for i in range(6):
         emit(f"        th = x[{3 + i}]")
@@ -169,8 +171,8 @@ def _kinematics(emit: Callable[[str], None], s: Structure) -> None:
             emit(f"    jy{p}_{j} = p{p}x - o{j}x")
 
 
-def _contact(emit: Callable[[str], None], s: Structure, partials: bool) -> None:
-    """The contact law at the ten points into ``f`` and, ``partials``, ``Q``, ``V``."""
+def _contact(emit: Callable[[str], None], s: Structure) -> None:
+    """The contact law at the ten points into ``f`` and, if ``partials``, ``Q``, ``V``."""
     emit("    k, bc, mu, v0 = cs[1], cs[2], cs[3], cs[4]")
     emit("    use_contact = cs[9] != 0.0")
     for c in range(N_CONTACT):
@@ -191,52 +193,57 @@ def _contact(emit: Callable[[str], None], s: Structure, partials: bool) -> None:
         emit("        fy = spring * damping")
         emit("        sg = math.tanh(xd / (2.0 * v0))")
         emit("        fx = -mu * fy * sg")
-        if partials:
-            emit("        dfy_dy = -(3.0 * k * d * d + 1.0) * damping")
-            emit("        dfy_dyd = -bc * spring")
-            emit("        dfx_dy = -mu * sg * dfy_dy")
-            emit("        dfx_dxd = -mu * fy * (1.0 - sg * sg) / (2.0 * v0)")
-            emit("        dfx_dyd = -mu * sg * dfy_dyd")
-            for i in cols:
-                rq = _add(_mul(J(0, i), "dfx_dy"), _mul(J(1, i), "dfy_dy"))
-                rv = _mul(J(1, i), "dfy_dyd")
-                if _group(rq) != rq:  # a sum or product: computed once for the row
-                    emit(f"        rq = {rq}")
-                    rq = "rq"
-                if _group(rv) != rv:
-                    emit(f"        rv = {rv}")
-                    rv = "rv"
-                for j in cols:
-                    ax, ay = J(0, j), J(1, j)
-                    _accumulate(emit, "        ", f"Q{i}_{j}", _mul(rq, ay))
-                    row = _add(_mul("dfx_dxd", ax), _mul("dfx_dyd", ay))
-                    v = _add(_mul(J(0, i), row), _mul(rv, ay))
-                    _accumulate(emit, "        ", f"V{i}_{j}", v)
+        emit("        if partials:")
+        emit("            dfy_dy = -(3.0 * k * d * d + 1.0) * damping")
+        emit("            dfy_dyd = -bc * spring")
+        emit("            dfx_dy = -mu * sg * dfy_dy")
+        emit("            dfx_dxd = -mu * fy * (1.0 - sg * sg) / (2.0 * v0)")
+        emit("            dfx_dyd = -mu * sg * dfy_dyd")
+        for i in cols:
+            rq = _add(_mul(J(0, i), "dfx_dy"), _mul(J(1, i), "dfy_dy"))
+            rv = _mul(J(1, i), "dfy_dyd")
+            if _group(rq) != rq:  # a sum or product: computed once for the row
+                emit(f"            rq = {rq}")
+                rq = "rq"
+            if _group(rv) != rv:
+                emit(f"            rv = {rv}")
+                rv = "rv"
+            for j in cols:
+                ax, ay = J(0, j), J(1, j)
+                _accumulate(emit, "            ", f"Q{i}_{j}", _mul(rq, ay))
+                row = _add(_mul("dfx_dxd", ax), _mul("dfx_dyd", ay))
+                v = _add(_mul(J(0, i), row), _mul(rv, ay))
+                _accumulate(emit, "            ", f"V{i}_{j}", v)
         if c == 0:
             emit("    fx += hip")
         for j in cols:
             _accumulate(emit, "    ", f"f{j}", _add(_mul(J(0, j), "fx"), _mul(J(1, j), "fy")))
 
 
-def _function(s: Structure, partials: bool) -> list[str]:
-    """One generated function's lines."""
+def _function(s: Structure) -> list[str]:
+    """The generated function's lines."""
     lines: list[str] = []
     emit = lines.append
-    name = "mass_forces_and_partials" if partials else "mass_and_forces"
-    extra = ", tau_q: np.ndarray, tau_v: np.ndarray" if partials else ""
-    what = "``M``, ``rhs``, the partials ``tau_q``, ``tau_v``" if partials else "``M``, ``rhs``"
     emit("")
     emit("")
     emit('@njit(cache=True, error_model="numpy")')
-    emit(f"def {name}(")
+    emit("def mass_and_forces(")
     emit("    t: KernelTables,")
     emit("    x: np.ndarray,")
     emit("    u: np.ndarray,")
     emit("    hip: float,")
     emit("    mass: np.ndarray,")
-    emit(f"    rhs: np.ndarray{extra},")
+    emit("    rhs: np.ndarray,")
+    emit("    tau_q: np.ndarray,")
+    emit("    tau_v: np.ndarray,")
+    emit("    partials: bool,")
     emit(") -> None:")
-    emit(f'    """{what} (9, 9 / 9) at ``x = [q, qd]``, hip force ``hip``: see the module."""')
+    emit('    """``M``, ``rhs`` at ``x = [q, qd]``, hip force ``hip``; ``tau_q``, ``tau_v`` too.')
+    emit("")
+    emit("    ``M``, ``tau_q``, ``tau_v`` are (9, 9), ``rhs`` (9); the partials are written only")
+    emit("    with ``partials``. See the module. Callers pass ``partials`` as a constant: numba")
+    emit("    then compiles one version for each, without the other's branches.")
+    emit('    """')
     emit("    vl, tm, mr, cs = t.vec_local, t.mass, t.m_rot, t.consts")
     _kinematics(emit, s)
     for i in range(NQ):
@@ -257,22 +264,21 @@ def _function(s: Structure, partials: bool) -> list[str]:
     for i in range(6):
         emit(f"    f{3 + i} += u[{i}]")
     _passive(emit, False)
-    if partials:
-        for i in range(NQ):
-            for j in range(NQ):
-                emit(f"    Q{i}_{j} = 0.0")
-                emit(f"    V{i}_{j} = 0.0")
-    _contact(emit, s, partials)
+    for i in range(NQ):
+        for j in range(NQ):
+            emit(f"    Q{i}_{j} = 0.0")
+            emit(f"    V{i}_{j} = 0.0")
+    _contact(emit, s)
     for i in range(NQ):
         for j in range(NQ):
             emit(f"    mass[{i}, {j}] = M{min(i, j)}_{max(i, j)}")
         emit(f"    rhs[{i}] = f{i}")
-    if partials:
-        _passive(emit, True)
-        for i in range(NQ):
-            for j in range(NQ):
-                emit(f"    tau_q[{i}, {j}] = Q{i}_{j}")
-                emit(f"    tau_v[{i}, {j}] = V{i}_{j}")
+    _passive(emit, True)
+    emit("    if partials:")
+    for i in range(NQ):
+        for j in range(NQ):
+            emit(f"        tau_q[{i}, {j}] = Q{i}_{j}")
+            emit(f"        tau_v[{i}, {j}] = V{i}_{j}")
     return lines
 
 
@@ -284,7 +290,7 @@ Do not edit: ``python -m exo_plant.models.walker9_codegen PATH`` rewrites it (PA
 why it is generated, is in ``walker9_codegen``'s docstring.
 """
 
-# ruff: noqa: E501, F841
+# ruff: noqa: F841
 # fmt: off
 
 from __future__ import annotations
@@ -303,7 +309,7 @@ if TYPE_CHECKING:
 def source() -> str:
     """The text of ``walker9_dynamics.py`` for the chain of the default walker."""
     s = Structure(Walker9Batch(Walker9Params.from_yaml()))
-    lines = [*_function(s, False), *_function(s, True)]
+    lines = _function(s)
     return HEADER + "\n".join(lines) + "\n"
 
 

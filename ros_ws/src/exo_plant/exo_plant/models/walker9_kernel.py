@@ -55,7 +55,7 @@ from numba import njit
 from exo_plant.models.small_linalg import cholesky_solve, lu_factor, lu_solve
 from exo_plant.models.walker9 import Walker9Params
 from exo_plant.models.walker9_batch import Walker9Batch
-from exo_plant.models.walker9_dynamics import mass_and_forces, mass_forces_and_partials
+from exo_plant.models.walker9_dynamics import mass_and_forces
 
 NQ = 9
 NX = 2 * NQ
@@ -187,7 +187,7 @@ def _rate(
     """``out = f(x) = [qd, M^-1 rhs]`` (18), with ``w``'s ``mass`` and ``rhs``."""
     for i in range(NQ):
         out[i] = x[NQ + i]
-    mass_and_forces(t, x, u, hip, w.mass, w.rhs)
+    mass_and_forces(t, x, u, hip, w.mass, w.rhs, w.tau_q, w.tau_v, False)
     cholesky_solve(w.mass, w.rhs, out[NQ:], NQ)
 
 
@@ -218,7 +218,7 @@ def _rosenbrock(t: KernelTables, w: Work, u: np.ndarray, hip: float, h: float, s
     piv = w.piv
     gh = ROS2_GAMMA * h
     for _ in range(steps):
-        mass_forces_and_partials(t, x, u, hip, mass, rhs, tau_q, tau_v)
+        mass_and_forces(t, x, u, hip, mass, rhs, tau_q, tau_v, True)
         for i in range(NQ):
             for j in range(NQ):
                 lu[i, j] = mass[i, j] - gh * tau_v[i, j] - gh * gh * tau_q[i, j]
@@ -236,7 +236,7 @@ def _rosenbrock(t: KernelTables, w: Work, u: np.ndarray, hip: float, h: float, s
         for i in range(NQ):
             x2[i] = x[i] + h * k1q[i]
             x2[NQ + i] = x[NQ + i] + h * k1v[i]
-        mass_and_forces(t, x2, u, hip, m2, rhs)
+        mass_and_forces(t, x2, u, hip, m2, rhs, tau_q, tau_v, False)
         cholesky_solve(m2, rhs, a2, NQ)
         for i in range(NQ):
             rv[i] = a2[i] - 2.0 * k1v[i]

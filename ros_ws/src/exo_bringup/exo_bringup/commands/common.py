@@ -192,6 +192,12 @@ def warn_impedance(controller: ControllerConfig) -> None:
         print(f"warning: {line}", file=sys.stderr)
 
 
+_NO_TABLE2 = (
+    "walker9's Table 2 is left out: its feedback contributions need the controller's gain, "
+    "which a bag does not hold (exo sim and exo run give it)"
+)
+
+
 def walker9_report(
     run: RunData, args: argparse.Namespace, controller: ControllerConfig | None
 ) -> dict[str, object]:
@@ -212,12 +218,6 @@ def walker9_report(
 
             cycles = max(1, math.ceil(float(run.t_s[-1]) / WALKER9_CYCLE_S - 1e-9))
             reference = Walker9Reference(cycles, gait=controller.gait)
-    else:
-        print(
-            "note: walker9's Table 2 is left out: its feedback contributions need the "
-            "controller's gain, which a bag does not hold (exo sim and exo run give it)",
-            file=sys.stderr,
-        )
     scores = score_walker9(run, gain, reference=reference)
     if not args.json:
         print()
@@ -246,16 +246,20 @@ def report(
 
         run = link_efforts(run)
     table = score(run)
-    for note in run.notes:
+    walker9 = is_walker9_run(run)
+    notes = list(run.notes)
+    if walker9 and controller is None:
+        notes.append(_NO_TABLE2)
+    for note in notes:
         print(f"note: {note}", file=sys.stderr)
     if not args.json:
         print_scores(table, extra)
     out: dict[str, object] = {**extra, "scores": table.to_dict()}
-    if run.notes:
-        out["notes"] = list(run.notes)
+    if notes:
+        out["notes"] = notes
     if prosthesis is not None:
         out["prosthesis"] = prosthesis()
-    if is_walker9_run(run):
+    if walker9:
         out["walker9"] = walker9_report(run, args, controller)
     if args.json:
         print(json.dumps(out, indent=2))

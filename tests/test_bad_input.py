@@ -204,11 +204,14 @@ def _plant_beside_intruder(*asks: Parameter) -> Iterator[tuple[PlantNode, Events
         executor = EventsExecutor(context=context)
         for node in (plant, intruder):
             executor.add_node(node)
+        # Matched endpoints, and the intruder's name in the plant's graph: node names come on
+        # their own discovery topic and can lag the endpoints (what ``unconnected`` reads).
         spin_until(
             executor,
             lambda: (
                 plant._state_pub.get_subscription_count() >= 1
                 and intruder.pub.get_subscription_count() >= 1
+                and intruder.get_name() in plant.get_node_names()
             ),
         )
         yield plant, executor
